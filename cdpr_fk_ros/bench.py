@@ -1,0 +1,116 @@
+"""Offline bench: run one estimator over a recorded path, row by row, warm-started.
+
+    python -m cdpr_fk_ros.bench --params ROBOT.yaml --path IN.csv --method lm --out OUT.csv
+
+The CSV formats are those of :mod:`cdpr_fk_ros.csvio`. The first row is a cold start from
+the estimator's own initial guess unless ``--init-from-truth`` seeds it from its
+ground-truth columns. A row that cannot be solved (not a number, wrong field count,
+non-positive length) is written with NaN outputs and converged = 0, a warning naming it
+goes to stderr, and the run goes on. Exit status: 0 when every row is read (whether or not
+it converged), 2 for a malformed file or robot description.
+"""
+
+import argparse
+import sys
+
+import numpy as np
+
+from .csvio import CsvFormatError, read_path_csv, write_results_csv
+from .estimator import SolveResult
+from .methods import METHODS, make_estimator
+from .robot import RobotDescriptionError, load_robot_file
+
+
+def run_path(estimator, rows, init_from_truth=False, warn=None):
+    """Solve every row in order; return one :class:`SolveResult` per row.
+
+    Parameters
+    ----------
+    estimator : Estimator
+    rows : list of PathRow
+    init_from_truth : bool
+        Seed the warm start from the first row's ground truth.
+    warn : callable, optional
+        Called with a message for each row that is not solved.
+    """
+    results = []
+    m = estimator.robot.m
+    for number, row in enumerate(rows, start=1):
+        if init_from_truth and number == 1 and row.truth is not None \
+                and np.all(np.isfinite(row.truth)):
+            estimator.seed(row.truth)
+        if row.error:
+            result = SolveResult.failed(m, row.error)
+        else:
+            result = estimator.solve(row.lengths, row.wrench)
+        if not result.converged and warn is not None:
+            warn(f'row {number}: not solved: {result.message}')
+        results.append(result)
+    return results
+
+
+def truth_errors(rows, results):
+    """Absolute errors against ground truth, ndarray shape (rows, 3): m, rad, N (max each)."""
+    errors = []
+    for row, result in zip(rows, results):
+        if row.truth is None:
+            errors.append([np.nan] * 3)
+            continue
+        error = np.abs(result.y - row.truth)
+        errors.append([error[:3].max(), error[3:6].max(), error[6:].max()])
+    return np.array(errors).reshape(-1, 3)
+
+
+def main(argv=None):
+    """Command line; see the module docstring."""
+    parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.bench',
+                                     description=__doc__.split('\n\n')[0])
+    parser.add_argument('--params', required=True, help='robot parameters YAML file')
+    parser.add_argument('--path', required=True, help='input CSV (lengths and wrench)')
+    parser.add_argument('--method', choices=METHODS, default='ufknn')
+    parser.add_argument('--out', required=True, help='output CSV')
+    parser.add_argument('--init-from-truth', action='store_true',
+                        help='seed the first row from its ground-truth columns')
+    parser.add_argument('--weights-in', help='ufknn: load learned weights (.npz) first')
+    parser.add_argument('--weights-out', help='ufknn: save learned weights (.npz) at the end')
+    args = parser.parse_args(argv)
+
+    def fail(message):
+        print(f'error: {message}', file=sys.stderr)
+        return 2
+
+    try:
+        robot, params = load_robot_file(args.params)
+        estimator = make_estimator(args.method, robot, params)
+        rows = read_path_csv(args.path, robot.m)
+    except (RobotDescriptionError, CsvFormatError, ValueError) as error:
+        return fail(error)
+    if (args.weights_in or args.weights_out) and not hasattr(estimator, 'save'):
+        return fail(f'--weights-in/--weights-out need a ufknn method, not {args.method}')
+    if args.weights_in:
+        try:
+            estimator.load(args.weights_in)
+        except (OSError, KeyError, ValueError) as error:
+            return fail(f'cannot load weights {args.weights_in}: {error}')
+
+    results = run_path(estimator, rows, args.init_from_truth,
+                       warn=lambda message: print(f'warning: {message}', file=sys.stderr))
+    write_results_csv(args.out, robot.m, results)
+    if args.weights_out and estimator.trained:
+        estimator.save(args.weights_out)
+
+    times = np.array([r.solve_time for r in results if r.converged])
+    converged = sum(r.converged for r in results)
+    print(f'{args.method}: {converged}/{len(results)} rows converged; '
+          f'median solve time {np.median(times) * 1e3 if len(times) else float("nan"):.3f} ms, '
+          f'total {times.sum():.3f} s')
+    errors = truth_errors(rows, results)
+    if len(errors) and np.isfinite(errors).any():
+        worst = np.nanmax(errors, axis=0)
+        print(f'max error vs ground truth: position {worst[0]:.3g} m, '
+              f'orientation {worst[1]:.3g} rad, tension {worst[2]:.3g} N')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

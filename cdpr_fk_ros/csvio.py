@@ -1,0 +1,154 @@
+"""The bench CSV formats: paths in, solutions out.
+
+Input (header row, comma separated; extra columns are ignored):
+
+* ``l_1..l_m``: actuated cable lengths, m, in ``robot.cable_names`` order;
+* ``fx,fy,fz,tx,ty,tz``: external wrench on the platform at P, base frame, N and N m;
+* optional ground truth ``x,y,z,roll,pitch,yaw,t_1..t_m`` (m, rad, N).
+
+Output, one row per input row, in order:
+``x,y,z,roll,pitch,yaw,t_1..t_m,solve_time_s,iterations,loss,converged``.
+"""
+
+import csv
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+WRENCH_COLUMNS = ('fx', 'fy', 'fz', 'tx', 'ty', 'tz')
+POSE_COLUMNS = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
+
+
+class CsvFormatError(ValueError):
+    """A file that cannot be read as a path: unreadable, or a required column missing."""
+
+
+def length_columns(m):
+    """``l_1..l_m``."""
+    return [f'l_{i + 1}' for i in range(m)]
+
+
+def tension_columns(m):
+    """``t_1..t_m``."""
+    return [f't_{i + 1}' for i in range(m)]
+
+
+def output_columns(m):
+    """Columns of the bench output."""
+    return list(POSE_COLUMNS) + tension_columns(m) + [
+        'solve_time_s', 'iterations', 'loss', 'converged']
+
+
+@dataclass
+class PathRow:
+    """One input row.
+
+    Attributes
+    ----------
+    lengths : ndarray, shape (m,)
+    wrench : ndarray, shape (6,)
+    truth : ndarray, shape (6 + m,) or None
+        [pose; tensions] when the file has every ground-truth column.
+    error : str
+        Empty for a readable row; otherwise why the row cannot be used.
+    """
+
+    lengths: np.ndarray
+    wrench: np.ndarray
+    truth: object = None
+    error: str = ''
+
+
+def _number(text):
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def read_path_csv(filename, m):
+    """Read a path file.
+
+    Parameters
+    ----------
+    filename : str or path-like
+    m : int
+        Number of cables.
+
+    Returns
+    -------
+    list of PathRow
+        A row with the wrong number of fields or a field that is not a number has ``error``
+        set; it is still returned, so that output rows stay aligned with input rows.
+
+    Raises
+    ------
+    CsvFormatError
+        Unreadable file, no header, or a required column missing.
+    """
+    try:
+        with open(filename, newline='', encoding='utf-8') as stream:
+            rows = list(csv.reader(stream))
+    except (OSError, UnicodeDecodeError, csv.Error) as error:
+        raise CsvFormatError(f'cannot read {filename}: {error}') from None
+    if not rows:
+        raise CsvFormatError(f'{filename} is empty: expected a header row')
+    header = [name.strip() for name in rows[0]]
+    required = length_columns(m) + list(WRENCH_COLUMNS)
+    missing = [name for name in required if name not in header]
+    if missing:
+        raise CsvFormatError(
+            f'{filename} lacks required column(s) {", ".join(missing)} '
+            f'(a robot with m = {m} cables needs {", ".join(required)})')
+    index = {name: i for i, name in enumerate(header)}
+    truth_names = list(POSE_COLUMNS) + tension_columns(m)
+    has_truth = all(name in index for name in truth_names)
+    parsed = []
+    for number, row in enumerate(rows[1:], start=2):
+        if not row:
+            continue
+        if len(row) != len(header):
+            parsed.append(PathRow(np.full(m, np.nan), np.full(6, np.nan), None,
+                                  f'line {number}: {len(row)} fields, header has '
+                                  f'{len(header)}'))
+            continue
+        values = {name: _number(row[i]) for name, i in index.items()}
+        lengths = np.array([values[name] for name in length_columns(m)])
+        wrench = np.array([values[name] for name in WRENCH_COLUMNS])
+        truth = np.array([values[name] for name in truth_names]) if has_truth else None
+        bad = [name for name in required if not math.isfinite(values[name])]
+        error = f'line {number}: not a finite number in {", ".join(bad)}' if bad else ''
+        parsed.append(PathRow(lengths, wrench, truth, error))
+    return parsed
+
+
+def write_path_csv(filename, robot, path):
+    """Write a :class:`~cdpr_fk_ros.path.GroundTruthPath` in the input format, with truth."""
+    m = robot.m
+    header = length_columns(m) + list(WRENCH_COLUMNS) + list(POSE_COLUMNS) + tension_columns(m)
+    table = np.hstack([path.lengths, path.wrenches, path.poses, path.tensions])
+    with open(filename, 'w', newline='', encoding='utf-8') as stream:
+        writer = csv.writer(stream)
+        writer.writerow(header)
+        writer.writerows([[repr(float(v)) for v in row] for row in table])
+
+
+def write_results_csv(filename, m, results):
+    """Write solve results (:class:`~cdpr_fk_ros.estimator.SolveResult`) in the output format."""
+    with open(filename, 'w', newline='', encoding='utf-8') as stream:
+        writer = csv.writer(stream)
+        writer.writerow(output_columns(m))
+        for result in results:
+            writer.writerow([repr(float(v)) for v in result.y] + [
+                repr(float(result.solve_time)), int(result.iterations),
+                repr(float(result.loss)), int(bool(result.converged))])
+
+
+def read_results_csv(filename):
+    """Read a bench output file into a dict of column name -> ndarray."""
+    with open(filename, newline='', encoding='utf-8') as stream:
+        rows = list(csv.reader(stream))
+    header = rows[0]
+    data = np.array([[float(v) for v in row] for row in rows[1:]]).reshape(-1, len(header))
+    return {name: data[:, i] for i, name in enumerate(header)}

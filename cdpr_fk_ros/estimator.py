@@ -1,0 +1,246 @@
+"""What every forward geometrico-static estimator shares: its result, input checks, cold start.
+
+An estimator keeps a warm start from one measurement to the next. ``solve`` takes the
+measured actuated lengths and the external wrench and returns a :class:`SolveResult`; a
+failed solve never replaces the warm start, so one bad message cannot poison the next.
+"""
+
+from dataclasses import dataclass
+import math
+import time
+
+import numpy as np
+
+from .kinematics import homogenized_wrench, rotation_matrix
+from .residual import DEFAULT_MU, GeometricoStaticResidual
+
+
+class MeasurementError(ValueError):
+    """A measurement that cannot be solved; the message names the field and the value."""
+
+
+@dataclass
+class SolveResult:
+    """Outcome of one forward geometrico-static solve.
+
+    Attributes
+    ----------
+    pose : ndarray, shape (6,)
+        [x, y, z, roll, pitch, yaw], m and rad (base frame, R = Rz Ry Rx).
+    tensions : ndarray, shape (m,)
+        Cable tensions, N, in ``robot.cable_names`` order.
+    loss : float
+        Homogenized loss L_hat of Eq. (10) at the solution (dimensionless).
+    iterations : int
+        Solver iterations (weight updates for UFKNN, Jacobian evaluations for LM).
+    converged : bool
+        True when loss is at most the estimator's threshold and every tension is >= 0.
+    solve_time : float
+        Wall time of the solve, s.
+    message : str
+        Why the solver stopped, or what was recovered.
+    recovered : bool
+        True when the estimator had to leave its warm start (cold start or re-seed).
+    """
+
+    pose: np.ndarray
+    tensions: np.ndarray
+    loss: float
+    iterations: int
+    converged: bool
+    solve_time: float = 0.0
+    message: str = ''
+    recovered: bool = False
+
+    @property
+    def y(self):
+        """[pose; tensions], ndarray shape (6 + m,)."""
+        return np.concatenate([self.pose, self.tensions])
+
+    @classmethod
+    def failed(cls, m, message):
+        """A result with NaN outputs, for a measurement that was not solved."""
+        return cls(np.full(6, np.nan), np.full(m, np.nan), math.nan, 0, False, 0.0, message)
+
+
+def check_measurement(robot, lengths, wrench, max_length=None):
+    """Validate one measurement before any work.
+
+    Parameters
+    ----------
+    robot : Robot
+    lengths : array_like, shape (m,)
+        Actuated cable lengths, m, finite and > 0.
+    wrench : array_like, shape (6,)
+        External wrench [f; tau], N and N m, finite.
+    max_length : float, optional
+        Longest plausible cable, m; longer lengths are refused as absurd.
+
+    Returns
+    -------
+    ndarray, shape (m + 6,)
+        x = [lengths; wrench], the input of the estimators.
+
+    Raises
+    ------
+    MeasurementError
+    """
+    lengths = np.asarray(lengths, dtype=float)
+    wrench = np.asarray(wrench, dtype=float)
+    if lengths.shape != (robot.m,):
+        raise MeasurementError(f'lengths must have shape ({robot.m},), got {lengths.shape}')
+    if wrench.shape != (6,):
+        raise MeasurementError(f'wrench must have shape (6,), got {wrench.shape}')
+    x = np.concatenate([lengths, wrench])
+    if not np.isfinite(x).all():
+        name = 'lengths' if not np.isfinite(lengths).all() else 'wrench'
+        value = lengths if name == 'lengths' else wrench
+        raise MeasurementError(f'{name} must be finite, got {value.tolist()}')
+    if lengths.min() <= 0.0:
+        raise MeasurementError(f'lengths must be > 0 m, got {lengths.tolist()}')
+    if max_length is not None and lengths.max() > max_length:
+        raise MeasurementError(
+            f'lengths must be <= {max_length:.6g} m for this robot, got {lengths.tolist()}')
+    return x
+
+
+def plausible_max_length(robot, factor=2.0):
+    """A generous upper bound on any cable length, m: factor x the robot's largest span."""
+    points = np.vstack([robot.exit_points, robot.attachment_points])
+    span = np.linalg.norm(points.max(axis=0) - points.min(axis=0))
+    return factor * (span + np.linalg.norm(robot.attachment_points, axis=1).max())
+
+
+def seed_guesses(robot, lengths, wrench):
+    """Initial guesses y = [s; t] for a cold start, best first.
+
+    Orientation candidates (identity first, then tilts and turns); for each, the position
+    that best fits the lengths as rigid cables (a few Gauss-Newton steps from under the
+    exit points) and the least-squares tensions of the statics, clipped positive.
+
+    Returns
+    -------
+    list of ndarray, each shape (6 + m,)
+    """
+    a, b = robot.exit_points, robot.attachment_points
+    lengths = np.asarray(lengths, dtype=float)
+    w_h = homogenized_wrench(robot, wrench)
+    angles = [(0.0, 0.0, 0.0)]
+    for step in (0.4, 0.8, 1.6, 3.0):
+        angles += [(0.0, 0.0, step), (0.0, 0.0, -step)]
+    for step in (0.3, 0.6):
+        angles += [(step, 0.0, 0.0), (-step, 0.0, 0.0), (0.0, step, 0.0), (0.0, -step, 0.0)]
+    seeds = []
+    for roll, pitch, yaw in angles:
+        rot = rotation_matrix(roll, pitch, yaw)
+        arms = b @ rot.T
+        offsets = arms - a
+        p = a.mean(axis=0) - arms.mean(axis=0) - np.array([0.0, 0.0, lengths.mean() * 0.7])
+        for _ in range(30):
+            d = p + offsets
+            dist = np.linalg.norm(d, axis=1)
+            jac = d / dist[:, None]
+            step = np.linalg.lstsq(jac, lengths - dist, rcond=None)[0]
+            p = p + step
+            if np.linalg.norm(step) < 1e-12:
+                break
+        d = p + offsets
+        units = d / np.linalg.norm(d, axis=1)[:, None]
+        w_mat = np.vstack([units.T, np.cross(arms, units).T / robot.characteristic_length])
+        tensions = np.linalg.lstsq(w_mat, w_h, rcond=None)[0]
+        floor = 0.05 * robot.weight / robot.m
+        tensions = np.where(np.isfinite(tensions), np.maximum(tensions, floor), floor)
+        if np.all(np.isfinite(p)):
+            seeds.append(np.concatenate([p, [roll, pitch, yaw], tensions]))
+    return seeds
+
+
+class Estimator:
+    """Base of the warm-started estimators; subclasses implement :meth:`_solve_from`.
+
+    Parameters
+    ----------
+    robot : Robot
+    mu : float
+        Penalty weight of Eq. (10).
+    loss_threshold : float
+        Largest loss L_hat accepted as converged.
+    """
+
+    #: Name used by the bench, the report and the nodes.
+    method = ''
+
+    def __init__(self, robot, mu=DEFAULT_MU, loss_threshold=1e-14):
+        if not (loss_threshold > 0 and math.isfinite(loss_threshold)):
+            raise ValueError(f'loss_threshold must be finite and > 0, got {loss_threshold!r}')
+        self.robot = robot
+        self.problem = GeometricoStaticResidual(robot, mu)
+        self.loss_threshold = float(loss_threshold)
+        self.max_length = plausible_max_length(robot)
+        self.last = None
+
+    def reset(self):
+        """Forget the warm start: the next solve is a cold start."""
+        self.last = None
+
+    def seed(self, y):
+        """Warm-start from a known solution y = [s; t], shape (6 + m,)."""
+        self.last = np.array(y, dtype=float)
+
+    def solve(self, lengths, wrench):
+        """Solve one measurement, warm-started from the previous good solution.
+
+        Parameters
+        ----------
+        lengths : array_like, shape (m,)
+            Actuated cable lengths l_hat, m, in ``robot.cable_names`` order.
+        wrench : array_like, shape (6,)
+            External wrench [f; tau] on the platform at P, base frame, N and N m.
+
+        Returns
+        -------
+        SolveResult
+            With NaN outputs and converged False for an invalid measurement.
+        """
+        start = time.perf_counter()
+        try:
+            x = check_measurement(self.robot, lengths, wrench, self.max_length)
+        except MeasurementError as error:
+            return SolveResult.failed(self.robot.m, str(error))
+        target = self.problem.target(x)
+        result = None
+        if self.last is not None:
+            result = self._solve_from(self.last, target, x, warm=True)
+        if result is None or not result.converged:
+            iterations = result.iterations if result is not None else 0
+            result = self._cold_start(target, x, iterations)
+        if result.converged:
+            self.last = result.y
+        result.solve_time = time.perf_counter() - start
+        return result
+
+    def _accept(self, y, loss):
+        return loss <= self.loss_threshold and y[6:].min() >= 0.0
+
+    def _cold_start(self, target, x, iterations):
+        best = None
+        m = self.robot.m
+        for guess in seed_guesses(self.robot, x[:m], x[m:]):
+            result = self._solve_from(guess, target, x, warm=False)
+            iterations += result.iterations
+            if best is None or result.loss < best.loss:
+                best = result
+            if result.converged:
+                break
+        best.iterations = iterations
+        best.recovered = True
+        if not best.converged:
+            best.message = f'no seed converged: {best.message}'
+        return best
+
+    def _solve_from(self, y0, target, x, warm):
+        """Solve from y0 for input x = [lengths; wrench]; return a SolveResult.
+
+        ``warm`` says whether y0 is the previous solution; solve_time is set by solve.
+        """
+        raise NotImplementedError

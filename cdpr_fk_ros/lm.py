@@ -1,0 +1,70 @@
+"""Levenberg-Marquardt baseline: the paper's lsqnonlin comparison, with scipy.
+
+``scipy.optimize.least_squares(method='lm')`` (MINPACK) on the residual of Eq. (10) with its
+analytic Jacobian, warm-started from the previous solution; Table 1 tolerances by default.
+"""
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .estimator import Estimator, SolveResult
+from .residual import DEFAULT_MU
+
+DEFAULT_TOLERANCE = 1e-8
+DEFAULT_MAX_EVALUATIONS = 50000
+
+
+class LMEstimator(Estimator):
+    """Warm-started Levenberg-Marquardt forward geometrico-static solver.
+
+    Parameters
+    ----------
+    robot : Robot
+    mu : float
+        Penalty weight of Eq. (10) (Table 1: 50).
+    tolerance : float
+        ftol, xtol and gtol of least_squares (Table 1: 1e-8).
+    max_evaluations : int
+        max_nfev of least_squares (Table 1: 5e4).
+    loss_threshold : float
+        Largest loss L_hat accepted as converged.
+    """
+
+    method = 'lm'
+
+    def __init__(self, robot, mu=DEFAULT_MU, tolerance=DEFAULT_TOLERANCE,
+                 max_evaluations=DEFAULT_MAX_EVALUATIONS, loss_threshold=1e-14):
+        super().__init__(robot, mu, loss_threshold)
+        if not (0 < tolerance < 1):
+            raise ValueError(f'tolerance must be in (0, 1), got {tolerance!r}')
+        if int(max_evaluations) < 1:
+            raise ValueError(f'max_evaluations must be >= 1, got {max_evaluations!r}')
+        self.tolerance = float(tolerance)
+        self.max_evaluations = int(max_evaluations)
+
+    def _solve_from(self, y0, target, x, warm):
+        problem = self.problem
+        fit = least_squares(
+            problem.residual, y0, jac=lambda y, tg: problem.evaluate(y, tg)[1],
+            method='lm', ftol=self.tolerance, xtol=self.tolerance, gtol=self.tolerance,
+            max_nfev=self.max_evaluations, args=(target,))
+        loss = float(fit.fun @ fit.fun)
+        y = fit.x
+        return SolveResult(
+            pose=y[:6], tensions=y[6:], loss=loss,
+            iterations=int(fit.njev if fit.njev is not None else fit.nfev),
+            converged=bool(fit.status > 0) and self._accept(y, loss),
+            message=str(fit.message))
+
+
+def solve_lm(robot, lengths, wrench, y0=None, **settings):
+    """One LM solve, cold-started unless y0 is given; see :class:`LMEstimator`.
+
+    Returns
+    -------
+    SolveResult
+    """
+    estimator = LMEstimator(robot, **settings)
+    if y0 is not None:
+        estimator.seed(np.asarray(y0, dtype=float))
+    return estimator.solve(lengths, wrench)

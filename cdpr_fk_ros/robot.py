@@ -1,0 +1,275 @@
+"""Robot description: geometry, platform mass and elastic cables, and its one loader.
+
+The description lives in a ROS 2 parameters YAML file, so the same file serves
+``--ros-args --params-file`` and the command-line tools::
+
+    /**:
+      ros__parameters:
+        robot.cable_names: [cable_1, cable_2, cable_3, cable_4]
+        robot.exit_points: [x1, y1, z1, x2, ...]        # a_i in the base frame, m
+        robot.attachment_points: [x1, y1, z1, ...]      # b_i in the platform frame, m
+        robot.platform_mass: 5.6                        # kg
+        robot.gravity: 9.81                             # m/s^2
+        robot.characteristic_length: 0.396              # m; 0 or absent: sqrt(mean |b_i|^2)
+        robot.cable_young_modulus: 70.0e9               # Pa
+        robot.cable_diameter: 0.005                     # m
+
+Arrays are flat (ROS parameters cannot nest lists): row i is x, y, z of cable i.
+Every entry point (:func:`load_robot_file` for tools, :func:`robot_from_parameters` for
+nodes, which read the same keys as ROS parameters) goes through the same validation.
+"""
+
+from dataclasses import dataclass
+import math
+import re
+
+import numpy as np
+import yaml
+
+#: Keys of the robot description and whether they are required.
+ROBOT_KEYS = {
+    'robot.cable_names': True,
+    'robot.exit_points': True,
+    'robot.attachment_points': True,
+    'robot.platform_mass': True,
+    'robot.gravity': False,
+    'robot.characteristic_length': False,
+    'robot.cable_young_modulus': True,
+    'robot.cable_diameter': True,
+}
+DEFAULT_GRAVITY = 9.81
+
+
+class _ParametersLoader(yaml.SafeLoader):
+    """YAML loader that reads numbers as ROS does (``70e9``, ``1.0e9`` are floats)."""
+
+
+_ParametersLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float',
+    re.compile(r'^[-+]?(?:[0-9][0-9_]*\.[0-9_]*(?:[eE][-+]?[0-9]+)?'
+               r'|\.[0-9_]+(?:[eE][-+]?[0-9]+)?'
+               r'|[0-9][0-9_]*[eE][-+]?[0-9]+'
+               r'|\.(?:inf|Inf|INF)|[-+]\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$'),
+    list('-+0123456789.'))
+
+
+class RobotDescriptionError(ValueError):
+    """A robot description that cannot be used; the message names the key and the value."""
+
+
+@dataclass(frozen=True)
+class Robot:
+    """An under-constrained suspended CDPR with massless elastic cables.
+
+    Attributes
+    ----------
+    cable_names : tuple of str, length m
+        Cable (winch joint) names; every per-cable array follows this order.
+    exit_points : ndarray, shape (m, 3)
+        Cable exit points a_i, base frame, m.
+    attachment_points : ndarray, shape (m, 3)
+        Cable attachment points b_i, platform frame, m.
+    platform_mass : float
+        m_E, kg.
+    gravity : float
+        g, m/s^2.
+    characteristic_length : float
+        r of Eq. (5), m: divides moments in the wrench matrix and lengths in the loss.
+    cable_young_modulus : float
+        E0, Pa.
+    cable_diameter : float
+        d0, m; the cross-section is A0 = pi d0^2 / 4.
+    """
+
+    cable_names: tuple
+    exit_points: np.ndarray
+    attachment_points: np.ndarray
+    platform_mass: float
+    gravity: float
+    characteristic_length: float
+    cable_young_modulus: float
+    cable_diameter: float
+
+    @property
+    def m(self):
+        """Number of cables."""
+        return len(self.cable_names)
+
+    @property
+    def axial_stiffness(self):
+        """E0 A0, N: tension that would double a cable's length (Eq. 2)."""
+        return self.cable_young_modulus * math.pi * self.cable_diameter ** 2 / 4.0
+
+    @property
+    def weight(self):
+        """m_E g, N: the force unit of the homogenized loss (Eq. 10)."""
+        return self.platform_mass * self.gravity
+
+    def gravity_wrench(self):
+        """Wrench of gravity alone at the platform origin, ndarray shape (6,), N and N m."""
+        return np.array([0.0, 0.0, -self.weight, 0.0, 0.0, 0.0])
+
+    def to_parameters(self):
+        """The description as a flat parameter dict (the inverse of robot_from_parameters)."""
+        return {
+            'robot.cable_names': list(self.cable_names),
+            'robot.exit_points': [float(v) for v in self.exit_points.ravel()],
+            'robot.attachment_points': [float(v) for v in self.attachment_points.ravel()],
+            'robot.platform_mass': self.platform_mass,
+            'robot.gravity': self.gravity,
+            'robot.characteristic_length': self.characteristic_length,
+            'robot.cable_young_modulus': self.cable_young_modulus,
+            'robot.cable_diameter': self.cable_diameter,
+        }
+
+
+def _positive(params, key, default=None):
+    value = params.get(key, default)
+    if value is None:
+        raise RobotDescriptionError(f'{key} is required')
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise RobotDescriptionError(f'{key} must be a number, got {value!r}')
+    value = float(value)
+    if not math.isfinite(value) or value <= 0.0:
+        raise RobotDescriptionError(f'{key} must be finite and > 0, got {value!r}')
+    return value
+
+
+def _points(params, key, m):
+    value = params.get(key)
+    if value is None:
+        raise RobotDescriptionError(f'{key} is required')
+    if not isinstance(value, (list, tuple)) or any(
+            isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+        raise RobotDescriptionError(f'{key} must be a flat list of numbers, got {value!r}')
+    if len(value) != 3 * m:
+        raise RobotDescriptionError(
+            f'{key} must have 3 * m = {3 * m} entries (m = {m} cables), got {len(value)}')
+    points = np.asarray(value, dtype=float).reshape(m, 3)
+    if not np.all(np.isfinite(points)):
+        raise RobotDescriptionError(f'{key} must be finite, got {value!r}')
+    return points
+
+
+def robot_from_parameters(params):
+    """Build and validate a :class:`Robot` from flat ``robot.*`` parameters.
+
+    Parameters
+    ----------
+    params : mapping
+        Keys of :data:`ROBOT_KEYS` (others are ignored).
+
+    Returns
+    -------
+    Robot
+
+    Raises
+    ------
+    RobotDescriptionError
+        Naming the offending key and value.
+    """
+    names = params.get('robot.cable_names')
+    if names is None:
+        raise RobotDescriptionError('robot.cable_names is required')
+    if not isinstance(names, (list, tuple)) or not all(
+            isinstance(n, str) and n for n in names):
+        raise RobotDescriptionError(
+            f'robot.cable_names must be a list of non-empty strings, got {names!r}')
+    m = len(names)
+    if m < 3:
+        raise RobotDescriptionError(f'robot.cable_names must name m >= 3 cables, got {m}')
+    if len(set(names)) != m:
+        raise RobotDescriptionError(f'robot.cable_names has duplicates: {names!r}')
+    exit_points = _points(params, 'robot.exit_points', m)
+    attachment_points = _points(params, 'robot.attachment_points', m)
+    mass = _positive(params, 'robot.platform_mass')
+    gravity = _positive(params, 'robot.gravity', DEFAULT_GRAVITY)
+    r = params.get('robot.characteristic_length', 0.0)
+    if r is None or (isinstance(r, (int, float)) and not isinstance(r, bool) and r == 0):
+        r = math.sqrt(float(np.mean(np.sum(attachment_points ** 2, axis=1))))
+        if r <= 0.0:
+            raise RobotDescriptionError(
+                'robot.characteristic_length is 0 and all attachment points are at the '
+                'platform origin: set it explicitly (m, > 0)')
+    else:
+        r = _positive(params, 'robot.characteristic_length')
+    return Robot(
+        cable_names=tuple(names),
+        exit_points=exit_points,
+        attachment_points=attachment_points,
+        platform_mass=mass,
+        gravity=gravity,
+        characteristic_length=r,
+        cable_young_modulus=_positive(params, 'robot.cable_young_modulus'),
+        cable_diameter=_positive(params, 'robot.cable_diameter'),
+    )
+
+
+def _flatten(tree, prefix=''):
+    flat = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            flat.update(_flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def read_parameters_file(path, node_name=None):
+    """Read the flat ROS parameters of a ROS 2 parameters YAML file.
+
+    Parameters of the wildcard section ``/**`` are read first, then those of the section
+    named ``node_name`` (with or without leading slash), which override them, as ROS does.
+    Nested mappings are flattened with dots, as ROS does.
+
+    Parameters
+    ----------
+    path : str or path-like
+    node_name : str, optional
+
+    Returns
+    -------
+    dict
+        Flat parameter name -> value.
+
+    Raises
+    ------
+    RobotDescriptionError
+        If the file cannot be read or has no ``ros__parameters`` section.
+    """
+    try:
+        with open(path, encoding='utf-8') as stream:
+            document = yaml.load(stream, Loader=_ParametersLoader)
+    except (OSError, yaml.YAMLError) as error:
+        raise RobotDescriptionError(f'cannot read parameters file {path}: {error}') from None
+    if not isinstance(document, dict):
+        raise RobotDescriptionError(f'parameters file {path} is not a YAML mapping')
+    sections = ['/**']
+    if node_name:
+        sections += [node_name.lstrip('/'), '/' + node_name.lstrip('/')]
+    flat = {}
+    found = False
+    for section in sections:
+        body = document.get(section)
+        if isinstance(body, dict) and isinstance(body.get('ros__parameters'), dict):
+            flat.update(_flatten(body['ros__parameters']))
+            found = True
+    if not found:
+        wanted = ' or '.join(repr(s) for s in sections)
+        raise RobotDescriptionError(
+            f'parameters file {path} has no {wanted} section with ros__parameters')
+    return flat
+
+
+def load_robot_file(path, node_name=None):
+    """Load and validate the robot description of a ROS 2 parameters YAML file.
+
+    Returns
+    -------
+    robot : Robot
+    parameters : dict
+        All flat parameters of the file (solver settings live there too).
+    """
+    params = read_parameters_file(path, node_name)
+    return robot_from_parameters(params), params

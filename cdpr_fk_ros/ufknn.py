@@ -1,0 +1,384 @@
+"""Unsupervised forward-kinematics neural network, UFKNN (Mishra & Caro, Sect. 6).
+
+The network (Eqs. 11, 18-19) maps the input x = [l_hat_a; w_e] (m + 6) to the output
+y = [s; t] (6 + m) through h sigmoid hidden units,
+
+    y = offset + scale * (V sigma(W x_n + B)),    x_n = (x - x_ref) / x_scale,
+
+and is trained without labels on the homogenized loss L_hat = |r(y)|^2 of Eq. (10), with
+the analytic back-propagation of Eqs. (12-22). Its weights carry over from one measurement
+to the next: that is the warm start. Two training rules:
+
+* ``ufknn_paper``, the paper's recipe: no scaling (offset 0, scale 1, x_ref 0, x_scale 1),
+  plain gradient descent W <- W - alpha dL/dW (Eqs. 15-17) until L_hat < 1e-4.
+* ``ufknn``, the same network and loss with input/output scaling and a second-order weight
+  update: each update is the smallest change of the weights (W, B, V) whose linearized
+  effect on y is the damped Gauss-Newton step of the loss. With the network's tangent
+  kernel K = dy/dtheta dy/dtheta^T (an (6+m) x (6+m) matrix, in closed form below), that
+  change is dtheta = dy/dtheta^T K^-1 dy, back-propagated exactly like Eqs. (20-22).
+  It stops when L_hat <= 1e-12 and the remaining error, estimated by the Newton step, is
+  within 1e-9 m, 1e-9 rad and 1e-6 N.
+"""
+
+import math
+import time
+
+import numpy as np
+from scipy.linalg.lapack import dgesv, dgetrf, dgetrs, dpotrf, dpotrs
+from scipy.special import expit
+
+from .estimator import Estimator, SolveResult
+from .lm import LMEstimator
+from .residual import DEFAULT_MU
+
+PAPER_THRESHOLD = 1e-4
+PAPER_ALPHA = 1e-5
+DEFAULT_HIDDEN = 64
+# Polynomial extrapolation one step ahead from the last 1..4 equally spaced samples.
+_EXTRAPOLATION = {1: np.array([1.0]), 2: np.array([2.0, -1.0]),
+                  3: np.array([3.0, -3.0, 1.0]), 4: np.array([4.0, -6.0, 4.0, -1.0])}
+
+
+class Network:
+    """Two-layer sigmoid network y = offset + scale * V sigma(W x_n + B) (Eq. 18).
+
+    Parameters
+    ----------
+    n_in, n_out : int
+        m + 6 and 6 + m.
+    hidden : int
+        h, number of sigmoid units.
+    rng : numpy.random.Generator
+        For the initial input weights W ~ N(0, 1/n_in); B and V start at 0.
+    """
+
+    def __init__(self, n_in, n_out, hidden, rng):
+        self.weights = rng.normal(0.0, 1.0 / math.sqrt(n_in), (hidden, n_in))  # W
+        self.bias = np.zeros(hidden)                                              # B
+        self.output = np.zeros((n_out, hidden))                                   # V
+        self.x_ref = np.zeros(n_in)
+        self.x_scale = np.ones(n_in)
+        self.offset = np.zeros(n_out)
+        self.scale = np.ones(n_out)
+
+    def state(self):
+        """All arrays, for saving (names are the keys of the weights file)."""
+        return {'W': self.weights, 'B': self.bias, 'V': self.output, 'x_ref': self.x_ref,
+                'x_scale': self.x_scale, 'offset': self.offset, 'scale': self.scale}
+
+    def load_state(self, arrays):
+        """Copy arrays saved by :meth:`state`, checking their shapes."""
+        for key, current in self.state().items():
+            value = np.asarray(arrays[key], dtype=float)
+            if value.shape != current.shape:
+                raise ValueError(f'weights file: {key} has shape {value.shape}, '
+                                 f'expected {current.shape}')
+            if not np.all(np.isfinite(value)):
+                raise ValueError(f'weights file: {key} is not finite')
+            current[...] = value
+
+    def copy_weights(self):
+        """(W, B, V) copies, to undo a rejected update."""
+        return self.weights.copy(), self.bias.copy(), self.output.copy()
+
+    def restore_weights(self, saved):
+        """Undo: put back what :meth:`copy_weights` returned."""
+        self.weights[...], self.bias[...], self.output[...] = saved
+
+    def normalize(self, x):
+        """x_n, ndarray shape (n_in,)."""
+        return (x - self.x_ref) / self.x_scale
+
+    def forward(self, xn):
+        """Hidden activations sigma and output y for a normalized input (Eqs. 18-19)."""
+        hidden = expit(self.weights @ xn + self.bias)
+        return hidden, self.offset + self.scale * (self.output @ hidden)
+
+    def backpropagate(self, xn, hidden, grad_y, rate):
+        """theta <- theta - rate * dy/dtheta^T grad_y for W, B, V (Eqs. 15-17, 20-22).
+
+        With grad_y = dL/dy this is the paper's gradient-descent update.
+        """
+        gz = (rate * self.scale) * grad_y
+        gh = (self.output.T @ gz) * (hidden * (1.0 - hidden))
+        self.output -= gz[:, None] * hidden
+        self.weights -= gh[:, None] * xn
+        self.bias -= gh
+
+    def tangent_kernel(self, xn, hidden):
+        """K = dy/dtheta dy/dtheta^T at one input, ndarray shape (n_out, n_out).
+
+        dy_u/dV(k, j) = scale_u delta_uk sigma_j and dy_u/dW(j, i) = scale_u V(u, j)
+        sigma'_j x_i (dB: x_i = 1) give K = S (|sigma|^2 I + (|x|^2 + 1) V D V^T) S with
+        D = diag(sigma'^2), S = diag(scale).
+        """
+        slope = hidden * (1.0 - hidden)
+        kernel = ((xn @ xn + 1.0) * (self.output * slope ** 2)) @ self.output.T
+        kernel.flat[::len(kernel) + 1] += hidden @ hidden
+        return kernel * np.outer(self.scale, self.scale)
+
+
+class UFKNNEstimator(Estimator):
+    """Warm-started UFKNN forward geometrico-static estimator.
+
+    Parameters
+    ----------
+    robot : Robot
+    mode : {'ufknn', 'ufknn_paper'}
+        Training rule (see the module docstring).
+    mu : float
+        Penalty weight of Eq. (10) (Table 1: 50).
+    hidden : int
+        h (Table 1: 64).
+    alpha : float
+        Learning rate of ``ufknn_paper`` (Table 1: 1e-5).
+    loss_threshold : float, optional
+        Stop and accept at L_hat <= this (default 1e-4 for ufknn_paper, 1e-12 for ufknn).
+    max_iterations : int, optional
+        Weight updates allowed per solve (default 100000 for ufknn_paper, 30 for ufknn).
+    seed : int
+        Seed of the initial weights (solves are deterministic).
+    predictor : bool
+        ``ufknn`` only: start each warm solve with the continuation predictor (see
+        :meth:`_newton`); without it the first update starts from the network's output.
+    position_tolerance, orientation_tolerance, tension_tolerance : float
+        ``ufknn`` only: converged also requires the remaining error, estimated by the
+        Newton step, within these (m, rad, N).
+    """
+
+    def __init__(self, robot, mode='ufknn', mu=DEFAULT_MU, hidden=DEFAULT_HIDDEN,
+                 alpha=PAPER_ALPHA, loss_threshold=None, max_iterations=None, seed=0,
+                 predictor=True, position_tolerance=1e-9, orientation_tolerance=1e-9,
+                 tension_tolerance=1e-6):
+        if mode not in ('ufknn', 'ufknn_paper'):
+            raise ValueError(f"mode must be 'ufknn' or 'ufknn_paper', got {mode!r}")
+        paper = mode == 'ufknn_paper'
+        if loss_threshold is None:
+            loss_threshold = PAPER_THRESHOLD if paper else 1e-12
+        super().__init__(robot, mu, loss_threshold)
+        if int(hidden) < 1:
+            raise ValueError(f'hidden must be >= 1, got {hidden!r}')
+        if not (alpha > 0 and math.isfinite(alpha)):
+            raise ValueError(f'alpha must be finite and > 0, got {alpha!r}')
+        if max_iterations is None:
+            max_iterations = 100000 if paper else 30
+        if int(max_iterations) < 1:
+            raise ValueError(f'max_iterations must be >= 1, got {max_iterations!r}')
+        tolerances = (position_tolerance, orientation_tolerance, tension_tolerance)
+        if not all(t > 0 and math.isfinite(t) for t in tolerances):
+            raise ValueError(f'tolerances must be finite and > 0, got {tolerances!r}')
+        self.tolerances = np.repeat(tolerances, [3, 3, robot.m]).astype(float)
+        self.method = mode
+        self.paper = paper
+        self.hidden = int(hidden)
+        self.alpha = float(alpha)
+        self.max_iterations = int(max_iterations)
+        self.seed_value = int(seed)
+        n = robot.m + 6
+        self.net = Network(n, n, self.hidden, np.random.default_rng(self.seed_value))
+        if not paper:
+            self.net.x_scale[:] = np.concatenate([
+                np.full(robot.m, robot.characteristic_length),
+                np.full(3, robot.weight), np.full(3, robot.weight * robot.characteristic_length)])
+            self.net.scale[:] = np.concatenate([
+                np.full(3, robot.characteristic_length), np.ones(3),
+                np.full(robot.m, robot.weight / robot.m)])
+        self.trained = False
+        self._pending_seed = None
+        self._factors = None
+        # The last solutions and targets, newest first, for the predictor.
+        self._history = np.zeros((max(_EXTRAPOLATION), 2 * n))
+        self._count = 0
+        self.predictor = bool(predictor)
+        self._lm = None
+        self.last_prediction = None
+
+    # -- warm start -------------------------------------------------------------------
+
+    def reset(self):
+        super().reset()
+        self.trained = False
+
+    def seed(self, y):
+        """Make the network output y for the next input (warm start from a known solution)."""
+        super().seed(y)
+        self._pending_seed = np.array(y, dtype=float)
+
+    def save(self, filename):
+        """Save the learned weights and the warm start to an ``.npz`` file."""
+        if not self.trained:
+            raise ValueError('nothing learned yet: solve at least one measurement first')
+        np.savez(filename, method=np.array(self.method), hidden=np.array(self.hidden),
+                 m=np.array(self.robot.m), last=self.last, **self.net.state())
+
+    def load(self, filename):
+        """Load weights saved by :meth:`save` (``allow_pickle=False``); checks they fit."""
+        with np.load(filename, allow_pickle=False) as data:
+            if int(data['m']) != self.robot.m or int(data['hidden']) != self.hidden:
+                raise ValueError(
+                    f'weights file {filename}: m = {int(data["m"])}, h = {int(data["hidden"])}'
+                    f'; this estimator has m = {self.robot.m}, h = {self.hidden}')
+            if str(data['method']) != self.method:
+                raise ValueError(f'weights file {filename} is for {str(data["method"])}, '
+                                 f'not {self.method}')
+            self.net.load_state(data)
+            self.last = np.array(data['last'], dtype=float)
+        self.trained = True
+
+    # -- solving ----------------------------------------------------------------------
+
+    def _solve_from(self, y0, target, x, warm):
+        pending = self._pending_seed
+        if not warm or not self.trained or pending is not None:
+            self._fit_output(x, y0 if pending is None else pending)
+            self._pending_seed = None
+        saved = self.net.copy_weights()
+        result = self._train(x, target, warm)
+        if not result.converged:
+            # Never carry weights that failed into the next message.
+            self.net.restore_weights(saved)
+        return result
+
+    def _fit_output(self, x, y):
+        """Set the network so that it outputs y at x: first weights, or a re-seed."""
+        net = self.net
+        if not self.paper:
+            net.x_ref[:] = x
+            net.offset[:] = y
+            net.output[:] = 0.0
+            self._factors = None
+            self._count = 0
+        else:
+            hidden, _ = net.forward(net.normalize(x))
+            net.output[:] = np.outer(y, hidden) / (hidden @ hidden)
+        self.trained = True
+
+    def _finish(self, y, residual, iterations, message):
+        loss = float(residual @ residual)
+        return SolveResult(pose=y[:6], tensions=y[6:], loss=loss,
+                           iterations=iterations, converged=self._accept(y, loss),
+                           message=message)
+
+    def _newton(self, x, target, warm):
+        """Second-order weight updates: Newton steps on y realized in weight space.
+
+        Each update chooses a step dy of the output, then changes the weights by the
+        smallest amount whose first-order effect on y is dy: dtheta = -dy/dtheta^T K^-1 dy
+        with the tangent kernel K (factorized once per measurement).
+
+        Predictor: on a warm start the first step goes to the point that continues the
+        last solutions along the path: the polynomial extrapolation Y_c of up to four past
+        solutions, corrected to first order for the measurement's departure from the
+        extrapolated input T_c, i.e. y_goal = Y_c - J^-1 (T - T_c).
+        Corrector: Newton steps dy = -J^-1 r with the factorized J of the last Jacobian
+        evaluation (chord steps) while the loss falls a hundredfold per update; otherwise
+        the Jacobian is evaluated afresh, and if even a fresh step fails the steps are
+        damped (Levenberg-Marquardt) until one lowers the loss.
+        Stop: when the loss is below threshold and the Newton step, the estimate of the
+        remaining error, is within the tolerances in m, rad and N.
+        """
+        net, problem = self.net, self.problem
+        xn = net.normalize(x)
+        hidden, y = net.forward(xn)
+        self.last_prediction = y
+        kernel = dpotrf(net.tangent_kernel(xn, hidden))[0]
+        iterations = 0
+        chord = warm and self._factors is not None
+        if chord and self.predictor and self._count:
+            coefficients = _EXTRAPOLATION[self._count]
+            past = coefficients @ self._history[:self._count]
+            n = len(y)
+            # y - y_goal = (y - Y_c) + J^-1 (T - T_c)
+            step = (y - past[:n]) + dgetrs(*self._factors, past[n:] - target)[0]
+            net.backpropagate(xn, hidden, dpotrs(kernel, step)[0], 1.0)
+            hidden, y = net.forward(xn)
+            iterations = 1
+        residual = problem.residual(y, target)
+        loss = residual @ residual
+        fresh = False
+        damping = 0.0
+        while True:
+            if not chord:
+                residual, jac = problem.evaluate(y, target)
+                lu, piv, info = dgetrf(jac)
+                self._factors = (lu, piv) if info == 0 else None
+                chord = fresh = True
+            if damping == 0.0 and self._factors is not None:
+                step = dgetrs(*self._factors, residual)[0]          # y - y* to first order
+                if loss <= self.loss_threshold and (np.abs(step) <= self.tolerances).all():
+                    break
+            else:
+                damping = max(damping, 1e-6)
+                lhs = jac.T @ jac
+                lhs.flat[::len(lhs) + 1] *= 1.0 + damping
+                step = dgesv(lhs, jac.T @ residual)[2]
+            if iterations >= self.max_iterations:
+                return self._finish(y, residual, iterations, 'iteration budget exhausted')
+            iterations += 1
+            saved = net.copy_weights()
+            net.backpropagate(xn, hidden, dpotrs(kernel, step)[0], 1.0)
+            new_hidden, new_y = net.forward(xn)
+            new_residual = problem.residual(new_y, target)
+            new_loss = new_residual @ new_residual
+            if new_loss < loss:
+                chord = new_loss < 1e-2 * loss
+                damping = 0.0 if damping <= 1e-6 else damping * 0.1
+                hidden, y, residual, loss = new_hidden, new_y, new_residual, new_loss
+                continue
+            net.restore_weights(saved)
+            if fresh:
+                damping = 1e-3 if damping == 0.0 else damping * 10.0
+                if damping > 1e12:
+                    return self._finish(y, residual, iterations, 'damping exhausted')
+            else:
+                chord = False
+        if not warm:
+            self._count = 0
+        self._history[1:] = self._history[:-1]
+        self._history[0, :len(y)] = y
+        self._history[0, len(y):] = target
+        self._count = min(self._count + 1, len(self._history))
+        return self._finish(y, residual, iterations, 'converged')
+
+    def _train(self, x, target, warm):
+        return self._descend(x, target) if self.paper else self._newton(x, target, warm)
+
+    def _descend(self, x, target):
+        """The paper's rule: gradient descent on L_hat with learning rate alpha."""
+        net, problem = self.net, self.problem
+        xn = net.normalize(x)
+        hidden, y = net.forward(xn)
+        self.last_prediction = y
+        iterations = 0
+        while True:
+            residual, jac = problem.evaluate(y, target)
+            loss = residual @ residual
+            if loss < self.loss_threshold or iterations >= self.max_iterations:
+                break
+            if not math.isfinite(loss):
+                return self._finish(y, residual, iterations, 'diverged')
+            net.backpropagate(xn, hidden, 2.0 * (jac.T @ residual), self.alpha)
+            hidden, y = net.forward(xn)
+            iterations += 1
+        message = 'converged' if loss < self.loss_threshold else 'iteration budget exhausted'
+        return self._finish(y, residual, iterations, message)
+
+    def _cold_start(self, target, x, iterations):
+        result = super()._cold_start(target, x, iterations)
+        if result.converged:
+            return result
+        # Recovery: re-seed the network from a Levenberg-Marquardt solve.
+        if self._lm is None:
+            self._lm = LMEstimator(self.robot, self.problem.mu)
+        self._lm.reset()
+        start = time.perf_counter()
+        lm = self._lm.solve(x[:self.robot.m], x[self.robot.m:])
+        if not lm.converged:
+            return result
+        self._fit_output(x, lm.y)
+        final = self._train(x, target, False)
+        final.iterations += result.iterations + lm.iterations
+        final.recovered = True
+        final.message = (f're-seeded from LM after: {result.message} '
+                         f'({time.perf_counter() - start:.3g} s)')
+        return final
