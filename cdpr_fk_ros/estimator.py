@@ -15,6 +15,11 @@ from .kinematics import homogenized_wrench, rotation_matrix
 from .residual import DEFAULT_MU, GeometricoStaticResidual
 
 
+#: Largest elastic strain t / (E0 A0) of an accepted solution. Steel and fibre ropes break
+#: at a few percent; solutions that need more stretch solve the equations, not the robot.
+MAX_STRAIN = 0.05
+
+
 class MeasurementError(ValueError):
     """A measurement that cannot be solved; the message names the field and the value."""
 
@@ -34,7 +39,9 @@ class SolveResult:
     iterations : int
         Solver iterations (weight updates for UFKNN, Jacobian evaluations for LM).
     converged : bool
-        True when loss is at most the estimator's threshold and every tension is >= 0.
+        True when loss is at most the estimator's threshold, every tension is in
+        [0, MAX_STRAIN E0 A0] and every attachment point hangs below its exit point (the
+        cable pulls upward).
     solve_time : float
         Wall time of the solve, s.
     message : str
@@ -177,6 +184,11 @@ class Estimator:
         self.problem = GeometricoStaticResidual(robot, mu)
         self.loss_threshold = float(loss_threshold)
         self.max_length = plausible_max_length(robot)
+        # Two cables cannot span more than their exit points' distance less the
+        # attachment points' distance (triangle inequality), even at MAX_STRAIN.
+        a, b = robot.exit_points, robot.attachment_points
+        self._span = (np.linalg.norm(a[:, None] - a[None], axis=2)
+                      - np.linalg.norm(b[:, None] - b[None], axis=2)) / (1.0 + MAX_STRAIN)
         self.last = None
 
     def reset(self):
@@ -207,6 +219,14 @@ class Estimator:
             x = check_measurement(self.robot, lengths, wrench, self.max_length)
         except MeasurementError as error:
             return SolveResult.failed(self.robot.m, str(error))
+        lengths = x[:self.robot.m]
+        gap = self._span - (lengths[:, None] + lengths[None])
+        if gap.max() > 0.0:
+            i, j = np.unravel_index(np.argmax(gap), gap.shape)
+            return SolveResult.failed(self.robot.m, (
+                f'lengths cannot both hold: {self.robot.cable_names[i]} ({lengths[i]:.6g} m) '
+                f'and {self.robot.cable_names[j]} ({lengths[j]:.6g} m) are too short to '
+                f'span their exit points'))
         target = self.problem.target(x)
         result = None
         if self.last is not None:
@@ -214,13 +234,27 @@ class Estimator:
         if result is None or not result.converged:
             iterations = result.iterations if result is not None else 0
             result = self._cold_start(target, x, iterations)
+        # Report Euler angles in [-pi, pi); the solvers may wander off by whole turns.
+        result.pose = np.concatenate([result.pose[:3],
+                                      (result.pose[3:] + math.pi) % (2 * math.pi) - math.pi])
         if result.converged:
             self.last = result.y
         result.solve_time = time.perf_counter() - start
         return result
 
     def _accept(self, y, loss):
-        return loss <= self.loss_threshold and y[6:].min() >= 0.0
+        """Converged: loss below threshold, tensions in [0, MAX_STRAIN E0 A0], cables up.
+
+        A suspended robot hangs below its exit points; equilibria above them (the platform
+        flipped over its exit points) solve the equations but are not this robot's.
+        """
+        tensions = y[6:]
+        if not (loss <= self.loss_threshold and tensions.min() >= 0.0
+                and tensions.max() <= MAX_STRAIN * self.robot.axial_stiffness):
+            return False
+        rot = rotation_matrix(y[3], y[4], y[5])
+        heights = y[2] + self.robot.attachment_points @ rot[2] - self.robot.exit_points[:, 2]
+        return heights.max() < 0.0
 
     def _cold_start(self, target, x, iterations):
         best = None

@@ -12,6 +12,8 @@ from .residual import DEFAULT_MU
 
 DEFAULT_TOLERANCE = 1e-8
 DEFAULT_MAX_EVALUATIONS = 50000
+#: Evaluations allowed from each cold-start seed: a seed that needs more is a bad seed.
+COLD_START_EVALUATIONS = 300
 
 
 class LMEstimator(Estimator):
@@ -47,7 +49,9 @@ class LMEstimator(Estimator):
         fit = least_squares(
             problem.residual, y0, jac=lambda y, tg: problem.evaluate(y, tg)[1],
             method='lm', ftol=self.tolerance, xtol=self.tolerance, gtol=self.tolerance,
-            max_nfev=self.max_evaluations, args=(target,))
+            max_nfev=self.max_evaluations if warm else min(self.max_evaluations,
+                                                           COLD_START_EVALUATIONS),
+            args=(target,))
         loss = float(fit.fun @ fit.fun)
         y = fit.x
         return SolveResult(

@@ -1,0 +1,59 @@
+"""Shared fixtures: the paper robot and random robots, all built in memory."""
+
+import os
+import pathlib
+
+import numpy as np
+import pytest
+
+from cdpr_fk_ros.robot import load_robot_file, robot_from_parameters
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+PAPER_YAML = ROOT / 'config' / 'paper_robot.yaml'
+
+
+@pytest.fixture(scope='session')
+def paper_robot():
+    return load_robot_file(PAPER_YAML)[0]
+
+
+def random_robot_parameters(m, seed):
+    """A suspended robot: exit points on a ring at the top, platform points near P."""
+    rng = np.random.default_rng(seed)
+    angles = np.linspace(0, 2 * np.pi, m, endpoint=False) + rng.uniform(-0.3, 0.3, m)
+    radius = rng.uniform(1.5, 3.0)
+    height = rng.uniform(2.0, 3.5)
+    exits = np.column_stack([radius * np.cos(angles), radius * np.sin(angles),
+                             height + rng.uniform(-0.2, 0.2, m)])
+    size = rng.uniform(0.1, 0.3)
+    attach = np.column_stack([size * np.cos(angles), size * np.sin(angles),
+                              rng.uniform(0.0, 0.1, m)])
+    return {
+        'robot.cable_names': [f'w{i}' for i in rng.permutation(m)],
+        'robot.exit_points': exits.ravel().tolist(),
+        'robot.attachment_points': attach.ravel().tolist(),
+        'robot.platform_mass': float(rng.uniform(2.0, 10.0)),
+        'robot.characteristic_length': 0.0,
+        'robot.cable_young_modulus': float(rng.uniform(20e9, 100e9)),
+        'robot.cable_diameter': float(rng.uniform(0.002, 0.006)),
+    }, height
+
+
+def random_robot(m, seed):
+    params, height = random_robot_parameters(m, seed)
+    return robot_from_parameters(params), height
+
+
+def write_robot_yaml(path, params):
+    """A ROS 2 parameters file for ``params``."""
+    lines = ['/**:', '  ros__parameters:']
+    for key, value in params.items():
+        lines.append(f'    {key}: {value!r}'.replace("'", '"'))
+    pathlib.Path(path).write_text('\n'.join(lines) + '\n')
+    return path
+
+
+@pytest.fixture
+def domain_id():
+    """A ROS domain id of this test run's own (isolates concurrent runs)."""
+    return int(os.environ.get('CDPR_TEST_DOMAIN_ID', 100 + os.getpid() % 100))

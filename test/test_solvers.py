@@ -1,0 +1,125 @@
+"""Forward geometrico-static solves: LM and UFKNN, cold and warm, paper and random robots."""
+
+import numpy as np
+import pytest
+
+from cdpr_fk_ros.estimator import SolveResult, seed_guesses
+from cdpr_fk_ros.lm import LMEstimator
+from cdpr_fk_ros.methods import make_estimator
+from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
+from cdpr_fk_ros.ufknn import UFKNNEstimator
+
+from conftest import random_robot
+
+POSITION_TOL, ORIENTATION_TOL, TENSION_TOL = 1e-6, 1e-6, 1e-4
+
+
+def robot_and_path(case, paper_robot, waypoints=40):
+    if case == 'paper':
+        return paper_robot, ground_truth_path(paper_robot, spiral(waypoints=waypoints),
+                                              default_tensions(paper_robot))
+    m, seed = case
+    robot, height = random_robot(m, seed)
+    rng = np.random.default_rng(seed)
+    poses = spiral(center=(0.05, -0.05), radius=0.3, z_start=height - 1.8,
+                   z_end=height - 1.0, turns=1.0, waypoints=waypoints,
+                   orientation=(0.05, -0.04, 0.1))
+    return robot, ground_truth_path(robot, poses, rng.uniform(0.5, 1.5, m) * robot.weight / m)
+
+
+def assert_matches_truth(result, path, i):
+    assert result.converged, result.message
+    assert np.abs(result.pose[:3] - path.poses[i, :3]).max() < POSITION_TOL
+    assert np.abs(result.pose[3:] - path.poses[i, 3:]).max() < ORIENTATION_TOL
+    assert np.abs(result.tensions - path.tensions[i]).max() < TENSION_TOL
+
+
+@pytest.mark.parametrize('method', ['lm', 'ufknn'])
+@pytest.mark.parametrize('case', ['paper', (3, 11), (4, 12), (8, 13)])
+def test_cold_start_then_warm_start_reproduce_ground_truth(method, case, paper_robot):
+    robot, path = robot_and_path(case, paper_robot)
+    estimator = make_estimator(method, robot)
+    for i in range(len(path)):
+        result = estimator.solve(path.lengths[i], path.wrenches[i])
+        assert_matches_truth(result, path, i)
+        assert result.recovered or i > 0
+        assert result.solve_time > 0 and result.iterations >= 0
+
+
+def test_seed_guesses_fit_the_lengths_as_rigid_cables(paper_robot):
+    path = ground_truth_path(paper_robot, spiral(waypoints=3), default_tensions(paper_robot))
+    guess = seed_guesses(paper_robot, path.lengths[0], path.wrenches[0])[0]
+    # Orientation 0 is the truth here; elastic stretch is the only difference (~1e-5 m).
+    assert np.abs(guess[:3] - path.poses[0, :3]).max() < 1e-3
+    assert np.all(guess[6:] > 0)
+
+
+def test_invalid_measurements_are_refused_and_do_not_poison_the_warm_start(paper_robot):
+    path = ground_truth_path(paper_robot, spiral(waypoints=5), default_tensions(paper_robot))
+    for method in ('lm', 'ufknn'):
+        estimator = make_estimator(method, paper_robot)
+        assert_matches_truth(estimator.solve(path.lengths[0], path.wrenches[0]), path, 0)
+        bad = [(np.array([np.nan, 1, 1, 1.0]), path.wrenches[1], 'lengths must be finite'),
+               (path.lengths[1], np.full(6, np.inf), 'wrench must be finite'),
+               (-path.lengths[1], path.wrenches[1], 'lengths must be > 0 m'),
+               (path.lengths[1] * 100, path.wrenches[1], 'lengths must be <='),
+               (path.lengths[1][:3], path.wrenches[1], 'lengths must have shape (4,)')]
+        for lengths, wrench, message in bad:
+            result = estimator.solve(lengths, wrench)
+            assert not result.converged and message in result.message
+            assert np.all(np.isnan(result.y))
+        result = estimator.solve(path.lengths[1], path.wrenches[1])
+        assert_matches_truth(result, path, 1)
+        assert not result.recovered
+
+
+def test_unreachable_measurement_is_flagged_and_the_next_good_one_recovers(paper_robot):
+    path = ground_truth_path(paper_robot, spiral(waypoints=4), default_tensions(paper_robot))
+    estimator = UFKNNEstimator(paper_robot)
+    estimator.solve(path.lengths[0], path.wrenches[0])
+    # Lengths no pose can have: exit points 1 and 2 are 4.24 m apart.
+    impossible = np.array([0.2, 0.2, 3.0, 3.0])
+    result = estimator.solve(impossible, path.wrenches[1])
+    assert not result.converged
+    assert_matches_truth(estimator.solve(path.lengths[1], path.wrenches[1]), path, 1)
+
+
+def test_ufknn_is_deterministic_and_weights_round_trip(tmp_path, paper_robot):
+    path = ground_truth_path(paper_robot, spiral(waypoints=10), default_tensions(paper_robot))
+    first, second = UFKNNEstimator(paper_robot), UFKNNEstimator(paper_robot)
+    for i in range(6):
+        a = first.solve(path.lengths[i], path.wrenches[i])
+        b = second.solve(path.lengths[i], path.wrenches[i])
+        assert np.array_equal(a.y, b.y)
+    first.save(tmp_path / 'w.npz')
+    restarted = UFKNNEstimator(paper_robot)
+    restarted.load(tmp_path / 'w.npz')
+    result = restarted.solve(path.lengths[6], path.wrenches[6])
+    assert_matches_truth(result, path, 6)
+    assert not result.recovered            # warm at once: no cold start after a restart
+    other = UFKNNEstimator(paper_robot, hidden=8)
+    with pytest.raises(ValueError, match='h = 64; this estimator has m = 4, h = 8'):
+        other.load(tmp_path / 'w.npz')
+
+
+def test_ufknn_paper_mode_stops_at_the_paper_threshold(paper_robot):
+    path = ground_truth_path(paper_robot, spiral(waypoints=50), default_tensions(paper_robot))
+    estimator = make_estimator('ufknn_paper', paper_robot)
+    estimator.seed(np.concatenate([path.poses[0], path.tensions[0]]))
+    for i in range(3):
+        result = estimator.solve(path.lengths[i], path.wrenches[i])
+        assert result.converged, result.message
+        assert result.loss < 1e-4
+        assert result.iterations < estimator.max_iterations
+
+
+def test_lm_uses_table_1_tolerances_by_default(paper_robot):
+    estimator = LMEstimator(paper_robot)
+    assert estimator.tolerance == 1e-8 and estimator.max_evaluations == 50000
+    with pytest.raises(ValueError, match='tolerance must be in \\(0, 1\\), got 2'):
+        LMEstimator(paper_robot, tolerance=2)
+
+
+def test_failed_result_has_nan_outputs():
+    result = SolveResult.failed(4, 'why')
+    assert result.y.shape == (10,) and np.all(np.isnan(result.y)) and not result.converged
