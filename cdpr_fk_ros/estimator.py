@@ -48,6 +48,8 @@ class SolveResult:
         Why the solver stopped, or what was recovered.
     recovered : bool
         True when the estimator had to leave its warm start (cold start or re-seed).
+    input_error : bool
+        True when the measurement itself was refused (nothing was solved).
     """
 
     pose: np.ndarray
@@ -58,6 +60,7 @@ class SolveResult:
     solve_time: float = 0.0
     message: str = ''
     recovered: bool = False
+    input_error: bool = False
 
     @property
     def y(self):
@@ -67,7 +70,8 @@ class SolveResult:
     @classmethod
     def failed(cls, m, message):
         """A result with NaN outputs, for a measurement that was not solved."""
-        return cls(np.full(6, np.nan), np.full(m, np.nan), math.nan, 0, False, 0.0, message)
+        return cls(np.full(6, np.nan), np.full(m, np.nan), math.nan, 0, False, 0.0, message,
+                   input_error=True)
 
 
 def check_measurement(robot, lengths, wrench, max_length=None):

@@ -1,0 +1,119 @@
+"""Every conversion between ROS messages and the core's arrays, in one place.
+
+Poses are [x, y, z, roll, pitch, yaw] (m, rad, R = Rz(yaw) Ry(pitch) Rx(roll)); messages
+carry unit quaternions (x, y, z, w) as geometry_msgs does. Stamps are handled as integer
+nanoseconds.
+"""
+
+import math
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+
+def stamp_ns(stamp):
+    """builtin_interfaces/Time -> int nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def euler_to_quaternion(roll, pitch, yaw):
+    """ZYX Euler angles (rad) -> unit quaternion (x, y, z, w)."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
+
+
+def quaternion_to_euler(x, y, z, w):
+    """Unit quaternion (x, y, z, w) -> ZYX Euler angles (roll, pitch, yaw), rad."""
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def pose_to_msg(pose, stamp, frame_id):
+    """[x, y, z, roll, pitch, yaw] -> geometry_msgs/PoseStamped."""
+    msg = PoseStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in pose[:3])
+    q = euler_to_quaternion(*(float(v) for v in pose[3:6]))
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = q
+    return msg
+
+
+def msg_to_pose(msg):
+    """geometry_msgs/PoseStamped -> ndarray [x, y, z, roll, pitch, yaw]."""
+    p, o = msg.pose.position, msg.pose.orientation
+    return np.array([p.x, p.y, p.z, *quaternion_to_euler(o.x, o.y, o.z, o.w)])
+
+
+def wrench_to_msg(wrench, stamp, frame_id):
+    """[fx, fy, fz, tx, ty, tz] (N, N m) -> geometry_msgs/WrenchStamped."""
+    msg = WrenchStamped()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    f, t = msg.wrench.force, msg.wrench.torque
+    f.x, f.y, f.z, t.x, t.y, t.z = (float(v) for v in wrench)
+    return msg
+
+
+def msg_to_wrench(msg):
+    """geometry_msgs/WrenchStamped -> ndarray [fx, fy, fz, tx, ty, tz]."""
+    f, t = msg.wrench.force, msg.wrench.torque
+    return np.array([f.x, f.y, f.z, t.x, t.y, t.z])
+
+
+def array_msg(values, label):
+    """ndarray -> std_msgs/Float64MultiArray with one labelled dimension."""
+    msg = Float64MultiArray()
+    msg.layout.dim = [MultiArrayDimension(label=label, size=len(values), stride=len(values))]
+    msg.data = [float(v) for v in values]
+    return msg
+
+
+class JointStateReader:
+    """Reads the cable lengths of a sensor_msgs/JointState by name, in robot order.
+
+    Parameters
+    ----------
+    cable_names : sequence of str
+        ``robot.cable_names``.
+    """
+
+    def __init__(self, cable_names):
+        self.names = tuple(cable_names)
+        self._index = {name: i for i, name in enumerate(self.names)}
+
+    def lengths(self, msg):
+        """Actuated lengths in robot order, ndarray shape (m,).
+
+        Raises
+        ------
+        ValueError
+            Naming the problem: count, unknown, missing or duplicated names.
+        """
+        names, positions = list(msg.name), list(msg.position)
+        if len(names) != len(positions):
+            raise ValueError(f'joint_states has {len(names)} names but {len(positions)} '
+                             f'positions')
+        if len(set(names)) != len(names):
+            duplicated = sorted({n for n in names if names.count(n) > 1})
+            raise ValueError(f'joint_states names {duplicated} more than once')
+        unknown = [n for n in names if n not in self._index]
+        if unknown:
+            raise ValueError(f'joint_states has unknown cable name(s) {unknown}; '
+                             f'expected {list(self.names)}')
+        missing = [n for n in self.names if n not in names]
+        if missing:
+            raise ValueError(f'joint_states lacks cable(s) {missing}')
+        lengths = np.empty(len(self.names))
+        for name, value in zip(names, positions):
+            lengths[self._index[name]] = value
+        return lengths

@@ -1,0 +1,90 @@
+"""The bench and path command lines, end to end, as a user runs them."""
+
+import subprocess
+import sys
+
+import numpy as np
+
+from cdpr_fk_ros.csvio import read_results_csv
+
+from conftest import PAPER_YAML, ROOT, random_robot_parameters, write_robot_yaml
+
+
+def run(*args):
+    return subprocess.run([sys.executable, '-m', *args], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_path_then_bench_reproduces_ground_truth_for_each_method(tmp_path):
+    path_csv = tmp_path / 'path.csv'
+    done = run('cdpr_fk_ros.path', '--params', str(PAPER_YAML), '--out', str(path_csv),
+               '--waypoints', '30')
+    assert done.returncode == 0, done.stderr
+    truth = read_results_csv(path_csv)
+    for method in ('lm', 'ufknn'):
+        out = tmp_path / f'{method}.csv'
+        done = run('cdpr_fk_ros.bench', '--params', str(PAPER_YAML), '--path', str(path_csv),
+                   '--method', method, '--out', str(out))
+        assert done.returncode == 0, done.stderr
+        assert '30/30 rows converged' in done.stdout
+        result = read_results_csv(out)
+        assert list(result)[-4:] == ['solve_time_s', 'iterations', 'loss', 'converged']
+        assert np.all(result['converged'] == 1)
+        for key in ('x', 'y', 'z'):
+            assert np.abs(result[key] - truth[key]).max() < 1e-6
+        for key in ('roll', 'pitch', 'yaw'):
+            assert np.abs(result[key] - truth[key]).max() < 1e-6
+        for i in range(1, 5):
+            assert np.abs(result[f't_{i}'] - truth[f't_{i}']).max() < 1e-4
+        assert np.all(result['solve_time_s'] > 0)
+
+
+def test_bad_rows_are_flagged_and_the_run_goes_on(tmp_path):
+    params, height = random_robot_parameters(5, 21)
+    robot_yaml = write_robot_yaml(tmp_path / 'robot.yaml', params)
+    path_csv = tmp_path / 'path.csv'
+    done = run('cdpr_fk_ros.path', '--params', str(robot_yaml), '--out', str(path_csv),
+               '--waypoints', '8', '--radius', '0.2', '--z-start', str(height - 1.5),
+               '--z-end', str(height - 1.2), '--tensions', '10', '12', '9', '11', '10')
+    assert done.returncode == 0, done.stderr
+    lines = path_csv.read_text().splitlines()
+    fields = lines[3].split(',')
+    fields[0] = 'nan'
+    lines[3] = ','.join(fields)                       # row 3: NaN length
+    fields = lines[5].split(',')
+    fields[1] = '-1.0'
+    lines[5] = ','.join(fields)                       # row 5: negative length
+    lines[6] = ','.join(lines[6].split(',')[:4])      # row 6: wrong field count
+    path_csv.write_text('\n'.join(lines) + '\n')
+    out = tmp_path / 'out.csv'
+    done = run('cdpr_fk_ros.bench', '--params', str(robot_yaml), '--path', str(path_csv),
+               '--method', 'ufknn', '--out', str(out))
+    assert done.returncode == 0, done.stderr
+    for row in (3, 5, 6):
+        assert f'row {row}: not solved' in done.stderr
+    result = read_results_csv(out)
+    assert len(result['x']) == 8
+    assert result['converged'].tolist() == [1, 1, 0, 1, 0, 0, 1, 1]
+    assert np.all(np.isnan(result['x'][[2, 4, 5]]))
+    good = result['converged'] == 1
+    assert np.all(np.isfinite(result['x'][good]))
+
+
+def test_malformed_files_exit_2_naming_what_is_missing(tmp_path):
+    bad = tmp_path / 'bad.csv'
+    bad.write_text('l_1,l_2,l_3,fx,fy,fz,tx,ty,tz\n1,2,3,0,0,-50,0,0,0\n')
+    done = run('cdpr_fk_ros.bench', '--params', str(PAPER_YAML), '--path', str(bad),
+               '--method', 'lm', '--out', str(tmp_path / 'o.csv'))
+    assert done.returncode == 2
+    assert 'lacks required column(s) l_4' in done.stderr
+    done = run('cdpr_fk_ros.bench', '--params', str(PAPER_YAML),
+               '--path', str(tmp_path / 'nope.csv'), '--method', 'lm',
+               '--out', str(tmp_path / 'o.csv'))
+    assert done.returncode == 2 and 'cannot read' in done.stderr
+    robot_yaml = tmp_path / 'r.yaml'
+    robot_yaml.write_text(PAPER_YAML.read_text().replace('robot.platform_mass: 5.6',
+                                                         'robot.platform_mass: -5.6'))
+    done = run('cdpr_fk_ros.bench', '--params', str(robot_yaml), '--path', str(bad),
+               '--method', 'lm', '--out', str(tmp_path / 'o.csv'))
+    assert done.returncode == 2
+    assert 'robot.platform_mass must be finite and > 0, got -5.6' in done.stderr

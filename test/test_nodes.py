@@ -1,0 +1,132 @@
+"""Real nodes, spun in the test process without launch: sim -> fk_node -> probe."""
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
+from cdpr_fk_ros.robot import RobotDescriptionError, load_robot_file
+from cdpr_fk_ros.ros.conversions import msg_to_pose, stamp_ns, wrench_to_msg
+from cdpr_fk_ros.ros.fk_node import FKNode
+from cdpr_fk_ros.ros.winch_sim import WinchSim
+
+from conftest import PAPER_YAML
+from ros_helpers import overrides, ros_context, spin_until
+
+
+class Probe:
+    """Subscribes to a node's outputs and remembers them by stamp."""
+
+    def __init__(self, node, prefix=''):
+        self.poses, self.tensions = {}, []
+        node.create_subscription(PoseStamped, prefix + 'pose', self._pose, 10)
+        node.create_subscription(Float64MultiArray, prefix + 'tensions',
+                                 lambda m: self.tensions.append(np.array(m.data)), 10)
+
+    def _pose(self, msg):
+        self.poses[stamp_ns(msg.header.stamp)] = (msg, msg_to_pose(msg))
+
+
+def test_sim_to_fk_node_answers_every_waypoint_with_ground_truth(domain_id):
+    robot, _ = load_robot_file(PAPER_YAML)
+    waypoints = 30
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(PAPER_YAML,
+                                                                    base_frame='world'))
+        sim = WinchSim(context=context, parameter_overrides=overrides(
+            PAPER_YAML, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=1))
+        probe_node = rclpy_node(context, 'probe')
+        probe = Probe(probe_node)
+        truth = {}
+        probe_node.create_subscription(
+            PoseStamped, 'ground_truth/pose',
+            lambda m: truth.__setitem__(stamp_ns(m.header.stamp), msg_to_pose(m)), 10)
+        for node in (fk, probe_node):
+            executor.add_node(node)
+        # Discovery first: the sim starts once every output has its subscriber.
+        assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
+                          fk.tensions_pub.get_subscription_count() and
+                          sim.pose_pub.get_subscription_count() and
+                          sim.joint_pub.get_subscription_count() and
+                          sim.wrench_pub.get_subscription_count(), timeout=20)
+        executor.add_node(sim)
+        assert spin_until(executor, lambda: len(probe.poses) >= waypoints and len(
+                          probe.tensions) >= waypoints and
+                          len(truth) >= waypoints, timeout=60)
+        assert fk.counts['answered'] == waypoints and fk.counts['rejected'] == 0
+    path = ground_truth_path(robot, spiral(waypoints=waypoints), default_tensions(robot))
+    assert sorted(probe.poses) == sorted(truth)
+    for k, stamp in enumerate(sorted(probe.poses)):
+        msg, pose = probe.poses[stamp]
+        assert msg.header.frame_id == 'world'
+        assert np.abs(pose[:3] - truth[stamp][:3]).max() < 1e-6
+        assert np.abs(pose[3:] - truth[stamp][3:]).max() < 1e-6
+        assert np.abs(probe.tensions[k] - path.tensions[k]).max() < 1e-4
+
+
+def rclpy_node(context, name):
+    from rclpy.node import Node
+    return Node(name, context=context)
+
+
+def test_pairing_by_stamp_with_shuffled_arrival_and_shuffled_names(domain_id):
+    robot, _ = load_robot_file(PAPER_YAML)
+    path = ground_truth_path(robot, spiral(waypoints=12), default_tensions(robot))
+    rng = np.random.default_rng(5)
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(PAPER_YAML))
+        driver = rclpy_node(context, 'driver')
+        joints_pub = driver.create_publisher(JointState, 'joint_states', qos_profile_sensor_data)
+        wrench_pub = driver.create_publisher(WrenchStamped, 'wrench', 10)
+        probe = Probe(driver)
+        for node in (fk, driver):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: joints_pub.get_subscription_count() and
+                          wrench_pub.get_subscription_count() and
+                          fk.pose_pub.get_subscription_count() and
+                          fk.tensions_pub.get_subscription_count(), timeout=20)
+        from builtin_interfaces.msg import Time
+        messages = []
+        for i in range(len(path)):
+            stamp = Time(sec=100 + i, nanosec=0)
+            order = rng.permutation(robot.m)
+            joints = JointState(name=[robot.cable_names[j] for j in order],
+                                position=[float(path.lengths[i][j]) for j in order])
+            joints.header.stamp = stamp
+            messages.append((i, joints, wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base')))
+        # Wrench first for even waypoints, JointState first for odd ones.
+        for i, joints, wrench in messages:
+            first, second = ((wrench_pub, wrench), (joints_pub, joints)) if i % 2 == 0 else \
+                ((joints_pub, joints), (wrench_pub, wrench))
+            first[0].publish(first[1])
+            executor.spin_once(timeout_sec=0.01)
+            second[0].publish(second[1])
+            spin_until(executor, lambda: len(probe.poses) > i, timeout=5)
+        assert spin_until(executor, lambda: len(probe.poses) == len(path) and
+                          len(probe.tensions) == len(path), timeout=10)
+    for i in range(len(path)):
+        _, pose = probe.poses[(100 + i) * 1_000_000_000]
+        assert np.abs(pose[:3] - path.poses[i, :3]).max() < 1e-6
+        assert np.abs(probe.tensions[i] - path.tensions[i]).max() < 1e-4
+
+
+@pytest.mark.parametrize('key,value,message', [
+    ('robot.platform_mass', -1.0, 'robot.platform_mass must be finite and > 0, got -1.0'),
+    ('robot.exit_points', [1.0, 2.0], 'robot.exit_points must have 3 * m = 12 entries'),
+])
+def test_bad_parameters_are_refused_at_start(domain_id, key, value, message):
+    with ros_context(domain_id) as (context, _):
+        params = [p for p in overrides(PAPER_YAML) if p.name != key]
+        from rclpy.parameter import Parameter
+        params.append(Parameter(key, value=value))
+        with pytest.raises(RobotDescriptionError, match=message.replace('(', r'\(')):
+            FKNode(context=context, parameter_overrides=params)
+
+
+def test_missing_robot_description_names_the_key(domain_id):
+    with ros_context(domain_id) as (context, _):
+        with pytest.raises(RobotDescriptionError, match='robot.cable_names is required'):
+            FKNode(context=context)
