@@ -1,5 +1,7 @@
 """Real nodes, spun in the test process without launch: sim -> fk_node -> probe."""
 
+import re
+
 import numpy as np
 import pytest
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -122,7 +124,7 @@ def test_bad_parameters_are_refused_at_start(domain_id, key, value, message):
         params = [p for p in overrides(PAPER_YAML) if p.name != key]
         from rclpy.parameter import Parameter
         params.append(Parameter(key, value=value))
-        with pytest.raises(RobotDescriptionError, match=message.replace('(', r'\(')):
+        with pytest.raises(RobotDescriptionError, match=re.escape(message)):
             FKNode(context=context, parameter_overrides=params)
 
 

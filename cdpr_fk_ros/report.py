@@ -1,0 +1,248 @@
+"""The paper's comparison (Sect. 7-8, Figs. 4-6), reproduced on a ground-truth path.
+
+    python -m cdpr_fk_ros.report --params config/paper_robot.yaml --out DIR
+        [--methods lm ufknn ufknn_paper] [--init-from-truth] [spiral options]
+
+All methods start from the same first waypoint and are run side by side, waypoint by
+waypoint (interleaved, so that machine noise hits them alike). DIR receives Fig. 4-6 style
+PNG plots, the Cartesian error plot, ``per_waypoint.csv`` and ``summary.md``.
+"""
+
+import argparse
+import csv
+import os
+import platform
+import sys
+
+import numpy as np
+
+from .bench import run_path
+from .csvio import PathRow
+from .kinematics import actuated_lengths, balanced_wrench
+from .methods import METHODS, make_estimator
+from .path import add_spiral_arguments, path_from_arguments
+from .robot import RobotDescriptionError, load_robot_file
+
+PAPER_FIGURES = {
+    'max cable length error (mm)': {'lm': '0.6', 'ufknn': '0.6'},
+    'mean tension error (N)': {'lm': '0.020', 'ufknn': '0.025'},
+    'max tension error (N)': {'lm': '0.035', 'ufknn': '0.04'},
+    'mean Cartesian error (mm)': {'lm': '0.5', 'ufknn': '0.6'},
+    'mean wrench residual': {'lm': '~1e-5', 'ufknn': '~1e-5'},
+    'initial tuning (s)': {'lm': '4', 'ufknn': '90'},
+    'median time per waypoint (ms)': {'lm': '~3500', 'ufknn': '< lm'},
+}
+
+
+def machine_description():
+    """One line about the machine the report ran on."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open('/proc/cpuinfo', encoding='utf-8') as stream:
+            for line in stream:
+                if line.startswith('model name'):
+                    cpu = line.split(':', 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return (f'{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, '
+            f'numpy {np.__version__}')
+
+
+def run_methods(robot, path, methods, params=None, init_from_truth=False):
+    """Run each method over the path, interleaved per waypoint.
+
+    Returns
+    -------
+    dict
+        method -> list of SolveResult, one per waypoint.
+    """
+    estimators = {method: make_estimator(method, robot, params) for method in methods}
+    rows = [PathRow(path.lengths[i], path.wrenches[i],
+                    np.concatenate([path.poses[i], path.tensions[i]]))
+            for i in range(len(path))]
+    results = {method: [] for method in methods}
+    for i, row in enumerate(rows):
+        for method, estimator in estimators.items():
+            results[method] += run_path(estimator, [row], init_from_truth and i == 0)
+            prediction = getattr(estimator, 'last_prediction', None)
+            results[method][-1].prediction = None if prediction is None else prediction.copy()
+    return results, estimators
+
+
+def waypoint_errors(robot, path, results):
+    """Per-waypoint errors of one method against the ground truth.
+
+    Returns
+    -------
+    dict of ndarray
+        length (n, m) m, tension (n, m) N, cartesian (n,) m, orientation (n,) rad,
+        wrench (n,) ||-W t + w_e|| / (m_E g), time (n,) s, iterations (n,), converged (n,).
+    """
+    n, m = len(path), robot.m
+    out = {key: np.full((n, m), np.nan) for key in ('length', 'tension')}
+    out.update({key: np.full(n, np.nan) for key in
+                ('cartesian', 'orientation', 'wrench', 'time', 'iterations', 'converged')})
+    for i, result in enumerate(results):
+        out['time'][i] = result.solve_time
+        out['iterations'][i] = result.iterations
+        out['converged'][i] = float(result.converged)
+        if not np.all(np.isfinite(result.y)):
+            continue
+        out['length'][i] = actuated_lengths(robot, result.pose, result.tensions) - path.lengths[i]
+        out['tension'][i] = result.tensions - path.tensions[i]
+        out['cartesian'][i] = np.linalg.norm(result.pose[:3] - path.poses[i, :3])
+        out['orientation'][i] = np.abs(result.pose[3:] - path.poses[i, 3:]).max()
+        residual = balanced_wrench(robot, result.pose, result.tensions) - path.wrenches[i]
+        residual[3:] /= robot.characteristic_length
+        out['wrench'][i] = np.linalg.norm(residual) / robot.weight
+    return out
+
+
+def _plot(errors, key, ylabel, title, filename, per_cable=False, log=False):
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    first = next(iter(errors.values()))[key]
+    panels = first.shape[1] if per_cable else 1
+    fig, axes = plt.subplots(1, panels, figsize=(4.2 * panels, 3.6), squeeze=False)
+    for p, ax in enumerate(axes[0]):
+        for method, err in errors.items():
+            values = err[key][:, p] if per_cable else err[key]
+            waypoints = np.arange(1, len(values) + 1)
+            ax.plot(waypoints, np.abs(values) if log else values, marker='.', label=method)
+        ax.set_xlabel('waypoint')
+        ax.set_ylabel(ylabel)
+        if log:
+            ax.set_yscale('log')
+        ax.set_title(f'{title}, cable {p + 1}' if per_cable else title)
+        ax.grid(True, alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(filename, dpi=110)
+    plt.close(fig)
+
+
+def summarize(errors, results):
+    """Summary rows: metric -> {method: formatted value}."""
+    rows = {}
+    for method, err in errors.items():
+        first = results[method][0]
+        later = err['time'][1:] if len(err['time']) > 1 else err['time']
+        values = {
+            'converged waypoints': f'{int(np.nansum(err["converged"]))}/{len(err["time"])}',
+            'max cable length error (mm)': f'{np.nanmax(np.abs(err["length"])) * 1e3:.3g}',
+            'mean tension error (N)': f'{np.nanmean(np.abs(err["tension"])):.3g}',
+            'max tension error (N)': f'{np.nanmax(np.abs(err["tension"])):.3g}',
+            'mean Cartesian error (mm)': f'{np.nanmean(err["cartesian"]) * 1e3:.3g}',
+            'max orientation error (rad)': f'{np.nanmax(err["orientation"]):.3g}',
+            'mean wrench residual': f'{np.nanmean(err["wrench"]):.3g}',
+            'initial tuning (s)': f'{first.solve_time:.3g}',
+            'median time per waypoint (ms)': f'{np.median(later) * 1e3:.3g}',
+            'total time (s)': f'{np.sum(err["time"]):.3g}',
+            'median iterations': f'{np.median(err["iterations"][1:]):.3g}',
+        }
+        for key, value in values.items():
+            rows.setdefault(key, {})[method] = value
+    return rows
+
+
+def write_report(out_dir, robot, path, results, note=''):
+    """Write plots, per_waypoint.csv and summary.md; return the summary rows."""
+    os.makedirs(out_dir, exist_ok=True)
+    errors = {method: waypoint_errors(robot, path, r) for method, r in results.items()}
+    _plot(errors, 'time', 'solve time (s)', 'Computation time per waypoint (Fig. 4)',
+          os.path.join(out_dir, 'fig4_time.png'), log=True)
+    _plot({k: {'length': v['length'] * 1e3} for k, v in errors.items()}, 'length',
+          'cable length error (mm)', 'Cable length error (Fig. 5)',
+          os.path.join(out_dir, 'fig5_length_error.png'), per_cable=True)
+    _plot(errors, 'tension', 'tension error (N)', 'Tension error (Fig. 6)',
+          os.path.join(out_dir, 'fig6_tension_error.png'), per_cable=True)
+    _plot({k: {'cartesian': v['cartesian'] * 1e3} for k, v in errors.items()}, 'cartesian',
+          'Cartesian error (mm)', 'Cartesian pose error',
+          os.path.join(out_dir, 'cartesian_error.png'), log=True)
+    m = robot.m
+    with open(os.path.join(out_dir, 'per_waypoint.csv'), 'w', newline='',
+              encoding='utf-8') as stream:
+        writer = csv.writer(stream)
+        header = ['waypoint', 'method', 'solve_time_s', 'iterations', 'converged',
+                  'cartesian_error_m', 'orientation_error_rad', 'wrench_residual'] + \
+            [f'length_error_{i + 1}_m' for i in range(m)] + \
+            [f'tension_error_{i + 1}_N' for i in range(m)]
+        writer.writerow(header)
+        for method, err in errors.items():
+            for i in range(len(path)):
+                writer.writerow([i + 1, method, err['time'][i], int(err['iterations'][i]),
+                                 int(err['converged'][i]), err['cartesian'][i],
+                                 err['orientation'][i], err['wrench'][i],
+                                 *err['length'][i], *err['tension'][i]])
+    rows = summarize(errors, results)
+    methods = list(results)
+    for method, method_results in results.items():
+        # Does the network learn the map along the path? Its own output for waypoint k,
+        # before any update there, against simply reusing the solution of waypoint k - 1.
+        predicted = [np.linalg.norm(r.prediction[:3] - path.poses[k, :3])
+                     for k, r in enumerate(method_results)
+                     if k > 0 and getattr(r, 'prediction', None) is not None]
+        if predicted:
+            reuse = [np.linalg.norm(path.poses[k - 1, :3] - path.poses[k, :3])
+                     for k in range(1, len(path))]
+            rows.setdefault('network prediction error, median (mm)', {})[method] = \
+                f'{np.median(predicted) * 1e3:.3g}'
+            rows.setdefault('previous-solution error, median (mm)', {})[method] = \
+                f'{np.median(reuse) * 1e3:.3g}'
+    lines = ['# UFKNN vs Levenberg-Marquardt on the reference path', '',
+             f'Machine: {machine_description()}. {len(path)} waypoints. {note}', '',
+             '| metric | ' + ' | '.join(methods) + ' | paper (LM / UFKNN) |',
+             '|---|' + '---|' * len(methods) + '---|']
+    for key, values in rows.items():
+        paper = PAPER_FIGURES.get(key)
+        paper_text = f'{paper["lm"]} / {paper["ufknn"]}' if paper else ''
+        lines.append(f'| {key} | ' + ' | '.join(values.get(k, '') for k in methods) +
+                     f' | {paper_text} |')
+    lines += ['', 'Paper figures: MATLAB on an i7-7500U (lsqnonlin about 3.5 s per waypoint, '
+              'UFKNN initial tuning about 1.5 min).']
+    with open(os.path.join(out_dir, 'summary.md'), 'w', encoding='utf-8') as stream:
+        stream.write('\n'.join(lines) + '\n')
+    return rows
+
+
+def format_table(rows):
+    """Plain-text table of summary rows."""
+    methods = list(next(iter(rows.values())))
+    width = max(len(k) for k in rows)
+    out = [f'{"":{width}}  ' + '  '.join(f'{m:>12}' for m in methods)]
+    for key, values in rows.items():
+        out.append(f'{key:{width}}  ' + '  '.join(f'{values.get(m, ""):>12}' for m in methods))
+    return '\n'.join(out)
+
+
+def main(argv=None):
+    """Command line; see the module docstring."""
+    parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.report',
+                                     description=__doc__.split('\n\n')[0])
+    parser.add_argument('--params', required=True, help='robot parameters YAML file')
+    parser.add_argument('--out', required=True, help='output directory')
+    parser.add_argument('--methods', nargs='+', choices=METHODS, default=list(METHODS))
+    parser.add_argument('--init-from-truth', action='store_true',
+                        help='seed the first waypoint from the ground truth, as the paper')
+    add_spiral_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        robot, params = load_robot_file(args.params)
+        path = path_from_arguments(robot, args)
+    except (RobotDescriptionError, ValueError) as error:
+        print(f'error: {error}', file=sys.stderr)
+        return 2
+    results, _ = run_methods(robot, path, args.methods, params, args.init_from_truth)
+    note = 'Start: ' + ('ground truth of waypoint 1.' if args.init_from_truth
+                        else 'cold (each estimator\'s own initial guess).')
+    rows = write_report(args.out, robot, path, results, note)
+    print(format_table(rows))
+    print(f'report written to {args.out}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
