@@ -59,8 +59,8 @@ def test_gravity_alone_is_balanced_by_upward_pull(paper_robot):
 
 
 @pytest.mark.parametrize('m,seed', [(4, 0), (3, 1), (4, 2), (8, 3)])
-def test_residual_is_zero_at_truth_and_jacobian_matches_finite_differences(m, seed,
-                                                                            paper_robot):
+def test_residual_is_zero_at_truth_and_jacobian_matches_finite_differences(
+        m, seed, paper_robot):
     robot = paper_robot if seed == 0 else random_robot(m, seed)[0]
     rng = np.random.default_rng(seed)
     pose = np.array([0.1, -0.2, 1.0, 0.05, -0.03, 0.2])
@@ -82,7 +82,8 @@ def test_residual_is_zero_at_truth_and_jacobian_matches_finite_differences(m, se
     for j in range(len(y)):
         e = np.zeros_like(y)
         e[j] = h
-        numeric[:, j] = (problem.residual(y + e, target) - problem.residual(y - e, target)) / (2 * h)
+        numeric[:, j] = (problem.residual(y + e, target)
+                         - problem.residual(y - e, target)) / (2 * h)
     assert np.abs(jac - numeric).max() < 1e-7 * max(1.0, np.abs(jac).max())
 
 
@@ -150,7 +151,8 @@ def test_missing_keys_and_bad_files_are_refused(tmp_path):
 
 
 def test_node_section_overrides_wildcard(tmp_path):
-    text = PAPER_YAML.read_text() + '\nfk_node:\n  ros__parameters:\n    robot.platform_mass: 7.0\n'
+    text = PAPER_YAML.read_text() + (
+        '\nfk_node:\n  ros__parameters:\n    robot.platform_mass: 7.0\n')
     (tmp_path / 'p.yaml').write_text(text)
     assert load_robot_file(tmp_path / 'p.yaml')[0].platform_mass == 5.6
     assert load_robot_file(tmp_path / 'p.yaml', 'fk_node')[0].platform_mass == 7.0

@@ -36,8 +36,8 @@ def test_sim_to_fk_node_answers_every_waypoint_with_ground_truth(domain_id):
     robot, _ = load_robot_file(PAPER_YAML)
     waypoints = 30
     with ros_context(domain_id) as (context, executor):
-        fk = FKNode(context=context, parameter_overrides=overrides(PAPER_YAML,
-                                                                    base_frame='world'))
+        fk = FKNode(context=context,
+                    parameter_overrides=overrides(PAPER_YAML, base_frame='world'))
         sim = WinchSim(context=context, parameter_overrides=overrides(
             PAPER_YAML, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=1))
         probe_node = rclpy_node(context, 'probe')
@@ -132,3 +132,37 @@ def test_missing_robot_description_names_the_key(domain_id):
     with ros_context(domain_id) as (context, _):
         with pytest.raises(RobotDescriptionError, match='robot.cable_names is required'):
             FKNode(context=context)
+
+
+def test_sim_to_fk_node_and_lm_comparison_writes_the_comparison(domain_id, tmp_path):
+    from cdpr_fk_ros.ros.lm_comparison import LMComparison
+    waypoints = 20
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(PAPER_YAML))
+        lm = LMComparison(context=context, parameter_overrides=overrides(
+            PAPER_YAML, report_dir=str(tmp_path / 'report')))
+        sim = WinchSim(context=context, parameter_overrides=overrides(
+            PAPER_YAML, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=2))
+        errors = []
+        probe = rclpy_node(context, 'probe')
+        probe.create_subscription(Float64MultiArray, 'comparison/errors',
+                                  lambda m: errors.append(np.array(m.data)), 100)
+        lm_probe = Probe(probe, 'lm/')
+        for node in (fk, lm, probe):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
+                          fk.info_pub.get_subscription_count() and
+                          lm.errors_pub.get_subscription_count() and
+                          lm.pose_pub.get_subscription_count() and
+                          sim.pose_pub.get_subscription_count(), timeout=20)
+        executor.add_node(sim)
+        assert spin_until(executor, lambda: len(errors) >= waypoints and
+                          len(lm_probe.poses) >= waypoints, timeout=60)
+        rows = lm.write_report()
+    errors = np.array(errors)
+    assert np.all(errors[:, [0, 3]] < 1e-6) and np.all(errors[:, [2, 5]] < 1e-4)
+    assert rows['converged waypoints'] == {'ufknn': f'{waypoints}/{waypoints}',
+                                           'lm': f'{waypoints}/{waypoints}'}
+    for name in ('fig4_time.png', 'fig5_length_error.png', 'fig6_tension_error.png',
+                 'cartesian_error.png', 'summary.md', 'per_waypoint.csv'):
+        assert (tmp_path / 'report' / name).stat().st_size > 0

@@ -44,7 +44,7 @@ ROBOT_DESCRIPTIONS = {
     'robot.cable_diameter': 'cable diameter d0, m',
 }
 WRENCH_SOURCES = ('stamped', 'latest', 'gravity')
-SOLVE_INFO_LABEL = 'solve_time_s,iterations,loss,converged'
+SOLVE_INFO_LABEL = 'stamp_sec,stamp_nanosec,solve_time_s,iterations,loss,converged'
 
 
 def input_qos(depth):
@@ -270,8 +270,8 @@ class EstimatorNode(Node):
         self.last_result = result
         self.solve_times.append(result.solve_time)
         self.info_pub.publish(array_msg(
-            [result.solve_time, result.iterations, result.loss, float(result.converged)],
-            SOLVE_INFO_LABEL))
+            [header_stamp.sec, header_stamp.nanosec, result.solve_time, result.iterations,
+             result.loss, float(result.converged)], SOLVE_INFO_LABEL))
         if not result.converged:
             self.counts['failed'] += 1
             self.counts['rejected'] += 1
@@ -284,13 +284,13 @@ class EstimatorNode(Node):
         self.answered_times.append(time.monotonic())
         self.pose_pub.publish(pose_to_msg(result.pose, header_stamp, self.base_frame))
         self.tensions_pub.publish(array_msg(result.tensions, ','.join(self.robot.cable_names)))
-        self.on_solved(stamp, result)
+        self.on_solved(stamp, lengths, wrench, result)
         if self.marker_pub is not None and \
                 time.monotonic() - self._last_marker >= self.marker_period:
             self._last_marker = time.monotonic()
             self.marker_pub.publish(self._markers(result, header_stamp))
 
-    def on_solved(self, stamp, result):
+    def on_solved(self, stamp, lengths, wrench, result):
         """Hook for subclasses: called after each published solution."""
 
     def _markers(self, result, header_stamp):

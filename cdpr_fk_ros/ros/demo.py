@@ -1,0 +1,100 @@
+"""demo: winch_sim, fk_node and lm_comparison in one process, the paper's spiral once.
+
+    ros2 run cdpr_fk_ros demo [--ros-args --params-file config/paper_robot.yaml]
+    python -m cdpr_fk_ros.ros.demo [--out DIR] [--waypoints N] [--rate HZ]
+
+Without a parameters file the paper's robot (config/paper_robot.yaml) is used. Prints the
+summary table (errors and timings of UFKNN and LM) and writes the report to DIR.
+"""
+
+import argparse
+import os
+import sys
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+
+from ..report import format_table
+from ..robot import RobotDescriptionError, read_parameters_file
+from .fk_node import FKNode
+from .lm_comparison import LMComparison
+from .winch_sim import WinchSim
+
+PAPER_YAML = os.path.join(os.path.dirname(__file__), '..', '..', 'config', 'paper_robot.yaml')
+
+
+def _default_params_file():
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return os.path.join(get_package_share_directory('cdpr_fk_ros'), 'config',
+                            'paper_robot.yaml')
+    except (ImportError, LookupError, ValueError, OSError):
+        return os.path.normpath(PAPER_YAML)
+
+
+def main(args=None):
+    argv = rclpy.utilities.remove_ros_args(args if args is not None else sys.argv)[1:]
+    parser = argparse.ArgumentParser(prog='demo', description=__doc__.split('\n\n')[0])
+    parser.add_argument('--params', default=None, help='robot parameters YAML file')
+    parser.add_argument('--out', default='cdpr_fk_report', help='report directory')
+    parser.add_argument('--waypoints', type=int, default=50)
+    parser.add_argument('--rate', type=float, default=50.0, help='Hz')
+    parser.add_argument('--timeout', type=float, default=120.0, help='s')
+    options = parser.parse_args(argv)
+    params_file = options.params or _default_params_file()
+    try:
+        values = read_parameters_file(params_file)
+    except RobotDescriptionError as error:
+        print(f'error: {error}', file=sys.stderr)
+        return 2
+    robot_params = [Parameter(k, value=v) for k, v in values.items()]
+    sim_params = robot_params + [Parameter('spiral.waypoints', value=options.waypoints),
+                                 Parameter('rate', value=options.rate),
+                                 Parameter('wait_for_subscribers', value=2)]
+    rclpy.init(args=args)
+    executor = SingleThreadedExecutor()
+    nodes = []
+    try:
+        fk = FKNode(parameter_overrides=robot_params)
+        lm = LMComparison(parameter_overrides=robot_params + [
+            Parameter('report_dir', value=options.out)])
+        nodes = [fk, lm]
+        for node in nodes:
+            executor.add_node(node)
+        deadline = time.monotonic() + options.timeout
+        # Discovery first, so that the first waypoint is not lost.
+        while time.monotonic() < deadline and not (
+                fk.pose_pub.get_subscription_count() and fk.info_pub.get_subscription_count()
+                and fk.tensions_pub.get_subscription_count()):
+            executor.spin_once(timeout_sec=0.05)
+        sim = WinchSim(parameter_overrides=sim_params)
+        nodes.append(sim)
+        executor.add_node(sim)
+        while time.monotonic() < deadline and not (
+                sim.done and len(lm.complete_records()) >= options.waypoints):
+            executor.spin_once(timeout_sec=0.05)
+        rows = lm.write_report(options.out)
+        if rows is None:
+            print('error: no waypoint was compared', file=sys.stderr)
+            return 1
+        print(f'{len(lm.complete_records())}/{options.waypoints} waypoints answered by both '
+              f'fk_node (ufknn) and lm_comparison (lm)')
+        print(format_table(rows))
+        print(f'report written to {options.out}')
+        return 0
+    except (RobotDescriptionError, ValueError) as error:
+        print(f'error: invalid parameters: {error}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    sys.exit(main())
