@@ -266,16 +266,16 @@ class UFKNNEstimator(Estimator):
         smallest amount whose first-order effect on y is dy: dtheta = -dy/dtheta^T K^-1 dy
         with the tangent kernel K (factorized once per measurement).
 
-        Predictor: on a warm start the first step goes to the point that continues the
+        Predictor: on a warm start the first update goes to the point that continues the
         last solutions along the path: the polynomial extrapolation Y_c of up to four past
         solutions, corrected to first order for the measurement's departure from the
-        extrapolated input T_c, i.e. y_goal = Y_c - J^-1 (T - T_c).
-        Corrector: Newton steps dy = -J^-1 r with the factorized J of the last Jacobian
-        evaluation (chord steps) while the loss falls a hundredfold per update; otherwise
-        the Jacobian is evaluated afresh, and if even a fresh step fails the steps are
-        damped (Levenberg-Marquardt) until one lowers the loss.
-        Stop: when the loss is below threshold and the Newton step, the estimate of the
-        remaining error, is within the tolerances in m, rad and N.
+        extrapolated input T_c, i.e. y_goal = Y_c - J^-1 (T - T_c), with the previous
+        measurement's Jacobian. Corrector: the Jacobian J = dr/dy is evaluated at the
+        predicted point and Newton steps dy = -J^-1 r are taken with it while the loss
+        falls a hundredfold per step; otherwise it is evaluated afresh, and if even a fresh
+        step fails the steps are damped (Levenberg-Marquardt) until one lowers the loss.
+        Stop: when the loss is below threshold and the Newton step J^-1 r, the estimate
+        of the remaining error, is within the tolerances in m, rad and N.
         """
         net, problem = self.net, self.problem
         xn = net.normalize(x)
@@ -283,23 +283,20 @@ class UFKNNEstimator(Estimator):
         self.last_prediction = y
         kernel = dpotrf(net.tangent_kernel(xn, hidden))[0]
         iterations = 0
-        chord = warm and self._factors is not None
-        if chord and self.predictor and self._count:
-            coefficients = _EXTRAPOLATION[self._count]
-            past = coefficients @ self._history[:self._count]
+        if warm and self._factors is not None and self.predictor and self._count:
+            past = _EXTRAPOLATION[self._count] @ self._history[:self._count]
             n = len(y)
             # y - y_goal = (y - Y_c) + J^-1 (T - T_c)
             step = (y - past[:n]) + dgetrs(*self._factors, past[n:] - target)[0]
             net.backpropagate(xn, hidden, dpotrs(kernel, step)[0], 1.0)
             hidden, y = net.forward(xn)
             iterations = 1
-        residual = problem.residual(y, target)
-        loss = residual @ residual
-        fresh = False
+        chord = fresh = False
         damping = 0.0
         while True:
             if not chord:
                 residual, jac = problem.evaluate(y, target)
+                loss = residual @ residual
                 lu, piv, info = dgetrf(jac)
                 self._factors = (lu, piv) if info == 0 else None
                 chord = fresh = True
@@ -322,6 +319,7 @@ class UFKNNEstimator(Estimator):
             new_loss = new_residual @ new_residual
             if new_loss < loss:
                 chord = new_loss < 1e-2 * loss
+                fresh = False
                 damping = 0.0 if damping <= 1e-6 else damping * 0.1
                 hidden, y, residual, loss = new_hidden, new_y, new_residual, new_loss
                 continue
