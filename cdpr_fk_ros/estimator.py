@@ -103,7 +103,7 @@ def check_measurement(robot, lengths, wrench, max_length=None):
     if wrench.shape != (6,):
         raise MeasurementError(f'wrench must have shape (6,), got {wrench.shape}')
     x = np.concatenate([lengths, wrench])
-    if not np.isfinite(x).all():
+    if not math.isfinite(x.sum()):     # a NaN or an infinity anywhere (or an absurd value)
         name = 'lengths' if not np.isfinite(lengths).all() else 'wrench'
         value = lengths if name == 'lengths' else wrench
         raise MeasurementError(f'{name} must be finite, got {value.tolist()}')
@@ -193,6 +193,8 @@ class Estimator:
         a, b = robot.exit_points, robot.attachment_points
         self._span = (np.linalg.norm(a[:, None] - a[None], axis=2)
                       - np.linalg.norm(b[:, None] - b[None], axis=2)) / (1.0 + MAX_STRAIN)
+        self._max_tension = MAX_STRAIN * robot.axial_stiffness
+        self._exit_z = robot.exit_points[:, 2]
         self.last = None
 
     def reset(self):
@@ -238,9 +240,10 @@ class Estimator:
         if result is None or not result.converged:
             iterations = result.iterations if result is not None else 0
             result = self._cold_start(target, x, iterations)
-        # Report Euler angles in [-pi, pi); the solvers may wander off by whole turns.
-        result.pose = np.concatenate([result.pose[:3],
-                                      (result.pose[3:] + math.pi) % (2 * math.pi) - math.pi])
+        if np.abs(result.pose[3:]).max() > math.pi:
+            # Report Euler angles in [-pi, pi); the solvers may wander off by whole turns.
+            result.pose = np.concatenate([
+                result.pose[:3], (result.pose[3:] + math.pi) % (2 * math.pi) - math.pi])
         if result.converged:
             self.last = result.y
         result.solve_time = time.perf_counter() - start
@@ -254,11 +257,14 @@ class Estimator:
         """
         tensions = y[6:]
         if not (loss <= self.loss_threshold and tensions.min() >= 0.0
-                and tensions.max() <= MAX_STRAIN * self.robot.axial_stiffness):
+                and tensions.max() <= self._max_tension):
             return False
-        rot = rotation_matrix(y[3], y[4], y[5])
-        heights = y[2] + self.robot.attachment_points @ rot[2] - self.robot.exit_points[:, 2]
-        return heights.max() < 0.0
+        roll, pitch = float(y[3]), float(y[4])
+        cp = math.cos(pitch)
+        # Height of B_i above A_i: z + (R b_i)_z - a_iz, with R's last row.
+        heights = self.robot.attachment_points @ (
+            -math.sin(pitch), cp * math.sin(roll), cp * math.cos(roll)) - self._exit_z
+        return heights.max() < -y[2]
 
     def _cold_start(self, target, x, iterations):
         best = None

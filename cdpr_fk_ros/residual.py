@@ -80,9 +80,12 @@ class GeometricoStaticResidual:
         lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
         u = d / lengths[:, None]
         cu = (arms[:, :, None] * u[:, None, :]).reshape(self.m, 9) @ _CROSS
-        model = np.empty(self.m + 6)
-        model[:self.m] = lengths / ((1.0 + t / self._ea) * -self._r)
-        model[self.m:] = (t @ np.hstack([u, cu])) * self._wscale
+        m = self.m
+        model = np.empty(m + 6)
+        model[:m] = lengths / ((1.0 + t / self._ea) * -self._r)
+        model[m:m + 3] = t @ u
+        model[m + 3:] = t @ cu
+        model[m:] *= self._wscale
         return target + model
 
     @staticmethod
@@ -123,9 +126,12 @@ class GeometricoStaticResidual:
         dmoment[:, :, 3:] -= skews[m:] @ dd[:, :, 3:]   # ... + d(R b_i)/ds x u_i
         stretch = 1.0 / (1.0 + t / self._ea)
         inv_r = 1.0 / self._r
-        residual = target + np.concatenate([
-            lengths * (stretch * -inv_r),
-            self._wscale * (t @ np.hstack([u, cu]))])
+        residual = np.empty(m + 6)
+        residual[:m] = lengths * (stretch * -inv_r)
+        residual[m:m + 3] = t @ u
+        residual[m + 3:] = t @ cu
+        residual[m:] *= self._wscale
+        residual += target
         jac = self._jac
         jac[:m, :6] = dl * (-stretch * inv_r)[:, None]
         jac[self._diag_t] = lengths * stretch ** 2 * (inv_r / self._ea)

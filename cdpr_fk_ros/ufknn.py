@@ -60,6 +60,12 @@ class Network:
         self.x_scale = np.ones(n_in)
         self.offset = np.zeros(n_out)
         self.scale = np.ones(n_out)
+        self._scale_outer = np.ones((n_out, n_out))
+
+    def set_scale(self, scale):
+        """Set the output scale (per output, in y's units)."""
+        self.scale[:] = scale
+        self._scale_outer[:] = np.outer(self.scale, self.scale)
 
     def state(self):
         """All arrays, for saving (names are the keys of the weights file)."""
@@ -76,6 +82,7 @@ class Network:
             if not np.all(np.isfinite(value)):
                 raise ValueError(f'weights file: {key} is not finite')
             current[...] = value
+        self.set_scale(self.scale)
 
     def copy_weights(self):
         """(W, B, V) copies, to undo a rejected update."""
@@ -99,7 +106,7 @@ class Network:
 
         With grad_y = dL/dy this is the paper's gradient-descent update.
         """
-        gz = (rate * self.scale) * grad_y
+        gz = self.scale * grad_y if rate == 1.0 else (rate * self.scale) * grad_y
         gh = (self.output.T @ gz) * (hidden * (1.0 - hidden))
         self.output -= gz[:, None] * hidden
         self.weights -= gh[:, None] * xn
@@ -113,9 +120,11 @@ class Network:
         D = diag(sigma'^2), S = diag(scale).
         """
         slope = hidden * (1.0 - hidden)
-        kernel = ((xn @ xn + 1.0) * (self.output * slope ** 2)) @ self.output.T
+        slope *= slope * (xn @ xn + 1.0)
+        kernel = (self.output * slope) @ self.output.T
         kernel.flat[::len(kernel) + 1] += hidden @ hidden
-        return kernel * np.outer(self.scale, self.scale)
+        kernel *= self._scale_outer
+        return kernel
 
 
 class UFKNNEstimator(Estimator):
@@ -180,9 +189,9 @@ class UFKNNEstimator(Estimator):
             self.net.x_scale[:] = np.concatenate([
                 np.full(robot.m, robot.characteristic_length),
                 np.full(3, robot.weight), np.full(3, robot.weight * robot.characteristic_length)])
-            self.net.scale[:] = np.concatenate([
+            self.net.set_scale(np.concatenate([
                 np.full(3, robot.characteristic_length), np.ones(3),
-                np.full(robot.m, robot.weight / robot.m)])
+                np.full(robot.m, robot.weight / robot.m)]))
         self.trained = False
         self._pending_seed = None
         self._factors = None
