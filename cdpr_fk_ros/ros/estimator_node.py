@@ -13,7 +13,9 @@ and ``solve_info`` carries converged = 0 for a failed solve.
 """
 
 import collections
+import math
 import os
+import re
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -44,6 +46,7 @@ ROBOT_DESCRIPTIONS = {
     'robot.cable_diameter': 'cable diameter d0, m',
 }
 WRENCH_SOURCES = ('stamped', 'latest', 'gravity')
+_NUMBERS = re.compile(r'[-+]?[0-9][0-9.e+-]*|nan|inf')
 SOLVE_INFO_LABEL = 'stamp_sec,stamp_nanosec,solve_time_s,iterations,loss,converged'
 
 
@@ -128,6 +131,10 @@ class EstimatorNode(Node):
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=60.0)],
             read_only=True)).value
         self._check_wrench_source(self.get_parameter('wrench_source').value)
+        # Read on every message: kept here, updated by _on_set_parameters.
+        self.wrench_source = self.get_parameter('wrench_source').value
+        self.stamp_tolerance = self.get_parameter('stamp_tolerance').value
+        self.wrench_timeout = self.get_parameter('wrench_timeout').value
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._load_weights()
 
@@ -146,9 +153,11 @@ class EstimatorNode(Node):
                                  input_qos(depth))
         self.create_subscription(WrenchStamped, 'wrench', self._on_wrench, input_qos(depth))
         self.create_timer(1.0, self._publish_diagnostics)
+        self.create_timer(0.05, self._serve_pending)
 
         self.wrenches = collections.deque(maxlen=depth)       # (stamp ns, wrench)
-        self.pending = collections.deque(maxlen=depth)        # (stamp ns, lengths)
+        # (stamp ns, header stamp, lengths, arrival monotonic time)
+        self.pending = collections.deque(maxlen=depth)
         self.last_stamp = None
         self.counts = collections.Counter()
         self.last_rejection = ''
@@ -156,9 +165,10 @@ class EstimatorNode(Node):
         self.solve_times = collections.deque(maxlen=1000)
         self.answered_times = collections.deque(maxlen=1000)
         self._last_marker = 0.0
+        self._last_warning = {}
         self.get_logger().info(
             f'{method} estimator for {self.robot.m} cables {list(self.robot.cable_names)}; '
-            f'wrench source {self.get_parameter("wrench_source").value}')
+            f'wrench source {self.wrench_source}')
 
     # -- parameters -------------------------------------------------------------------
 
@@ -175,6 +185,9 @@ class EstimatorNode(Node):
                     self._check_wrench_source(parameter.value)
                 except ValueError as error:
                     return SetParametersResult(successful=False, reason=str(error))
+        for parameter in parameters:
+            if parameter.name in ('wrench_source', 'stamp_tolerance', 'wrench_timeout'):
+                setattr(self, parameter.name, parameter.value)
         return SetParametersResult(successful=True)
 
     def _load_weights(self):
@@ -199,7 +212,15 @@ class EstimatorNode(Node):
         self.counts['rejected'] += 1
         self.counts['rejected.' + kind] += 1
         self.last_rejection = message
-        self.get_logger().warning(message, throttle_duration_sec=1.0)
+        self._warn(message)
+
+    def _warn(self, message):
+        """Log a warning at most once a second for each kind of problem."""
+        key = _NUMBERS.sub('#', message)
+        now = time.monotonic()
+        if now - self._last_warning.get(key, -math.inf) >= 1.0:
+            self._last_warning[key] = now
+            self.get_logger().warning(message)
 
     def _on_wrench(self, msg):
         wrench = msg_to_wrench(msg)
@@ -225,27 +246,38 @@ class EstimatorNode(Node):
             self._reject('names', f'joint_states rejected: {error}')
             return
         self.last_stamp = stamp
-        source = self.get_parameter('wrench_source').value
+        source = self.wrench_source
         if source == 'gravity':
             self._solve(stamp, msg.header.stamp, lengths, self.robot.gravity_wrench())
         elif source == 'latest':
-            timeout = self.get_parameter('wrench_timeout').value * 1e9
+            timeout = self.wrench_timeout * 1e9
             if not self.wrenches or stamp - self.wrenches[-1][0] > timeout:
                 self._reject('wrench', 'joint_states rejected: no wrench within '
                              f'wrench_timeout = {timeout * 1e-9:g} s')
                 return
             self._solve(stamp, msg.header.stamp, lengths, self.wrenches[-1][1])
         else:
-            self.pending.append((stamp, msg.header.stamp, lengths))
+            if len(self.pending) == self.pending.maxlen:
+                self._reject('wrench', f'joint_states at {self.pending[0][0] * 1e-9:.9f} s '
+                             'rejected: no wrench with its stamp before input_depth newer '
+                             'messages')
+            self.pending.append((stamp, msg.header.stamp, lengths, time.monotonic()))
             self._serve_pending()
 
     def _serve_pending(self):
-        """Solve the pending JointStates whose wrench has come; expire the stale ones."""
-        tolerance = self.get_parameter('stamp_tolerance').value * 1e9
-        timeout = self.get_parameter('wrench_timeout').value * 1e9
+        """Solve the pending JointStates whose wrench has come; expire the stale ones.
+
+        A JointState waits for the wrench of its stamp at most ``wrench_timeout``, in
+        stamps (newer messages have come) or in wall time (nothing has come).
+        """
+        if not self.pending:
+            return
+        tolerance = self.stamp_tolerance * 1e9
+        timeout = self.wrench_timeout
         newest = max(self.last_stamp or 0, self.wrenches[-1][0] if self.wrenches else 0)
+        now = time.monotonic()
         still = collections.deque(maxlen=self.pending.maxlen)
-        for stamp, header_stamp, lengths in self.pending:
+        for stamp, header_stamp, lengths, arrival in self.pending:
             match = None
             for wrench_stamp, wrench in reversed(self.wrenches):
                 if abs(wrench_stamp - stamp) <= tolerance:
@@ -253,11 +285,11 @@ class EstimatorNode(Node):
                     break
             if match is not None:
                 self._solve(stamp, header_stamp, lengths, match)
-            elif newest - stamp > timeout:
+            elif newest - stamp > timeout * 1e9 or now - arrival > timeout:
                 self._reject('wrench', f'joint_states at {stamp * 1e-9:.9f} s rejected: no '
-                             f'wrench with its stamp within wrench_timeout')
+                             f'wrench with its stamp within wrench_timeout = {timeout:g} s')
             else:
-                still.append((stamp, header_stamp, lengths))
+                still.append((stamp, header_stamp, lengths, arrival))
         self.pending = still
 
     # -- solve and publish ------------------------------------------------------------
@@ -276,9 +308,8 @@ class EstimatorNode(Node):
             self.counts['failed'] += 1
             self.counts['rejected'] += 1
             self.last_rejection = f'solve failed: {result.message}'
-            self.get_logger().warning(
-                f'joint_states at {stamp * 1e-9:.9f} s: no pose published, solve failed: '
-                f'{result.message}', throttle_duration_sec=1.0)
+            self._warn(f'joint_states at {stamp * 1e-9:.9f} s: no pose published, solve '
+                       f'failed: {result.message}')
             return
         self.counts['answered'] += 1
         self.answered_times.append(time.monotonic())
