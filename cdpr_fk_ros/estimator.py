@@ -259,6 +259,8 @@ class Estimator:
         if not (loss <= self.loss_threshold and tensions.min() >= 0.0
                 and tensions.max() <= self._max_tension):
             return False
+        if not np.isfinite(y).all():
+            return False
         roll, pitch = float(y[3]), float(y[4])
         cp = math.cos(pitch)
         # Height of B_i above A_i: z + (R b_i)_z - a_iz, with R's last row.

@@ -17,10 +17,13 @@ import numpy as np
 
 
 def rotation_matrix(roll, pitch, yaw):
-    """R = Rz(yaw) Ry(pitch) Rx(roll), ndarray shape (3, 3); angles in rad."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
+    """R = Rz(yaw) Ry(pitch) Rx(roll), ndarray shape (3, 3); angles in rad (NaN if not finite)."""
+    try:
+        cr, sr = math.cos(roll), math.sin(roll)
+        cp, sp = math.cos(pitch), math.sin(pitch)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+    except ValueError:          # an infinite angle: a solver step that diverged
+        return np.full((3, 3), np.nan)
     return np.array([
         [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
@@ -34,11 +37,14 @@ def rotation_and_derivatives(roll, pitch, yaw):
     Returns
     -------
     ndarray, shape (4, 3, 3)
-        R, dR/droll, dR/dpitch, dR/dyaw.
+        R, dR/droll, dR/dpitch, dR/dyaw (NaN if an angle is not finite).
     """
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
+    try:
+        cr, sr = math.cos(roll), math.sin(roll)
+        cp, sp = math.cos(pitch), math.sin(pitch)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+    except ValueError:
+        return np.full((4, 3, 3), np.nan)
     return np.array([
         [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
          [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],

@@ -46,6 +46,8 @@ class LMEstimator(Estimator):
 
     def _solve_from(self, y0, target, x, warm):
         problem = self.problem
+        if not np.all(np.isfinite(y0)):
+            return SolveResult(y0[:6], y0[6:], np.inf, 0, False, message='seed not finite')
         fit = least_squares(
             problem.residual, y0, jac=lambda y, tg: problem.evaluate(y, tg)[1],
             method='lm', ftol=self.tolerance, xtol=self.tolerance, gtol=self.tolerance,

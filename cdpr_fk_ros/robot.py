@@ -193,7 +193,7 @@ def robot_from_parameters(params):
                 'platform origin: set it explicitly (m, > 0)')
     else:
         r = _positive(params, 'robot.characteristic_length')
-    return Robot(
+    robot = Robot(
         cable_names=tuple(names),
         exit_points=exit_points,
         attachment_points=attachment_points,
@@ -203,6 +203,21 @@ def robot_from_parameters(params):
         cable_young_modulus=_positive(params, 'robot.cable_young_modulus'),
         cable_diameter=_positive(params, 'robot.cable_diameter'),
     )
+    # The solvers divide by these: they must be usable floating-point numbers.
+    derived = {
+        'robot.cable_young_modulus and robot.cable_diameter give E0 A0 = ':
+            lambda: robot.axial_stiffness,
+        'robot.platform_mass and robot.gravity give m_E g = ': lambda: robot.weight,
+        'robot.characteristic_length gives 1 / r = ': lambda: 1.0 / robot.characteristic_length,
+    }
+    for what, value in derived.items():
+        try:
+            number = value()
+        except (OverflowError, ZeroDivisionError):
+            number = math.inf
+        if not (math.isfinite(number) and 1e-100 < number < 1e100):
+            raise RobotDescriptionError(f'{what}{number!r}, out of range (1e-100, 1e100)')
+    return robot
 
 
 def _flatten(tree, prefix=''):

@@ -151,8 +151,9 @@ def test_every_bad_input_is_rejected_and_the_next_good_message_is_solved(domain_
             assert spin_until(executor, lambda: len(driver.diagnostics) > count + 1,
                               timeout=5)
             values = {kv.key: kv.value for kv in driver.diagnostics[-1].status[0].values}
-            # A non-finite wrench is rejected, and so is its JointState, left without one.
-            assert int(values['rejected']) == len(cases) + 2
+            assert int(values['rejected']) == len(cases)
+            # The two non-finite wrench messages themselves.
+            assert int(values['wrench messages rejected']) == 2
             assert int(values['answered']) >= len(cases)
         assert process.poll() is None, 'fk_node died'
     finally:

@@ -209,6 +209,7 @@ class EstimatorNode(Node):
     # -- inputs -----------------------------------------------------------------------
 
     def _reject(self, kind, message):
+        """Count (by kind) and log a JointState that gets no pose."""
         self.counts['rejected'] += 1
         self.counts['rejected.' + kind] += 1
         self.last_rejection = message
@@ -225,7 +226,9 @@ class EstimatorNode(Node):
     def _on_wrench(self, msg):
         wrench = msg_to_wrench(msg)
         if not np.isfinite(wrench).all():
-            self._reject('wrench', f'wrench rejected: not finite {wrench.tolist()}')
+            self.counts['wrench rejected'] += 1
+            self.last_rejection = f'wrench rejected: not finite {wrench.tolist()}'
+            self._warn(self.last_rejection)
             return
         stamp = stamp_ns(msg.header.stamp)
         self.wrenches.append((stamp, wrench))
@@ -374,7 +377,8 @@ class EstimatorNode(Node):
             'failed solves': self.counts['failed'],
             'rejected bad stamps': self.counts['rejected.stamp'],
             'rejected bad names': self.counts['rejected.names'],
-            'rejected wrench missing or bad': self.counts['rejected.wrench'],
+            'rejected no wrench in time': self.counts['rejected.wrench'],
+            'wrench messages rejected': self.counts['wrench rejected'],
             'rejected bad lengths or wrench values': self.counts['rejected.measurement'],
             'last rejection': self.last_rejection,
             'output rate (Hz)': rate,
