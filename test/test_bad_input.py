@@ -143,18 +143,21 @@ def test_every_bad_input_is_rejected_and_the_next_good_message_is_solved(domain_
                     assert stamp_ns(bad_stamp) not in driver.poses, f'{name}: pose published'
                 previous['stamp'] = good_stamp
                 k += 2
-            # Late rejections (waiting for a wrench) have had their timeout.
-            spin_until(executor, lambda: False, timeout=2 * WRENCH_TIMEOUT)
-            assert all(len(poses) == 1 for poses in driver.poses.values())
-            assert len(driver.poses) == len(cases)
-            count = len(driver.diagnostics)
-            assert spin_until(executor, lambda: len(driver.diagnostics) > count + 1,
-                              timeout=5)
-            values = {kv.key: kv.value for kv in driver.diagnostics[-1].status[0].values}
-            assert int(values['rejected']) == len(cases)
+            # Rejections that wait for a wrench come late: wait until all are counted.
+
+            def diagnostics():
+                if not driver.diagnostics:
+                    return {}
+                return {kv.key: kv.value for kv in driver.diagnostics[-1].status[0].values}
+
+            assert spin_until(executor, lambda: diagnostics().get('rejected') == str(
+                len(cases)), timeout=10), diagnostics()
+            values = diagnostics()
+            assert int(values['answered']) >= len(cases)
             # The two non-finite wrench messages themselves.
             assert int(values['wrench messages rejected']) == 2
-            assert int(values['answered']) >= len(cases)
+            assert all(len(poses) == 1 for poses in driver.poses.values())
+            assert len(driver.poses) == len(cases)
         assert process.poll() is None, 'fk_node died'
     finally:
         process.terminate()

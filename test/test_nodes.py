@@ -166,3 +166,83 @@ def test_sim_to_fk_node_and_lm_comparison_writes_the_comparison(domain_id, tmp_p
     for name in ('fig4_time.png', 'fig5_length_error.png', 'fig6_tension_error.png',
                  'cartesian_error.png', 'summary.md', 'per_waypoint.csv'):
         assert (tmp_path / 'report' / name).stat().st_size > 0
+
+
+def wait_matched(executor, publishers, subscriptions_of, timeout=20):
+    return spin_until(executor, lambda: all(p.get_subscription_count() for p in publishers)
+                      and all(p.get_subscription_count() for p in subscriptions_of),
+                      timeout=timeout)
+
+
+def test_graph_faults_publisher_restart_wrench_dropout_and_fk_node_restart(domain_id,
+                                                                           tmp_path):
+    robot, _ = load_robot_file(PAPER_YAML)
+    path = ground_truth_path(robot, spiral(waypoints=60), default_tensions(robot))
+    weights = str(tmp_path / 'weights.npz')
+    with ros_context(domain_id) as (context, executor):
+        params = overrides(PAPER_YAML, weights_file=weights, wrench_timeout=0.2)
+        fk = FKNode(context=context, parameter_overrides=params)
+        probe_node = rclpy_node(context, 'probe')
+        probe = Probe(probe_node)
+        executor.add_node(fk)
+        executor.add_node(probe_node)
+
+        def driver():
+            node = rclpy_node(context, 'driver')
+            executor.add_node(node)
+            return (node.create_publisher(JointState, 'joint_states', 10),
+                    node.create_publisher(WrenchStamped, 'wrench', 10), node)
+
+        def send(pubs, i, with_wrench=True):
+            from builtin_interfaces.msg import Time
+            stamp = Time(sec=10 + i)
+            if with_wrench:
+                pubs[1].publish(wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))
+            joints = JointState(name=list(robot.cable_names),
+                                position=[float(v) for v in path.lengths[i]])
+            joints.header.stamp = stamp
+            pubs[0].publish(joints)
+            return stamp_ns(stamp)
+
+        def answered(pubs, i):
+            # Right after a (re)connection fk_node may not have matched the publisher yet
+            # (we see it first): a message it never got is sent again.
+            for _ in range(10):
+                stamp = send(pubs, i)
+                if spin_until(executor, lambda: stamp in probe.poses, timeout=2):
+                    break
+            assert stamp in probe.poses, i
+            assert np.abs(probe.poses[stamp][1] - path.poses[i]).max() < 1e-6, i
+
+        first = driver()
+        assert wait_matched(executor, first[:2], [fk.pose_pub])
+        for i in range(0, 10):
+            answered(first, i)
+        # The publisher goes away and another one comes.
+        executor.remove_node(first[2])
+        first[2].destroy_node()
+        second = driver()
+        assert wait_matched(executor, second[:2], [fk.pose_pub])
+        for i in range(10, 20):
+            answered(second, i)
+        # The wrench stream drops out: no pose, rejected after wrench_timeout...
+        rejected = fk.counts['rejected.wrench']
+        lost = [send(second, i, with_wrench=False) for i in range(20, 25)]
+        assert spin_until(executor, lambda: fk.counts['rejected.wrench'] == rejected + 5,
+                          timeout=5)
+        assert not any(stamp in probe.poses for stamp in lost)
+        # ... and returns.
+        for i in range(25, 35):
+            answered(second, i)
+        # fk_node restarts and reloads what it learned: warm at once, no cold start.
+        executor.remove_node(fk)
+        fk.save_weights()
+        fk.destroy_node()
+        fk = FKNode(context=context, parameter_overrides=params)
+        executor.add_node(fk)
+        assert fk.estimator.trained
+        assert wait_matched(executor, second[:2], [fk.pose_pub])
+        for i in range(35, 45):
+            answered(second, i)
+        assert fk.last_result.recovered is False
+        assert fk.counts['answered'] == 10
