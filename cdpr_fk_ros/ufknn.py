@@ -195,6 +195,8 @@ class UFKNNEstimator(Estimator):
         self.trained = False
         self._pending_seed = None
         self._factors = None
+        self._prediction_pays = False
+        self._solves = 0
         # The last solutions and targets, newest first, for the predictor.
         self._history = np.zeros((max(_EXTRAPOLATION), 2 * n))
         self._count = 0
@@ -300,6 +302,17 @@ class UFKNNEstimator(Estimator):
             net.backpropagate(xn, hidden, dpotrs(kernel, step)[0], 1.0)
             hidden, y = net.forward(xn)
             iterations = 1
+            # On a densely sampled path the prediction alone may be within tolerance: check
+            # it (with the previous Jacobian) while that keeps paying off, and now and then.
+            self._solves += 1
+            if self._prediction_pays or self._solves % 16 == 0:
+                residual = problem.residual(y, target)
+                loss = residual @ residual
+                step = dgetrs(*self._factors, residual)[0]
+                self._prediction_pays = bool(loss <= self.loss_threshold and (
+                    np.abs(step) <= self.tolerances).all())
+                if self._prediction_pays:
+                    return self._converged(y, target, residual, iterations, warm)
         chord = fresh = False
         damping = 0.0
         while True:
@@ -339,6 +352,10 @@ class UFKNNEstimator(Estimator):
                     return self._finish(y, residual, iterations, 'damping exhausted')
             else:
                 chord = False
+        return self._converged(y, target, residual, iterations, warm)
+
+    def _converged(self, y, target, residual, iterations, warm):
+        """Remember the solution for the predictor and report it."""
         if not warm:
             self._count = 0
         self._history[1:] = self._history[:-1]

@@ -3,9 +3,23 @@
 import sys
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from ..robot import RobotDescriptionError
+
+try:
+    # rclpy's events executor (C++ event queue; in Jazzy's rclpy as experimental): it does
+    # not rebuild a wait set for every callback, which is most of the cost at 1 kHz.
+    from rclpy.experimental import EventsExecutor
+except ImportError:
+    EventsExecutor = None
+
+
+def make_executor(context=None):
+    """The fastest executor this rclpy has."""
+    if EventsExecutor is not None:
+        return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
 
 
 def run_node(factory, args=None, on_shutdown=None):
@@ -17,7 +31,11 @@ def run_node(factory, args=None, on_shutdown=None):
     node = None
     try:
         node = factory()
-        rclpy.spin(node)
+        executor = make_executor()
+        executor.add_node(node)
+        # spin_once in a loop, not spin(): signals are handled between two calls.
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
     except (RobotDescriptionError, ValueError) as error:
         print(f'error: invalid parameters: {error}', file=sys.stderr)
         return 2

@@ -1,0 +1,40 @@
+"""echo_node: the floor rclpy itself sets. Receives joint_states, publishes an empty pose.
+
+Subscribes ``joint_states`` with rclpy's stock sensor-data QoS and publishes ``pose``
+(PoseStamped with the JointState's stamp, reliable, depth 10): no checks, no solve. The
+load benchmark runs it next to ``fk_node`` to tell the node's cost from rclpy's.
+"""
+
+import sys
+
+from geometry_msgs.msg import PoseStamped
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import JointState
+
+from .estimator_node import OUTPUT_QOS
+from .runner import run_node
+
+
+class EchoNode(Node):
+    """JointState in, PoseStamped with the same stamp out."""
+
+    def __init__(self, **kwargs):
+        super().__init__('echo_node', **kwargs)
+        self.publisher = self.create_publisher(PoseStamped, 'pose', OUTPUT_QOS)
+        self.create_subscription(JointState, 'joint_states', self._echo,
+                                 qos_profile_sensor_data)
+
+    def _echo(self, msg):
+        pose = PoseStamped()
+        pose.header = msg.header
+        pose.pose.orientation.w = 1.0
+        self.publisher.publish(pose)
+
+
+def main(args=None):
+    return run_node(EchoNode, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,165 @@
+"""Load benchmark: a node fed at 1 kHz from another process, next to a bare echo node.
+
+    python -m cdpr_fk_ros.ros.load_bench [--rate 1000] [--duration 60]
+        [--targets echo fk_node lm_comparison] [--memory-duration 600]
+
+Each target runs in its own process (``python -m``, default parameters plus the paper's
+robot file) on a ROS domain id of its own; this process publishes ``wrench`` and
+``joint_states`` (rclpy's sensor-data QoS) along a spiral at ``rate`` Hz and records when
+each stamp's pose comes back (``pose``, or ``lm/pose``). Reported: share of messages
+answered, latency publish -> pose received (p50, p99, max), and for the memory run the
+node's resident memory after warm-up and at the end. Not a test: timings are noisy, so
+compare the rows of one run.
+"""
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import JointState
+
+from ..path import default_tensions, ground_truth_path, spiral
+from ..robot import load_robot_file
+from .conversions import stamp_ns, wrench_to_msg
+
+TARGETS = {
+    'echo': ('cdpr_fk_ros.ros.echo_node', 'pose'),
+    'fk_node': ('cdpr_fk_ros.ros.fk_node', 'pose'),
+    'lm_comparison': ('cdpr_fk_ros.ros.lm_comparison', 'lm/pose'),
+}
+PAPER_YAML = os.path.normpath(os.path.join(os.path.dirname(__file__), '..', '..', 'config',
+                                           'paper_robot.yaml'))
+
+
+def resident_memory(pid):
+    """VmRSS of a process, bytes."""
+    with open(f'/proc/{pid}/status', encoding='utf-8') as stream:
+        for line in stream:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) * 1024
+    return 0
+
+
+def run_target(name, rate, duration, domain_id, params_file):
+    """Feed one target for ``duration`` s at ``rate`` Hz; return a dict of results."""
+    module, topic = TARGETS[name]
+    robot, _ = load_robot_file(params_file)
+    count = int(rate * duration)
+    path = ground_truth_path(robot, spiral(waypoints=count + 1), default_tensions(robot))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
+    process = subprocess.Popen(
+        [sys.executable, '-m', module, '--ros-args', '--params-file', params_file,
+         '-p', "report_dir:=''" if name == 'lm_comparison' else 'marker_period:=0.1'],
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    node = Node('load_driver', context=context)
+    received = {}
+    node.create_subscription(PoseStamped, topic, lambda msg: received.__setitem__(
+        stamp_ns(msg.header.stamp), time.perf_counter()), 1000)
+    joints_pub = node.create_publisher(JointState, 'joint_states', qos_profile_sensor_data)
+    wrench_pub = node.create_publisher(WrenchStamped, 'wrench', qos_profile_sensor_data)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
+    names = list(robot.cable_names)
+
+    def publish(i, stamp):
+        wrench_pub.publish(wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))
+        msg = JointState(name=names, position=[float(v) for v in path.lengths[i]])
+        msg.header.stamp = stamp
+        joints_pub.publish(msg)
+
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not received:
+            publish(0, node.get_clock().now().to_msg())
+            time.sleep(0.05)
+        if not received:
+            raise RuntimeError(f'{name} never answered')
+        time.sleep(0.5)
+        memory_start = resident_memory(process.pid)
+        received.clear()
+        sent = {}
+        period = 1.0 / rate
+        start = time.perf_counter()
+        for i in range(count):
+            target_time = start + i * period
+            while True:
+                left = target_time - time.perf_counter()
+                if left <= 0:
+                    break
+                time.sleep(left if left > 2e-4 else 0)
+            stamp = node.get_clock().now().to_msg()
+            sent[stamp_ns(stamp)] = time.perf_counter()
+            publish(i, stamp)
+        time.sleep(1.0)
+        memory_end = resident_memory(process.pid)
+        achieved = count / (time.perf_counter() - start - 1.0)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        context.try_shutdown()
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+    latencies = np.array([received[s] - t for s, t in sent.items() if s in received])
+    return {
+        'target': name, 'sent': len(sent), 'answered': len(latencies),
+        'share': len(latencies) / len(sent), 'rate': achieved,
+        'p50': np.percentile(latencies, 50) if len(latencies) else np.nan,
+        'p99': np.percentile(latencies, 99) if len(latencies) else np.nan,
+        'max': latencies.max() if len(latencies) else np.nan,
+        'memory_start': memory_start, 'memory_end': memory_end,
+    }
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.ros.load_bench',
+                                     description=__doc__.split('\n\n')[0])
+    parser.add_argument('--rate', type=float, default=1000.0, help='Hz')
+    parser.add_argument('--duration', type=float, default=60.0, help='s per target')
+    parser.add_argument('--targets', nargs='+', choices=list(TARGETS),
+                        default=list(TARGETS))
+    parser.add_argument('--memory-duration', type=float, default=0.0,
+                        help='s of an extra fk_node run for resident memory (0: none)')
+    parser.add_argument('--params', default=PAPER_YAML, help='robot parameters YAML file')
+    args = parser.parse_args(argv)
+    base = 60 + os.getpid() % 40
+    runs = [(t, args.duration) for t in args.targets]
+    if args.memory_duration > 0:
+        runs.append(('fk_node', args.memory_duration))
+    rows = []
+    for k, (target, duration) in enumerate(runs):
+        print(f'running {target} for {duration:g} s at {args.rate:g} Hz...', flush=True)
+        rows.append(run_target(target, args.rate, duration, base + k, args.params))
+    print()
+    print(f'{"target":>14} {"s":>5} {"sent":>7} {"answered":>9} {"share %":>8} '
+          f'{"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} {"RSS start MB":>12} '
+          f'{"RSS end MB":>10} {"growth %":>8}')
+    for (target, duration), row in zip(runs, rows):
+        growth = 100.0 * (row['memory_end'] / row['memory_start'] - 1.0)
+        print(f'{target:>14} {duration:5.0f} {row["sent"]:7d} {row["answered"]:9d} '
+              f'{100 * row["share"]:8.3f} {row["p50"] * 1e3:7.3f} {row["p99"] * 1e3:7.3f} '
+              f'{row["max"] * 1e3:7.2f} {row["memory_start"] / 1e6:12.1f} '
+              f'{row["memory_end"] / 1e6:10.1f} {growth:8.2f}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
