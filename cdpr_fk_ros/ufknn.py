@@ -34,6 +34,7 @@ from .residual import DEFAULT_MU
 PAPER_THRESHOLD = 1e-4
 PAPER_ALPHA = 1e-5
 DEFAULT_HIDDEN = 64
+_ONE = np.ones(1)
 # Polynomial extrapolation one step ahead from the last 1..4 equally spaced samples.
 _EXTRAPOLATION = {1: np.array([1.0]), 2: np.array([2.0, -1.0]),
                   3: np.array([3.0, -3.0, 1.0]), 4: np.array([4.0, -6.0, 4.0, -1.0])}
@@ -53,8 +54,11 @@ class Network:
     """
 
     def __init__(self, n_in, n_out, hidden, rng):
-        self.weights = rng.normal(0.0, 1.0 / math.sqrt(n_in), (hidden, n_in))  # W
-        self.bias = np.zeros(hidden)                                              # B
+        # [W B] in one array: the bias is the weight of a constant input 1 (x_n[-1] below).
+        self._weights_and_bias = np.zeros((hidden, n_in + 1))
+        self.weights = self._weights_and_bias[:, :n_in]                           # W
+        self.bias = self._weights_and_bias[:, n_in]                               # B
+        self.weights[...] = rng.normal(0.0, 1.0 / math.sqrt(n_in), (hidden, n_in))
         self.output = np.zeros((n_out, hidden))                                   # V
         self.x_ref = np.zeros(n_in)
         self.x_scale = np.ones(n_in)
@@ -86,19 +90,19 @@ class Network:
 
     def copy_weights(self):
         """(W, B, V) copies, to undo a rejected update."""
-        return self.weights.copy(), self.bias.copy(), self.output.copy()
+        return self._weights_and_bias.copy(), self.output.copy()
 
     def restore_weights(self, saved):
         """Undo: put back what :meth:`copy_weights` returned."""
-        self.weights[...], self.bias[...], self.output[...] = saved
+        self._weights_and_bias[...], self.output[...] = saved
 
     def normalize(self, x):
-        """x_n, ndarray shape (n_in,)."""
-        return (x - self.x_ref) / self.x_scale
+        """x_n = [(x - x_ref) / x_scale; 1], ndarray shape (n_in + 1,)."""
+        return np.concatenate(((x - self.x_ref) / self.x_scale, _ONE))
 
     def forward(self, xn):
         """Hidden activations sigma and output y for a normalized input (Eqs. 18-19)."""
-        hidden = expit(self.weights @ xn + self.bias)
+        hidden = expit(self._weights_and_bias @ xn)
         return hidden, self.offset + self.scale * (self.output @ hidden)
 
     def backpropagate(self, xn, hidden, grad_y, rate):
@@ -109,8 +113,7 @@ class Network:
         gz = self.scale * grad_y if rate == 1.0 else (rate * self.scale) * grad_y
         gh = (self.output.T @ gz) * (hidden * (1.0 - hidden))
         self.output -= gz[:, None] * hidden
-        self.weights -= gh[:, None] * xn
-        self.bias -= gh
+        self._weights_and_bias -= gh[:, None] * xn
 
     def tangent_kernel(self, xn, hidden):
         """K = dy/dtheta dy/dtheta^T at one input, ndarray shape (n_out, n_out).
@@ -120,7 +123,7 @@ class Network:
         D = diag(sigma'^2), S = diag(scale).
         """
         slope = hidden * (1.0 - hidden)
-        slope *= slope * (xn @ xn + 1.0)
+        slope *= slope * (xn @ xn)                  # |x_n|^2 includes the bias input 1
         kernel = (self.output * slope) @ self.output.T
         kernel.flat[::len(kernel) + 1] += hidden @ hidden
         kernel *= self._scale_outer
@@ -312,7 +315,8 @@ class UFKNNEstimator(Estimator):
                 self._prediction_pays = bool(loss <= self.loss_threshold and (
                     np.abs(step) <= self.tolerances).all())
                 if self._prediction_pays:
-                    return self._converged(y, target, residual, iterations, warm)
+                    # The predictor extrapolates the history: give it the step-refined point.
+                    return self._converged(y, target, residual, iterations, warm, y - step)
         chord = fresh = False
         damping = 0.0
         while True:
@@ -352,14 +356,14 @@ class UFKNNEstimator(Estimator):
                     return self._finish(y, residual, iterations, 'damping exhausted')
             else:
                 chord = False
-        return self._converged(y, target, residual, iterations, warm)
+        return self._converged(y, target, residual, iterations, warm, y - step)
 
-    def _converged(self, y, target, residual, iterations, warm):
-        """Remember the solution for the predictor and report it."""
+    def _converged(self, y, target, residual, iterations, warm, refined=None):
+        """Remember the solution (or a refined estimate of it) for the predictor; report y."""
         if not warm:
             self._count = 0
         self._history[1:] = self._history[:-1]
-        self._history[0, :len(y)] = y
+        self._history[0, :len(y)] = y if refined is None else refined
         self._history[0, len(y):] = target
         self._count = min(self._count + 1, len(self._history))
         return self._finish(y, residual, iterations, 'converged')

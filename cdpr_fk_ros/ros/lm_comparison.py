@@ -37,6 +37,10 @@ class LMComparison(EstimatorNode):
         self.report_dir = self.declare_parameter('report_dir', 'cdpr_fk_report', (
             ParameterDescriptor(description='where the comparison report is written; '
                                             'empty: nowhere'))).value
+        self.max_records = self.declare_parameter('report_max_waypoints', 10000, (
+            ParameterDescriptor(description='waypoints kept for the report (the newest); '
+                                            'bounds memory on endless streams',
+                                read_only=True))).value
         self.records = {}          # stamp ns -> dict of what has arrived for that waypoint
         self._truth_stamp = self._fk_stamp = None
         self.errors_pub = self.create_publisher(Float64MultiArray, 'comparison/errors',
@@ -51,7 +55,12 @@ class LMComparison(EstimatorNode):
         self.report_rows = None
 
     def _record(self, stamp):
-        return self.records.setdefault(stamp, {})
+        record = self.records.get(stamp)
+        if record is None:
+            record = self.records[stamp] = {}
+            while len(self.records) > self.max_records:
+                del self.records[next(iter(self.records))]
+        return record
 
     def _on_truth_pose(self, msg):
         self._truth_stamp = stamp_ns(msg.header.stamp)
@@ -83,7 +92,7 @@ class LMComparison(EstimatorNode):
         self._compare(stamp)
 
     def _compare(self, stamp):
-        record = self.records[stamp]
+        record = self.records.get(stamp, {})
         keys = ('truth_pose', 'truth_tensions', 'fk_pose', 'fk_tensions', 'fk_info', 'lm')
         if record.get('published') or not all(k in record for k in keys):
             return
