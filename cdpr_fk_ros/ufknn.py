@@ -13,11 +13,15 @@ to the next: that is the warm start. Two training rules:
   plain gradient descent W <- W - alpha dL/dW (Eqs. 15-17) until L_hat < 1e-4.
 * ``ufknn``, the same network and loss with input/output scaling and a second-order weight
   update: each update is the smallest change of the weights (W, B, V) whose linearized
-  effect on y is the damped Gauss-Newton step of the loss. With the network's tangent
-  kernel K = dy/dtheta dy/dtheta^T (an (6+m) x (6+m) matrix, in closed form below), that
-  change is dtheta = dy/dtheta^T K^-1 dy, back-propagated exactly like Eqs. (20-22).
-  It stops when L_hat <= 1e-12 and the remaining error, estimated by the Newton step, is
-  within 1e-9 m, 1e-9 rad and 1e-6 N.
+  effect on y is a (damped) Newton step of the loss. With the network's tangent kernel
+  K = dy/dtheta dy/dtheta^T (an (6+m) x (6+m) matrix, in closed form below), that change
+  is dtheta = dy/dtheta^T K^-1 dy, back-propagated exactly like Eqs. (20-22). A warm
+  solve starts with a continuation predictor (the network moved to the extrapolation of
+  the last solutions), and stops when L_hat <= 1e-12 and the remaining error, estimated
+  by the Newton step, is within 1e-9 m, 1e-9 rad and 1e-6 N (see ``_newton``).
+
+The network's own output for a new input, before any update there, is kept as
+``last_prediction``: the report compares it with reusing the previous solution.
 """
 
 import math
@@ -114,6 +118,10 @@ class Network:
         gh = (self.output.T @ gz) * (hidden * (1.0 - hidden))
         self.output -= gz[:, None] * hidden
         self._weights_and_bias -= gh[:, None] * xn
+
+    def shift_output(self, hidden, dy):
+        """Move y by exactly dy with the smallest change of V alone (W, B unchanged)."""
+        self.output += (dy / self.scale)[:, None] * (hidden / (hidden @ hidden))
 
     def tangent_kernel(self, xn, hidden):
         """K = dy/dtheta dy/dtheta^T at one input, ndarray shape (n_out, n_out).
@@ -276,9 +284,9 @@ class UFKNNEstimator(Estimator):
     def _newton(self, x, target, warm):
         """Second-order weight updates: Newton steps on y realized in weight space.
 
-        Each update chooses a step dy of the output, then changes the weights by the
-        smallest amount whose first-order effect on y is dy: dtheta = -dy/dtheta^T K^-1 dy
-        with the tangent kernel K (factorized once per measurement).
+        Each corrector update chooses a step dy of the output, then changes the weights by
+        the smallest amount whose first-order effect on y is dy: dtheta = dy/dtheta^T K^-1
+        dy with the tangent kernel K (factorized once per measurement, when first needed).
 
         Predictor: on a warm start the first update goes to the point that continues the
         last solutions along the path: the polynomial extrapolation Y_c of up to four past
@@ -295,15 +303,16 @@ class UFKNNEstimator(Estimator):
         xn = net.normalize(x)
         hidden, y = net.forward(xn)
         self.last_prediction = y
-        kernel = dpotrf(net.tangent_kernel(xn, hidden))[0]
+        kernel = None
         iterations = 0
         if warm and self._factors is not None and self.predictor and self._count:
             past = _EXTRAPOLATION[self._count] @ self._history[:self._count]
             n = len(y)
-            # y - y_goal = (y - Y_c) + J^-1 (T - T_c)
-            step = (y - past[:n]) + dgetrs(*self._factors, past[n:] - target)[0]
-            net.backpropagate(xn, hidden, dpotrs(kernel, step)[0], 1.0)
-            hidden, y = net.forward(xn)
+            # y_goal - y = (Y_c - y) - J^-1 (T - T_c); the output layer alone moves y there
+            # exactly (y is linear in V), so no tangent kernel is needed for this step.
+            step = (past[:n] - y) - dgetrs(*self._factors, target - past[n:])[0]
+            net.shift_output(hidden, step)
+            y = y + step
             iterations = 1
             # On a densely sampled path the prediction alone may be within tolerance: check
             # it (with the previous Jacobian) while that keeps paying off, and now and then.
@@ -338,6 +347,8 @@ class UFKNNEstimator(Estimator):
             if iterations >= self.max_iterations:
                 return self._finish(y, residual, iterations, 'iteration budget exhausted')
             iterations += 1
+            if kernel is None:
+                kernel = dpotrf(net.tangent_kernel(xn, hidden))[0]
             saved = net.copy_weights()
             net.backpropagate(xn, hidden, dpotrs(kernel, step)[0], 1.0)
             new_hidden, new_y = net.forward(xn)
@@ -358,12 +369,12 @@ class UFKNNEstimator(Estimator):
                 chord = False
         return self._converged(y, target, residual, iterations, warm, y - step)
 
-    def _converged(self, y, target, residual, iterations, warm, refined=None):
-        """Remember the solution (or a refined estimate of it) for the predictor; report y."""
+    def _converged(self, y, target, residual, iterations, warm, refined):
+        """Report y; remember ``refined`` (y less its last Newton step) for the predictor."""
         if not warm:
             self._count = 0
         self._history[1:] = self._history[:-1]
-        self._history[0, :len(y)] = y if refined is None else refined
+        self._history[0, :len(y)] = refined
         self._history[0, len(y):] = target
         self._count = min(self._count + 1, len(self._history))
         return self._finish(y, residual, iterations, 'converged')
