@@ -27,6 +27,7 @@ setup(
             'lm_comparison = cdpr_fk_ros.ros.lm_comparison:main',
             'demo = cdpr_fk_ros.ros.demo:main',
             'load_bench = cdpr_fk_ros.ros.load_bench:main',
+            'echo_node = cdpr_fk_ros.ros.echo_node:main',
         ],
     },
 )

@@ -274,10 +274,11 @@ class Estimator:
         for guess in seed_guesses(self.robot, x[:m], x[m:]):
             result = self._solve_from(guess, target, x, warm=False)
             iterations += result.iterations
+            if result.converged:
+                best = result
+                break
             if best is None or result.loss < best.loss:
                 best = result
-            if result.converged:
-                break
         best.iterations = iterations
         best.recovered = True
         if not best.converged:

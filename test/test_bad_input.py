@@ -168,3 +168,22 @@ def test_every_bad_input_is_rejected_and_the_next_good_message_is_solved(domain_
                    'no wrench with its stamp', 'repeats', 'goes backwards',
                    'lengths cannot both hold'):
         assert needle in output, f'no log line with {needle!r}:\n{output}'
+
+
+def test_an_invalid_parameters_file_stops_fk_node_at_start_naming_the_key(tmp_path,
+                                                                          domain_id):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text(PAPER_YAML.read_text().replace('robot.cable_diameter: 0.005',
+                                                  'robot.cable_diameter: -0.005'))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), PYTHONPATH=str(ROOT))
+    done = subprocess.run(
+        [sys.executable, '-m', 'cdpr_fk_ros.ros.fk_node', '--ros-args', '--params-file',
+         str(bad)], env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert 'robot.cable_diameter must be finite and > 0, got -0.005' in done.stderr
+    done = subprocess.run(
+        [sys.executable, '-m', 'cdpr_fk_ros.ros.fk_node', '--ros-args', '--params-file',
+         str(PAPER_YAML), '-p', 'ufknn.predictor:=3'], env=env, capture_output=True,
+        text=True, timeout=60)
+    assert done.returncode == 2
+    assert 'ufknn.predictor must be of type bool, got 3' in done.stderr

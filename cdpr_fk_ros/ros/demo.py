@@ -13,6 +13,7 @@ import sys
 import time
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
@@ -84,7 +85,7 @@ def main(args=None):
         print(format_table(rows))
         print(f'report written to {options.out}')
         return 0
-    except (RobotDescriptionError, ValueError) as error:
+    except (RobotDescriptionError, ValueError, ParameterException) as error:
         print(f'error: invalid parameters: {error}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:

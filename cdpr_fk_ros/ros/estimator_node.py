@@ -74,8 +74,8 @@ def declare_robot(node):
                                          read_only=True, dynamic_typing=True)
         value = node.declare_parameter(key, None, descriptor).value
         if value is not None:
-            values[key] = list(value) if isinstance(value, (list, tuple)) or hasattr(
-                value, 'tolist') else value
+            # Arrays come back as array.array or list: the validation takes lists.
+            values[key] = value if isinstance(value, (str, bool, int, float)) else list(value)
     return robot_from_parameters(values)
 
 
@@ -102,8 +102,9 @@ class EstimatorNode(Node):
             description=f'solver: {", ".join(METHODS)}', read_only=True)).value
         settings = {}
         for key, (default, _) in SETTINGS.items():
+            # Typed by settings_from_parameters (which takes 50 for 50.0), not by rclpy.
             descriptor = ParameterDescriptor(description=f'see cdpr_fk_ros.methods; default '
-                                             f'{default}', read_only=True)
+                                             f'{default}', read_only=True, dynamic_typing=True)
             settings[key] = self.declare_parameter(key, default, descriptor).value
         self.estimator = make_estimator(method, self.robot, settings)
         self.base_frame = self.declare_parameter('base_frame', 'cdpr_base', ParameterDescriptor(

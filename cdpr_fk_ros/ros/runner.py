@@ -3,6 +3,7 @@
 import sys
 
 import rclpy
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from ..robot import RobotDescriptionError
@@ -36,7 +37,7 @@ def run_node(factory, args=None, on_shutdown=None):
         # spin_once in a loop, not spin(): signals are handled between two calls.
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
-    except (RobotDescriptionError, ValueError) as error:
+    except (RobotDescriptionError, ValueError, ParameterException) as error:
         print(f'error: invalid parameters: {error}', file=sys.stderr)
         return 2
     except (KeyboardInterrupt, ExternalShutdownException):
