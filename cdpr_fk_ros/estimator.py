@@ -50,6 +50,8 @@ class SolveResult:
         True when the estimator had to leave its warm start (cold start or re-seed).
     input_error : bool
         True when the measurement itself was refused (nothing was solved).
+    prediction : ndarray, shape (6 + m,), or None
+        UFKNN: the network's own output for this input, before any update for it.
     """
 
     pose: np.ndarray
@@ -61,6 +63,7 @@ class SolveResult:
     message: str = ''
     recovered: bool = False
     input_error: bool = False
+    prediction: object = None
 
     @property
     def y(self):

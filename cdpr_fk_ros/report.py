@@ -65,9 +65,7 @@ def run_methods(robot, path, methods, params=None, init_from_truth=False):
     for i, row in enumerate(rows):
         for method, estimator in estimators.items():
             results[method] += run_path(estimator, [row], init_from_truth and i == 0)
-            prediction = getattr(estimator, 'last_prediction', None)
-            results[method][-1].prediction = None if prediction is None else prediction.copy()
-    return results, estimators
+    return results
 
 
 def waypoint_errors(robot, path, results):
@@ -184,7 +182,7 @@ def write_report(out_dir, robot, path, results, note=''):
         # before any update there, against simply reusing the solution of waypoint k - 1.
         predicted = [np.linalg.norm(r.prediction[:3] - path.poses[k, :3])
                      for k, r in enumerate(method_results)
-                     if k > 0 and getattr(r, 'prediction', None) is not None]
+                     if k > 0 and r.prediction is not None]
         if predicted:
             reuse = [np.linalg.norm(path.poses[k - 1, :3] - path.poses[k, :3])
                      for k in range(1, len(path))]
@@ -235,7 +233,7 @@ def main(argv=None):
     except (RobotDescriptionError, ValueError) as error:
         print(f'error: {error}', file=sys.stderr)
         return 2
-    results, _ = run_methods(robot, path, args.methods, params, args.init_from_truth)
+    results = run_methods(robot, path, args.methods, params, args.init_from_truth)
     note = 'Start: ' + ('ground truth of waypoint 1.' if args.init_from_truth
                         else 'cold (each estimator\'s own initial guess).')
     rows = write_report(args.out, robot, path, results, note)

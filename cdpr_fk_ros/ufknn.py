@@ -20,8 +20,8 @@ to the next: that is the warm start. Two training rules:
   the last solutions), and stops when L_hat <= 1e-12 and the remaining error, estimated
   by the Newton step, is within 1e-9 m, 1e-9 rad and 1e-6 N (see ``_newton``).
 
-The network's own output for a new input, before any update there, is kept as
-``last_prediction``: the report compares it with reusing the previous solution.
+The network's own output for a new input, before any update there, is returned as
+``SolveResult.prediction``: the report compares it with reusing the previous solution.
 """
 
 import math
@@ -256,6 +256,7 @@ class UFKNNEstimator(Estimator):
             self._pending_seed = None
         saved = self.net.copy_weights()
         result = self._train(x, target, warm)
+        result.prediction = self.last_prediction
         if not result.converged:
             # Never carry weights that failed into the next message.
             self.net.restore_weights(saved)
