@@ -77,7 +77,7 @@ class SolveResult:
                    input_error=True)
 
 
-def check_measurement(robot, lengths, wrench, max_length=None):
+def check_measurement(robot, lengths, wrench, max_length=None, max_wrench=None):
     """Validate one measurement before any work.
 
     Parameters
@@ -89,6 +89,8 @@ def check_measurement(robot, lengths, wrench, max_length=None):
         External wrench [f; tau], N and N m, finite.
     max_length : float, optional
         Longest plausible cable, m; longer lengths are refused as absurd.
+    max_wrench : float, optional
+        Largest plausible force (N) or torque (N m) component; larger ones are absurd.
 
     Returns
     -------
@@ -106,23 +108,34 @@ def check_measurement(robot, lengths, wrench, max_length=None):
     if wrench.shape != (6,):
         raise MeasurementError(f'wrench must have shape (6,), got {wrench.shape}')
     x = np.concatenate([lengths, wrench])
-    if not math.isfinite(x.sum()):     # a NaN or an infinity anywhere (or an absurd value)
-        name = 'lengths' if not np.isfinite(lengths).all() else 'wrench'
-        value = lengths if name == 'lengths' else wrench
-        raise MeasurementError(f'{name} must be finite, got {value.tolist()}')
+    if not np.isfinite(x).all():
+        for name, value in (('lengths', lengths), ('wrench', wrench)):
+            if not np.isfinite(value).all():
+                raise MeasurementError(f'{name} must be finite, got {value.tolist()}')
     if lengths.min() <= 0.0:
         raise MeasurementError(f'lengths must be > 0 m, got {lengths.tolist()}')
     if max_length is not None and lengths.max() > max_length:
         raise MeasurementError(
             f'lengths must be <= {max_length:.6g} m for this robot, got {lengths.tolist()}')
+    if max_wrench is not None and np.abs(wrench).max() > max_wrench:
+        raise MeasurementError(f'wrench components must be <= {max_wrench:.6g} N or N m in '
+                               f'magnitude for this robot, got {wrench.tolist()}')
     return x
+
+
+def _span(robot):
+    points = np.vstack([robot.exit_points, robot.attachment_points])
+    return np.linalg.norm(points.max(axis=0) - points.min(axis=0))
 
 
 def plausible_max_length(robot, factor=2.0):
     """A generous upper bound on any cable length, m: factor x the robot's largest span."""
-    points = np.vstack([robot.exit_points, robot.attachment_points])
-    span = np.linalg.norm(points.max(axis=0) - points.min(axis=0))
-    return factor * (span + np.linalg.norm(robot.attachment_points, axis=1).max())
+    return factor * (_span(robot) + np.linalg.norm(robot.attachment_points, axis=1).max())
+
+
+def plausible_max_wrench(robot, factor=1000.0):
+    """A generous upper bound on a wrench component: factor x m_E g (x span for torques)."""
+    return factor * robot.weight * max(1.0, _span(robot))
 
 
 def seed_guesses(robot, lengths, wrench):
@@ -191,6 +204,7 @@ class Estimator:
         self.problem = GeometricoStaticResidual(robot, mu)
         self.loss_threshold = float(loss_threshold)
         self.max_length = plausible_max_length(robot)
+        self.max_wrench = plausible_max_wrench(robot)
         # Two cables cannot span more than their exit points' distance less the
         # attachment points' distance (triangle inequality), even at MAX_STRAIN.
         a, b = robot.exit_points, robot.attachment_points
@@ -225,7 +239,8 @@ class Estimator:
         """
         start = time.perf_counter()
         try:
-            x = check_measurement(self.robot, lengths, wrench, self.max_length)
+            x = check_measurement(self.robot, lengths, wrench, self.max_length,
+                                  self.max_wrench)
         except MeasurementError as error:
             return SolveResult.failed(self.robot.m, str(error))
         lengths = x[:self.robot.m]

@@ -123,3 +123,10 @@ def test_lm_uses_table_1_tolerances_by_default(paper_robot):
 def test_failed_result_has_nan_outputs():
     result = SolveResult.failed(4, 'why')
     assert result.y.shape == (10,) and np.all(np.isnan(result.y)) and not result.converged
+
+
+def test_absurd_wrench_is_refused_naming_the_limit(paper_robot):
+    path = ground_truth_path(paper_robot, spiral(waypoints=2), default_tensions(paper_robot))
+    result = make_estimator('lm', paper_robot).solve(path.lengths[0],
+                                                     [0, 0, -1e200, 0, 0, 0])
+    assert result.input_error and 'wrench components must be <=' in result.message
