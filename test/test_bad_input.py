@@ -120,6 +120,7 @@ def test_every_bad_input_is_rejected_and_the_next_good_message_is_solved(domain_
                 'wrong count': lambda s: driver.send(s, lengths[:3], wrench, names),
                 'nan wrench': lambda s: driver.send(s, lengths, [math.nan] * 6),
                 'inf wrench': lambda s: driver.send(s, lengths, [0, 0, -math.inf, 0, 0, 0]),
+                'absurd wrench': lambda s: driver.send(s, lengths, [0, 0, -1e9, 0, 0, 0]),
                 'missing wrench': lambda s: driver.send(s, lengths, None),
                 'stale wrench': lambda s: (
                     driver.wrench.publish(wrench_to_msg(wrench, Time(sec=s.sec - 5),
@@ -166,7 +167,7 @@ def test_every_bad_input_is_rejected_and_the_next_good_message_is_solved(domain_
                    'lacks cable(s)', 'unknown cable name', 'more than once',
                    '4 names but 3 positions', 'wrench rejected: not finite',
                    'no wrench with its stamp', 'repeats', 'goes backwards',
-                   'lengths cannot both hold'):
+                   'lengths cannot both hold', 'wrench components must be <='):
         assert needle in output, f'no log line with {needle!r}:\n{output}'
 
 
