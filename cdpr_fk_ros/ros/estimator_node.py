@@ -131,15 +131,26 @@ class EstimatorNode(Node):
             description='least time between two markers messages, s; 0: no markers',
             floating_point_range=[FloatingPointRange(from_value=0.0, to_value=60.0)],
             read_only=True)).value
-        self._check_wrench_source(self.get_parameter('wrench_source').value)
         # Read on every message: kept here, updated by _on_set_parameters.
         self.wrench_source = self.get_parameter('wrench_source').value
+        self._check_wrench_source(self.wrench_source)
         self.stamp_tolerance = self.get_parameter('stamp_tolerance').value
         self.wrench_timeout = self.get_parameter('wrench_timeout').value
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._load_weights()
 
         self.reader = JointStateReader(self.robot.cable_names)
+        self.wrenches = collections.deque(maxlen=depth)       # (stamp ns, wrench)
+        # (stamp ns, header stamp, lengths, arrival monotonic time)
+        self.pending = collections.deque(maxlen=depth)
+        self.last_stamp = None
+        self.counts = collections.Counter()
+        self.last_rejection = ''
+        self.last_result = None
+        self.solve_times = collections.deque(maxlen=1000)
+        self.answered_times = collections.deque(maxlen=1000)
+        self._last_marker = 0.0
+        self._last_warning = {}
         self.pose_pub = self.create_publisher(PoseStamped, prefix + 'pose', OUTPUT_QOS)
         self.tensions_pub = self.create_publisher(Float64MultiArray, prefix + 'tensions',
                                                   OUTPUT_QOS)
@@ -156,17 +167,6 @@ class EstimatorNode(Node):
         self.create_timer(1.0, self._publish_diagnostics)
         self.create_timer(0.05, self._serve_pending)
 
-        self.wrenches = collections.deque(maxlen=depth)       # (stamp ns, wrench)
-        # (stamp ns, header stamp, lengths, arrival monotonic time)
-        self.pending = collections.deque(maxlen=depth)
-        self.last_stamp = None
-        self.counts = collections.Counter()
-        self.last_rejection = ''
-        self.last_result = None
-        self.solve_times = collections.deque(maxlen=1000)
-        self.answered_times = collections.deque(maxlen=1000)
-        self._last_marker = 0.0
-        self._last_warning = {}
         self.get_logger().info(
             f'{method} estimator for {self.robot.m} cables {list(self.robot.cable_names)}; '
             f'wrench source {self.wrench_source}')
