@@ -39,9 +39,11 @@ PAPER_THRESHOLD = 1e-4
 PAPER_ALPHA = 1e-5
 DEFAULT_HIDDEN = 64
 _ONE = np.ones(1)
-# Polynomial extrapolation one step ahead from the last 1..4 equally spaced samples.
-_EXTRAPOLATION = {1: np.array([1.0]), 2: np.array([2.0, -1.0]),
-                  3: np.array([3.0, -3.0, 1.0]), 4: np.array([4.0, -6.0, 4.0, -1.0])}
+# Polynomial extrapolation one step ahead from the last n equally spaced samples, newest
+# first: y_next = sum_k (-1)^(k+1) C(n, k) y_k, exact for polynomials of degree n - 1.
+# Row n - 1 holds the coefficients for n samples.
+_EXTRAPOLATION = np.array([[(-1.0) ** (k + 1) * math.comb(n, k) if k <= n else 0.0
+                            for k in range(1, 7)] for n in range(1, 7)])
 
 
 class Network:
@@ -209,8 +211,12 @@ class UFKNNEstimator(Estimator):
         self._prediction_pays = False
         self._solves = 0
         # The last solutions and targets, newest first, for the predictor.
-        self._history = np.zeros((max(_EXTRAPOLATION), 2 * n))
+        self._history = np.zeros((len(_EXTRAPOLATION), 2 * n))
         self._count = 0
+        # Predictor order (samples used) and how well each order did of late (log error).
+        self._order = 1
+        self._scores = np.zeros(len(_EXTRAPOLATION))
+        self._candidates = None
         self.predictor = bool(predictor)
         self._lm = None
         self.last_prediction = None
@@ -306,8 +312,13 @@ class UFKNNEstimator(Estimator):
         self.last_prediction = y
         kernel = None
         iterations = 0
+        self._candidates = None
         if warm and self._factors is not None and self.predictor and self._count:
-            past = _EXTRAPOLATION[self._count] @ self._history[:self._count]
+            # Extrapolations of every order the history allows; the one that has predicted
+            # best of late is used (high orders for smooth dense paths, low ones for noise).
+            count = self._count
+            self._candidates = _EXTRAPOLATION[:count, :count] @ self._history[:count]
+            past = self._candidates[min(self._order, count) - 1]
             n = len(y)
             # y_goal - y = (Y_c - y) - J^-1 (T - T_c); the output layer alone moves y there
             # exactly (y is linear in V), so no tangent kernel is needed for this step.
@@ -372,6 +383,16 @@ class UFKNNEstimator(Estimator):
 
     def _converged(self, y, target, residual, iterations, warm, refined):
         """Report y; remember ``refined`` (y less its last Newton step) for the predictor."""
+        if self._candidates is not None and self._factors is not None and \
+                self._solves % 4 == 0:
+            # Now and then, score every order by what it would have predicted here.
+            n = len(y)
+            goals = self._candidates[:, :n] - dgetrs(
+                *self._factors, (target - self._candidates[:, n:]).T)[0].T
+            errors = (np.abs(goals - refined) / self.tolerances).max(axis=1)
+            scores = self._scores[:len(errors)]
+            scores += 0.3 * (np.log(errors + 1e-30) - scores)
+            self._order = int(np.argmin(scores)) + 1
         if not warm:
             self._count = 0
         self._history[1:] = self._history[:-1]
