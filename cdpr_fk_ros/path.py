@@ -142,6 +142,9 @@ def add_spiral_arguments(parser):
     group.add_argument('--tensions', type=float, nargs='+', default=None,
                        help='fixed tension vector, N, one per cable '
                             '(default: the paper\'s 15 18 25 20 for 4 cables)')
+    group.add_argument('--length-noise', type=float, default=0.0, metavar='STD',
+                       help='Gaussian noise added to the lengths (seeded), m; the ground '
+                            'truth stays noise-free')
 
 
 def path_from_arguments(robot, args):
@@ -151,7 +154,13 @@ def path_from_arguments(robot, args):
         raise ValueError(f'--tensions needs {robot.m} values, got {len(tensions)}')
     poses = spiral(args.center, args.radius, args.z_start, args.z_end, args.turns,
                    args.waypoints, args.orientation)
-    return ground_truth_path(robot, poses, tensions)
+    path = ground_truth_path(robot, poses, tensions)
+    if args.length_noise < 0:
+        raise ValueError(f'--length-noise must be >= 0 m, got {args.length_noise}')
+    if args.length_noise > 0:
+        rng = np.random.default_rng(0)
+        path.lengths = path.lengths + rng.normal(0.0, args.length_noise, path.lengths.shape)
+    return path
 
 
 def main(argv=None):

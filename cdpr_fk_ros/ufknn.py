@@ -296,13 +296,17 @@ class UFKNNEstimator(Estimator):
         dy with the tangent kernel K (factorized once per measurement, when first needed).
 
         Predictor: on a warm start the first update goes to the point that continues the
-        last solutions along the path: the polynomial extrapolation Y_c of up to four past
-        solutions, corrected to first order for the measurement's departure from the
-        extrapolated input T_c, i.e. y_goal = Y_c - J^-1 (T - T_c), with the previous
-        measurement's Jacobian. Corrector: the Jacobian J = dr/dy is evaluated at the
-        predicted point and Newton steps dy = -J^-1 r are taken with it while the loss
-        falls a hundredfold per step; otherwise it is evaluated afresh, and if even a fresh
-        step fails the steps are damped (Levenberg-Marquardt) until one lowers the loss.
+        last solutions along the path: the polynomial extrapolation Y_c of up to six past
+        solutions (of the order that has predicted best of late), corrected to first order
+        for the measurement's departure from the extrapolated input T_c, i.e.
+        y_goal = Y_c - J^-1 (T - T_c), with the previous measurement's Jacobian. It moves
+        the output layer alone, which realizes the step exactly (y is linear in V). On a
+        densely sampled path the prediction may already be within tolerance: that is
+        checked (with the previous Jacobian) while it keeps paying off, and now and then.
+        Corrector: the Jacobian J = dr/dy is evaluated at the predicted point and Newton
+        steps dy = -J^-1 r are taken with it while the loss falls a hundredfold per step;
+        otherwise it is evaluated afresh, and if even a fresh step fails the steps are
+        damped (Levenberg-Marquardt) until one lowers the loss.
         Stop: when the loss is below threshold and the Newton step J^-1 r, the estimate
         of the remaining error, is within the tolerances in m, rad and N.
         """
@@ -326,8 +330,6 @@ class UFKNNEstimator(Estimator):
             net.shift_output(hidden, step)
             y = y + step
             iterations = 1
-            # On a densely sampled path the prediction alone may be within tolerance: check
-            # it (with the previous Jacobian) while that keeps paying off, and now and then.
             self._solves += 1
             if self._prediction_pays or self._solves % 16 == 0:
                 residual = problem.residual(y, target)

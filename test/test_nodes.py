@@ -2,21 +2,27 @@
 
 import re
 
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 import numpy as np
 import pytest
-from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
-from cdpr_fk_ros.robot import RobotDescriptionError, load_robot_file
+from cdpr_fk_ros.robot import load_robot_file, read_parameters_file, RobotDescriptionError
 from cdpr_fk_ros.ros.conversions import msg_to_pose, stamp_ns, wrench_to_msg
 from cdpr_fk_ros.ros.fk_node import FKNode
+from cdpr_fk_ros.ros.lm_comparison import LMComparison
 from cdpr_fk_ros.ros.winch_sim import WinchSim
 
-from conftest import PAPER_YAML
+from conftest import PAPER_YAML, ROOT
 from ros_helpers import overrides, ros_context, spin_until
+
+NODES_YAML = ROOT / 'config' / 'nodes.yaml'
 
 
 class Probe:
@@ -70,7 +76,6 @@ def test_sim_to_fk_node_answers_every_waypoint_with_ground_truth(domain_id):
 
 
 def rclpy_node(context, name):
-    from rclpy.node import Node
     return Node(name, context=context)
 
 
@@ -90,7 +95,6 @@ def test_pairing_by_stamp_with_shuffled_arrival_and_shuffled_names(domain_id):
                           wrench_pub.get_subscription_count() and
                           fk.pose_pub.get_subscription_count() and
                           fk.tensions_pub.get_subscription_count(), timeout=20)
-        from builtin_interfaces.msg import Time
         messages = []
         for i in range(len(path)):
             stamp = Time(sec=100 + i, nanosec=0)
@@ -122,7 +126,6 @@ def test_pairing_by_stamp_with_shuffled_arrival_and_shuffled_names(domain_id):
 def test_bad_parameters_are_refused_at_start(domain_id, key, value, message):
     with ros_context(domain_id) as (context, _):
         params = [p for p in overrides(PAPER_YAML) if p.name != key]
-        from rclpy.parameter import Parameter
         params.append(Parameter(key, value=value))
         with pytest.raises(RobotDescriptionError, match=re.escape(message)):
             FKNode(context=context, parameter_overrides=params)
@@ -135,7 +138,6 @@ def test_missing_robot_description_names_the_key(domain_id):
 
 
 def test_sim_to_fk_node_and_lm_comparison_writes_the_comparison(domain_id, tmp_path):
-    from cdpr_fk_ros.ros.lm_comparison import LMComparison
     waypoints = 20
     with ros_context(domain_id) as (context, executor):
         fk = FKNode(context=context, parameter_overrides=overrides(PAPER_YAML))
@@ -194,7 +196,6 @@ def test_graph_faults_publisher_restart_wrench_dropout_and_fk_node_restart(domai
                     node.create_publisher(WrenchStamped, 'wrench', 10), node)
 
         def send(pubs, i, with_wrench=True):
-            from builtin_interfaces.msg import Time
             stamp = Time(sec=10 + i)
             if with_wrench:
                 pubs[1].publish(wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))
@@ -246,3 +247,16 @@ def test_graph_faults_publisher_restart_wrench_dropout_and_fk_node_restart(domai
             answered(second, i)
         assert fk.last_result.recovered is False
         assert fk.counts['answered'] == 10
+
+
+@pytest.mark.parametrize('node_class', [FKNode, LMComparison, WinchSim])
+def test_config_nodes_yaml_documents_the_defaults(domain_id, node_class):
+    with ros_context(domain_id) as (context, _):
+        node = node_class(context=context, parameter_overrides=overrides(PAPER_YAML))
+        documented = read_parameters_file(NODES_YAML, node.get_name())
+        assert documented
+        for key, default in documented.items():
+            value = node.get_parameter(key).value
+            if not isinstance(value, (str, bool, int, float)):
+                value = list(value)
+            assert value == default, key

@@ -96,7 +96,7 @@ def test_no_callback_raises_and_no_unflagged_or_nonfinite_pose_is_published(fk, 
             msg = JointState(name=names, position=positions)
             msg.header.stamp = stamp
             node._on_joint_state(msg)
-    node._serve_pending()
+    node._expire()
     for msg, result in recorder.poses[before:]:
         p, o = msg.pose.position, msg.pose.orientation
         values = [p.x, p.y, p.z, o.x, o.y, o.z, o.w]
@@ -109,7 +109,7 @@ def test_no_callback_raises_and_no_unflagged_or_nonfinite_pose_is_published(fk, 
     # Every JointState is answered, rejected (failed solves included) or still waiting
     # for its wrench: none is lost silently.
     counts = node.counts
-    assert counts['received'] == counts['answered'] + counts['rejected'] + len(node.pending)
+    assert counts['received'] == counts['answered'] + counts['rejected'] + len(node.pairing)
 
 
 robot_values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(),

@@ -34,6 +34,7 @@ from ..methods import METHODS, SETTINGS, make_estimator
 from ..robot import ROBOT_KEYS, robot_from_parameters
 from .conversions import (array_msg, JointStateReader, msg_to_wrench, pose_to_msg,
                           stamp_ns)
+from .pairing import WrenchPairing
 
 ROBOT_DESCRIPTIONS = {
     'robot.cable_names': 'cable (winch joint) names, as in JointState.name; m >= 3',
@@ -110,8 +111,8 @@ class EstimatorNode(Node):
         self.base_frame = self.declare_parameter('base_frame', 'cdpr_base', ParameterDescriptor(
             description='frame_id of the published pose (the base frame F_b)',
             read_only=True)).value
-        depth = self.declare_parameter('input_depth', 100, ParameterDescriptor(
-            description='keep-last depth of the input subscriptions',
+        depth = self.declare_parameter('input_depth', 1000, ParameterDescriptor(
+            description='keep-last depth of the input subscriptions (1 s at 1 kHz)',
             integer_range=[IntegerRange(from_value=1, to_value=10000, step=1)],
             read_only=True)).value
         self.declare_parameter('wrench_source', 'stamped', ParameterDescriptor(
@@ -140,10 +141,10 @@ class EstimatorNode(Node):
         self._load_weights()
 
         self.reader = JointStateReader(self.robot.cable_names)
-        self.wrenches = collections.deque(maxlen=depth)       # (stamp ns, wrench)
-        # (stamp ns, header stamp, lengths, arrival monotonic time)
-        self.pending = collections.deque(maxlen=depth)
+        # Waiting JointStates carry (header stamp, lengths, arrival monotonic time).
+        self.pairing = WrenchPairing(depth)
         self.last_stamp = None
+        self.newest_stamp = 0
         self.counts = collections.Counter()
         self.last_rejection = ''
         self.last_result = None
@@ -165,7 +166,7 @@ class EstimatorNode(Node):
                                  input_qos(depth))
         self.create_subscription(WrenchStamped, 'wrench', self._on_wrench, input_qos(depth))
         self.create_timer(1.0, self._publish_diagnostics)
-        self.create_timer(0.05, self._serve_pending)
+        self.create_timer(0.05, self._expire)
 
         self.get_logger().info(
             f'{method} estimator for {self.robot.m} cables {list(self.robot.cable_names)}; '
@@ -232,9 +233,11 @@ class EstimatorNode(Node):
             self._warn(self.last_rejection)
             return
         stamp = stamp_ns(msg.header.stamp)
-        self.wrenches.append((stamp, wrench))
-        if self.pending:
-            self._serve_pending()
+        self.newest_stamp = max(self.newest_stamp, stamp)
+        for joint_stamp, (header_stamp, lengths, _), match in self.pairing.add_wrench(
+                stamp, wrench, self.stamp_tolerance * 1e9):
+            self._solve(joint_stamp, header_stamp, lengths, match)
+        self._expire()
 
     def _on_joint_state(self, msg):
         self.counts['received'] += 1
@@ -250,51 +253,41 @@ class EstimatorNode(Node):
             self._reject('names', f'joint_states rejected: {error}')
             return
         self.last_stamp = stamp
+        self.newest_stamp = max(self.newest_stamp, stamp)
         source = self.wrench_source
         if source == 'gravity':
             self._solve(stamp, msg.header.stamp, lengths, self.robot.gravity_wrench())
         elif source == 'latest':
-            timeout = self.wrench_timeout * 1e9
-            if not self.wrenches or stamp - self.wrenches[-1][0] > timeout:
+            latest = self.pairing.latest()
+            if latest is None or stamp - latest[0] > self.wrench_timeout * 1e9:
                 self._reject('wrench', 'joint_states rejected: no wrench within '
-                             f'wrench_timeout = {timeout * 1e-9:g} s')
+                             f'wrench_timeout = {self.wrench_timeout:g} s')
                 return
-            self._solve(stamp, msg.header.stamp, lengths, self.wrenches[-1][1])
+            self._solve(stamp, msg.header.stamp, lengths, latest[1])
         else:
-            if len(self.pending) == self.pending.maxlen:
-                self._reject('wrench', f'joint_states at {self.pending[0][0] * 1e-9:.9f} s '
-                             'rejected: no wrench with its stamp before input_depth newer '
-                             'messages')
-            self.pending.append((stamp, msg.header.stamp, lengths, time.monotonic()))
-            self._serve_pending()
-
-    def _serve_pending(self):
-        """Solve the pending JointStates whose wrench has come; expire the stale ones.
-
-        A JointState waits for the wrench of its stamp at most ``wrench_timeout``, in
-        stamps (newer messages have come) or in wall time (nothing has come).
-        """
-        if not self.pending:
-            return
-        tolerance = self.stamp_tolerance * 1e9
-        timeout = self.wrench_timeout
-        newest = max(self.last_stamp or 0, self.wrenches[-1][0] if self.wrenches else 0)
-        now = time.monotonic()
-        still = collections.deque(maxlen=self.pending.maxlen)
-        for stamp, header_stamp, lengths, arrival in self.pending:
-            match = None
-            for wrench_stamp, wrench in reversed(self.wrenches):
-                if abs(wrench_stamp - stamp) <= tolerance:
-                    match = wrench
-                    break
+            match, dropped = self.pairing.add_joint_state(
+                stamp, (msg.header.stamp, lengths, time.monotonic()),
+                self.stamp_tolerance * 1e9)
+            for old, _ in dropped:
+                self._reject('wrench', f'joint_states at {old * 1e-9:.9f} s rejected: no '
+                             'wrench with its stamp before input_depth newer messages')
             if match is not None:
-                self._solve(stamp, header_stamp, lengths, match)
-            elif newest - stamp > timeout * 1e9 or now - arrival > timeout:
-                self._reject('wrench', f'joint_states at {stamp * 1e-9:.9f} s rejected: no '
-                             f'wrench with its stamp within wrench_timeout = {timeout:g} s')
-            else:
-                still.append((stamp, header_stamp, lengths, arrival))
-        self.pending = still
+                self._solve(stamp, msg.header.stamp, lengths, match)
+            self._expire()
+
+    def _expire(self):
+        """Reject the JointStates that waited ``wrench_timeout`` for their wrench.
+
+        The wait is measured in stamps (newer messages have come) or in wall time (nothing
+        has come), whichever ends first.
+        """
+        timeout = self.wrench_timeout
+        now = time.monotonic()
+        for stamp, _ in self.pairing.expire(
+                lambda stamp, payload: self.newest_stamp - stamp > timeout * 1e9
+                or now - payload[2] > timeout):
+            self._reject('wrench', f'joint_states at {stamp * 1e-9:.9f} s rejected: no '
+                         f'wrench with its stamp within wrench_timeout = {timeout:g} s')
 
     # -- solve and publish ------------------------------------------------------------
 

@@ -1,5 +1,6 @@
 """main() of every node: init, build, spin, and a quiet, clean shutdown."""
 
+import gc
 import sys
 
 import rclpy
@@ -32,6 +33,10 @@ def run_node(factory, args=None, on_shutdown=None):
     node = None
     try:
         node = factory()
+        # What exists now lives as long as the node: keep it out of the collector's scans,
+        # which otherwise grow with it and pause the node.
+        gc.collect()
+        gc.freeze()
         executor = make_executor()
         executor.add_node(node)
         # spin_once in a loop, not spin(): signals are handled between two calls.
