@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from .kinematics import homogenized_wrench, rotation_matrix
+from .kinematics import homogenized_wrench, rotation_matrix, wrench_matrix
 from .residual import DEFAULT_MU, GeometricoStaticResidual
 
 
@@ -171,14 +171,13 @@ def seed_guesses(robot, lengths, wrench):
             p = p + step
             if np.linalg.norm(step) < 1e-12:
                 break
-        d = p + offsets
-        units = d / np.linalg.norm(d, axis=1)[:, None]
-        w_mat = np.vstack([units.T, np.cross(arms, units).T / robot.characteristic_length])
-        tensions = np.linalg.lstsq(w_mat, w_h, rcond=None)[0]
+        if not np.all(np.isfinite(p)):
+            continue
+        pose = np.concatenate([p, [roll, pitch, yaw]])
+        tensions = np.linalg.lstsq(wrench_matrix(robot, pose), w_h, rcond=None)[0]
         floor = 0.05 * robot.weight / robot.m
         tensions = np.where(np.isfinite(tensions), np.maximum(tensions, floor), floor)
-        if np.all(np.isfinite(p)):
-            seeds.append(np.concatenate([p, [roll, pitch, yaw], tensions]))
+        seeds.append(np.concatenate([pose, tensions]))
     return seeds
 
 
