@@ -109,19 +109,6 @@ class Robot:
         """Wrench of gravity alone at the platform origin, ndarray shape (6,), N and N m."""
         return np.array([0.0, 0.0, -self.weight, 0.0, 0.0, 0.0])
 
-    def to_parameters(self):
-        """The description as a flat parameter dict (the inverse of robot_from_parameters)."""
-        return {
-            'robot.cable_names': list(self.cable_names),
-            'robot.exit_points': [float(v) for v in self.exit_points.ravel()],
-            'robot.attachment_points': [float(v) for v in self.attachment_points.ravel()],
-            'robot.platform_mass': self.platform_mass,
-            'robot.gravity': self.gravity,
-            'robot.characteristic_length': self.characteristic_length,
-            'robot.cable_young_modulus': self.cable_young_modulus,
-            'robot.cable_diameter': self.cable_diameter,
-        }
-
 
 def _positive(params, key, default=None):
     value = params.get(key, default)

@@ -219,7 +219,7 @@ class UFKNNEstimator(Estimator):
         self._candidates = None
         self.predictor = bool(predictor)
         self._lm = None
-        self.last_prediction = None
+        self._prediction = None
 
     # -- warm start -------------------------------------------------------------------
 
@@ -262,7 +262,7 @@ class UFKNNEstimator(Estimator):
             self._pending_seed = None
         saved = self.net.copy_weights()
         result = self._train(x, target, warm)
-        result.prediction = self.last_prediction
+        result.prediction = self._prediction
         if not result.converged:
             # Never carry weights that failed into the next message.
             self.net.restore_weights(saved)
@@ -313,7 +313,7 @@ class UFKNNEstimator(Estimator):
         net, problem = self.net, self.problem
         xn = net.normalize(x)
         hidden, y = net.forward(xn)
-        self.last_prediction = y
+        self._prediction = y
         kernel = None
         iterations = 0
         self._candidates = None
@@ -411,7 +411,7 @@ class UFKNNEstimator(Estimator):
         net, problem = self.net, self.problem
         xn = net.normalize(x)
         hidden, y = net.forward(xn)
-        self.last_prediction = y
+        self._prediction = y
         iterations = 0
         while True:
             residual, jac = problem.evaluate(y, target)
