@@ -4,8 +4,8 @@
 
 The CSV formats are those of :mod:`cdpr_fk_ros.csvio`. The first row is a cold start from
 the estimator's own initial guess unless ``--init-from-truth`` seeds it from its
-ground-truth columns. A row that cannot be solved (not a number, wrong field count,
-non-positive length) is written with NaN outputs and converged = 0, a warning naming it
+ground-truth columns; with ``--cold`` every row is (independent measurements). A row
+that cannot be solved (not a number, wrong field count, non-positive length) is written with NaN outputs and converged = 0, a warning naming it
 goes to stderr, and the run goes on. Exit status: 0 when every row is read (whether or not
 it converged), 2 for a malformed file or robot description.
 """
@@ -21,7 +21,7 @@ from .methods import METHODS, make_estimator
 from .robot import RobotDescriptionError, load_robot_file
 
 
-def run_path(estimator, rows, init_from_truth=False, warn=None):
+def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False):
     """Solve every row in order; return one :class:`SolveResult` per row.
 
     Parameters
@@ -32,10 +32,14 @@ def run_path(estimator, rows, init_from_truth=False, warn=None):
         Seed the warm start from the first row's ground truth.
     warn : callable, optional
         Called with a message for each row that is not solved.
+    cold : bool
+        Forget the warm start before every row: each row is a cold start.
     """
     results = []
     m = estimator.robot.m
     for number, row in enumerate(rows, start=1):
+        if cold:
+            estimator.reset()
         if init_from_truth and number == 1 and row.truth is not None \
                 and np.all(np.isfinite(row.truth)):
             estimator.seed(row.truth)
@@ -71,6 +75,8 @@ def main(argv=None):
     parser.add_argument('--out', required=True, help='output CSV')
     parser.add_argument('--init-from-truth', action='store_true',
                         help='seed the first row from its ground-truth columns')
+    parser.add_argument('--cold', action='store_true',
+                        help='solve every row from a cold start (no warm start)')
     parser.add_argument('--weights-in', help='ufknn: load learned weights (.npz) first')
     parser.add_argument('--weights-out', help='ufknn: save learned weights (.npz) at the end')
     args = parser.parse_args(argv)
@@ -94,21 +100,28 @@ def main(argv=None):
             return fail(f'cannot load weights {args.weights_in}: {error}')
 
     results = run_path(estimator, rows, args.init_from_truth,
-                       warn=lambda message: print(f'warning: {message}', file=sys.stderr))
+                       warn=lambda message: print(f'warning: {message}', file=sys.stderr),
+                       cold=args.cold)
     write_results_csv(args.out, robot.m, results)
     if args.weights_out and estimator.trained:
         estimator.save(args.weights_out)
 
     times = np.array([r.solve_time for r in results if r.converged])
     converged = sum(r.converged for r in results)
+    median, p95 = (np.percentile(times, [50, 95]) * 1e3 if len(times)
+                   else (float('nan'),) * 2)
     print(f'{args.method}: {converged}/{len(results)} rows converged; '
-          f'median solve time {np.median(times) * 1e3 if len(times) else float("nan"):.3f} ms, '
-          f'total {times.sum():.3f} s')
+          f'solve time median {median:.3f} ms, p95 {p95:.3f} ms, total {times.sum():.3f} s')
     errors = truth_errors(rows, results)
     if len(errors) and np.isfinite(errors).any():
         worst = np.nanmax(errors, axis=0)
         print(f'max error vs ground truth: position {worst[0]:.3g} m, '
               f'orientation {worst[1]:.3g} rad, tension {worst[2]:.3g} N')
+        exact = sum(bool(r.converged and e[0] <= 1e-6 and e[1] <= 1e-6 and e[2] <= 1e-4)
+                    for r, e in zip(results, errors))
+        wrong = sum(bool(r.converged and e[0] > 1e-3) for r, e in zip(results, errors))
+        print(f'rows converged to the truth (1e-6 m, 1e-6 rad, 1e-4 N): {exact}/{len(rows)}; '
+              f'converged but more than 1 mm off: {wrong}')
     return 0
 
 

@@ -7,7 +7,11 @@ Input (header row, comma separated; extra columns are ignored):
 * optional ground truth ``x,y,z,roll,pitch,yaw,t_1..t_m`` (m, rad, N).
 
 Output, one row per input row, in order:
-``x,y,z,roll,pitch,yaw,t_1..t_m,solve_time_s,iterations,loss,converged``.
+``x,y,z,roll,pitch,yaw,t_1..t_m,solve_time_s,iterations,loss,converged,slack,
+stability_margin,solutions``: ``slack`` lists the slack cables' 1-based indices joined by
+``;`` (empty if none), ``stability_margin`` is in N/m (NaN when not computed) and
+``solutions`` counts the distinct stable, plausible equilibria found (see
+:class:`~cdpr_fk_ros.estimator.SolveResult`).
 """
 
 import csv
@@ -37,7 +41,8 @@ def tension_columns(m):
 def output_columns(m):
     """Columns of the bench output."""
     return list(POSE_COLUMNS) + tension_columns(m) + [
-        'solve_time_s', 'iterations', 'loss', 'converged']
+        'solve_time_s', 'iterations', 'loss', 'converged', 'slack', 'stability_margin',
+        'solutions']
 
 
 @dataclass
@@ -142,13 +147,19 @@ def write_results_csv(filename, m, results):
         for result in results:
             writer.writerow([repr(float(v)) for v in result.y] + [
                 repr(float(result.solve_time)), int(result.iterations),
-                repr(float(result.loss)), int(bool(result.converged))])
+                repr(float(result.loss)), int(bool(result.converged)),
+                ';'.join(str(i + 1) for i in result.slack),
+                repr(float(result.stability_margin)), int(result.solutions)])
 
 
 def read_results_csv(filename):
-    """Read a bench output file into a dict of column name -> ndarray."""
+    """Read a bench output file into a dict of column name -> ndarray.
+
+    The ``slack`` column stays text (an ndarray of str); every other column is float.
+    """
     with open(filename, newline='', encoding='utf-8') as stream:
         rows = list(csv.reader(stream))
     header = rows[0]
-    data = np.array([[float(v) for v in row] for row in rows[1:]]).reshape(-1, len(header))
-    return {name: data[:, i] for i, name in enumerate(header)}
+    columns = list(zip(*rows[1:])) if len(rows) > 1 else [()] * len(header)
+    return {name: np.array(values, dtype=str if name == 'slack' else float)
+            for name, values in zip(header, columns)}

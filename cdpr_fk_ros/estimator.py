@@ -1,8 +1,16 @@
-"""What every forward geometrico-static estimator shares: its result, input checks, cold start.
+"""What every forward geometrico-static estimator shares: its result, input checks, the
+active set of taut cables, the physical checks of a solution and the cold start.
 
 An estimator keeps a warm start from one measurement to the next. ``solve`` takes the
 measured actuated lengths and the external wrench and returns a :class:`SolveResult`; a
 failed solve never replaces the warm start, so one bad message cannot poison the next.
+
+A solution is reported as converged only when it is the robot's: the solver's loss is
+below threshold, every taut cable pulls (t_i >= 0) and every slack cable's ends are no
+farther apart than its length (complementarity), each taut tension lies within
+[robot.min_tension, robot.max_tension], every attachment point hangs below its exit point,
+and the equilibrium is stable (:mod:`cdpr_fk_ros.equilibrium`). Otherwise ``message`` says
+which check failed.
 """
 
 from dataclasses import dataclass
@@ -11,13 +19,19 @@ import time
 
 import numpy as np
 
-from .kinematics import homogenized_wrench, rotation_matrix, wrench_matrix
+from .equilibrium import potential_energy, relax, stability_margin
+from .kinematics import elongated_lengths, homogenized_wrench, rotation_matrix, wrench_matrix
 from .residual import DEFAULT_MU, GeometricoStaticResidual
+from .robot import MAX_STRAIN
 
-
-#: Largest elastic strain t / (E0 A0) of an accepted solution. Steel and fibre ropes break
-#: at a few percent; solutions that need more stretch solve the equations, not the robot.
-MAX_STRAIN = 0.05
+#: A slack cable whose ends are farther apart than its length by more than this (m) must
+#: be taut: the active set takes it back.
+SLACK_TOLERANCE = 1e-9
+#: Cold start: stop once the lowest-energy equilibrium found has been reached from this
+#: many seeds (a basin that several seeds fall into is the one the robot is likely in).
+CONFIRMATIONS = 3
+#: Cold start: two equilibria closer than this (m, and rad) are the same one.
+SAME_EQUILIBRIUM = 1e-5
 
 
 class MeasurementError(ValueError):
@@ -33,15 +47,13 @@ class SolveResult:
     pose : ndarray, shape (6,)
         [x, y, z, roll, pitch, yaw], m and rad (base frame, R = Rz Ry Rx).
     tensions : ndarray, shape (m,)
-        Cable tensions, N, in ``robot.cable_names`` order.
+        Cable tensions, N, in ``robot.cable_names`` order; exactly 0 for a slack cable.
     loss : float
         Homogenized loss L_hat of Eq. (10) at the solution (dimensionless).
     iterations : int
         Solver iterations (weight updates for UFKNN, Jacobian evaluations for LM).
     converged : bool
-        True when loss is at most the estimator's threshold, every tension is in
-        [0, MAX_STRAIN E0 A0] and every attachment point hangs below its exit point (the
-        cable pulls upward).
+        True when the solution passes every check of the module docstring.
     solve_time : float
         Wall time of the solve, s.
     message : str
@@ -52,6 +64,15 @@ class SolveResult:
         True when the measurement itself was refused (nothing was solved).
     prediction : ndarray, shape (6 + m,), or None
         UFKNN: the network's own output for this input, before any update for it.
+    taut : ndarray of bool, shape (m,), or None
+        The active set: True for a taut cable, False for a slack one.
+    stability_margin : float
+        Smallest eigenvalue of the scaled stiffness at the solution, N/m (> 0: stable;
+        see :mod:`cdpr_fk_ros.equilibrium`); NaN when not computed.
+    solutions : int
+        Distinct stable, plausible equilibria a cold start found for this measurement (the
+        lowest in potential energy is reported); 1 for a warm start, which follows
+        continuity; 0 when none was accepted.
     """
 
     pose: np.ndarray
@@ -64,11 +85,24 @@ class SolveResult:
     recovered: bool = False
     input_error: bool = False
     prediction: object = None
+    taut: object = None
+    stability_margin: float = math.nan
+    solutions: int = 0
 
     @property
     def y(self):
         """[pose; tensions], ndarray shape (6 + m,)."""
         return np.concatenate([self.pose, self.tensions])
+
+    @property
+    def slack(self):
+        """0-based indices of the slack cables, list of int."""
+        return [] if self.taut is None else np.flatnonzero(~self.taut).tolist()
+
+    def refuse(self, message):
+        """Mark the solution as not the robot's, saying why."""
+        self.converged = False
+        self.message = message
 
     @classmethod
     def failed(cls, m, message):
@@ -196,9 +230,12 @@ class Estimator:
     #: Name used by the bench, the report and the nodes.
     method = ''
 
-    def __init__(self, robot, mu=DEFAULT_MU, loss_threshold=1e-14):
+    def __init__(self, robot, mu=DEFAULT_MU, loss_threshold=1e-14, max_seeds=None):
         if not (loss_threshold > 0 and math.isfinite(loss_threshold)):
             raise ValueError(f'loss_threshold must be finite and > 0, got {loss_threshold!r}')
+        if max_seeds is not None and int(max_seeds) < 1:
+            raise ValueError(f'max_seeds must be >= 1, got {max_seeds!r}')
+        self.max_seeds = None if max_seeds is None else int(max_seeds)
         self.robot = robot
         self.problem = GeometricoStaticResidual(robot, mu)
         self.loss_threshold = float(loss_threshold)
@@ -209,17 +246,19 @@ class Estimator:
         a, b = robot.exit_points, robot.attachment_points
         self._span = (np.linalg.norm(a[:, None] - a[None], axis=2)
                       - np.linalg.norm(b[:, None] - b[None], axis=2)) / (1.0 + MAX_STRAIN)
-        self._max_tension = MAX_STRAIN * robot.axial_stiffness
         self._exit_z = robot.exit_points[:, 2]
         self.last = None
+        self.taut = np.ones(robot.m, dtype=bool)
 
     def reset(self):
         """Forget the warm start: the next solve is a cold start."""
         self.last = None
+        self.taut = np.ones(self.robot.m, dtype=bool)
 
     def seed(self, y):
-        """Warm-start from a known solution y = [s; t], shape (6 + m,)."""
+        """Warm-start from a known solution y = [s; t], shape (6 + m,); t_i = 0: slack."""
         self.last = np.array(y, dtype=float)
+        self.taut = self.last[6:] > 0.0
 
     def solve(self, lengths, wrench):
         """Solve one measurement, warm-started from the previous good solution.
@@ -253,7 +292,8 @@ class Estimator:
         target = self.problem.target(x)
         result = None
         if self.last is not None:
-            result = self._solve_from(self.last, target, x, warm=True)
+            result = self._solve_active(self.last, self.taut, target, x, warm=True)
+            result.solutions = int(result.converged)
         if result is None or not result.converged:
             iterations = result.iterations if result is not None else 0
             result = self._cold_start(target, x, iterations)
@@ -263,44 +303,146 @@ class Estimator:
                 result.pose[:3], (result.pose[3:] + math.pi) % (2 * math.pi) - math.pi])
         if result.converged:
             self.last = result.y
+            self.taut = result.taut
         result.solve_time = time.perf_counter() - start
         return result
 
-    def _accept(self, y, loss):
-        """Converged: loss below threshold, tensions in [0, MAX_STRAIN E0 A0], cables up.
+    def _solved(self, y, loss):
+        """The solver's own test: loss at most the threshold, every unknown finite."""
+        return bool(loss <= self.loss_threshold) and bool(np.isfinite(y).all())
 
-        A suspended robot hangs below its exit points; equilibria above them (the platform
-        flipped over its exit points) solve the equations but are not this robot's.
+    def _solve_active(self, y0, taut, target, x, warm):
+        """Solve from y0 with the active set ``taut``, changing it until it is consistent.
+
+        A taut cable found pulling with a negative tension is dropped (the most negative
+        first) and a slack cable whose ends are found farther apart than its length is taken
+        back; the system is re-solved from the last solution each time. The solution of a
+        consistent set then goes through :meth:`_check`.
         """
-        tensions = y[6:]
-        if not (loss <= self.loss_threshold and tensions.min() >= 0.0
-                and tensions.max() <= self._max_tension):
-            return False
-        if not np.isfinite(y).all():
-            return False
+        m = self.robot.m
+        taut = np.array(taut, dtype=bool)
+        seen = [taut]
+        iterations = 0
+        while True:
+            self.problem.set_taut(taut)
+            result = self._solve_from(y0, target, x, warm)
+            iterations += result.iterations
+            result.taut = taut
+            if not result.converged:
+                break
+            tensions = result.tensions
+            flip = None
+            if (tensions[taut] < 0.0).any():
+                flip = int(np.argmin(np.where(taut, tensions, np.inf)))
+            elif not taut.all():
+                excess = np.where(taut, -np.inf,
+                                  elongated_lengths(self.robot, result.pose) - x[:m])
+                if excess.max() > SLACK_TOLERANCE:
+                    flip = int(np.argmax(excess))
+            if flip is None:
+                result.tensions = np.where(taut, tensions, 0.0)
+                self._check(result, x)
+                break
+            taut = taut.copy()
+            taut[flip] = not taut[flip]
+            if any((taut == before).all() for before in seen):
+                result.refuse(f'the set of taut cables cycles at {self._names(~taut)} slack')
+                break
+            seen.append(taut)
+            y0 = result.y
+            # A dropped cable restarts at 0 N, a cable taken back at 5 % of its share.
+            y0[6 + flip] = 0.0 if not taut[flip] else 0.05 * self.robot.weight / m
+            warm = False
+        result.iterations = iterations
+        return result
+
+    def _names(self, mask):
+        names = [self.robot.cable_names[i] for i in np.flatnonzero(mask)]
+        return ', '.join(names) if names else 'none'
+
+    def _check(self, result, x):
+        """Refuse a solution that is not the robot's: see the module docstring."""
+        y, robot = result.y, self.robot
         roll, pitch = float(y[3]), float(y[4])
         cp = math.cos(pitch)
         # Height of B_i above A_i: z + (R b_i)_z - a_iz, with R's last row.
-        heights = self.robot.attachment_points @ (
+        heights = robot.attachment_points @ (
             -math.sin(pitch), cp * math.sin(roll), cp * math.cos(roll)) - self._exit_z
-        return heights.max() < -y[2]
+        if heights.max() >= -y[2]:
+            result.refuse('the platform is above an exit point (not a suspended pose)')
+            return
+        taut = result.taut
+        tensions = np.where(taut, result.tensions, np.nan)
+        for bound, test, key in ((robot.max_tension, tensions > robot.max_tension, 'max'),
+                                 (robot.min_tension, tensions < robot.min_tension, 'min')):
+            if test.any():
+                i = int(np.flatnonzero(test)[0])
+                result.refuse(f'implausible tension: {robot.cable_names[i]} at '
+                              f'{result.tensions[i]:.6g} N, robot.{key}_tension = {bound:.6g} N')
+                return
+        result.stability_margin = stability_margin(robot, result.pose, x[:robot.m])
+        if not result.stability_margin > 0.0:
+            result.refuse(f'unstable equilibrium: stability margin '
+                          f'{result.stability_margin:.6g} N/m')
 
     def _cold_start(self, target, x, iterations):
-        best = None
-        m = self.robot.m
-        for guess in seed_guesses(self.robot, x[:m], x[m:]):
-            result = self._solve_from(guess, target, x, warm=False)
-            iterations += result.iterations
-            if result.converged:
-                best = result
+        """Find the stable equilibria from the seeds; report the lowest in energy.
+
+        Each seed of :func:`seed_guesses` (at most ``max_seeds``) is relaxed down the
+        potential energy to a local minimum (:func:`~cdpr_fk_ros.equilibrium.relax`, slack
+        cables included), which the estimator's own solver then solves exactly with the
+        active set found there. Distinct accepted solutions are kept; the search stops once
+        the lowest-energy one has been reached from CONFIRMATIONS seeds.
+        """
+        robot = self.robot
+        m = robot.m
+        lengths, wrench = x[:m], x[m:]
+        found = []              # [result, energy, seeds that reached it]
+        failure = last = None
+        seeds = seed_guesses(robot, lengths, wrench)[:self.max_seeds]
+        for guess in seeds:
+            pose, tensions, steps = relax(robot, lengths, wrench, guess[:6])
+            iterations += steps
+            known = self._known(found, pose, 10 * SAME_EQUILIBRIUM)
+            if known is None:
+                result = self._solve_active(np.concatenate([pose, tensions]), tensions > 0.0,
+                                            target, x, warm=False)
+                iterations += result.iterations
+                last = result
+                if not result.converged:
+                    if failure is None or result.loss < failure.loss:
+                        failure = result
+                    continue
+                known = self._known(found, result.pose, SAME_EQUILIBRIUM)
+                if known is None:
+                    energy = potential_energy(robot, result.pose, lengths, wrench)
+                    found.append(known := [result, energy, 0])
+            known[2] += 1
+            if min(found, key=lambda entry: entry[1])[2] >= CONFIRMATIONS:
                 break
-            if best is None or result.loss < best.loss:
-                best = result
+        if not found:
+            failure = failure or SolveResult(np.full(6, np.nan), np.full(m, np.nan), math.inf,
+                                             0, False, message='no seed')
+            failure.refuse(f'no stable, plausible equilibrium from {len(seeds)} seeds: '
+                           f'{failure.message}')
+            best = failure
+        else:
+            best = min(found, key=lambda entry: entry[1])[0]
+            if best is not last:
+                # The estimator's state (UFKNN's network) holds the last solve: redo this one.
+                best = self._solve_active(best.y, best.taut, target, x, warm=False)
+            best.solutions = len(found)
         best.iterations = iterations
         best.recovered = True
-        if not best.converged:
-            best.message = f'no seed converged: {best.message}'
         return best
+
+    @staticmethod
+    def _known(found, pose, tolerance):
+        """The entry of ``found`` whose pose is within tolerance (m, rad) of ``pose``."""
+        for entry in found:
+            if np.abs(entry[0].pose - pose).max() <= tolerance:
+                return entry
+        return None
 
     def _solve_from(self, y0, target, x, warm):
         """Solve from y0 for input x = [lengths; wrench]; return a SolveResult.

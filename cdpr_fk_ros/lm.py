@@ -59,7 +59,7 @@ class LMEstimator(Estimator):
         return SolveResult(
             pose=y[:6], tensions=y[6:], loss=loss,
             iterations=int(fit.njev if fit.njev is not None else fit.nfev),
-            converged=bool(fit.status > 0) and self._accept(y, loss),
+            converged=bool(fit.status > 0) and self._solved(y, loss),
             message=str(fit.message))
 
 

@@ -4,7 +4,13 @@ As in the paper, a path is a sequence of poses with a fixed tension vector t; th
 wrench at each pose is the one those tensions balance, w_e = W(s) t, and the actuated
 lengths follow from the inverse kinematics xi(s, t).
 
+A second kind of path is sampled over the workspace under gravity alone: for each sample
+some pose components are chosen at random and the statics W(s) t = w_g fix the others and
+the tensions of the taut cables (:func:`gravity_equilibrium`); a slack cable is given 2-8 cm
+more length than the distance between its ends.
+
     python -m cdpr_fk_ros.path --params ROBOT.yaml --out PATH.csv [spiral options]
+    python -m cdpr_fk_ros.path --params ROBOT.yaml --out PATH.csv --random N [--slack K]
 """
 
 import argparse
@@ -12,9 +18,12 @@ from dataclasses import dataclass
 import sys
 
 import numpy as np
+from scipy.optimize import root
 
 from .csvio import write_path_csv
-from .kinematics import actuated_lengths, balanced_wrench
+from .equilibrium import stability_margin
+from .kinematics import (actuated_lengths, balanced_wrench, elongated_lengths,
+                         homogenized_wrench, wrench_matrix)
 from .robot import RobotDescriptionError, load_robot_file
 
 #: The paper's spiral (Sect. 7): vertical, in the middle of the frame, 50 waypoints.
@@ -126,6 +135,116 @@ def ground_truth_path(robot, poses, tensions):
     return GroundTruthPath(poses, np.array(tensions), lengths, wrenches)
 
 
+#: Pose components that the statics solve for, in this order: with n taut cables the first
+#: 6 - n are unknowns (roll and pitch for 4 taut cables; z too for 3), the rest are chosen.
+_FREED = (3, 4, 2, 5, 1, 0)
+#: Default workspace of :func:`sample_gravity_path`: the exit points' box less this share
+#: of its width on each side, z within these shares of the lowest exit point's height.
+WORKSPACE_MARGIN = 0.15
+WORKSPACE_HEIGHTS = (0.2, 0.8)
+WORKSPACE_YAW = 0.6
+
+
+def gravity_equilibrium(robot, pose, taut):
+    """Complete ``pose`` into an equilibrium under gravity alone, held by the taut cables.
+
+    The statics W(s)[:, taut] t_taut = w_g (Eq. 4) are 6 equations; with n taut cables
+    (n <= 6) the unknowns are the n tensions and the first 6 - n components of
+    ``_FREED`` (roll, pitch, z, yaw, y, x); the other pose components keep their values.
+    Solved with scipy's hybrid Powell method, independently of the estimators.
+
+    Parameters
+    ----------
+    robot : Robot
+    pose : array_like, shape (6,)
+        Chosen components, and the initial guess of the others; m and rad.
+    taut : array_like of bool, shape (m,)
+
+    Returns
+    -------
+    pose : ndarray, shape (6,)
+    tensions : ndarray, shape (m,)
+        N, 0 for the slack cables.
+    success : bool
+    """
+    pose = np.array(pose, dtype=float)
+    taut = np.asarray(taut, dtype=bool)
+    n = int(taut.sum())
+    if not 1 <= n <= 6:
+        raise ValueError(f'gravity_equilibrium needs 1 to 6 taut cables, got {n}')
+    free = list(_FREED[:6 - n])
+    goal = homogenized_wrench(robot, robot.gravity_wrench())
+
+    def unbalanced(z):
+        s = pose.copy()
+        s[free] = z[:len(free)]
+        return (wrench_matrix(robot, s)[:, taut] @ z[len(free):] - goal) / robot.weight
+
+    z0 = np.concatenate([pose[free], np.full(n, robot.weight / n)])
+    solution = root(unbalanced, z0, method='hybr', options={'xtol': 1e-15})
+    pose[free] = solution.x[:len(free)]
+    tensions = np.zeros(robot.m)
+    tensions[taut] = solution.x[len(free):]
+    success = bool(np.abs(unbalanced(solution.x)).max() < 1e-12)
+    return pose, tensions, success
+
+
+def sample_gravity_path(robot, count, slack=0, rng=None, extra=(0.02, 0.08),
+                        margin=WORKSPACE_MARGIN, heights=WORKSPACE_HEIGHTS, yaw=WORKSPACE_YAW):
+    """Random stable equilibria under gravity alone, with ``slack`` cables slack.
+
+    Poses are drawn with x and y in the exit points' box less ``margin`` of its width on
+    each side, z within ``heights`` of the lowest exit point's height and yaw within
+    +/-``yaw`` rad; :func:`gravity_equilibrium` fixes the rest. A sample is kept when it
+    converged, every taut tension lies within [robot.min_tension, robot.max_tension]
+    and > 0, and the equilibrium is stable. Each slack cable (drawn at random) is given
+    ``extra`` (m, uniform in the range) more length than the distance between its ends.
+
+    Returns
+    -------
+    GroundTruthPath
+        Its wrenches are gravity's.
+
+    Raises
+    ------
+    ValueError
+        If fewer than ``count`` samples are found in 200 tries per sample.
+    """
+    rng = np.random.default_rng(0) if rng is None else rng
+    m = robot.m
+    low, high = robot.exit_points.min(axis=0), robot.exit_points.max(axis=0)
+    width = high - low
+    poses, tensions, lengths = [], [], []
+    for _ in range(200 * count):
+        if len(poses) == count:
+            break
+        pose = np.zeros(6)
+        pose[:2] = rng.uniform(low[:2] + margin * width[:2], high[:2] - margin * width[:2])
+        pose[2] = rng.uniform(*(np.array(heights) * low[2]))
+        pose[5] = rng.uniform(-yaw, yaw)
+        taut = np.ones(m, dtype=bool)
+        taut[rng.choice(m, size=slack, replace=False)] = False
+        pose, t, success = gravity_equilibrium(robot, pose, taut)
+        # A solved z or tilt may run off to where the cables hang vertical: out of bounds.
+        if not success or np.abs(pose[3:5]).max() > 1.0 or not 0.0 < pose[2] < low[2]:
+            continue
+        if (t[taut] <= 0).any() or (t[taut] < robot.min_tension).any() or \
+                (t > robot.max_tension).any():
+            continue
+        actuated = actuated_lengths(robot, pose, t)
+        actuated[~taut] = elongated_lengths(robot, pose)[~taut] + rng.uniform(
+            *extra, size=slack)
+        if not stability_margin(robot, pose, actuated) > 0:
+            continue
+        poses.append(pose)
+        tensions.append(t)
+        lengths.append(actuated)
+    if len(poses) < count:
+        raise ValueError(f'found {len(poses)} of {count} stable equilibria in the workspace')
+    return GroundTruthPath(np.array(poses), np.array(tensions), np.array(lengths),
+                           np.tile(robot.gravity_wrench(), (count, 1)))
+
+
 def add_spiral_arguments(parser):
     """The spiral options shared by the path generator, the report and the demo."""
     group = parser.add_argument_group('spiral (defaults: the paper\'s)')
@@ -170,10 +289,20 @@ def main(argv=None):
     parser.add_argument('--params', required=True, help='robot parameters YAML file')
     parser.add_argument('--out', required=True, help='output CSV')
     add_spiral_arguments(parser)
+    group = parser.add_argument_group('random stable poses under gravity alone')
+    group.add_argument('--random', type=int, metavar='N',
+                       help='N poses sampled over the workspace instead of the spiral')
+    group.add_argument('--slack', type=int, default=0, metavar='K',
+                       help='cables slack in each pose (2-8 cm longer than their span)')
+    group.add_argument('--rng-seed', type=int, default=0, help='seed of the samples')
     args = parser.parse_args(argv)
     try:
         robot, _ = load_robot_file(args.params)
-        path = path_from_arguments(robot, args)
+        if args.random is not None:
+            path = sample_gravity_path(robot, args.random, args.slack,
+                                       np.random.default_rng(args.rng_seed))
+        else:
+            path = path_from_arguments(robot, args)
     except (RobotDescriptionError, ValueError) as error:
         print(f'error: {error}', file=sys.stderr)
         return 2

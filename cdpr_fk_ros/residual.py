@@ -5,8 +5,11 @@ Both solvers (Levenberg-Marquardt and UFKNN) minimize L_hat(y) = |r(y)|^2 with
     r(y) = [ (l_hat - xi(s, t)) / r ;  sqrt(mu) (w_e - W(s) t) / (m_E g) ],
 
 y = [s; t] (6 + m unknowns) and m + 6 residuals: a square system whose root is the
-geometrico-static solution. This module is the per-message hot path: one call computes the
-residual and the Jacobian with a few fused array operations.
+geometrico-static solution. A cable that the estimator's active set holds slack has its
+length row replaced by sqrt(mu) t_i / (m_E g): it carries no tension, whatever its length
+(the estimator checks that its ends are then no farther apart than its length). This module
+is the per-message hot path: one call computes the residual and the Jacobian with a few
+fused array operations.
 """
 
 import numpy as np
@@ -55,6 +58,13 @@ class GeometricoStaticResidual:
         self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
         self._target_scale = np.concatenate([np.full(self.m, 1.0 / self._r),
                                              -self._wscale])
+        self.taut = np.ones(self.m, dtype=bool)
+        self._slack = np.zeros(0, dtype=int)
+
+    def set_taut(self, taut):
+        """Hold the cables where ``taut`` (bool, shape (m,)) is False slack: t_i = 0."""
+        self.taut = np.array(taut, dtype=bool)
+        self._slack = np.flatnonzero(~self.taut)
 
     def target(self, x):
         """Constant part of the residual for one measurement.
@@ -86,7 +96,10 @@ class GeometricoStaticResidual:
         model[m:m + 3] = t @ u
         model[m + 3:] = t @ cu
         model[m:] *= self._wscale
-        return target + model
+        model += target
+        if self._slack.size:
+            model[self._slack] = t[self._slack] * self._sw
+        return model
 
     @staticmethod
     def _skew(v):
@@ -140,4 +153,9 @@ class GeometricoStaticResidual:
         jac[m:m + 3, 6:] = u.T
         jac[m + 3:, 6:] = cu.T
         jac[m:] *= self._wscale[:, None]
+        if self._slack.size:
+            slack = self._slack
+            residual[slack] = t[slack] * self._sw
+            jac[slack] = 0.0
+            jac[slack, 6 + slack] = self._sw
         return residual, jac

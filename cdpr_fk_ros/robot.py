@@ -13,12 +13,15 @@ The description lives in a ROS 2 parameters YAML file, so the same file serves
         robot.characteristic_length: 0.396              # m; 0 or absent: sqrt(mean |b_i|^2)
         robot.cable_young_modulus: 70.0e9               # Pa
         robot.cable_diameter: 0.005                     # m
+        robot.min_tension: 1.0                          # N; default 0
+        robot.max_tension: 86.0                         # N; default 5 % strain, E0 A0 / 20
 
 Arrays are flat (ROS parameters cannot nest lists): row i is x, y, z of cable i.
 Every entry point (:func:`load_robot_file` for tools, :func:`robot_from_parameters` for
 nodes, which read the same keys as ROS parameters) goes through the same validation.
 """
 
+import dataclasses
 from dataclasses import dataclass
 import math
 import re
@@ -26,18 +29,27 @@ import re
 import numpy as np
 import yaml
 
-#: Keys of the robot description and whether they are required.
+#: Keys of the robot description: key -> (required, description with unit and default).
+#: The one table: the loader, the nodes' parameter descriptions and the README use it.
 ROBOT_KEYS = {
-    'robot.cable_names': True,
-    'robot.exit_points': True,
-    'robot.attachment_points': True,
-    'robot.platform_mass': True,
-    'robot.gravity': False,
-    'robot.characteristic_length': False,
-    'robot.cable_young_modulus': True,
-    'robot.cable_diameter': True,
+    'robot.cable_names': (True, 'cable (winch joint) names, as in JointState.name; m >= 3'),
+    'robot.exit_points': (True, 'exit points a_i, base frame, m: x, y, z per cable '
+                                '(3 m values)'),
+    'robot.attachment_points': (True, 'attachment points b_i, platform frame, m (3 m values)'),
+    'robot.platform_mass': (True, 'platform mass m_E, kg'),
+    'robot.gravity': (False, 'gravity g, m/s^2 (default 9.81)'),
+    'robot.characteristic_length': (False, 'r of Eq. 5, m; 0: sqrt(mean |b_i|^2)'),
+    'robot.cable_young_modulus': (True, 'cable Young modulus E0, Pa'),
+    'robot.cable_diameter': (True, 'cable diameter d0, m'),
+    'robot.min_tension': (False, 'least plausible tension of a taut cable, N (default 0)'),
+    'robot.max_tension': (False, 'largest plausible tension, N (default: 5 % strain, '
+                                 'E0 A0 / 20)'),
 }
 DEFAULT_GRAVITY = 9.81
+#: Largest elastic strain t / (E0 A0) of a default ``robot.max_tension``. Steel and fibre
+#: ropes break at a few percent; solutions that need more stretch solve the equations, not
+#: the robot.
+MAX_STRAIN = 0.05
 
 
 class _ParametersLoader(yaml.SafeLoader):
@@ -79,6 +91,9 @@ class Robot:
         E0, Pa.
     cable_diameter : float
         d0, m; the cross-section is A0 = pi d0^2 / 4.
+    min_tension, max_tension : float
+        Plausible tensions of a taut cable, N: a solution outside them is refused. A slack
+        cable carries 0 N whatever min_tension says.
     """
 
     cable_names: tuple
@@ -89,6 +104,8 @@ class Robot:
     characteristic_length: float
     cable_young_modulus: float
     cable_diameter: float
+    min_tension: float = 0.0
+    max_tension: float = math.inf
 
     @property
     def m(self):
@@ -144,7 +161,8 @@ def robot_from_parameters(params):
     Parameters
     ----------
     params : mapping
-        Keys of :data:`ROBOT_KEYS` (others are ignored).
+        Keys of :data:`ROBOT_KEYS`; other ``robot.*`` keys are refused (a typo must not
+        silently fall back to a default), keys outside ``robot.`` are ignored.
 
     Returns
     -------
@@ -155,6 +173,11 @@ def robot_from_parameters(params):
     RobotDescriptionError
         Naming the offending key and value.
     """
+    unknown = sorted(key for key in params if isinstance(key, str)
+                     and key.startswith('robot.') and key not in ROBOT_KEYS)
+    if unknown:
+        raise RobotDescriptionError(
+            f'unknown key {unknown[0]} (known robot keys: {", ".join(ROBOT_KEYS)})')
     names = params.get('robot.cable_names')
     if names is None:
         raise RobotDescriptionError('robot.cable_names is required')
@@ -204,6 +227,18 @@ def robot_from_parameters(params):
             number = math.inf
         if not (math.isfinite(number) and 1e-100 < number < 1e100):
             raise RobotDescriptionError(f'{what}{number!r}, out of range (1e-100, 1e100)')
+    min_tension = params.get('robot.min_tension', 0.0)
+    if isinstance(min_tension, bool) or not isinstance(min_tension, (int, float)) or not (
+            math.isfinite(min_tension) and min_tension >= 0.0):
+        raise RobotDescriptionError(
+            f'robot.min_tension must be a finite number >= 0 N, got {min_tension!r}')
+    default_max = MAX_STRAIN * robot.axial_stiffness
+    max_tension = _positive(params, 'robot.max_tension', default_max)
+    if max_tension <= min_tension:
+        raise RobotDescriptionError(
+            f'robot.max_tension must be > robot.min_tension = {float(min_tension)!r} N, got '
+            f'{max_tension!r}')
+    robot = dataclasses.replace(robot, min_tension=float(min_tension), max_tension=max_tension)
     return robot
 
 

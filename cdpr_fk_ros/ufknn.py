@@ -25,14 +25,12 @@ The network's own output for a new input, before any update there, is returned a
 """
 
 import math
-import time
 
 import numpy as np
 from scipy.linalg.lapack import dgesv, dgetrf, dgetrs, dpotrf, dpotrs
 from scipy.special import expit
 
 from .estimator import Estimator, SolveResult
-from .lm import LMEstimator
 from .residual import DEFAULT_MU
 
 PAPER_THRESHOLD = 1e-4
@@ -218,7 +216,6 @@ class UFKNNEstimator(Estimator):
         self._scores = np.zeros(len(_EXTRAPOLATION))
         self._candidates = None
         self.predictor = bool(predictor)
-        self._lm = None
         self._prediction = None
 
     # -- warm start -------------------------------------------------------------------
@@ -285,7 +282,7 @@ class UFKNNEstimator(Estimator):
     def _finish(self, y, residual, iterations, message):
         loss = float(residual @ residual)
         return SolveResult(pose=y[:6], tensions=y[6:], loss=loss,
-                           iterations=iterations, converged=self._accept(y, loss),
+                           iterations=iterations, converged=self._solved(y, loss),
                            message=message)
 
     def _newton(self, x, target, warm):
@@ -425,23 +422,3 @@ class UFKNNEstimator(Estimator):
             iterations += 1
         message = 'converged' if loss < self.loss_threshold else 'iteration budget exhausted'
         return self._finish(y, residual, iterations, message)
-
-    def _cold_start(self, target, x, iterations):
-        result = super()._cold_start(target, x, iterations)
-        if result.converged:
-            return result
-        # Recovery: re-seed the network from a Levenberg-Marquardt solve.
-        if self._lm is None:
-            self._lm = LMEstimator(self.robot, self.problem.mu)
-        self._lm.reset()
-        start = time.perf_counter()
-        lm = self._lm.solve(x[:self.robot.m], x[self.robot.m:])
-        if not lm.converged:
-            return result
-        self._fit_output(x, lm.y)
-        final = self._train(x, target, False)
-        final.iterations += result.iterations + lm.iterations
-        final.recovered = True
-        final.message = (f're-seeded from LM after: {result.message} '
-                         f'({time.perf_counter() - start:.3g} s)')
-        return final

@@ -33,5 +33,9 @@
     robot.cable_young_modulus: 70.0e9
     # d0, m (Table 1: 5 mm); A0 = pi d0^2 / 4.
     robot.cable_diameter: 0.005
+    # Plausible tensions of a taut cable, N (Sect. 3: the paper works within 1-86 N). A
+    # solution outside them is refused (default: 0 N and 5 % strain, E0 A0 / 20).
+    robot.min_tension: 1.0
+    robot.max_tension: 86.0
     # Penalty weight mu of the statics term of Eq. (10) (Table 1: 50); both solvers use it.
     solver.mu: 50.0

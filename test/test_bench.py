@@ -28,8 +28,11 @@ def test_path_then_bench_reproduces_ground_truth_for_each_method(tmp_path):
         assert done.returncode == 0, done.stderr
         assert '30/30 rows converged' in done.stdout
         result = read_results_csv(out)
-        assert list(result)[-4:] == ['solve_time_s', 'iterations', 'loss', 'converged']
+        assert list(result)[-7:] == ['solve_time_s', 'iterations', 'loss', 'converged',
+                                     'slack', 'stability_margin', 'solutions']
         assert np.all(result['converged'] == 1)
+        assert np.all(result['slack'] == '') and np.all(result['stability_margin'] > 0)
+        assert np.all(result['solutions'] == 1)
         for key in ('x', 'y', 'z'):
             assert np.abs(result[key] - truth[key]).max() < 1e-6
         for key in ('roll', 'pitch', 'yaw'):

@@ -36,16 +36,6 @@ from .conversions import (array_msg, JointStateReader, msg_to_wrench, pose_to_ms
                           stamp_ns)
 from .pairing import WrenchPairing
 
-ROBOT_DESCRIPTIONS = {
-    'robot.cable_names': 'cable (winch joint) names, as in JointState.name; m >= 3',
-    'robot.exit_points': 'exit points a_i, base frame, m: x, y, z per cable (3 m values)',
-    'robot.attachment_points': 'attachment points b_i, platform frame, m (3 m values)',
-    'robot.platform_mass': 'platform mass m_E, kg',
-    'robot.gravity': 'gravity g, m/s^2 (default 9.81)',
-    'robot.characteristic_length': 'r of Eq. 5, m; 0: sqrt(mean |b_i|^2)',
-    'robot.cable_young_modulus': 'cable Young modulus E0, Pa',
-    'robot.cable_diameter': 'cable diameter d0, m',
-}
 WRENCH_SOURCES = ('stamped', 'latest', 'gravity')
 _NUMBERS = re.compile(r'[-+]?[0-9][0-9.e+-]*|nan|inf')
 SOLVE_INFO_LABEL = 'stamp_sec,stamp_nanosec,solve_time_s,iterations,loss,converged'
@@ -70,8 +60,8 @@ def declare_robot(node):
         Naming the key and value, when the parameters do not describe a robot.
     """
     values = {}
-    for key in ROBOT_KEYS:
-        descriptor = ParameterDescriptor(description=ROBOT_DESCRIPTIONS[key],
+    for key, (_, description) in ROBOT_KEYS.items():
+        descriptor = ParameterDescriptor(description=description,
                                          read_only=True, dynamic_typing=True)
         value = node.declare_parameter(key, None, descriptor).value
         if value is not None:

@@ -1,0 +1,239 @@
+"""Potential energy, stiffness and stable equilibria at fixed unstrained cable lengths.
+
+The platform's potential energy, for the measured (unstrained) lengths l_hat_a, is
+
+    U(s) = sum_i  E0 A0 (l_i(s) - l_hat_i)^2 / (2 l_hat_i)   over taut cables (l_i > l_hat_i)
+           - f . p  (- tau . theta),
+
+the elastic energy of the straight elastic cables (Eq. 2: t_i = E0 A0 (l_i / l_hat_i - 1))
+plus the potential of the external wrench [f; tau] treated as a dead load acting at P. A
+slack cable (l_i <= l_hat_i) stores nothing and pulls with 0 N. Its gradient is the
+unbalanced wrench, W t - [f; tau] (Eq. 4), so equilibria are its stationary points, and an
+equilibrium is **stable** when the Hessian of U, the stiffness matrix, is positive definite.
+
+Derivatives are taken in the local chart xi = [dp; theta] at a pose: the platform moved by
+dp and turned by the rotation vector theta about P, in the base frame (R -> exp([theta]x) R).
+In that chart the force's potential -f . dp is exact and the torque's, -tau . theta, is its
+first-order form: a dead-load torque has no global potential, so it adds nothing to the
+stiffness and is left out of the energy used to rank equilibria (:func:`potential_energy`).
+With gravity alone (tau = 0) U is the exact potential energy.
+
+The stability margin is the smallest eigenvalue of S K S with S = diag(1, 1, 1, 1/r, 1/r,
+1/r) (r the characteristic length), in N/m: rotations count as arcs of radius r.
+"""
+
+import math
+
+import numpy as np
+
+from .kinematics import rotation_matrix
+
+_I3 = np.eye(3)
+# (a[:, :, None] * b[:, None, :]).reshape(n, 9) @ _CROSS is the row-wise cross product a x b.
+_CROSS = np.zeros((9, 3))
+_CROSS[5, 0] = _CROSS[6, 1] = _CROSS[1, 2] = 1.0
+_CROSS[7, 0] = _CROSS[2, 1] = _CROSS[3, 2] = -1.0
+
+
+def skew(v):
+    """[v]x for each row of v, ndarray shape (n, 3, 3)."""
+    v = np.asarray(v, dtype=float)
+    out = np.zeros(v.shape[:-1] + (3, 3))
+    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
+    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
+    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
+    return out
+
+
+def rotation_vector_matrix(theta):
+    """exp([theta]x) (Rodrigues), ndarray shape (3, 3); theta in rad, shape (3,)."""
+    theta = np.asarray(theta, dtype=float)
+    angle = math.sqrt(float(theta @ theta))
+    k = skew(theta)
+    if angle < 1e-8:
+        return _I3 + k + 0.5 * (k @ k)
+    return _I3 + (math.sin(angle) / angle) * k + ((1.0 - math.cos(angle)) / angle ** 2) * (k @ k)
+
+
+def euler_angles(rotation):
+    """(roll, pitch, yaw) of R = Rz(yaw) Ry(pitch) Rx(roll), rad."""
+    return (math.atan2(rotation[2, 1], rotation[2, 2]),
+            math.asin(max(-1.0, min(1.0, -rotation[2, 0]))),
+            math.atan2(rotation[1, 0], rotation[0, 0]))
+
+
+class CableState:
+    """Straight elastic cables at one pose, for given unstrained lengths.
+
+    Attributes
+    ----------
+    arms : ndarray, shape (m, 3)
+        R b_i, base frame, m.
+    units : ndarray, shape (m, 3)
+        u_i, unit vectors from A_i to B_i.
+    lengths : ndarray, shape (m,)
+        Distances |A_i B_i|, m.
+    stiffness : ndarray, shape (m,)
+        E0 A0 / l_hat_i, N/m.
+    tensions : ndarray, shape (m,)
+        E0 A0 (l_i / l_hat_i - 1) for a taut cable, 0 for a slack one, N.
+    taut : ndarray of bool, shape (m,)
+        l_i > l_hat_i.
+    """
+
+    def __init__(self, robot, position, rotation, actuated):
+        self.arms = robot.attachment_points @ rotation.T
+        d = position + self.arms - robot.exit_points
+        self.lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
+        self.units = d / self.lengths[:, None]
+        self.stiffness = robot.axial_stiffness / actuated
+        self.stretch = self.lengths - actuated
+        self.taut = self.stretch > 0.0
+        self.tensions = np.where(self.taut, self.stiffness * self.stretch, 0.0)
+
+    def elastic_energy(self):
+        """sum_i E0 A0 (l_i - l_hat_i)^2 / (2 l_hat_i) over taut cables, J."""
+        return 0.5 * float(self.stiffness @ (np.where(self.taut, self.stretch, 0.0) ** 2))
+
+    def cable_wrench(self):
+        """sum_i t_i [u_i; R b_i x u_i], shape (6,), N and N m: the gradient of the energy."""
+        return np.concatenate([self.tensions @ self.units,
+                               self.tensions @ np.cross(self.arms, self.units)])
+
+    def hessian(self):
+        """Hessian of the elastic energy in the chart [dp; theta], shape (6, 6).
+
+        Per taut cable: (E0 A0 / l_hat) g g^T with g = [u; R b x u] (axial stiffness),
+        (t / l) D^T (I - u u^T) D with D = [I, -[R b]x] (the cable's turn), and
+        t [(u v^T + v u^T) / 2 - (u . v) I] in the rotation block, v = R b (the arm's turn).
+        """
+        # Every sum over the cables comes from one product: X = [u, w, v, 1] per cable, with
+        # w = u x v = [v]x^T u, against X weighted by k (axial stiffness, 0 when slack),
+        # c = t / l and t.
+        u, v, t = self.units, self.arms, self.tensions
+        m = len(t)
+        x = np.empty((m, 10))
+        x[:, :3], x[:, 6:9], x[:, 9] = u, v, 1.0
+        x[:, 3:6] = (u[:, :, None] * v[:, None, :]).reshape(m, 9) @ _CROSS
+        weights = np.empty((m, 3))
+        weights[:, 0] = self.stiffness * self.taut
+        weights[:, 1] = t / self.lengths
+        weights[:, 2] = t
+        sums = x.T @ (weights[:, :, None] * x[:, None, :]).reshape(m, 30)
+        k_sums, c_sums, t_uv = sums[:, :10], sums[:, 10:20], sums[:3, 26:29]
+        net = k_sums - c_sums
+        c_vv = c_sums[6:9, 6:9]
+        cv0, cv1, cv2 = c_sums[9, 6:9]                  # sum c v
+        hess = np.empty((6, 6))
+        hess[:3, :3] = net[:3, :3]
+        hess[:3, :3].flat[::4] += c_sums[9, 9]          # sum c
+        hess[:3, 3:] = -net[:3, 3:6]
+        hess[:3, 3:] -= ((0.0, -cv2, cv1), (cv2, 0.0, -cv0), (-cv1, cv0, 0.0))
+        hess[3:, :3] = hess[:3, 3:].T
+        hess[3:, 3:] = net[3:6, 3:6] - c_vv + 0.5 * (t_uv + t_uv.T)
+        hess[3:, 3:].flat[::4] += np.trace(c_vv) - np.trace(t_uv)
+        return hess
+
+
+def _scales(robot):
+    return np.repeat([1.0, 1.0 / robot.characteristic_length], 3)
+
+
+def potential_energy(robot, pose, actuated, wrench):
+    """U(s) = elastic energy of the taut cables - f . p, J (the rule that ranks equilibria).
+
+    Parameters
+    ----------
+    robot : Robot
+    pose : array_like, shape (6,)
+        [x, y, z, roll, pitch, yaw], m and rad.
+    actuated : array_like, shape (m,)
+        Unstrained cable lengths l_hat_a, m.
+    wrench : array_like, shape (6,)
+        External wrench [f; tau] at P, base frame, N and N m (tau does not enter).
+    """
+    pose = np.asarray(pose, dtype=float)
+    state = CableState(robot, pose[:3], rotation_matrix(*pose[3:6]),
+                       np.asarray(actuated, dtype=float))
+    return state.elastic_energy() - float(np.asarray(wrench, dtype=float)[:3] @ pose[:3])
+
+
+def stiffness_matrix(robot, pose, actuated):
+    """Stiffness K = Hessian of U in the chart [dp; theta] at ``pose``, shape (6, 6).
+
+    Units: N/m (translation block), N (cross blocks), N m / rad (rotation block). The
+    dead-load wrench adds nothing in this chart (see the module docstring).
+    """
+    pose = np.asarray(pose, dtype=float)
+    return CableState(robot, pose[:3], rotation_matrix(*pose[3:6]),
+                      np.asarray(actuated, dtype=float)).hessian()
+
+
+def stability_margin(robot, pose, actuated):
+    """Smallest eigenvalue of S K S, N/m; > 0 for a stable equilibrium (module docstring)."""
+    scales = _scales(robot)
+    hess = stiffness_matrix(robot, pose, actuated) * np.outer(scales, scales)
+    return float(np.linalg.eigvalsh(hess)[0])
+
+
+def relax(robot, actuated, wrench, pose, max_iterations=60):
+    """Descend the potential energy from ``pose`` to a stable equilibrium (a local minimum).
+
+    Damped Newton steps in the chart [dp; theta], with the stiffness's eigenvalues taken
+    in absolute value (so that a saddle or a maximum repels instead of attracting) and an
+    Armijo backtracking line search on U. Slack cables need no special case: they store no
+    energy. Steps are bounded (0.2 m, 0.5 rad) so that a far seed moves by stages.
+
+    Parameters
+    ----------
+    robot : Robot
+    actuated : array_like, shape (m,)
+        Unstrained cable lengths l_hat_a, m, > 0.
+    wrench : array_like, shape (6,)
+        External wrench [f; tau] at P, base frame, N and N m.
+    pose : array_like, shape (6,)
+        Starting pose [x, y, z, roll, pitch, yaw], m and rad.
+    max_iterations : int
+
+    Returns
+    -------
+    pose : ndarray, shape (6,)
+    tensions : ndarray, shape (m,)
+        Elastic tensions there, N (0 for slack cables).
+    iterations : int
+    """
+    actuated = np.asarray(actuated, dtype=float)
+    wrench = np.asarray(wrench, dtype=float)
+    pose = np.asarray(pose, dtype=float)
+    position, rotation = pose[:3].copy(), rotation_matrix(*pose[3:6])
+    scales = _scales(robot)
+    # Stop once the step is below a micrometre: the estimator's solver takes it from there.
+    small = 1e-6
+    state = CableState(robot, position, rotation, actuated)
+    energy = state.elastic_energy()
+    iterations = 0
+    for iterations in range(1, max_iterations + 1):
+        gradient = state.cable_wrench() - wrench
+        values, vectors = np.linalg.eigh(state.hessian() * np.outer(scales, scales))
+        values = np.maximum(np.abs(values), 1e-9 * max(1.0, float(np.abs(values).max())))
+        step = -scales * (vectors @ ((vectors.T @ (scales * gradient)) / values))
+        # Bound the step: 0.2 m in translation, 0.5 rad in rotation.
+        bound = max(1.0, np.abs(step[:3]).max() / 0.2, np.abs(step[3:]).max() / 0.5)
+        step /= bound
+        slope = float(gradient @ step)
+        alpha = 1.0
+        while True:
+            trial_position = position + alpha * step[:3]
+            trial_rotation = rotation_vector_matrix(alpha * step[3:]) @ rotation
+            trial = CableState(robot, trial_position, trial_rotation, actuated)
+            trial_energy = trial.elastic_energy()
+            # U changes by the elastic energy less the dead-load wrench's work.
+            change = trial_energy - energy - alpha * float(wrench @ step)
+            if change <= 1e-4 * alpha * slope or alpha < 1e-10:
+                break
+            alpha *= 0.5
+        position, rotation, state, energy = trial_position, trial_rotation, trial, trial_energy
+        if alpha * np.abs(step / scales).max() < small:
+            break
+    return (np.concatenate([position, euler_angles(rotation)]), state.tensions.copy(),
+            iterations)
