@@ -4,9 +4,10 @@
 
 The CSV formats are those of :mod:`cdpr_fk_ros.csvio`. The first row is a cold start from
 the estimator's own initial guess unless ``--init-from-truth`` seeds it from its
-ground-truth columns; with ``--cold`` every row is (independent measurements). A row
-that cannot be solved (not a number, wrong field count, non-positive length) is written with NaN outputs and converged = 0, a warning naming it
-goes to stderr, and the run goes on. Exit status: 0 when every row is read (whether or not
+ground-truth columns; with ``--cold`` every row is one (independent measurements). A row
+that cannot be solved (not a number, wrong field count, non-positive length) is written
+with NaN outputs and converged = 0, a warning naming it goes to stderr, and the run goes
+on. Exit status: 0 when every row is read (whether or not
 it converged), 2 for a malformed file or robot description.
 """
 
