@@ -97,8 +97,9 @@ class CableState:
 
     def cable_wrench(self):
         """sum_i t_i [u_i; R b_i x u_i], shape (6,), N and N m: the gradient of the energy."""
-        return np.concatenate([self.tensions @ self.units,
-                               self.tensions @ np.cross(self.arms, self.units)])
+        m = len(self.tensions)
+        moments = (self.arms[:, :, None] * self.units[:, None, :]).reshape(m, 9) @ _CROSS
+        return np.concatenate([self.tensions @ self.units, self.tensions @ moments])
 
     def hessian(self):
         """Hessian of the elastic energy in the chart [dp; theta], shape (6, 6).

@@ -14,12 +14,13 @@ which check failed.
 """
 
 from dataclasses import dataclass
+import itertools
 import math
 import time
 
 import numpy as np
 
-from .equilibrium import potential_energy, relax, stability_margin
+from .equilibrium import euler_angles, potential_energy, relax, stability_margin
 from .kinematics import elongated_lengths, homogenized_wrench, rotation_matrix, wrench_matrix
 from .residual import DEFAULT_MU, GeometricoStaticResidual
 from .robot import MAX_STRAIN
@@ -173,15 +174,15 @@ def plausible_max_wrench(robot, factor=1000.0):
 
 
 def seed_guesses(robot, lengths, wrench):
-    """Initial guesses y = [s; t] for a cold start, best first.
+    """Initial guesses y = [s; t] for a cold start, best first, made as they are asked for.
 
     Orientation candidates (identity first, then tilts and turns); for each, the position
     that best fits the lengths as rigid cables (a few Gauss-Newton steps from under the
     exit points) and the least-squares tensions of the statics, clipped positive.
 
-    Returns
-    -------
-    list of ndarray, each shape (6 + m,)
+    Yields
+    ------
+    ndarray, shape (6 + m,)
     """
     a, b = robot.exit_points, robot.attachment_points
     lengths = np.asarray(lengths, dtype=float)
@@ -191,7 +192,6 @@ def seed_guesses(robot, lengths, wrench):
         angles += [(0.0, 0.0, step), (0.0, 0.0, -step)]
     for step in (0.3, 0.6):
         angles += [(step, 0.0, 0.0), (-step, 0.0, 0.0), (0.0, step, 0.0), (0.0, -step, 0.0)]
-    seeds = []
     for roll, pitch, yaw in angles:
         rot = rotation_matrix(roll, pitch, yaw)
         arms = b @ rot.T
@@ -211,8 +211,7 @@ def seed_guesses(robot, lengths, wrench):
         tensions = np.linalg.lstsq(wrench_matrix(robot, pose), w_h, rcond=None)[0]
         floor = 0.05 * robot.weight / robot.m
         tensions = np.where(np.isfinite(tensions), np.maximum(tensions, floor), floor)
-        seeds.append(np.concatenate([pose, tensions]))
-    return seeds
+        yield np.concatenate([pose, tensions])
 
 
 class Estimator:
@@ -293,14 +292,29 @@ class Estimator:
         result = None
         if self.last is not None:
             result = self._solve_active(self.last, self.taut, target, x, warm=True)
+            if not result.converged:
+                # Before a cold start, descend the energy from the last pose: it bridges a
+                # change of taut cables or a long step that the solver's own steps did not.
+                m = self.robot.m
+                pose, tensions, steps = relax(self.robot, x[:m], x[m:], self.last[:6])
+                retry = self._solve_active(np.concatenate([pose, tensions]), tensions > 0.0,
+                                           target, x, warm=False)
+                retry.iterations += result.iterations + steps
+                if retry.converged:
+                    result = retry
             result.solutions = int(result.converged)
         if result is None or not result.converged:
             iterations = result.iterations if result is not None else 0
+            warm_failure = result.message if result is not None else ''
             result = self._cold_start(target, x, iterations)
-        if np.abs(result.pose[3:]).max() > math.pi:
-            # Report Euler angles in [-pi, pi); the solvers may wander off by whole turns.
+            if warm_failure and result.converged:
+                result.message = f'cold start after the warm start failed: {warm_failure}'
+        if np.isfinite(result.pose).all() and (
+                np.abs(result.pose[3:]).max() > math.pi or abs(result.pose[4]) > math.pi / 2):
+            # The solvers may wander off by whole turns, or to the other Euler angles of the
+            # same rotation: report roll and yaw in [-pi, pi], pitch in [-pi/2, pi/2].
             result.pose = np.concatenate([
-                result.pose[:3], (result.pose[3:] + math.pi) % (2 * math.pi) - math.pi])
+                result.pose[:3], euler_angles(rotation_matrix(*result.pose[3:]))])
         if result.converged:
             self.last = result.y
             self.taut = result.taut
@@ -316,11 +330,21 @@ class Estimator:
 
         A taut cable found pulling with a negative tension is dropped (the most negative
         first) and a slack cable whose ends are found farther apart than its length is taken
-        back; the system is re-solved from the last solution each time. The solution of a
-        consistent set then goes through :meth:`_check`.
+        back; the system is re-solved from the last solution each time. A solve that fails
+        with a taut cable pushing (a negative tension, often the sign of a cable gone slack
+        far from y0) drops that cable too, and starts again from y0; a slack cable whose
+        ends are already too far apart at y0 is taken back before the first solve. The
+        solution of a consistent set then goes through :meth:`_check`.
         """
         m = self.robot.m
         taut = np.array(taut, dtype=bool)
+        if not taut.all():
+            y0 = np.array(y0, dtype=float)
+            back = ~taut & (elongated_lengths(self.robot, y0[:6]) - x[:m] > SLACK_TOLERANCE)
+            if back.any():
+                taut = taut | back
+                y0[6:][back] = 0.05 * self.robot.weight / m
+                warm = False
         seen = [taut]
         iterations = 0
         while True:
@@ -328,11 +352,12 @@ class Estimator:
             result = self._solve_from(y0, target, x, warm)
             iterations += result.iterations
             result.taut = taut
-            if not result.converged:
-                break
             tensions = result.tensions
+            pushing = bool((tensions[taut] < 0.0).any())
+            if not result.converged and not (pushing and np.isfinite(result.y).all()):
+                break
             flip = None
-            if (tensions[taut] < 0.0).any():
+            if pushing:
                 flip = int(np.argmin(np.where(taut, tensions, np.inf)))
             elif not taut.all():
                 excess = np.where(taut, -np.inf,
@@ -349,7 +374,7 @@ class Estimator:
                 result.refuse(f'the set of taut cables cycles at {self._names(~taut)} slack')
                 break
             seen.append(taut)
-            y0 = result.y
+            y0 = result.y if result.converged else np.array(y0, dtype=float)
             # A dropped cable restarts at 0 N, a cable taken back at 5 % of its share.
             y0[6 + flip] = 0.0 if not taut[flip] else 0.05 * self.robot.weight / m
             warm = False
@@ -399,8 +424,9 @@ class Estimator:
         lengths, wrench = x[:m], x[m:]
         found = []              # [result, energy, seeds that reached it]
         failure = last = None
-        seeds = seed_guesses(robot, lengths, wrench)[:self.max_seeds]
-        for guess in seeds:
+        tried = 0
+        for guess in itertools.islice(seed_guesses(robot, lengths, wrench), self.max_seeds):
+            tried += 1
             pose, tensions, steps = relax(robot, lengths, wrench, guess[:6])
             iterations += steps
             known = self._known(found, pose, 10 * SAME_EQUILIBRIUM)
@@ -423,7 +449,7 @@ class Estimator:
         if not found:
             failure = failure or SolveResult(np.full(6, np.nan), np.full(m, np.nan), math.inf,
                                              0, False, message='no seed')
-            failure.refuse(f'no stable, plausible equilibrium from {len(seeds)} seeds: '
+            failure.refuse(f'no stable, plausible equilibrium from {tried} seeds: '
                            f'{failure.message}')
             best = failure
         else:
@@ -438,9 +464,16 @@ class Estimator:
 
     @staticmethod
     def _known(found, pose, tolerance):
-        """The entry of ``found`` whose pose is within tolerance (m, rad) of ``pose``."""
+        """The entry of ``found`` whose pose is within tolerance of ``pose``.
+
+        Positions are compared in m and orientations by their rotation matrices (about rad
+        for small differences), so that two Euler triples of one rotation are one pose.
+        """
+        rotation = rotation_matrix(*pose[3:])
         for entry in found:
-            if np.abs(entry[0].pose - pose).max() <= tolerance:
+            other = entry[0].pose
+            if np.abs(other[:3] - pose[:3]).max() <= tolerance and \
+                    np.abs(rotation_matrix(*other[3:]) - rotation).max() <= tolerance:
                 return entry
         return None
 

@@ -136,8 +136,8 @@ def ground_truth_path(robot, poses, tensions):
 
 
 #: Pose components that the statics solve for, in this order: with n taut cables the first
-#: 6 - n are unknowns (roll and pitch for 4 taut cables; z too for 3), the rest are chosen.
-_FREED = (3, 4, 2, 5, 1, 0)
+#: 6 - n are unknowns (roll and pitch for 4 taut cables; yaw too for 3), the rest are chosen.
+_FREED = (3, 4, 5, 2, 1, 0)
 #: Default workspace of :func:`sample_gravity_path`: the exit points' box less this share
 #: of its width on each side, z within these shares of the lowest exit point's height.
 WORKSPACE_MARGIN = 0.15
@@ -150,7 +150,7 @@ def gravity_equilibrium(robot, pose, taut):
 
     The statics W(s)[:, taut] t_taut = w_g (Eq. 4) are 6 equations; with n taut cables
     (n <= 6) the unknowns are the n tensions and the first 6 - n components of
-    ``_FREED`` (roll, pitch, z, yaw, y, x); the other pose components keep their values.
+    ``_FREED`` (roll, pitch, yaw, z, y, x); the other pose components keep their values.
     Solved with scipy's hybrid Powell method, independently of the estimators.
 
     Parameters

@@ -42,3 +42,5 @@ winch_sim:
     spiral.waypoints: 50
     spiral.orientation: [0.0, 0.0, 0.0]  # rad, roll, pitch, yaw
     spiral.tensions: [0.0]         # N per cable; [0.0]: the paper's 15 18 25 20
+    path_file: ""                  # bench input CSV with ground truth to play instead of
+                                   # the spiral (e.g. python -m cdpr_fk_ros.path --random N)

@@ -15,6 +15,7 @@ from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
 from cdpr_fk_ros.robot import load_robot_file, RobotDescriptionError, robot_from_parameters
 from cdpr_fk_ros.ros.fk_node import FKNode
+from cdpr_fk_ros.ros.estimator_node import SOLVE_INFO_LABEL
 
 from conftest import PAPER_YAML, random_robot_parameters
 from ros_helpers import overrides, ros_context
@@ -105,7 +106,9 @@ def test_no_callback_raises_and_no_unflagged_or_nonfinite_pose_is_published(fk, 
         assert result.converged and np.all(np.isfinite(result.y))
         assert np.all(result.tensions >= 0)
     for info in recorder.infos:
-        assert len(info) == 6
+        assert len(info) == len(SOLVE_INFO_LABEL.split(','))
+        # A converged solve is a stable equilibrium: its margin is positive.
+        assert info[5] == 0.0 or info[6] > 0.0
     # Every JointState is answered, rejected (failed solves included) or still waiting
     # for its wrench: none is lost silently.
     counts = node.counts

@@ -48,7 +48,7 @@ def test_cold_start_then_warm_start_reproduce_ground_truth(method, case, paper_r
 
 def test_seed_guesses_fit_the_lengths_as_rigid_cables(paper_robot):
     path = ground_truth_path(paper_robot, spiral(waypoints=3), default_tensions(paper_robot))
-    guess = seed_guesses(paper_robot, path.lengths[0], path.wrenches[0])[0]
+    guess = next(seed_guesses(paper_robot, path.lengths[0], path.wrenches[0]))
     # Orientation 0 is the truth here; elastic stretch is the only difference (~1e-5 m).
     assert np.abs(guess[:3] - path.poses[0, :3]).max() < 1e-3
     assert np.all(guess[6:] > 0)

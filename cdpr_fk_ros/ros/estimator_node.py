@@ -9,7 +9,9 @@ and ``wrench`` (external wrench on the platform at P, base frame, N and N m). Ou
 (reliable, depth 10): ``<prefix>pose``, ``<prefix>tensions``, ``<prefix>solve_info``,
 ``markers`` and ``/diagnostics``. A message that is rejected, or whose solve does not
 converge, publishes no pose: it is counted, logged (throttled) and shown in diagnostics,
-and ``solve_info`` carries converged = 0 for a failed solve.
+and ``solve_info`` carries converged = 0 for a failed solve. A slack cable's tension is
+0 N; diagnostics name the slack cables, give the stability margin and WARN while the last
+cold start found more than one stable equilibrium (the lowest in energy is followed).
 """
 
 import collections
@@ -38,7 +40,10 @@ from .pairing import WrenchPairing
 
 WRENCH_SOURCES = ('stamped', 'latest', 'gravity')
 _NUMBERS = re.compile(r'[-+]?[0-9][0-9.e+-]*|nan|inf')
-SOLVE_INFO_LABEL = 'stamp_sec,stamp_nanosec,solve_time_s,iterations,loss,converged'
+#: solve_info fields: stability_margin in N/m (NaN when not computed); solutions, the
+#: stable plausible equilibria found (a cold start's count; 1 for a warm start).
+SOLVE_INFO_LABEL = ('stamp_sec,stamp_nanosec,solve_time_s,iterations,loss,converged,'
+                    'stability_margin,solutions')
 
 
 def input_qos(depth):
@@ -138,6 +143,7 @@ class EstimatorNode(Node):
         self.counts = collections.Counter()
         self.last_rejection = ''
         self.last_result = None
+        self.cold_start_solutions = 0
         self.solve_times = collections.deque(maxlen=1000)
         self.answered_times = collections.deque(maxlen=1000)
         self._last_marker = 0.0
@@ -287,10 +293,13 @@ class EstimatorNode(Node):
             self._reject('measurement', f'joint_states rejected: {result.message}')
             return
         self.last_result = result
+        if result.recovered:
+            self.cold_start_solutions = result.solutions
         self.solve_times.append(result.solve_time)
         self.info_pub.publish(array_msg(
             [header_stamp.sec, header_stamp.nanosec, result.solve_time, result.iterations,
-             result.loss, float(result.converged)], SOLVE_INFO_LABEL))
+             result.loss, float(result.converged), result.stability_margin,
+             float(result.solutions)], SOLVE_INFO_LABEL))
         if not result.converged:
             self.counts['failed'] += 1
             self.counts['rejected'] += 1
@@ -349,6 +358,10 @@ class EstimatorNode(Node):
         elif self.counts['rejected']:
             status.level = DiagnosticStatus.WARN
             status.message = f'rejected {self.counts["rejected"]}: {self.last_rejection}'
+        elif self.cold_start_solutions > 1:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f'{self.cold_start_solutions} stable equilibria fit the last '
+                              'cold start: following the lowest in potential energy')
         else:
             status.level, status.message = DiagnosticStatus.OK, 'solving'
         now = time.monotonic()
@@ -376,6 +389,10 @@ class EstimatorNode(Node):
                 'iterations': result.iterations,
                 'loss': f'{result.loss:.3g}',
                 'converged': result.converged,
+                'slack cables': ', '.join(self.robot.cable_names[i] for i in result.slack)
+                or 'none',
+                'stability margin (N/m)': f'{result.stability_margin:.6g}',
+                'equilibria found (last cold start)': self.cold_start_solutions,
             })
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])

@@ -1,6 +1,11 @@
 """winch_sim: plays a ground-truth spiral as winch encoders and a wrench sensor would.
 
     ros2 run cdpr_fk_ros winch_sim --ros-args --params-file config/paper_robot.yaml
+    ros2 run cdpr_fk_ros winch_sim --ros-args --params-file config/paper_robot.yaml \
+        -p path_file:=PATH.csv
+
+With ``path_file`` it plays a bench input CSV with ground-truth columns instead (for
+example one written by ``python -m cdpr_fk_ros.path --random N --slack 1``).
 
 Publishes, at ``rate`` Hz and with one stamp per waypoint: ``joint_states``
 (sensor_msgs/JointState, name = robot.cable_names, position = actuated lengths, m),
@@ -21,7 +26,8 @@ from geometry_msgs.msg import WrenchStamped
 from std_msgs.msg import Float64MultiArray, UInt32
 from rclpy.node import Node
 
-from ..path import PAPER_SPIRAL, default_tensions, ground_truth_path, spiral
+from ..csvio import read_path_csv
+from ..path import GroundTruthPath, PAPER_SPIRAL, default_tensions, ground_truth_path, spiral
 from .conversions import array_msg, pose_to_msg, wrench_to_msg
 from .estimator_node import declare_robot
 from .runner import run_node
@@ -63,15 +69,20 @@ class WinchSim(Node):
         self.wait_for = declare('wait_for_subscribers', 0,
                                 'start once joint_states has this many subscribers')
         self.base_frame = declare('base_frame', 'cdpr_base', 'frame_id of the messages')
-        tensions = np.array(tensions, dtype=float)
-        if tensions.shape == (1,) and tensions[0] == 0.0:
-            tensions = default_tensions(self.robot)
-        if tensions.shape != (self.robot.m,):
-            raise ValueError(f'spiral.tensions needs {self.robot.m} values, got '
-                             f'{tensions.tolist()}')
-        self.path = ground_truth_path(self.robot, spiral(center, radius, z_start, z_end,
-                                                         turns, waypoints, orientation),
-                                      tensions)
+        path_file = declare('path_file', '', 'bench input CSV with ground truth to play '
+                            'instead of the spiral; empty: the spiral')
+        if path_file:
+            self.path = self._read_path(path_file)
+        else:
+            tensions = np.array(tensions, dtype=float)
+            if tensions.shape == (1,) and tensions[0] == 0.0:
+                tensions = default_tensions(self.robot)
+            if tensions.shape != (self.robot.m,):
+                raise ValueError(f'spiral.tensions needs {self.robot.m} values, got '
+                                 f'{tensions.tolist()}')
+            self.path = ground_truth_path(self.robot, spiral(center, radius, z_start, z_end,
+                                                             turns, waypoints, orientation),
+                                          tensions)
         self.rng = np.random.default_rng(0)
         self.index = 0
         self.done = False
@@ -83,6 +94,17 @@ class WinchSim(Node):
         self.complete_pub = self.create_publisher(UInt32, 'path_complete', QOS)
         self.start = None
         self.timer = self.create_timer(1.0 / self.rate, self._tick)
+
+    def _read_path(self, filename):
+        """The path of a bench input CSV; every row must be complete, with ground truth."""
+        rows = read_path_csv(filename, self.robot.m)
+        bad = next((row.error for row in rows if row.error), None)
+        if bad or not rows or any(row.truth is None for row in rows):
+            raise ValueError(f'path_file {filename}: '
+                             f'{bad or "needs rows with every ground-truth column"}')
+        truth = np.array([row.truth for row in rows])
+        return GroundTruthPath(truth[:, :6], truth[:, 6:], np.array([r.lengths for r in rows]),
+                               np.array([r.wrench for r in rows]))
 
     def _tick(self):
         if self.done:
