@@ -363,14 +363,6 @@ class UFKNNEstimator(Estimator):
             saved = net.copy_weights()
             net.backpropagate(xn, hidden, dpotrs(kernel, step)[0], 1.0)
             new_hidden, new_y = net.forward(xn)
-            miss = np.abs(new_y - (y - step)) / self.tolerances
-            if miss.max() > 0.5 * (np.abs(step) / self.tolerances).max():
-                # The whole-network update missed its step by more than half (the sigmoids
-                # are non-linear over a large step, as at a change of taut cables): the
-                # output layer alone realizes it exactly, since y is linear in V.
-                net.restore_weights(saved)
-                net.shift_output(hidden, -step)
-                new_hidden, new_y = hidden, y - step
             new_residual = problem.residual(new_y, target)
             new_loss = new_residual @ new_residual
             if new_loss < loss:
