@@ -12,7 +12,8 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
+from cdpr_fk_ros.csvio import write_path_csv
+from cdpr_fk_ros.path import default_tensions, GroundTruthPath, ground_truth_path, spiral
 from cdpr_fk_ros.robot import load_robot_file, read_parameters_file, RobotDescriptionError
 from cdpr_fk_ros.ros.conversions import msg_to_pose, stamp_ns, wrench_to_msg
 from cdpr_fk_ros.ros.fk_node import FKNode
@@ -21,6 +22,7 @@ from cdpr_fk_ros.ros.winch_sim import WinchSim
 
 from conftest import PAPER_YAML, ROOT
 from ros_helpers import overrides, ros_context, spin_until
+from test_equilibria import slack_switch_path
 
 NODES_YAML = ROOT / 'config' / 'nodes.yaml'
 
@@ -260,3 +262,40 @@ def test_config_nodes_yaml_documents_the_defaults(domain_id, node_class):
             if not isinstance(value, (str, bool, int, float)):
                 value = list(value)
             assert value == default, key
+
+
+def test_a_cable_going_slack_and_taut_again_from_winch_sim_to_fk_node(domain_id, tmp_path):
+    robot, _ = load_robot_file(PAPER_YAML)
+    poses, tensions, lengths = slack_switch_path(robot)
+    path_csv = tmp_path / 'slack.csv'
+    write_path_csv(path_csv, robot, GroundTruthPath(
+        poses, tensions, lengths, np.tile(robot.gravity_wrench(), (len(poses), 1))))
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(
+            PAPER_YAML, wrench_source='gravity'))
+        slack = {}
+        fk.on_solved = lambda stamp, lengths, wrench, result: slack.__setitem__(
+            stamp, (result.slack, result.recovered))
+        sim = WinchSim(context=context, parameter_overrides=overrides(
+            PAPER_YAML, path_file=str(path_csv), rate=100.0, wait_for_subscribers=1))
+        probe_node = rclpy_node(context, 'probe')
+        probe = Probe(probe_node)
+        for node in (fk, probe_node):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
+                          fk.tensions_pub.get_subscription_count() and
+                          sim.joint_pub.get_subscription_count(), timeout=20)
+        executor.add_node(sim)
+        assert spin_until(executor, lambda: len(probe.poses) >= len(poses) and
+                          len(probe.tensions) >= len(poses), timeout=60)
+        assert fk.counts['answered'] == len(poses) and fk.counts['rejected'] == 0
+    for k, stamp in enumerate(sorted(probe.poses)):
+        _, pose = probe.poses[stamp]
+        assert np.abs(pose - poses[k]).max() < 1e-6
+        assert np.abs(probe.tensions[k] - tensions[k]).max() < 1e-4
+        cables, recovered = slack[stamp]
+        assert recovered == (k == 0)          # the warm start follows both switches
+        if 8 <= k < 16:
+            assert cables == [1] and probe.tensions[k][1] == 0.0
+        else:
+            assert cables == []
