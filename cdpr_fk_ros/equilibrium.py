@@ -22,6 +22,7 @@ The stability margin is the smallest eigenvalue of S K S with S = diag(1, 1, 1, 
 1/r) (r the characteristic length), in N/m: rotations count as arcs of radius r.
 """
 
+import functools
 import math
 
 import numpy as np
@@ -33,23 +34,17 @@ _I3 = np.eye(3)
 _CROSS = np.zeros((9, 3))
 _CROSS[5, 0] = _CROSS[6, 1] = _CROSS[1, 2] = 1.0
 _CROSS[7, 0] = _CROSS[2, 1] = _CROSS[3, 2] = -1.0
-
-
-def skew(v):
-    """[v]x for each row of v, ndarray shape (n, 3, 3)."""
-    v = np.asarray(v, dtype=float)
-    out = np.zeros(v.shape[:-1] + (3, 3))
-    out[..., 0, 1], out[..., 0, 2] = -v[..., 2], v[..., 1]
-    out[..., 1, 0], out[..., 1, 2] = v[..., 2], -v[..., 0]
-    out[..., 2, 0], out[..., 2, 1] = -v[..., 1], v[..., 0]
-    return out
+# (w @ _SKEW).reshape(3, 3) is [w]x.
+_SKEW = np.zeros((3, 9))
+_SKEW[2, 1] = _SKEW[0, 5] = _SKEW[1, 6] = -1.0
+_SKEW[1, 2] = _SKEW[2, 3] = _SKEW[0, 7] = 1.0
 
 
 def rotation_vector_matrix(theta):
     """exp([theta]x) (Rodrigues), ndarray shape (3, 3); theta in rad, shape (3,)."""
     theta = np.asarray(theta, dtype=float)
     angle = math.sqrt(float(theta @ theta))
-    k = skew(theta)
+    k = (theta @ _SKEW).reshape(3, 3)
     if angle < 1e-8:
         return _I3 + k + 0.5 * (k @ k)
     return _I3 + (math.sin(angle) / angle) * k + ((1.0 - math.cos(angle)) / angle ** 2) * (k @ k)
@@ -124,20 +119,21 @@ class CableState:
         k_sums, c_sums, t_uv = sums[:, :10], sums[:, 10:20], sums[:3, 26:29]
         net = k_sums - c_sums
         c_vv = c_sums[6:9, 6:9]
-        cv0, cv1, cv2 = c_sums[9, 6:9]                  # sum c v
         hess = np.empty((6, 6))
         hess[:3, :3] = net[:3, :3]
         hess[:3, :3].flat[::4] += c_sums[9, 9]          # sum c
-        hess[:3, 3:] = -net[:3, 3:6]
-        hess[:3, 3:] -= ((0.0, -cv2, cv1), (cv2, 0.0, -cv0), (-cv1, cv0, 0.0))
+        hess[:3, 3:] = -net[:3, 3:6] - (c_sums[9, 6:9] @ _SKEW).reshape(3, 3)   # [sum c v]x
         hess[3:, :3] = hess[:3, 3:].T
         hess[3:, 3:] = net[3:6, 3:6] - c_vv + 0.5 * (t_uv + t_uv.T)
-        hess[3:, 3:].flat[::4] += np.trace(c_vv) - np.trace(t_uv)
+        hess[3:, 3:].flat[::4] += c_vv.trace() - t_uv.trace()
         return hess
 
 
-def _scales(robot):
-    return np.repeat([1.0, 1.0 / robot.characteristic_length], 3)
+@functools.lru_cache(maxsize=16)
+def _scales(characteristic_length):
+    """S = diag(1, 1, 1, 1/r, 1/r, 1/r) as a vector, and S_i S_j as a matrix."""
+    scales = np.repeat([1.0, 1.0 / characteristic_length], 3)
+    return scales, np.outer(scales, scales)
 
 
 def potential_energy(robot, pose, actuated, wrench):
@@ -172,9 +168,8 @@ def stiffness_matrix(robot, pose, actuated):
 
 def stability_margin(robot, pose, actuated):
     """Smallest eigenvalue of S K S, N/m; > 0 for a stable equilibrium (module docstring)."""
-    scales = _scales(robot)
-    hess = stiffness_matrix(robot, pose, actuated) * np.outer(scales, scales)
-    return float(np.linalg.eigvalsh(hess)[0])
+    return float(np.linalg.eigvalsh(stiffness_matrix(robot, pose, actuated)
+                                    * _scales(robot.characteristic_length)[1])[0])
 
 
 def relax(robot, actuated, wrench, pose, max_iterations=60):
@@ -207,7 +202,7 @@ def relax(robot, actuated, wrench, pose, max_iterations=60):
     wrench = np.asarray(wrench, dtype=float)
     pose = np.asarray(pose, dtype=float)
     position, rotation = pose[:3].copy(), rotation_matrix(*pose[3:6])
-    scales = _scales(robot)
+    scales, outer = _scales(robot.characteristic_length)
     # Stop once the step is below a micrometre: the estimator's solver takes it from there.
     small = 1e-6
     state = CableState(robot, position, rotation, actuated)
@@ -215,7 +210,7 @@ def relax(robot, actuated, wrench, pose, max_iterations=60):
     iterations = 0
     for iterations in range(1, max_iterations + 1):
         gradient = state.cable_wrench() - wrench
-        values, vectors = np.linalg.eigh(state.hessian() * np.outer(scales, scales))
+        values, vectors = np.linalg.eigh(state.hessian() * outer)
         values = np.maximum(np.abs(values), 1e-9 * max(1.0, float(np.abs(values).max())))
         step = -scales * (vectors @ ((vectors.T @ (scales * gradient)) / values))
         # Bound the step: 0.2 m in translation, 0.5 rad in rotation.

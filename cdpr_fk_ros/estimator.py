@@ -396,15 +396,14 @@ class Estimator:
         if heights.max() >= -y[2]:
             result.refuse('the platform is above an exit point (not a suspended pose)')
             return
-        taut = result.taut
-        tensions = np.where(taut, result.tensions, np.nan)
-        for bound, test, key in ((robot.max_tension, tensions > robot.max_tension, 'max'),
-                                 (robot.min_tension, tensions < robot.min_tension, 'min')):
-            if test.any():
-                i = int(np.flatnonzero(test)[0])
-                result.refuse(f'implausible tension: {robot.cable_names[i]} at '
-                              f'{result.tensions[i]:.6g} N, robot.{key}_tension = {bound:.6g} N')
-                return
+        taut = result.tensions[result.taut]
+        if taut.size and (taut.max() > robot.max_tension or taut.min() < robot.min_tension):
+            high = result.taut & (result.tensions > robot.max_tension)
+            i = int(np.argmax(high | (result.taut & (result.tensions < robot.min_tension))))
+            key, bound = ('max', robot.max_tension) if high[i] else ('min', robot.min_tension)
+            result.refuse(f'implausible tension: {robot.cable_names[i]} at '
+                          f'{result.tensions[i]:.6g} N, robot.{key}_tension = {bound:.6g} N')
+            return
         result.stability_margin = stability_margin(robot, result.pose, x[:robot.m])
         if not result.stability_margin > 0.0:
             result.refuse(f'unstable equilibrium: stability margin '
