@@ -31,6 +31,15 @@ SLACK_TOLERANCE = 1e-9
 #: Cold start: stop once the lowest-energy equilibrium found has been reached from this
 #: many seeds (a basin that several seeds fall into is the one the robot is likely in).
 CONFIRMATIONS = 3
+#: Cold start: the orientations (roll, pitch, yaw) of the seeds, rad, in the order tried:
+#: level first, then a tilt each way and turns each way, before the larger ones, so that
+#: the first few seeds already reach the basins of the likely equilibria.
+SEED_ORIENTATIONS = (
+    [(0.0, 0.0, 0.0)]
+    + [(0.3, 0.0, 0.0), (-0.3, 0.0, 0.0), (0.0, 0.3, 0.0), (0.0, -0.3, 0.0)]
+    + [(0.0, 0.0, 0.8), (0.0, 0.0, -0.8)]
+    + [(0.6, 0.0, 0.0), (-0.6, 0.0, 0.0), (0.0, 0.6, 0.0), (0.0, -0.6, 0.0)]
+    + [(0.0, 0.0, s * step) for step in (0.4, 1.6, 3.0) for s in (1.0, -1.0)])
 #: Cold start: two equilibria closer than this (m, and rad) are the same one.
 SAME_EQUILIBRIUM = 1e-5
 
@@ -187,12 +196,7 @@ def seed_guesses(robot, lengths, wrench):
     a, b = robot.exit_points, robot.attachment_points
     lengths = np.asarray(lengths, dtype=float)
     w_h = homogenized_wrench(robot, wrench)
-    angles = [(0.0, 0.0, 0.0)]
-    for step in (0.4, 0.8, 1.6, 3.0):
-        angles += [(0.0, 0.0, step), (0.0, 0.0, -step)]
-    for step in (0.3, 0.6):
-        angles += [(step, 0.0, 0.0), (-step, 0.0, 0.0), (0.0, step, 0.0), (0.0, -step, 0.0)]
-    for roll, pitch, yaw in angles:
+    for roll, pitch, yaw in SEED_ORIENTATIONS:
         rot = rotation_matrix(roll, pitch, yaw)
         arms = b @ rot.T
         offsets = arms - a

@@ -188,3 +188,16 @@ def test_an_invalid_parameters_file_stops_fk_node_at_start_naming_the_key(tmp_pa
         text=True, timeout=60)
     assert done.returncode == 2
     assert 'ufknn.predictor must be of type bool, got 3' in done.stderr
+    # A misspelt robot key is refused too, by fk_node as by the bench.
+    bad.write_text(PAPER_YAML.read_text().replace('robot.min_tension:', 'robot.min_tensoin:'))
+    done = subprocess.run(
+        [sys.executable, '-m', 'cdpr_fk_ros.ros.fk_node', '--ros-args', '--params-file',
+         str(bad)], env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert 'unknown key robot.min_tensoin' in done.stderr
+    done = subprocess.run(
+        [sys.executable, '-m', 'cdpr_fk_ros.bench', '--params', str(bad), '--path', 'x.csv',
+         '--method', 'lm', '--out', str(tmp_path / 'o.csv')], env=env, capture_output=True,
+        text=True, timeout=60)
+    assert done.returncode == 2
+    assert 'unknown key robot.min_tensoin' in done.stderr

@@ -198,3 +198,36 @@ def test_relax_descends_to_the_stable_equilibrium_with_a_slack_cable(paper_robot
         assert np.all(tensions[path.tensions[i] == 0] == 0)
         assert potential_energy(paper_robot, pose, path.lengths[i], path.wrenches[i]) <= \
             potential_energy(paper_robot, guess[:6], path.lengths[i], path.wrenches[i])
+
+
+def top_heavy_robot(paper_robot):
+    """The paper's robot with its cables tied 10 cm below P: hanging level, the platform
+    is top-heavy, and it comes to rest tilted one way or the other."""
+    points = paper_robot.attachment_points.copy()
+    points[:, 2] = -0.1
+    return dataclasses.replace(paper_robot, attachment_points=points)
+
+
+TOP_HEAVY_LENGTHS = np.array([3.1, 3.0, 3.12, 2.98])
+
+
+@pytest.mark.parametrize('method', ['lm', 'ufknn'])
+def test_a_cold_start_reports_every_equilibrium_it_found_and_the_lowest(method, paper_robot):
+    robot = top_heavy_robot(paper_robot)
+    wrench = robot.gravity_wrench()
+    result = make_estimator(method, robot).solve(TOP_HEAVY_LENGTHS, wrench)
+    assert result.converged and result.solutions == 2 and result.stability_margin > 0
+    # Every seed, relaxed and solved on its own: the distinct stable equilibria.
+    energies = []
+    for guess in seed_guesses(robot, TOP_HEAVY_LENGTHS, wrench):
+        pose, tensions, _ = relax(robot, TOP_HEAVY_LENGTHS, wrench, guess[:6])
+        estimator = make_estimator('lm', robot)
+        estimator.seed(np.concatenate([pose, tensions]))
+        other = estimator.solve(TOP_HEAVY_LENGTHS, wrench)
+        if other.converged and not other.recovered:
+            energy = potential_energy(robot, other.pose, TOP_HEAVY_LENGTHS, wrench)
+            if all(abs(energy - e) > 1e-6 for e in energies):
+                energies.append(energy)
+    assert len(energies) == 2 and np.ptp(energies) > 0.01        # two, not one twice
+    assert potential_energy(robot, result.pose, TOP_HEAVY_LENGTHS, wrench) == \
+        pytest.approx(min(energies), abs=1e-9)

@@ -3,6 +3,7 @@
 import re
 
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 import numpy as np
 import pytest
@@ -13,7 +14,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from cdpr_fk_ros.csvio import write_path_csv
-from cdpr_fk_ros.path import default_tensions, GroundTruthPath, ground_truth_path, spiral
+from cdpr_fk_ros.path import (default_tensions, GroundTruthPath, ground_truth_path,
+                              sample_gravity_path, spiral)
 from cdpr_fk_ros.robot import load_robot_file, read_parameters_file, RobotDescriptionError
 from cdpr_fk_ros.ros.conversions import msg_to_pose, stamp_ns, wrench_to_msg
 from cdpr_fk_ros.ros.fk_node import FKNode
@@ -22,7 +24,7 @@ from cdpr_fk_ros.ros.winch_sim import WinchSim
 
 from conftest import PAPER_YAML, ROOT
 from ros_helpers import overrides, ros_context, spin_until
-from test_equilibria import slack_switch_path
+from test_equilibria import slack_switch_path, top_heavy_robot, TOP_HEAVY_LENGTHS
 
 NODES_YAML = ROOT / 'config' / 'nodes.yaml'
 
@@ -299,3 +301,35 @@ def test_a_cable_going_slack_and_taut_again_from_winch_sim_to_fk_node(domain_id,
             assert cables == [1] and probe.tensions[k][1] == 0.0
         else:
             assert cables == []
+
+
+def test_diagnostics_name_slack_cables_and_warn_of_several_equilibria(domain_id, paper_robot):
+    robot = top_heavy_robot(paper_robot)
+    with ros_context(domain_id) as (context, _):
+        fk = FKNode(context=context, parameter_overrides=overrides(
+            PAPER_YAML, wrench_source='gravity',
+            robot__attachment_points=robot.attachment_points.ravel().tolist()))
+        statuses = []
+        fk.diagnostics_pub.publish = lambda msg: statuses.append(msg.status[0])
+
+        def send(seconds, lengths):
+            msg = JointState(name=list(robot.cable_names), position=[float(v) for v in lengths])
+            msg.header.stamp = Time(sec=seconds)
+            fk._on_joint_state(msg)
+            fk._publish_diagnostics()
+            return statuses[-1], {kv.key: kv.value for kv in statuses[-1].values}
+
+        status, values = send(1, TOP_HEAVY_LENGTHS)
+        assert fk.last_result.converged and fk.last_result.solutions == 2
+        assert status.level == DiagnosticStatus.WARN and '2 stable equilibria' in status.message
+        assert values['equilibria found (last cold start)'] == '2'
+        assert float(values['stability margin (N/m)']) > 0
+        assert values['slack cables'] == 'none'
+        # The paper's robot with a slack cable: its name is reported, and one equilibrium.
+        fk = FKNode(context=context, parameter_overrides=overrides(
+            PAPER_YAML, wrench_source='gravity'))
+        fk.diagnostics_pub.publish = lambda msg: statuses.append(msg.status[0])
+        path = sample_gravity_path(paper_robot, 1, slack=1, rng=np.random.default_rng(4))
+        status, values = send(1, path.lengths[0])
+        name = paper_robot.cable_names[int(np.flatnonzero(path.tensions[0] == 0)[0])]
+        assert status.level == DiagnosticStatus.OK and values['slack cables'] == name

@@ -64,7 +64,10 @@ def declare_robot(node):
     RobotDescriptionError
         Naming the key and value, when the parameters do not describe a robot.
     """
-    values = {}
+    # rclpy ignores an override nobody declares: a misspelt robot key would fall back to
+    # its default unseen. Hand every robot.* override to the loader, which refuses it.
+    values = {key: None for key in getattr(node, '_parameter_overrides', {})
+              if key.startswith('robot.') and key not in ROBOT_KEYS}
     for key, (_, description) in ROBOT_KEYS.items():
         descriptor = ParameterDescriptor(description=description,
                                          read_only=True, dynamic_typing=True)
