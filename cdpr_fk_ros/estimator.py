@@ -14,7 +14,6 @@ which check failed.
 """
 
 from dataclasses import dataclass
-import itertools
 import math
 import time
 
@@ -233,12 +232,9 @@ class Estimator:
     #: Name used by the bench, the report and the nodes.
     method = ''
 
-    def __init__(self, robot, mu=DEFAULT_MU, loss_threshold=1e-14, max_seeds=None):
+    def __init__(self, robot, mu=DEFAULT_MU, loss_threshold=1e-14):
         if not (loss_threshold > 0 and math.isfinite(loss_threshold)):
             raise ValueError(f'loss_threshold must be finite and > 0, got {loss_threshold!r}')
-        if max_seeds is not None and int(max_seeds) < 1:
-            raise ValueError(f'max_seeds must be >= 1, got {max_seeds!r}')
-        self.max_seeds = None if max_seeds is None else int(max_seeds)
         self.robot = robot
         self.problem = GeometricoStaticResidual(robot, mu)
         self.loss_threshold = float(loss_threshold)
@@ -303,9 +299,11 @@ class Estimator:
                 pose, tensions, steps = relax(self.robot, x[:m], x[m:], self.last[:6])
                 retry = self._solve_active(np.concatenate([pose, tensions]), tensions > 0.0,
                                            target, x, warm=False)
-                retry.iterations += result.iterations + steps
                 if retry.converged:
+                    retry.iterations += result.iterations + steps
                     result = retry
+                else:
+                    result.iterations += retry.iterations + steps
             result.solutions = int(result.converged)
         if result is None or not result.converged:
             iterations = result.iterations if result is not None else 0
@@ -416,7 +414,7 @@ class Estimator:
     def _cold_start(self, target, x, iterations):
         """Find the stable equilibria from the seeds; report the lowest in energy.
 
-        Each seed of :func:`seed_guesses` (at most ``max_seeds``) is relaxed down the
+        Each seed of :func:`seed_guesses` (SEED_ORIENTATIONS, in order) is relaxed down the
         potential energy to a local minimum (:func:`~cdpr_fk_ros.equilibrium.relax`, slack
         cables included), which the estimator's own solver then solves exactly with the
         active set found there. Distinct accepted solutions are kept; the search stops once
@@ -428,7 +426,7 @@ class Estimator:
         found = []              # [result, energy, seeds that reached it]
         failure = last = None
         tried = 0
-        for guess in itertools.islice(seed_guesses(robot, lengths, wrench), self.max_seeds):
+        for guess in seed_guesses(robot, lengths, wrench):
             tried += 1
             pose, tensions, steps = relax(robot, lengths, wrench, guess[:6])
             iterations += steps
