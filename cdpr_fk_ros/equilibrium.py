@@ -84,7 +84,7 @@ class CableState:
         self.stiffness = robot.axial_stiffness / actuated
         self.stretch = self.lengths - actuated
         self.taut = self.stretch > 0.0
-        self.tensions = np.where(self.taut, self.stiffness * self.stretch, 0.0)
+        self.tensions = np.maximum(self.stiffness * self.stretch, 0.0)
 
     def elastic_energy(self):
         """sum_i E0 A0 (l_i - l_hat_i)^2 / (2 l_hat_i) over taut cables, J."""
@@ -105,28 +105,33 @@ class CableState:
         """
         # Every sum over the cables comes from one product: X = [u, w, v, 1] per cable, with
         # w = u x v = [v]x^T u, against X weighted by k (axial stiffness, 0 when slack),
-        # c = t / l and t.
+        # c = t / l and t; the Hessian is a fixed linear map of those sums (_assemble).
         u, v, t = self.units, self.arms, self.tensions
         m = len(t)
-        x = np.empty((m, 10))
-        x[:, :3], x[:, 6:9], x[:, 9] = u, v, 1.0
-        x[:, 3:6] = (u[:, :, None] * v[:, None, :]).reshape(m, 9) @ _CROSS
-        weights = np.empty((m, 3))
-        weights[:, 0] = self.stiffness * self.taut
-        weights[:, 1] = t / self.lengths
-        weights[:, 2] = t
+        x = np.concatenate((u, (u[:, :, None] * v[:, None, :]).reshape(m, 9) @ _CROSS, v,
+                            np.ones((m, 1))), axis=1)
+        weights = np.stack((self.stiffness * self.taut, t / self.lengths, t), axis=1)
         sums = x.T @ (weights[:, :, None] * x[:, None, :]).reshape(m, 30)
-        k_sums, c_sums, t_uv = sums[:, :10], sums[:, 10:20], sums[:3, 26:29]
-        net = k_sums - c_sums
-        c_vv = c_sums[6:9, 6:9]
-        hess = np.empty((6, 6))
-        hess[:3, :3] = net[:3, :3]
-        hess[:3, :3].flat[::4] += c_sums[9, 9]          # sum c
-        hess[:3, 3:] = -net[:3, 3:6] - (c_sums[9, 6:9] @ _SKEW).reshape(3, 3)   # [sum c v]x
-        hess[3:, :3] = hess[:3, 3:].T
-        hess[3:, 3:] = net[3:6, 3:6] - c_vv + 0.5 * (t_uv + t_uv.T)
-        hess[3:, 3:].flat[::4] += c_vv.trace() - t_uv.trace()
-        return hess
+        return (_ASSEMBLY @ sums.ravel()).reshape(6, 6)
+
+
+def _assemble(sums):
+    """The Hessian from the sums over the cables of X^T [k X, c X, t X] (see hessian)."""
+    k_sums, c_sums, t_uv = sums[:, :10], sums[:, 10:20], sums[:3, 26:29]
+    net = k_sums - c_sums
+    c_vv = c_sums[6:9, 6:9]
+    hess = np.empty((6, 6))
+    hess[:3, :3] = net[:3, :3]
+    hess[:3, :3].flat[::4] += c_sums[9, 9]              # sum c
+    hess[:3, 3:] = -net[:3, 3:6] - (c_sums[9, 6:9] @ _SKEW).reshape(3, 3)   # [sum c v]x
+    hess[3:, :3] = hess[:3, 3:].T
+    hess[3:, 3:] = net[3:6, 3:6] - c_vv + 0.5 * (t_uv + t_uv.T)
+    hess[3:, 3:].flat[::4] += c_vv.trace() - t_uv.trace()
+    return hess
+
+
+# _assemble is linear: as one (36, 300) matrix it costs a single product per Hessian.
+_ASSEMBLY = np.array([_assemble(e.reshape(10, 30)).ravel() for e in np.eye(300)]).T
 
 
 @functools.lru_cache(maxsize=16)
