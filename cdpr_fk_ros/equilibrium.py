@@ -99,39 +99,16 @@ class CableState:
     def hessian(self):
         """Hessian of the elastic energy in the chart [dp; theta], shape (6, 6).
 
-        Per taut cable: (E0 A0 / l_hat) g g^T with g = [u; R b x u] (axial stiffness),
-        (t / l) D^T (I - u u^T) D with D = [I, -[R b]x] (the cable's turn), and
-        t [(u v^T + v u^T) / 2 - (u . v) I] in the rotation block, v = R b (the arm's turn).
+        :func:`platform_stiffness` with each taut cable's pull t u and stiffness
+        (E0 A0 / l_hat) u u^T + (t / l)(I - u u^T) (its stretch and its turn); a slack
+        cable has neither.
         """
-        # Every sum over the cables comes from one product: X = [u, w, v, 1] per cable, with
-        # w = u x v = [v]x^T u, against X weighted by k (axial stiffness, 0 when slack),
-        # c = t / l and t; the Hessian is a fixed linear map of those sums (_assemble).
-        u, v, t = self.units, self.arms, self.tensions
-        m = len(t)
-        x = np.concatenate((u, (u[:, :, None] * v[:, None, :]).reshape(m, 9) @ _CROSS, v,
-                            np.ones((m, 1))), axis=1)
-        weights = np.stack((self.stiffness * self.taut, t / self.lengths, t), axis=1)
-        sums = x.T @ (weights[:, :, None] * x[:, None, :]).reshape(m, 30)
-        return (_ASSEMBLY @ sums.ravel()).reshape(6, 6)
-
-
-def _assemble(sums):
-    """The Hessian from the sums over the cables of X^T [k X, c X, t X] (see hessian)."""
-    k_sums, c_sums, t_uv = sums[:, :10], sums[:, 10:20], sums[:3, 26:29]
-    net = k_sums - c_sums
-    c_vv = c_sums[6:9, 6:9]
-    hess = np.empty((6, 6))
-    hess[:3, :3] = net[:3, :3]
-    hess[:3, :3].flat[::4] += c_sums[9, 9]              # sum c
-    hess[:3, 3:] = -net[:3, 3:6] - (c_sums[9, 6:9] @ _SKEW).reshape(3, 3)   # [sum c v]x
-    hess[3:, :3] = hess[:3, 3:].T
-    hess[3:, 3:] = net[3:6, 3:6] - c_vv + 0.5 * (t_uv + t_uv.T)
-    hess[3:, 3:].flat[::4] += c_vv.trace() - t_uv.trace()
-    return hess
-
-
-# _assemble is linear: as one (36, 300) matrix it costs a single product per Hessian.
-_ASSEMBLY = np.array([_assemble(e.reshape(10, 30)).ravel() for e in np.eye(300)]).T
+        u, t = self.units, self.tensions
+        axial = self.stiffness * self.taut
+        turn = t / self.lengths
+        stiffness = (axial - turn)[:, None, None] * (u[:, :, None] * u[:, None, :])
+        stiffness += turn[:, None, None] * _I3
+        return platform_stiffness(self.arms, t[:, None] * u, stiffness)
 
 
 @functools.lru_cache(maxsize=16)
@@ -171,10 +148,17 @@ def stiffness_matrix(robot, pose, actuated):
                       np.asarray(actuated, dtype=float)).hessian()
 
 
+def margin(stiffness, characteristic_length):
+    """Smallest eigenvalue of S K S for a stiffness K (6, 6), N/m (module docstring)."""
+    return float(np.linalg.eigvalsh(stiffness * _scales(characteristic_length)[1])[0])
+
+
 def stability_margin(robot, pose, actuated):
-    """Smallest eigenvalue of S K S, N/m; > 0 for a stable equilibrium (module docstring)."""
-    return float(np.linalg.eigvalsh(stiffness_matrix(robot, pose, actuated)
-                                    * _scales(robot.characteristic_length)[1])[0])
+    """Smallest eigenvalue of S K S, N/m; > 0 for a stable equilibrium (module docstring).
+
+    Straight elastic cables, tensions from the elastic law at ``pose``.
+    """
+    return margin(stiffness_matrix(robot, pose, actuated), robot.characteristic_length)
 
 
 def relax(robot, actuated, wrench, pose, max_iterations=60):
@@ -238,3 +222,40 @@ def relax(robot, actuated, wrench, pose, max_iterations=60):
             break
     return (np.concatenate([position, euler_angles(rotation)]), state.tensions.copy(),
             iterations)
+
+
+def platform_stiffness(arms, pulls, cable_stiffness):
+    """Hessian of the cables' energy in the chart [dp; theta], from each cable's pull.
+
+    The one formula for every cable model: cable i, attached at B_i = p + R b_i, pulls the
+    platform with -c_i and has the stiffness K_i = dc_i / dB_i at fixed unstrained length
+    (c_i = t_i u_i and K_i = (E0 A0 / l_hat) u u^T + (t / l)(I - u u^T) for a straight
+    elastic cable). With D_i = [I, -[R b_i]x], the Hessian is
+    sum_i D_i^T K_i D_i plus, in the rotation block, (c v^T + v c^T) / 2 - (c . v) I with
+    v = R b_i (the arm's own turn).
+
+    Parameters
+    ----------
+    arms : ndarray, shape (m, 3)
+        R b_i, m.
+    pulls : ndarray, shape (m, 3)
+        c_i, N.
+    cable_stiffness : ndarray, shape (m, 3, 3)
+        K_i, N/m, symmetric.
+
+    Returns
+    -------
+    ndarray, shape (6, 6)
+        N/m, N and N m / rad blocks.
+    """
+    m = len(arms)
+    skews = (arms @ _SKEW).reshape(m, 3, 3)
+    turned = cable_stiffness @ skews
+    cv = pulls.T @ arms
+    hess = np.empty((6, 6))
+    hess[:3, :3] = cable_stiffness.sum(axis=0)
+    hess[:3, 3:] = -turned.sum(axis=0)
+    hess[3:, :3] = hess[:3, 3:].T
+    hess[3:, 3:] = 0.5 * (cv + cv.T) - (skews @ turned).sum(axis=0)
+    hess[3:, 3:].flat[::4] -= cv.trace()
+    return hess

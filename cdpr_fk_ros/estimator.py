@@ -19,9 +19,9 @@ import time
 
 import numpy as np
 
-from .equilibrium import euler_angles, potential_energy, relax, stability_margin
+from .equilibrium import euler_angles, margin, potential_energy, relax
 from .kinematics import elongated_lengths, homogenized_wrench, rotation_matrix, wrench_matrix
-from .residual import DEFAULT_MU, GeometricoStaticResidual
+from .residual import DEFAULT_MU, make_residual
 from .robot import MAX_STRAIN
 
 #: A slack cable whose ends are farther apart than its length by more than this (m) must
@@ -56,7 +56,8 @@ class SolveResult:
     pose : ndarray, shape (6,)
         [x, y, z, roll, pitch, yaw], m and rad (base frame, R = Rz Ry Rx).
     tensions : ndarray, shape (m,)
-        Cable tensions, N, in ``robot.cable_names`` order; exactly 0 for a slack cable.
+        Cable tensions at the platform, N, in ``robot.cable_names`` order; exactly 0 for a
+        slack cable.
     loss : float
         Homogenized loss L_hat of Eq. (10) at the solution (dimensionless).
     iterations : int
@@ -82,6 +83,12 @@ class SolveResult:
         Distinct stable, plausible equilibria a cold start found for this measurement (the
         lowest in potential energy is reported); 1 for a warm start, which follows
         continuity; 0 when none was accepted.
+    solution : ndarray, or None
+        The solver's own unknowns: [pose; tensions] for straight cables, [pose; H; V] for
+        the catenary (see :mod:`cdpr_fk_ros.residual`).
+    exit_tensions : ndarray, shape (m,), or None
+        Tensions at the exit points, N (a winch-side load cell reads them); equal to
+        ``tensions`` for straight cables.
     """
 
     pose: np.ndarray
@@ -97,6 +104,8 @@ class SolveResult:
     taut: object = None
     stability_margin: float = math.nan
     solutions: int = 0
+    solution: object = None
+    exit_tensions: object = None
 
     @property
     def y(self):
@@ -117,7 +126,7 @@ class SolveResult:
     def failed(cls, m, message):
         """A result with NaN outputs, for a measurement that was not solved."""
         return cls(np.full(6, np.nan), np.full(m, np.nan), math.nan, 0, False, 0.0, message,
-                   input_error=True)
+                   input_error=True, exit_tensions=np.full(m, np.nan))
 
 
 def check_measurement(robot, lengths, wrench, max_length=None, max_wrench=None):
@@ -236,7 +245,7 @@ class Estimator:
         if not (loss_threshold > 0 and math.isfinite(loss_threshold)):
             raise ValueError(f'loss_threshold must be finite and > 0, got {loss_threshold!r}')
         self.robot = robot
-        self.problem = GeometricoStaticResidual(robot, mu)
+        self.problem = make_residual(robot, mu)
         self.loss_threshold = float(loss_threshold)
         self.max_length = plausible_max_length(robot)
         self.max_wrench = plausible_max_wrench(robot)
@@ -256,8 +265,9 @@ class Estimator:
 
     def seed(self, y):
         """Warm-start from a known solution y = [s; t], shape (6 + m,); t_i = 0: slack."""
-        self.last = np.array(y, dtype=float)
-        self.taut = self.last[6:] > 0.0
+        y = np.array(y, dtype=float)
+        self.last = self.problem.unknowns(y[:6], y[6:])
+        self.taut = y[6:] > 0.0
 
     def solve(self, lengths, wrench):
         """Solve one measurement, warm-started from the previous good solution.
@@ -297,8 +307,8 @@ class Estimator:
                 # change of taut cables or a long step that the solver's own steps did not.
                 m = self.robot.m
                 pose, tensions, steps = relax(self.robot, x[:m], x[m:], self.last[:6])
-                retry = self._solve_active(np.concatenate([pose, tensions]), tensions > 0.0,
-                                           target, x, warm=False)
+                retry = self._solve_active(self.problem.unknowns(pose, tensions),
+                                           tensions > 0.0, target, x, warm=False)
                 if retry.converged:
                     retry.iterations += result.iterations + steps
                     result = retry
@@ -317,8 +327,9 @@ class Estimator:
             # same rotation: report roll and yaw in [-pi, pi], pitch in [-pi/2, pi/2].
             result.pose = np.concatenate([
                 result.pose[:3], euler_angles(rotation_matrix(*result.pose[3:]))])
+            result.solution[3:6] = result.pose[3:]
         if result.converged:
-            self.last = result.y
+            self.last = result.solution
             self.taut = result.taut
         result.solve_time = time.perf_counter() - start
         return result
@@ -339,7 +350,8 @@ class Estimator:
         solution of a consistent set then goes through :meth:`_check`.
         """
         m = self.robot.m
-        taut = np.array(taut, dtype=bool)
+        # A cable model without slack cables (the catenary) keeps every cable taut.
+        taut = np.array(taut, dtype=bool) | (not self.problem.models_slack)
         if not taut.all():
             y0 = np.array(y0, dtype=float)
             back = ~taut & (elongated_lengths(self.robot, y0[:6]) - x[:m] > SLACK_TOLERANCE)
@@ -354,20 +366,27 @@ class Estimator:
             result = self._solve_from(y0, target, x, warm)
             iterations += result.iterations
             result.taut = taut
-            tensions = result.tensions
-            pushing = bool((tensions[taut] < 0.0).any())
+            result.solution = result.solution.copy()
+            result.tensions, result.exit_tensions = self.problem.tensions(result.solution, x)
+            pulls = self.problem.pulls(result.solution)
+            pushing = bool((pulls[taut] < 0.0).any())
             if not result.converged and not (pushing and np.isfinite(result.y).all()):
                 break
             flip = None
             if pushing:
-                flip = int(np.argmin(np.where(taut, tensions, np.inf)))
+                flip = int(np.argmin(np.where(taut, pulls, np.inf)))
             elif not taut.all():
                 excess = np.where(taut, -np.inf,
                                   elongated_lengths(self.robot, result.pose) - x[:m])
                 if excess.max() > SLACK_TOLERANCE:
                     flip = int(np.argmax(excess))
+            if flip is not None and not self.problem.models_slack:
+                result.refuse(f'{self.robot.cable_names[flip]} would be slack: slack cables '
+                              'are not modelled with robot.cable_model catenary')
+                break
             if flip is None:
-                result.tensions = np.where(taut, tensions, 0.0)
+                result.tensions = np.where(taut, result.tensions, 0.0)
+                result.exit_tensions = np.where(taut, result.exit_tensions, 0.0)
                 self._check(result, x)
                 break
             taut = taut.copy()
@@ -376,7 +395,7 @@ class Estimator:
                 result.refuse(f'the set of taut cables cycles at {self._names(~taut)} slack')
                 break
             seen.append(taut)
-            y0 = result.y if result.converged else np.array(y0, dtype=float)
+            y0 = result.solution if result.converged else np.array(y0, dtype=float)
             # A dropped cable restarts at 0 N, a cable taken back at 5 % of its share.
             y0[6 + flip] = 0.0 if not taut[flip] else 0.05 * self.robot.weight / m
             warm = False
@@ -398,15 +417,20 @@ class Estimator:
         if heights.max() >= -y[2]:
             result.refuse('the platform is above an exit point (not a suspended pose)')
             return
-        taut = result.tensions[result.taut]
+        # The limits hold at both ends of a cable (they differ by a sagging cable's weight).
+        taut = np.concatenate([result.tensions[result.taut], result.exit_tensions[result.taut]])
         if taut.size and (taut.max() > robot.max_tension or taut.min() < robot.min_tension):
-            high = result.taut & (result.tensions > robot.max_tension)
-            i = int(np.argmax(high | (result.taut & (result.tensions < robot.min_tension))))
+            high = result.taut & (np.maximum(result.tensions, result.exit_tensions)
+                                  > robot.max_tension)
+            low = result.taut & (np.minimum(result.tensions, result.exit_tensions)
+                                 < robot.min_tension)
+            i = int(np.argmax(high | low))
             key, bound = ('max', robot.max_tension) if high[i] else ('min', robot.min_tension)
             result.refuse(f'implausible tension: {robot.cable_names[i]} at '
                           f'{result.tensions[i]:.6g} N, robot.{key}_tension = {bound:.6g} N')
             return
-        result.stability_margin = stability_margin(robot, result.pose, x[:robot.m])
+        result.stability_margin = margin(self.problem.stiffness(result.solution, x),
+                                         robot.characteristic_length)
         if not result.stability_margin > 0.0:
             result.refuse(f'unstable equilibrium: stability margin '
                           f'{result.stability_margin:.6g} N/m')
@@ -432,8 +456,8 @@ class Estimator:
             iterations += steps
             known = self._known(found, pose, 10 * SAME_EQUILIBRIUM)
             if known is None:
-                result = self._solve_active(np.concatenate([pose, tensions]), tensions > 0.0,
-                                            target, x, warm=False)
+                result = self._solve_active(self.problem.unknowns(pose, tensions),
+                                            tensions > 0.0, target, x, warm=False)
                 iterations += result.iterations
                 last = result
                 if not result.converged:
@@ -448,8 +472,8 @@ class Estimator:
             if min(found, key=lambda entry: entry[1])[2] >= CONFIRMATIONS:
                 break
         if not found:
-            failure = failure or SolveResult(np.full(6, np.nan), np.full(m, np.nan), math.inf,
-                                             0, False, message='no seed')
+            failure = failure or SolveResult.failed(m, 'no seed')
+            failure.input_error = False
             failure.refuse(f'no stable, plausible equilibrium from {tried} seeds: '
                            f'{failure.message}')
             best = failure
@@ -457,7 +481,7 @@ class Estimator:
             best = min(found, key=lambda entry: entry[1])[0]
             if best is not last:
                 # The estimator's state (UFKNN's network) holds the last solve: redo this one.
-                best = self._solve_active(best.y, best.taut, target, x, warm=False)
+                best = self._solve_active(best.solution, best.taut, target, x, warm=False)
             best.solutions = len(found)
         best.iterations = iterations
         best.recovered = True

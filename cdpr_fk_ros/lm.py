@@ -47,7 +47,8 @@ class LMEstimator(Estimator):
     def _solve_from(self, y0, target, x, warm):
         problem = self.problem
         if not np.all(np.isfinite(y0)):
-            return SolveResult(y0[:6], y0[6:], np.inf, 0, False, message='seed not finite')
+            return SolveResult(y0[:6], y0[6:], np.inf, 0, False, message='seed not finite',
+                               solution=y0)
         fit = least_squares(
             problem.residual, y0, jac=lambda y, tg: problem.evaluate(y, tg)[1],
             method='lm', ftol=self.tolerance, xtol=self.tolerance, gtol=self.tolerance,
@@ -60,7 +61,7 @@ class LMEstimator(Estimator):
             pose=y[:6], tensions=y[6:], loss=loss,
             iterations=int(fit.njev if fit.njev is not None else fit.nfev),
             converged=bool(fit.status > 0) and self._solved(y, loss),
-            message=str(fit.message))
+            message=str(fit.message), solution=y)
 
 
 def solve_lm(robot, lengths, wrench, y0=None, **settings):

@@ -22,8 +22,8 @@ from scipy.optimize import root
 
 from .csvio import write_path_csv
 from .equilibrium import stability_margin
-from .kinematics import (actuated_lengths, balanced_wrench, elongated_lengths,
-                         homogenized_wrench, wrench_matrix)
+from .kinematics import actuated_lengths, elongated_lengths, homogenized_wrench, wrench_matrix
+from .residual import make_residual
 from .robot import RobotDescriptionError, load_robot_file
 
 #: The paper's spiral (Sect. 7): vertical, in the middle of the frame, 50 waypoints.
@@ -54,12 +54,19 @@ class GroundTruthPath:
         Actuated (undeformed) cable lengths, m.
     wrenches : ndarray, shape (n, 6)
         External wrench [f; tau] on the platform at P, base frame, N and N m.
+    exit_tensions : ndarray, shape (n, m), or None
+        Tensions at the exit points, N (those at the platform for straight cables).
     """
 
     poses: np.ndarray
     tensions: np.ndarray
     lengths: np.ndarray
     wrenches: np.ndarray
+    exit_tensions: object = None
+
+    def __post_init__(self):
+        if self.exit_tensions is None:
+            self.exit_tensions = self.tensions
 
     def __len__(self):
         return len(self.poses)
@@ -115,6 +122,9 @@ def default_tensions(robot):
 def ground_truth_path(robot, poses, tensions):
     """Lengths and wrenches that make ``poses`` and ``tensions`` the exact solution.
 
+    The inverse kinematics of the robot's cable model: Eqs. 3 and 7 for straight cables,
+    the elastic catenary for sagging ones (``tensions`` at the platform end).
+
     Parameters
     ----------
     robot : Robot
@@ -130,9 +140,10 @@ def ground_truth_path(robot, poses, tensions):
     tensions = np.broadcast_to(np.asarray(tensions, dtype=float), (len(poses), robot.m))
     if np.any(tensions <= 0):
         raise ValueError(f'tensions must be > 0 N, got {tensions[0].tolist()}')
-    lengths = np.array([actuated_lengths(robot, s, t) for s, t in zip(poses, tensions)])
-    wrenches = np.array([balanced_wrench(robot, s, t) for s, t in zip(poses, tensions)])
-    return GroundTruthPath(poses, np.array(tensions), lengths, wrenches)
+    model = make_residual(robot)
+    lengths, wrenches, exit_tensions = (np.array(column) for column in zip(
+        *(model.inverse_kinematics(s, t) for s, t in zip(poses, tensions))))
+    return GroundTruthPath(poses, np.array(tensions), lengths, wrenches, exit_tensions)
 
 
 #: Pose components that the statics solve for, in this order: with n taut cables the first
@@ -210,6 +221,9 @@ def sample_gravity_path(robot, count, slack=0, rng=None, extra=(0.02, 0.08),
     ValueError
         If fewer than ``count`` samples are found in 200 tries per sample.
     """
+    if robot.cable_model != 'elastic':
+        raise ValueError('sample_gravity_path samples straight elastic cables only, not '
+                         f'robot.cable_model {robot.cable_model}')
     rng = np.random.default_rng(0) if rng is None else rng
     m = robot.m
     low, high = robot.exit_points.min(axis=0), robot.exit_points.max(axis=0)

@@ -14,7 +14,10 @@ fused array operations.
 
 import numpy as np
 
-from .kinematics import rotation_and_derivatives, rotation_matrix
+from .catenary import inverse_kinematics, span
+from .equilibrium import platform_stiffness, stiffness_matrix
+from .kinematics import (actuated_lengths, balanced_wrench, rotation_and_derivatives,
+                         rotation_matrix)
 
 DEFAULT_MU = 50.0
 
@@ -61,10 +64,53 @@ class GeometricoStaticResidual:
         self.taut = np.ones(self.m, dtype=bool)
         self._slack = np.zeros(0, dtype=int)
 
+    #: The active set may hold cables slack.
+    models_slack = True
+
     def set_taut(self, taut):
         """Hold the cables where ``taut`` (bool, shape (m,)) is False slack: t_i = 0."""
         self.taut = np.array(taut, dtype=bool)
         self._slack = np.flatnonzero(~self.taut)
+
+    def tensions(self, y, x):
+        """Platform-end and exit-end tensions of a solution y, N: both y[6:] here."""
+        return y[6:], y[6:]
+
+    def unknowns(self, pose, tensions):
+        """The unknowns y for a pose and platform-end tensions: [pose; tensions]."""
+        return np.concatenate([pose, tensions])
+
+    def pulls(self, y):
+        """Per cable, a value > 0 when the cable pulls: its tension t_i."""
+        return y[6:]
+
+    def inverse_kinematics(self, pose, tensions):
+        """Lengths, balanced wrench and exit-end tensions for a pose and tensions.
+
+        Returns
+        -------
+        lengths : ndarray, shape (m,)
+            Unstrained lengths (Eqs. 3 and 7), m.
+        wrench : ndarray, shape (6,)
+            The external wrench [f; tau] (N, N m) those tensions balance at the pose.
+        exit_tensions : ndarray, shape (m,)
+            N (the tensions here).
+        """
+        return (actuated_lengths(self.robot, pose, tensions),
+                balanced_wrench(self.robot, pose, tensions), np.array(tensions, dtype=float))
+
+    def measurement_change(self, new, old, y):
+        """First-order change of the residual at y when the target goes from old to new.
+
+        The residual is target + model(y) here, so it is new - old (rows of 2-D arrays
+        alike).
+        """
+        return new - old
+
+    def stiffness(self, y, x):
+        """Stiffness of the solution y for the measurement x, shape (6, 6) (see
+        :func:`cdpr_fk_ros.equilibrium.stiffness_matrix`; tensions from the elastic law)."""
+        return stiffness_matrix(self.robot, y[:6], x[:self.m])
 
     def target(self, x):
         """Constant part of the residual for one measurement.
@@ -159,3 +205,244 @@ class GeometricoStaticResidual:
             jac[slack] = 0.0
             jac[slack, 6 + slack] = self._sw
         return residual, jac
+
+
+class CatenaryResidual:
+    """Residual and Jacobian of the elastic-catenary model, homogenized as Eq. (10).
+
+    Unknowns y = [s; H; V] (6 + 2m): the pose and, per cable, the horizontal and vertical
+    components of its force on the platform at B (:mod:`cdpr_fk_ros.catenary`). Residual,
+    2m + 6 rows, a square system:
+
+        [ (rho_i(s) - x_i(H, V, L0)) / r ;  (z_BA,i(s) - z_i(H, V, L0)) / r ;
+          sqrt(mu) (w_e - [sum c_i; sum (R b_i) x c_i / r]) / (m_E g) ],
+
+    rho_i the horizontal distance from B_i to A_i, z_BA,i the height of A_i above B_i, and
+    c_i = H_i e_i' - V_i z_hat the cable's pull (minus its force on the platform; e_i' the
+    horizontal unit vector from A_i towards B_i). The lengths enter through the catenary,
+    so the target keeps them as they are: [L0; sqrt(mu) w_e / (m_E g)].
+
+    Parameters
+    ----------
+    robot : Robot
+        With ``cable_model == 'catenary'``.
+    mu : float
+    """
+
+    def __init__(self, robot, mu=DEFAULT_MU):
+        if not np.isfinite(mu) or mu <= 0:
+            raise ValueError(f'mu must be finite and > 0, got {mu!r}')
+        if robot.cable_model != 'catenary':
+            raise ValueError(f'CatenaryResidual needs a catenary robot, got {robot.cable_model}')
+        self.robot = robot
+        self.mu = float(mu)
+        self.m = m = robot.m
+        self.n_unknowns = 6 + 2 * m
+        self._a = robot.exit_points
+        self._b = robot.attachment_points
+        self._r = robot.characteristic_length
+        self._ea = robot.axial_stiffness
+        self._w = robot.cable_weight
+        self._sw = np.sqrt(self.mu) / robot.weight
+        self._dd = np.zeros((m, 3, 6))
+        self._dd[:, :, :3] = np.eye(3)
+        self._jac = np.zeros((2 * m + 6, self.n_unknowns))
+        self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
+        self._target_scale = np.concatenate([np.ones(m), -self._wscale])
+        self._diag = np.arange(m)
+        self.taut = np.ones(m, dtype=bool)
+
+    #: A slack catenary cable (one that piles up or hangs free) is not modelled.
+    models_slack = False
+
+    def set_taut(self, taut):
+        """Every catenary cable is taut: nothing to hold."""
+
+    def target(self, x):
+        """[L0; sqrt(mu) w_e / (m_E g)], shape (m + 6,), for x = [lengths; f; tau]."""
+        return x * self._target_scale
+
+    def tensions(self, y, x):
+        """Platform-end and exit-end tensions of a solution y for the measurement x, N."""
+        m = self.m
+        h, v = y[6:6 + m], y[6 + m:]
+        return np.hypot(h, v), np.hypot(h, v + self._w * x[:m])
+
+    def unknowns(self, pose, tensions):
+        """Unknowns y for a pose and platform-end tensions, the force along the chord from
+        B to A (a first guess: the sag turns it), at least 1 % of m_E g / m (a catenary
+        cable always pulls)."""
+        tensions = np.maximum(tensions, 0.01 * self.robot.weight / self.m)
+        d = self._vectors(np.asarray(pose, dtype=float))
+        chord = np.linalg.norm(d, axis=1)
+        rho = np.hypot(d[:, 0], d[:, 1])
+        return np.concatenate([pose, tensions * rho / chord, -tensions * d[:, 2] / chord])
+
+    def pulls(self, y):
+        """Per cable, a value > 0 when the cable pulls: H_i."""
+        return y[6:6 + self.m]
+
+    def inverse_kinematics(self, pose, tensions):
+        """Lengths, balanced wrench and exit-end tensions for a pose and platform-end
+        tensions (:func:`cdpr_fk_ros.catenary.inverse_kinematics`).
+
+        Returns
+        -------
+        lengths : ndarray, shape (m,)
+            L0, m.
+        wrench : ndarray, shape (6,)
+            [sum c_i; sum (R b_i) x c_i], N and N m: the external wrench they balance.
+        exit_tensions : ndarray, shape (m,)
+            N.
+        """
+        pose = np.asarray(pose, dtype=float)
+        rotation = rotation_matrix(pose[3], pose[4], pose[5])
+        arms = self._b @ rotation.T
+        d = arms + (pose[:3] - self._a)
+        rho = np.hypot(d[:, 0], d[:, 1])
+        lengths, h, v = inverse_kinematics(rho, -d[:, 2], tensions, self._w, self._ea)
+        pulls = np.column_stack([d[:, :2] * (h / rho)[:, None], -v])
+        wrench = np.concatenate([pulls.sum(axis=0), np.cross(arms, pulls).sum(axis=0)])
+        return lengths, wrench, np.hypot(h, v + self._w * lengths)
+
+    def _vectors(self, pose):
+        rotation = rotation_matrix(pose[3], pose[4], pose[5])
+        return pose[:3] + self._b @ rotation.T - self._a
+
+    def _spans(self, y, target):
+        m = self.m
+        return span(y[6:6 + m], y[6 + m:], target[:m], self._w, self._ea)
+
+    def residual(self, y, target):
+        """r(y), ndarray shape (2m + 6,); see :meth:`evaluate`."""
+        m = self.m
+        h, v = y[6:6 + m], y[6 + m:]
+        rotation = rotation_matrix(y[3], y[4], y[5])
+        arms = self._b @ rotation.T
+        d = arms + (y[:3] - self._a)
+        rho = np.hypot(d[:, 0], d[:, 1])
+        x, z, _, _, _ = self._spans(y, target)
+        pulls = np.empty((m, 3))
+        pulls[:, :2] = d[:, :2] * (h / rho)[:, None]
+        pulls[:, 2] = -v
+        out = np.empty(2 * m + 6)
+        out[:m] = (rho - x) / self._r
+        out[m:2 * m] = (-d[:, 2] - z) / self._r
+        out[2 * m:2 * m + 3] = pulls.sum(axis=0)
+        out[2 * m + 3:] = np.cross(arms, pulls).sum(axis=0)
+        out[2 * m:] *= self._wscale
+        out[2 * m:] += target[m:]
+        return out
+
+    def evaluate(self, y, target):
+        """Residual and Jacobian at y.
+
+        Parameters
+        ----------
+        y : ndarray, shape (6 + 2m,)
+            [x, y, z, roll, pitch, yaw, H_1..H_m, V_1..V_m] in m, rad and N.
+        target : ndarray, shape (m + 6,)
+            From :meth:`target`.
+
+        Returns
+        -------
+        residual : ndarray, shape (2m + 6,)
+        jacobian : ndarray, shape (2m + 6, 6 + 2m)
+            dr/dy; the returned array is reused by the next call (copy it to keep it).
+        """
+        m = self.m
+        h, v = y[6:6 + m], y[6 + m:]
+        rd = rotation_and_derivatives(y[3], y[4], y[5])
+        cd = self._b @ rd.transpose(0, 2, 1)            # (4, m, 3): R b_i, dR/dphi_k b_i
+        arms = cd[0]
+        d = arms + (y[:3] - self._a)
+        dd = self._dd
+        dd[:, :, 3:] = cd[1:].transpose(1, 2, 0)        # (m, 3, 6): d(d_i)/ds
+        rho = np.hypot(d[:, 0], d[:, 1])
+        unit = d[:, :2] / rho[:, None]                  # horizontal, from A towards B
+        x, z, flex, _, _ = self._spans(y, target)
+        drho = np.einsum('ij,ijk->ik', unit, dd[:, :2])            # (m, 6)
+        # d(unit)/ds = (I - unit unit^T) d(d_xy)/ds / rho
+        dunit = (dd[:, :2] - unit[:, :, None] * drho[:, None, :]) / rho[:, None, None]
+        pulls = np.empty((m, 3))
+        pulls[:, :2] = unit * h[:, None]
+        pulls[:, 2] = -v
+        dpulls = np.zeros((m, 3, 6))
+        dpulls[:, :2] = h[:, None, None] * dunit
+        r_inv = 1.0 / self._r
+        residual = np.empty(2 * m + 6)
+        residual[:m] = (rho - x) * r_inv
+        residual[m:2 * m] = (-d[:, 2] - z) * r_inv
+        residual[2 * m:2 * m + 3] = pulls.sum(axis=0)
+        residual[2 * m + 3:] = np.cross(arms, pulls).sum(axis=0)
+        residual[2 * m:] *= self._wscale
+        residual[2 * m:] += target[m:]
+        jac = self._jac
+        diag, hs, vs = self._diag, 6 + self._diag, 6 + m + self._diag
+        jac[:m, :6] = drho * r_inv
+        jac[m:2 * m, :6] = -dd[:, 2] * r_inv
+        jac[diag, hs] = -flex[:, 0, 0] * r_inv
+        jac[diag, vs] = -flex[:, 0, 1] * r_inv
+        jac[m + diag, hs] = -flex[:, 1, 0] * r_inv
+        jac[m + diag, vs] = -flex[:, 1, 1] * r_inv
+        # Statics: forces sum c_i, moments sum (R b_i) x c_i.
+        darms = np.zeros((m, 3, 6))
+        darms[:, :, 3:] = dd[:, :, 3:]
+        jac[2 * m:2 * m + 3, :6] = dpulls.sum(axis=0)
+        jac[2 * m + 3:, :6] = (np.cross(darms, pulls[:, :, None], axis=1)
+                               + np.cross(arms[:, :, None], dpulls, axis=1)).sum(axis=0)
+        horizontal = np.zeros((m, 3))
+        horizontal[:, :2] = unit
+        jac[2 * m:2 * m + 3, 6:6 + m] = horizontal.T
+        jac[2 * m:2 * m + 3, 6 + m:] = 0.0
+        jac[2 * m + 2, 6 + m:] = -1.0
+        jac[2 * m + 3:, 6:6 + m] = np.cross(arms, horizontal).T
+        jac[2 * m + 3:, 6 + m:] = -np.cross(arms, np.array([0.0, 0.0, 1.0])).T
+        jac[2 * m:] *= self._wscale[:, None]
+        return residual, jac
+
+    def measurement_change(self, new, old, y):
+        """First-order change of the residual at y when the target goes from old to new.
+
+        The statics rows change by new - old; the span rows by -(dx, dz)/dL0 dL0 / r, with
+        d(x, z)/dL0 = (H, V + w L0) / T_A (1 + T_A / EA), the stretched tangent at A.
+        """
+        m = self.m
+        new2, old2, y2 = np.atleast_2d(new, old, y)
+        h, va = y2[:, 6:6 + m], y2[:, 6 + m:] + self._w * old2[:, :m]
+        ta = np.hypot(h, va)
+        stretch = (1.0 + ta / self._ea) / ta * (new2 - old2)[:, :m] / -self._r
+        out = np.concatenate([h * stretch, va * stretch, (new2 - old2)[:, m:]], axis=1)
+        return out[0] if np.ndim(old) == 1 and np.ndim(y) == 1 else out
+
+    def stiffness(self, y, x):
+        """Stiffness of the solution y for the measurement x, shape (6, 6) (chart of
+        :mod:`cdpr_fk_ros.equilibrium`): each cable's pull c and dc/dB at fixed L0,
+        P^T F^-1 P + (H / rho)(I - e e^T) in the horizontal plane, with F the catenary's
+        flexibility and P = d(rho, z_BA)/dB."""
+        m = self.m
+        pose = y[:6]
+        h, v = y[6:6 + m], y[6 + m:]
+        rotation = rotation_matrix(pose[3], pose[4], pose[5])
+        arms = self._b @ rotation.T
+        d = arms + (pose[:3] - self._a)
+        rho = np.hypot(d[:, 0], d[:, 1])
+        unit = d[:, :2] / rho[:, None]
+        _, _, flex, _, _ = span(h, v, x[:m], self._w, self._ea)
+        projection = np.zeros((m, 2, 3))
+        projection[:, 0, :2] = unit
+        projection[:, 1, 2] = -1.0
+        stiffness = np.swapaxes(projection, 1, 2) @ np.linalg.solve(flex, projection)
+        stiffness[:, :2, :2] += (h / rho)[:, None, None] * (
+            np.eye(2) - unit[:, :, None] * unit[:, None, :])
+        pulls = np.empty((m, 3))
+        pulls[:, :2] = unit * h[:, None]
+        pulls[:, 2] = -v
+        return platform_stiffness(arms, pulls, stiffness)
+
+
+def make_residual(robot, mu=DEFAULT_MU):
+    """The residual of the robot's cable model: straight elastic or catenary."""
+    if robot.cable_model == 'catenary':
+        return CatenaryResidual(robot, mu)
+    return GeometricoStaticResidual(robot, mu)

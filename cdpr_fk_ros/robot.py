@@ -13,6 +13,8 @@ The description lives in a ROS 2 parameters YAML file, so the same file serves
         robot.characteristic_length: 0.396              # m; 0 or absent: sqrt(mean |b_i|^2)
         robot.cable_young_modulus: 70.0e9               # Pa
         robot.cable_diameter: 0.005                     # m
+        robot.cable_model: elastic                      # or catenary (sagging cables)
+        robot.cable_mass_per_length: 0.1                # kg/m; catenary only
         robot.min_tension: 1.0                          # N; default 0
         robot.max_tension: 86.0                         # N; default 5 % strain, E0 A0 / 20
 
@@ -41,11 +43,16 @@ ROBOT_KEYS = {
     'robot.characteristic_length': (False, 'r of Eq. 5, m; 0: sqrt(mean |b_i|^2)'),
     'robot.cable_young_modulus': (True, 'cable Young modulus E0, Pa'),
     'robot.cable_diameter': (True, 'cable diameter d0, m'),
+    'robot.cable_model': (False, 'elastic (straight elastic cables, the default) or catenary '
+                                 "(Irvine's elastic catenary: cables that sag)"),
+    'robot.cable_mass_per_length': (False, 'cable mass per length, kg/m, > 0; required for '
+                                           'catenary'),
     'robot.min_tension': (False, 'least plausible tension of a taut cable, N (default 0)'),
     'robot.max_tension': (False, 'largest plausible tension, N (default: 5 % strain, '
                                  'E0 A0 / 20)'),
 }
 DEFAULT_GRAVITY = 9.81
+CABLE_MODELS = ('elastic', 'catenary')
 #: Largest elastic strain t / (E0 A0) of a default ``robot.max_tension``. Steel and fibre
 #: ropes break at a few percent; solutions that need more stretch solve the equations, not
 #: the robot.
@@ -94,6 +101,11 @@ class Robot:
     min_tension, max_tension : float
         Plausible tensions of a taut cable, N: a solution outside them is refused. A slack
         cable carries 0 N whatever min_tension says.
+    cable_model : {'elastic', 'catenary'}
+        Straight elastic cables (Eq. 2), or Irvine's elastic catenary
+        (:mod:`cdpr_fk_ros.catenary`).
+    cable_mass_per_length : float
+        kg/m; 0 for ``elastic``.
     """
 
     cable_names: tuple
@@ -106,6 +118,8 @@ class Robot:
     cable_diameter: float
     min_tension: float = 0.0
     max_tension: float = math.inf
+    cable_model: str = 'elastic'
+    cable_mass_per_length: float = 0.0
 
     @property
     def m(self):
@@ -116,6 +130,11 @@ class Robot:
     def axial_stiffness(self):
         """E0 A0, N: tension that would double a cable's length (Eq. 2)."""
         return self.cable_young_modulus * math.pi * self.cable_diameter ** 2 / 4.0
+
+    @property
+    def cable_weight(self):
+        """w, the cables' weight per length, N/m (0 for elastic cables)."""
+        return self.cable_mass_per_length * self.gravity
 
     @property
     def weight(self):
@@ -238,7 +257,21 @@ def robot_from_parameters(params):
         raise RobotDescriptionError(
             f'robot.max_tension must be > robot.min_tension = {float(min_tension)!r} N, got '
             f'{max_tension!r}')
-    robot = dataclasses.replace(robot, min_tension=float(min_tension), max_tension=max_tension)
+    model = params.get('robot.cable_model', 'elastic')
+    if model not in CABLE_MODELS:
+        raise RobotDescriptionError(
+            f'robot.cable_model must be one of {", ".join(CABLE_MODELS)}, got {model!r}')
+    mass = 0.0
+    if model == 'catenary':
+        mass = _positive(params, 'robot.cable_mass_per_length')
+        if not 1e-100 < mass * gravity < 1e100:
+            raise RobotDescriptionError(f'robot.cable_mass_per_length gives w = '
+                                        f'{mass * gravity!r} N/m, out of range (1e-100, 1e100)')
+    elif 'robot.cable_mass_per_length' in params:
+        raise RobotDescriptionError('robot.cable_mass_per_length is only for robot.cable_model '
+                                    "catenary; the elastic model's cables are massless")
+    robot = dataclasses.replace(robot, min_tension=float(min_tension), max_tension=max_tension,
+                                cable_model=model, cable_mass_per_length=mass)
     return robot
 
 

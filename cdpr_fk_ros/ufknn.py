@@ -173,6 +173,9 @@ class UFKNNEstimator(Estimator):
         if mode not in ('ufknn', 'ufknn_paper'):
             raise ValueError(f"mode must be 'ufknn' or 'ufknn_paper', got {mode!r}")
         paper = mode == 'ufknn_paper'
+        if paper and robot.cable_model != 'elastic':
+            raise ValueError('ufknn_paper solves the straight elastic model only (the '
+                             f"paper's); robot.cable_model is {robot.cable_model}: use ufknn")
         if loss_threshold is None:
             loss_threshold = PAPER_THRESHOLD if paper else 1e-12
         super().__init__(robot, mu, loss_threshold)
@@ -187,29 +190,30 @@ class UFKNNEstimator(Estimator):
         tolerances = (position_tolerance, orientation_tolerance, tension_tolerance)
         if not all(t > 0 and math.isfinite(t) for t in tolerances):
             raise ValueError(f'tolerances must be finite and > 0, got {tolerances!r}')
-        self.tolerances = np.repeat(tolerances, [3, 3, robot.m]).astype(float)
+        n_out = self.problem.n_unknowns
+        self.tolerances = np.repeat(tolerances, [3, 3, n_out - 6]).astype(float)
         self.method = mode
         self.paper = paper
         self.hidden = int(hidden)
         self.alpha = float(alpha)
         self.max_iterations = int(max_iterations)
         self.seed_value = int(seed)
-        n = robot.m + 6
-        self.net = Network(n, n, self.hidden, np.random.default_rng(self.seed_value))
+        n_in = robot.m + 6
+        self.net = Network(n_in, n_out, self.hidden, np.random.default_rng(self.seed_value))
         if not paper:
             self.net.x_scale[:] = np.concatenate([
                 np.full(robot.m, robot.characteristic_length),
                 np.full(3, robot.weight), np.full(3, robot.weight * robot.characteristic_length)])
             self.net.set_scale(np.concatenate([
                 np.full(3, robot.characteristic_length), np.ones(3),
-                np.full(robot.m, robot.weight / robot.m)]))
+                np.full(n_out - 6, robot.weight / robot.m)]))
         self.trained = False
         self._pending_seed = None
         self._factors = None
         self._prediction_pays = False
         self._solves = 0
         # The last solutions and targets, newest first, for the predictor.
-        self._history = np.zeros((len(_EXTRAPOLATION), 2 * n))
+        self._history = np.zeros((len(_EXTRAPOLATION), n_out + n_in))
         self._count = 0
         # Predictor order (samples used) and how well each order did of late (log error).
         self._order = 1
@@ -283,7 +287,7 @@ class UFKNNEstimator(Estimator):
         loss = float(residual @ residual)
         return SolveResult(pose=y[:6], tensions=y[6:], loss=loss,
                            iterations=iterations, converged=self._solved(y, loss),
-                           message=message)
+                           message=message, solution=y)
 
     def _newton(self, x, target, warm):
         """Second-order weight updates: Newton steps on y realized in weight space.
@@ -323,7 +327,8 @@ class UFKNNEstimator(Estimator):
             n = len(y)
             # y_goal - y = (Y_c - y) - J^-1 (T - T_c); the output layer alone moves y there
             # exactly (y is linear in V), so no tangent kernel is needed for this step.
-            step = (past[:n] - y) - dgetrs(*self._factors, target - past[n:])[0]
+            step = (past[:n] - y) - dgetrs(*self._factors, problem.measurement_change(
+                target, past[n:], past[:n]))[0]
             net.shift_output(hidden, step)
             y = y + step
             iterations = 1
@@ -386,8 +391,9 @@ class UFKNNEstimator(Estimator):
                 self._solves % 4 == 0:
             # Now and then, score every order by what it would have predicted here.
             n = len(y)
-            goals = self._candidates[:, :n] - dgetrs(
-                *self._factors, (target - self._candidates[:, n:]).T)[0].T
+            change = self.problem.measurement_change(target, self._candidates[:, n:],
+                                                     self._candidates[:, :n])
+            goals = self._candidates[:, :n] - dgetrs(*self._factors, change.T)[0].T
             errors = (np.abs(goals - refined) / self.tolerances).max(axis=1)
             scores = self._scores[:len(errors)]
             scores += 0.3 * (np.log(errors + 1e-30) - scores)

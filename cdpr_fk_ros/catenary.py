@@ -1,0 +1,178 @@
+"""Irvine's elastic catenary: one cable under its own weight, in its vertical plane.
+
+The arc length runs from the attachment point B (s = 0) to the exit point A (s = L0, the
+unstrained length, what the encoder reports). H > 0 and V are the horizontal and vertical
+components of the force the cable exerts on the platform at B (V > 0 pulls up), w is the
+cable's weight per length (N/m) and EA = E0 A0 (N). The position of A relative to B is
+
+    x = H L0 / EA + (H / w) [asinh((V + w L0) / H) - asinh(V / H)]
+    z = (V L0 + w L0^2 / 2) / EA + (1 / w) [sqrt(H^2 + (V + w L0)^2) - sqrt(H^2 + V^2)],
+
+x horizontal, towards A, and z up. The tension is T_B = sqrt(H^2 + V^2) at the platform and
+T_A = sqrt(H^2 + (V + w L0)^2) at the exit point (what a winch-side load cell reads).
+
+Written as they stand, both brackets cancel catastrophically for a light cable (w -> 0).
+Here they are rewritten exactly, without a division by w:
+
+    (T_A - T_B) / w = L0 (V + V_A) / (T_A + T_B),
+    asinh(V_A / H) - asinh(V / H) = asinh(w g),  g = L0 (V + V_A) / (V_A T_B + V T_A),
+
+(V_A = V + w L0; the second from sinh(a - b) = sinh a cosh b - cosh a sinh b), with
+(H / w) asinh(w g) = H g asinh(w g) / (w g). When V < 0 < V_A, the lowest point of the
+cable lies between its ends, V_A T_B + V T_A may cancel instead, and the asinh difference
+is a sum of two positive terms that is evaluated as written. As w -> 0 the formulas tend to
+the straight elastic cable, x = (H / T) L0 (1 + T / EA), z = (V / T) L0 (1 + T / EA); as
+H -> 0 (a vertical cable) x -> 0 and z -> the hanging elastic rod.
+"""
+
+import numpy as np
+
+#: |w g| below which asinh(w g) / (w g) is its series 1 - (w g)^2 / 6 (exact to 1e-17).
+_SERIES = 1e-5
+
+
+def _asinhc(e):
+    """asinh(e) / e, with its limit 1 at e = 0."""
+    small = np.abs(e) < _SERIES
+    safe = np.where(small, 1.0, e)
+    return np.where(small, 1.0 - e * e / 6.0, np.arcsinh(safe) / safe)
+
+
+def span(horizontal, vertical, lengths, weight, stiffness):
+    """Position of A relative to B, the flexibility and the tensions at both ends.
+
+    Parameters
+    ----------
+    horizontal, vertical : ndarray, shape (m,)
+        H (> 0) and V of the cable's force on the platform at B, N.
+    lengths : ndarray, shape (m,)
+        Unstrained lengths L0, m, > 0.
+    weight : float
+        w, weight per length, N/m, > 0.
+    stiffness : float
+        EA = E0 A0, N.
+
+    Returns
+    -------
+    x, z : ndarray, shape (m,)
+        Horizontal span (towards A) and height of A above B, m.
+    flexibility : ndarray, shape (m, 2, 2)
+        d(x, z) / d(H, V), m/N; symmetric (the catenary is conservative).
+    tension_b, tension_a : ndarray, shape (m,)
+        Tension at B (platform) and at A (exit point), N.
+    """
+    h, v, length = horizontal, vertical, lengths
+    va = v + weight * length
+    tb = np.hypot(h, v)
+    ta = np.hypot(h, va)
+    # (T_A - T_B) / w, exact and free of cancellation.
+    rise = length * (v + va) / (ta + tb)
+    same_sign = v * va >= 0.0
+    with np.errstate(divide='ignore', invalid='ignore'):
+        g = length * (v + va) / np.where(same_sign, va * tb + v * ta, 1.0)
+        h_safe = np.where(h > 0.0, h, 1e-300)
+        direct = (np.arcsinh(va / h_safe) - np.arcsinh(v / h_safe)) / weight
+        # k = (V_A / T_A - V / T_B) / w: in the same-sign case H^2 g / (T_A T_B).
+        k = np.where(same_sign, h * h * g / (ta * tb), (va / ta - v / tb) / weight)
+    run = np.where(same_sign, h * g * _asinhc(weight * g), h * direct)
+    elastic = length / stiffness
+    x = h * elastic + run
+    z = 0.5 * (v + va) * elastic + rise
+    cross = -h * rise / (ta * tb)
+    flexibility = np.empty(h.shape + (2, 2))
+    flexibility[..., 0, 0] = elastic + np.where(same_sign, g * _asinhc(weight * g), direct) - k
+    flexibility[..., 0, 1] = flexibility[..., 1, 0] = cross
+    flexibility[..., 1, 1] = elastic + k
+    return x, z, flexibility, tb, ta
+
+
+def solve_forces(x, z, lengths, weight, stiffness, horizontal=None, vertical=None,
+                 iterations=50):
+    """The forces (H, V) for which a cable of unstrained length L0 spans (x, z).
+
+    Newton's method on :func:`span`, from the straight cable along the chord unless a
+    guess is given; H is kept positive.
+
+    Parameters
+    ----------
+    x, z : ndarray, shape (m,)
+        Horizontal span (> 0) and height of A above B, m.
+    lengths : ndarray, shape (m,)
+        L0, m.
+    weight, stiffness : float
+        w (N/m) and EA (N).
+    horizontal, vertical : ndarray, shape (m,), optional
+        Initial guess, N.
+
+    Returns
+    -------
+    horizontal, vertical : ndarray, shape (m,)
+        N.
+    converged : bool
+        Whether the span is met to 1e-12 m on every cable.
+    """
+    x, z, lengths = (np.asarray(a, dtype=float) for a in (x, z, lengths))
+    if horizontal is None:
+        chord = np.hypot(x, z)
+        # Along the chord, at the tension that stretches L0 to it, and at least the
+        # cable's own weight (a sagging cable's chord can be shorter than L0).
+        tension = np.maximum(stiffness * (chord / lengths - 1.0), weight * lengths)
+        horizontal, vertical = tension * x / chord, tension * z / chord - 0.5 * weight * lengths
+    h, v = np.array(horizontal, dtype=float), np.array(vertical, dtype=float)
+    for _ in range(iterations):
+        sx, sz, flex, _, _ = span(h, v, lengths, weight, stiffness)
+        ex, ez = sx - x, sz - z
+        if max(np.abs(ex).max(), np.abs(ez).max()) < 1e-12:
+            return h, v, True
+        det = flex[:, 0, 0] * flex[:, 1, 1] - flex[:, 0, 1] * flex[:, 1, 0]
+        dh = (flex[:, 1, 1] * ex - flex[:, 0, 1] * ez) / det
+        dv = (flex[:, 0, 0] * ez - flex[:, 1, 0] * ex) / det
+        h = np.maximum(h - dh, 0.1 * h)
+        v = v - dv
+    sx, sz, _, _, _ = span(h, v, lengths, weight, stiffness)
+    return h, v, bool(max(np.abs(sx - x).max(), np.abs(sz - z).max()) < 1e-12)
+
+
+def inverse_kinematics(x, z, tensions, weight, stiffness, iterations=50):
+    """Unstrained lengths and forces of cables that span (x, z) with platform tension t.
+
+    Newton's method on the angle phi of the force at B (H = t cos phi, V = t sin phi) and
+    L0, from the straight cable along the chord.
+
+    Parameters
+    ----------
+    x, z : ndarray, shape (m,)
+        Horizontal span (> 0) and height of A above B, m.
+    tensions : ndarray, shape (m,)
+        T_B, N, > 0.
+    weight, stiffness : float
+        w (N/m) and EA (N).
+
+    Returns
+    -------
+    lengths, horizontal, vertical : ndarray, shape (m,)
+        L0 (m), H and V (N).
+
+    Raises
+    ------
+    ValueError
+        If no such cable is found (the span out of reach of that tension).
+    """
+    x, z, tensions = (np.asarray(a, dtype=float) for a in (x, z, tensions))
+    phi = np.arctan2(z, x)
+    lengths = np.hypot(x, z) / (1.0 + tensions / stiffness)
+    for _ in range(iterations):
+        h, v = tensions * np.cos(phi), tensions * np.sin(phi)
+        sx, sz, flex, _, ta = span(h, v, lengths, weight, stiffness)
+        ex, ez = sx - x, sz - z
+        if max(np.abs(ex).max(), np.abs(ez).max()) < 1e-13 * max(1.0, np.abs(x).max()):
+            return lengths, h, v
+        # d(x, z)/dphi = F [-V, H]; d(x, z)/dL0 = (H, V + w L0) / T_A (1 + T_A / EA).
+        a00 = flex[:, 0, 0] * -v + flex[:, 0, 1] * h
+        a10 = flex[:, 1, 0] * -v + flex[:, 1, 1] * h
+        stretch = (1.0 + ta / stiffness) / ta
+        a01, a11 = h * stretch, (v + weight * lengths) * stretch
+        det = a00 * a11 - a01 * a10
+        phi = phi - (a11 * ex - a01 * ez) / det
+        lengths = np.maximum(lengths - (a00 * ez - a10 * ex) / det, 0.5 * lengths)
+    raise ValueError('no catenary of that tension spans the cable ends')
