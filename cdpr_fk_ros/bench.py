@@ -55,15 +55,17 @@ def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False):
 
 
 def truth_errors(rows, results):
-    """Absolute errors against ground truth, ndarray shape (rows, 3): m, rad, N (max each)."""
+    """Absolute errors against ground truth, ndarray shape (rows, 4), the largest of each:
+    position (m), orientation (rad), platform-end and exit-end tension (N)."""
     errors = []
     for row, result in zip(rows, results):
         if row.truth is None:
-            errors.append([np.nan] * 3)
+            errors.append([np.nan] * 4)
             continue
         error = np.abs(result.y - row.truth)
-        errors.append([error[:3].max(), error[3:6].max(), error[6:].max()])
-    return np.array(errors).reshape(-1, 3)
+        exit_error = np.abs(result.exit_tensions - row.exit_truth).max()
+        errors.append([error[:3].max(), error[3:6].max(), error[6:].max(), exit_error])
+    return np.array(errors).reshape(-1, 4)
 
 
 def main(argv=None):
@@ -117,11 +119,13 @@ def main(argv=None):
     if len(errors) and np.isfinite(errors).any():
         worst = np.nanmax(errors, axis=0)
         print(f'max error vs ground truth: position {worst[0]:.3g} m, '
-              f'orientation {worst[1]:.3g} rad, tension {worst[2]:.3g} N')
-        exact = sum(bool(r.converged and e[0] <= 1e-6 and e[1] <= 1e-6 and e[2] <= 1e-4)
-                    for r, e in zip(results, errors))
+              f'orientation {worst[1]:.3g} rad, tension {worst[2]:.3g} N, '
+              f'exit-end tension {worst[3]:.3g} N')
+        exact = sum(bool(r.converged and e[0] <= 1e-6 and e[1] <= 1e-6 and e[2] <= 1e-4
+                         and e[3] <= 1e-4) for r, e in zip(results, errors))
         wrong = sum(bool(r.converged and e[0] > 1e-3) for r, e in zip(results, errors))
-        print(f'rows converged to the truth (1e-6 m, 1e-6 rad, 1e-4 N): {exact}/{len(rows)}; '
+        print(f'rows converged to the truth (1e-6 m, 1e-6 rad, 1e-4 N at both ends): '
+              f'{exact}/{len(rows)}; '
               f'converged but more than 1 mm off: {wrong}')
     return 0
 

@@ -4,10 +4,12 @@ Input (header row, comma separated; extra columns are ignored):
 
 * ``l_1..l_m``: actuated cable lengths, m, in ``robot.cable_names`` order;
 * ``fx,fy,fz,tx,ty,tz``: external wrench on the platform at P, base frame, N and N m;
-* optional ground truth ``x,y,z,roll,pitch,yaw,t_1..t_m`` (m, rad, N).
+* optional ground truth ``x,y,z,roll,pitch,yaw,t_1..t_m`` (m, rad, N; tensions at the
+  platform), and ``te_1..te_m`` (N, tensions at the exit points; the same as ``t_i`` for
+  straight cables, taken as such when absent).
 
 Output, one row per input row, in order:
-``x,y,z,roll,pitch,yaw,t_1..t_m,solve_time_s,iterations,loss,converged,slack,
+``x,y,z,roll,pitch,yaw,t_1..t_m,te_1..te_m,solve_time_s,iterations,loss,converged,slack,
 stability_margin,solutions``: ``slack`` lists the slack cables' 1-based indices joined by
 ``;`` (empty if none), ``stability_margin`` is in N/m (NaN when not computed) and
 ``solutions`` counts the distinct stable, plausible equilibria found (see
@@ -38,9 +40,14 @@ def tension_columns(m):
     return [f't_{i + 1}' for i in range(m)]
 
 
+def exit_tension_columns(m):
+    """``te_1..te_m``."""
+    return [f'te_{i + 1}' for i in range(m)]
+
+
 def output_columns(m):
     """Columns of the bench output."""
-    return list(POSE_COLUMNS) + tension_columns(m) + [
+    return list(POSE_COLUMNS) + tension_columns(m) + exit_tension_columns(m) + [
         'solve_time_s', 'iterations', 'loss', 'converged', 'slack', 'stability_margin',
         'solutions']
 
@@ -55,6 +62,8 @@ class PathRow:
     wrench : ndarray, shape (6,)
     truth : ndarray, shape (6 + m,) or None
         [pose; tensions] when the file has every ground-truth column.
+    exit_truth : ndarray, shape (m,) or None
+        Exit-end tensions (``te_i``, or ``t_i`` when the file has none) with ``truth``.
     error : str
         Empty for a readable row; otherwise why the row cannot be used.
     """
@@ -63,6 +72,7 @@ class PathRow:
     wrench: np.ndarray
     truth: object = None
     error: str = ''
+    exit_truth: object = None
 
 
 def _number(text):
@@ -109,6 +119,9 @@ def read_path_csv(filename, m):
     index = {name: i for i, name in enumerate(header)}
     truth_names = list(POSE_COLUMNS) + tension_columns(m)
     has_truth = all(name in index for name in truth_names)
+    exit_names = exit_tension_columns(m)
+    if not all(name in index for name in exit_names):
+        exit_names = tension_columns(m)
     parsed = []
     for number, row in enumerate(rows[1:], start=2):
         if not row:
@@ -122,17 +135,20 @@ def read_path_csv(filename, m):
         lengths = np.array([values[name] for name in length_columns(m)])
         wrench = np.array([values[name] for name in WRENCH_COLUMNS])
         truth = np.array([values[name] for name in truth_names]) if has_truth else None
+        exit_truth = np.array([values[name] for name in exit_names]) if has_truth else None
         bad = [name for name in required if not math.isfinite(values[name])]
         error = f'line {number}: not a finite number in {", ".join(bad)}' if bad else ''
-        parsed.append(PathRow(lengths, wrench, truth, error))
+        parsed.append(PathRow(lengths, wrench, truth, error, exit_truth))
     return parsed
 
 
 def write_path_csv(filename, robot, path):
     """Write a :class:`~cdpr_fk_ros.path.GroundTruthPath` in the input format, with truth."""
     m = robot.m
-    header = length_columns(m) + list(WRENCH_COLUMNS) + list(POSE_COLUMNS) + tension_columns(m)
-    table = np.hstack([path.lengths, path.wrenches, path.poses, path.tensions])
+    header = (length_columns(m) + list(WRENCH_COLUMNS) + list(POSE_COLUMNS)
+              + tension_columns(m) + exit_tension_columns(m))
+    table = np.hstack([path.lengths, path.wrenches, path.poses, path.tensions,
+                       path.exit_tensions])
     with open(filename, 'w', newline='', encoding='utf-8') as stream:
         writer = csv.writer(stream)
         writer.writerow(header)
@@ -145,7 +161,10 @@ def write_results_csv(filename, m, results):
         writer = csv.writer(stream)
         writer.writerow(output_columns(m))
         for result in results:
+            exit_tensions = result.tensions if result.exit_tensions is None \
+                else result.exit_tensions
             writer.writerow([repr(float(v)) for v in result.y] + [
+                repr(float(v)) for v in exit_tensions] + [
                 repr(float(result.solve_time)), int(result.iterations),
                 repr(float(result.loss)), int(bool(result.converged)),
                 ';'.join(str(i + 1) for i in result.slack),

@@ -6,7 +6,15 @@
 All methods start from the same first waypoint and are run side by side, waypoint by
 waypoint (interleaved, so that machine noise hits them alike). DIR receives Fig. 4-6 style
 PNG plots, the Cartesian error plot, ``per_waypoint.csv`` and ``summary.md``.
+
+For a sagging robot (``robot.cable_model: catenary``) the report adds "what ignoring sag
+costs": the straight-cable model (the same robot with massless cables, LM) solves the
+sagging robot's measurements, and its errors against the catenary truth are tabulated
+and plotted (``sag_cost.png``). ``ufknn_paper`` solves straight cables only and is left
+out of the default methods there.
 """
+
+import dataclasses
 
 import argparse
 import csv
@@ -18,9 +26,9 @@ import numpy as np
 
 from .bench import run_path
 from .csvio import PathRow
-from .kinematics import actuated_lengths, balanced_wrench
 from .methods import METHODS, make_estimator
 from .path import add_spiral_arguments, path_from_arguments
+from .residual import make_residual
 from .robot import RobotDescriptionError, load_robot_file
 
 PAPER_FIGURES = {
@@ -59,7 +67,8 @@ def run_methods(robot, path, methods, params=None, init_from_truth=False):
     """
     estimators = {method: make_estimator(method, robot, params) for method in methods}
     rows = [PathRow(path.lengths[i], path.wrenches[i],
-                    np.concatenate([path.poses[i], path.tensions[i]]))
+                    np.concatenate([path.poses[i], path.tensions[i]]),
+                    exit_truth=path.exit_tensions[i])
             for i in range(len(path))]
     results = {method: [] for method in methods}
     for i, row in enumerate(rows):
@@ -74,11 +83,14 @@ def waypoint_errors(robot, path, results):
     Returns
     -------
     dict of ndarray
-        length (n, m) m, tension (n, m) N, cartesian (n,) m, orientation (n,) rad,
-        wrench (n,) ||-W t + w_e|| / (m_E g), time (n,) s, iterations (n,), converged (n,).
+        length (n, m) m, tension (n, m) N, exit_tension (n, m) N, cartesian (n,) m,
+        orientation (n,) rad, wrench (n,) ||w(s, t) - w_e|| / (m_E g) (moments / r),
+        time (n,) s, iterations (n,), converged (n,). Lengths and wrench come from the
+        robot's cable model at the solution (its inverse kinematics).
     """
     n, m = len(path), robot.m
-    out = {key: np.full((n, m), np.nan) for key in ('length', 'tension')}
+    model = make_residual(robot)
+    out = {key: np.full((n, m), np.nan) for key in ('length', 'tension', 'exit_tension')}
     out.update({key: np.full(n, np.nan) for key in
                 ('cartesian', 'orientation', 'wrench', 'time', 'iterations', 'converged')})
     for i, result in enumerate(results):
@@ -87,11 +99,16 @@ def waypoint_errors(robot, path, results):
         out['converged'][i] = float(result.converged)
         if not np.all(np.isfinite(result.y)):
             continue
-        out['length'][i] = actuated_lengths(robot, result.pose, result.tensions) - path.lengths[i]
+        try:
+            lengths, wrench, _ = model.inverse_kinematics(result.pose, result.tensions)
+        except ValueError:                      # no catenary with those tensions
+            lengths, wrench = np.full(m, np.nan), np.full(6, np.nan)
+        out['length'][i] = lengths - path.lengths[i]
         out['tension'][i] = result.tensions - path.tensions[i]
+        out['exit_tension'][i] = result.exit_tensions - path.exit_tensions[i]
         out['cartesian'][i] = np.linalg.norm(result.pose[:3] - path.poses[i, :3])
         out['orientation'][i] = np.abs(result.pose[3:] - path.poses[i, 3:]).max()
-        residual = balanced_wrench(robot, result.pose, result.tensions) - path.wrenches[i]
+        residual = wrench - path.wrenches[i]
         residual[3:] /= robot.characteristic_length
         out['wrench'][i] = np.linalg.norm(residual) / robot.weight
     return out
@@ -133,6 +150,7 @@ def summarize(errors, results):
             'max cable length error (mm)': f'{np.nanmax(np.abs(err["length"])) * 1e3:.3g}',
             'mean tension error (N)': f'{np.nanmean(np.abs(err["tension"])):.3g}',
             'max tension error (N)': f'{np.nanmax(np.abs(err["tension"])):.3g}',
+            'max exit-end tension error (N)': f'{np.nanmax(np.abs(err["exit_tension"])):.3g}',
             'mean Cartesian error (mm)': f'{np.nanmean(err["cartesian"]) * 1e3:.3g}',
             'max orientation error (rad)': f'{np.nanmax(err["orientation"]):.3g}',
             'mean wrench residual': f'{np.nanmean(err["wrench"]):.3g}',
@@ -201,9 +219,65 @@ def write_report(out_dir, robot, path, results, note=''):
                      f' | {paper_text} |')
     lines += ['', 'Paper figures: MATLAB on an i7-7500U (lsqnonlin about 3.5 s per waypoint, '
               'UFKNN initial tuning about 1.5 min).']
+    if robot.cable_model == 'catenary':
+        lines += ['', *sag_cost(out_dir, robot, path)]
     with open(os.path.join(out_dir, 'summary.md'), 'w', encoding='utf-8') as stream:
         stream.write('\n'.join(lines) + '\n')
     return rows
+
+
+def sag_cost(out_dir, robot, path):
+    """What ignoring sag costs: the straight model on a sagging robot's measurements.
+
+    Writes ``sag_cost.png``; returns the markdown lines of its section.
+    """
+    straight = dataclasses.replace(robot, cable_model='elastic', cable_mass_per_length=0.0)
+    estimator = make_estimator('lm', straight)
+    results = [estimator.solve(path.lengths[i], path.wrenches[i]) for i in range(len(path))]
+    solved = np.array([r.converged for r in results])
+    poses = np.array([r.pose for r in results])
+    tensions = np.array([r.tensions for r in results])
+    position = np.linalg.norm(poses[:, :3] - path.poses[:, :3], axis=1)
+    orientation = np.abs(poses[:, 3:] - path.poses[:, 3:]).max(axis=1)
+    tension = np.abs(tensions - path.tensions).max(axis=1)
+    exit_tension = np.abs(tensions - path.exit_tensions).max(axis=1)
+    relative = (np.abs(tensions - path.tensions) / path.tensions).max(axis=1)
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 3, figsize=(12.6, 3.6))
+    waypoints = np.arange(1, len(path) + 1)
+    for ax, values, label in ((axes[0], position * 1e3, 'position error (mm)'),
+                              (axes[1], orientation * 1e3, 'orientation error (mrad)'),
+                              (axes[2], tension, 'tension error at the platform (N)')):
+        ax.plot(waypoints, values, marker='.')
+        ax.set_xlabel('waypoint')
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    fig.suptitle('What ignoring sag costs: straight cables on a sagging robot')
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, 'sag_cost.png'), dpi=110)
+    plt.close(fig)
+
+    def worst(values):
+        return np.nanmax(np.where(solved, values, np.nan)) if solved.any() else np.nan
+
+    return ['## What ignoring sag costs', '',
+            f'The straight elastic model (massless cables, LM) on the measurements of this '
+            f'robot, whose cables weigh {robot.cable_mass_per_length:g} kg/m; errors against '
+            f'the catenary ground truth ({int(solved.sum())}/{len(path)} waypoints solved).',
+            '', '| error | max | median |', '|---|---|---|',
+            f'| position (mm) | {worst(position) * 1e3:.3g} | '
+            f'{np.nanmedian(position[solved]) * 1e3:.3g} |',
+            f'| orientation (mrad) | {worst(orientation) * 1e3:.3g} | '
+            f'{np.nanmedian(orientation[solved]) * 1e3:.3g} |',
+            f'| tension at the platform (N) | {worst(tension):.3g} | '
+            f'{np.nanmedian(tension[solved]):.3g} |',
+            f'| tension at the platform (%) | {worst(relative) * 100:.3g} | '
+            f'{np.nanmedian(relative[solved]) * 100:.3g} |',
+            f'| tension at the exit point (N) | {worst(exit_tension):.3g} | '
+            f'{np.nanmedian(exit_tension[solved]):.3g} |', '',
+            'Figure: `sag_cost.png`.']
 
 
 def format_table(rows):
@@ -222,7 +296,8 @@ def main(argv=None):
                                      description=__doc__.split('\n\n')[0])
     parser.add_argument('--params', required=True, help='robot parameters YAML file')
     parser.add_argument('--out', required=True, help='output directory')
-    parser.add_argument('--methods', nargs='+', choices=METHODS, default=list(METHODS))
+    parser.add_argument('--methods', nargs='+', choices=METHODS,
+                        help='default: all (less ufknn_paper for a catenary robot)')
     parser.add_argument('--init-from-truth', action='store_true',
                         help='seed the first waypoint from the ground truth, as the paper')
     add_spiral_arguments(parser)
@@ -230,10 +305,14 @@ def main(argv=None):
     try:
         robot, params = load_robot_file(args.params)
         path = path_from_arguments(robot, args)
+        methods = args.methods or [m for m in METHODS if robot.cable_model == 'elastic'
+                                   or m != 'ufknn_paper']
+        for method in methods:
+            make_estimator(method, robot, params)       # refuses what cannot run, at once
     except (RobotDescriptionError, ValueError) as error:
         print(f'error: {error}', file=sys.stderr)
         return 2
-    results = run_methods(robot, path, args.methods, params, args.init_from_truth)
+    results = run_methods(robot, path, methods, params, args.init_from_truth)
     note = 'Start: ' + ('ground truth of waypoint 1.' if args.init_from_truth
                         else 'cold (each estimator\'s own initial guess).')
     rows = write_report(args.out, robot, path, results, note)
