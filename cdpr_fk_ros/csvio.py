@@ -161,10 +161,8 @@ def write_results_csv(filename, m, results):
         writer = csv.writer(stream)
         writer.writerow(output_columns(m))
         for result in results:
-            exit_tensions = result.tensions if result.exit_tensions is None \
-                else result.exit_tensions
             writer.writerow([repr(float(v)) for v in result.y] + [
-                repr(float(v)) for v in exit_tensions] + [
+                repr(float(v)) for v in result.exit_tensions] + [
                 repr(float(result.solve_time)), int(result.iterations),
                 repr(float(result.loss)), int(bool(result.converged)),
                 ';'.join(str(i + 1) for i in result.slack),

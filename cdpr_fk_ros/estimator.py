@@ -86,9 +86,9 @@ class SolveResult:
     solution : ndarray, or None
         The solver's own unknowns: [pose; tensions] for straight cables, [pose; H; V] for
         the catenary (see :mod:`cdpr_fk_ros.residual`).
-    exit_tensions : ndarray, shape (m,), or None
-        Tensions at the exit points, N (a winch-side load cell reads them); equal to
-        ``tensions`` for straight cables.
+    exit_tensions : ndarray, shape (m,)
+        Tensions at the exit points, N (a winch-side load cell reads them); ``tensions``
+        when not given, as for straight cables.
     """
 
     pose: np.ndarray
@@ -106,6 +106,10 @@ class SolveResult:
     solutions: int = 0
     solution: object = None
     exit_tensions: object = None
+
+    def __post_init__(self):
+        if self.exit_tensions is None:
+            self.exit_tensions = self.tensions
 
     @property
     def y(self):
@@ -126,7 +130,7 @@ class SolveResult:
     def failed(cls, m, message):
         """A result with NaN outputs, for a measurement that was not solved."""
         return cls(np.full(6, np.nan), np.full(m, np.nan), math.nan, 0, False, 0.0, message,
-                   input_error=True, exit_tensions=np.full(m, np.nan))
+                   input_error=True)
 
 
 def check_measurement(robot, lengths, wrench, max_length=None, max_wrench=None):

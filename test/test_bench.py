@@ -91,3 +91,30 @@ def test_malformed_files_exit_2_naming_what_is_missing(tmp_path):
                '--method', 'lm', '--out', str(tmp_path / 'o.csv'))
     assert done.returncode == 2
     assert 'robot.platform_mass must be finite and > 0, got -5.6' in done.stderr
+
+
+def test_bench_on_a_sagging_robot_writes_both_tensions(tmp_path):
+    params, height = random_robot_parameters(4, 31)
+    params.update({'robot.cable_model': 'catenary', 'robot.cable_mass_per_length': 0.3})
+    robot_yaml = write_robot_yaml(tmp_path / 'robot.yaml', params)
+    path_csv = tmp_path / 'path.csv'
+    done = run('cdpr_fk_ros.path', '--params', str(robot_yaml), '--out', str(path_csv),
+               '--waypoints', '6', '--radius', '0.2', '--z-start', str(height - 1.5),
+               '--z-end', str(height - 1.2))
+    assert done.returncode == 0, done.stderr
+    truth = read_results_csv(path_csv)
+    for method in ('lm', 'ufknn'):
+        out = tmp_path / f'{method}.csv'
+        done = run('cdpr_fk_ros.bench', '--params', str(robot_yaml), '--path', str(path_csv),
+                   '--method', method, '--out', str(out), '--cold')
+        assert done.returncode == 0, done.stderr
+        assert 'rows converged to the truth (1e-6 m, 1e-6 rad, 1e-4 N at both ends): 6/6' \
+            in done.stdout
+        result = read_results_csv(out)
+        for i in range(1, 5):
+            assert np.all(result[f'te_{i}'] - result[f't_{i}'] > 0.1)
+            assert np.abs(result[f'te_{i}'] - truth[f'te_{i}']).max() < 1e-4
+    done = run('cdpr_fk_ros.bench', '--params', str(robot_yaml), '--path', str(path_csv),
+               '--method', 'ufknn_paper', '--out', str(tmp_path / 'p.csv'))
+    assert done.returncode == 2 and 'ufknn_paper solves the straight elastic model' in \
+        done.stderr

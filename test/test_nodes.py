@@ -333,3 +333,39 @@ def test_diagnostics_name_slack_cables_and_warn_of_several_equilibria(domain_id,
         status, values = send(1, path.lengths[0])
         name = paper_robot.cable_names[int(np.flatnonzero(path.tensions[0] == 0)[0])]
         assert status.level == DiagnosticStatus.OK and values['slack cables'] == name
+
+
+def test_sim_to_fk_node_on_a_sagging_robot(domain_id):
+    robot_yaml = ROOT / 'config' / 'paper_robot_catenary.yaml'
+    robot, _ = load_robot_file(robot_yaml)
+    waypoints = 20
+    path = ground_truth_path(robot, spiral(waypoints=waypoints), default_tensions(robot))
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(robot_yaml))
+        sim = WinchSim(context=context, parameter_overrides=overrides(
+            robot_yaml, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=1))
+        probe_node = rclpy_node(context, 'probe')
+        probe = Probe(probe_node)
+        exit_tensions, truth = [], []
+        probe_node.create_subscription(Float64MultiArray, 'exit_tensions',
+                                       lambda m: exit_tensions.append(np.array(m.data)), 10)
+        probe_node.create_subscription(Float64MultiArray, 'ground_truth/exit_tensions',
+                                       lambda m: truth.append(np.array(m.data)), 10)
+        for node in (fk, probe_node):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
+                          fk.exit_tensions_pub.get_subscription_count() and
+                          sim.exit_tensions_pub.get_subscription_count() and
+                          sim.joint_pub.get_subscription_count(), timeout=20)
+        executor.add_node(sim)
+        assert spin_until(executor, lambda: len(probe.poses) >= waypoints and len(
+                          exit_tensions) >= waypoints and len(truth) >= waypoints, timeout=60)
+        assert fk.counts['answered'] == waypoints and fk.counts['rejected'] == 0
+    for k, stamp in enumerate(sorted(probe.poses)):
+        _, pose = probe.poses[stamp]
+        assert np.abs(pose - path.poses[k]).max() < 1e-6
+        assert np.abs(probe.tensions[k] - path.tensions[k]).max() < 1e-4
+        # The winch-side tension is larger by the weight the cable carries.
+        assert np.abs(exit_tensions[k] - path.exit_tensions[k]).max() < 1e-4
+        assert np.abs(truth[k] - path.exit_tensions[k]).max() < 1e-9
+        assert np.all(exit_tensions[k] - probe.tensions[k] > 0.5)

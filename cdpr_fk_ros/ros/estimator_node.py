@@ -6,7 +6,9 @@ does numerics.
 
 Inputs (best effort, keep-last ``input_depth``): ``joint_states`` (cable lengths by name, m)
 and ``wrench`` (external wrench on the platform at P, base frame, N and N m). Outputs
-(reliable, depth 10): ``<prefix>pose``, ``<prefix>tensions``, ``<prefix>solve_info``,
+(reliable, depth 10): ``<prefix>pose``, ``<prefix>tensions`` (at the platform),
+``<prefix>exit_tensions`` (at the exit points: equal for straight cables, larger by a
+sagging cable's weight), ``<prefix>solve_info``,
 ``markers`` and ``/diagnostics``. A message that is rejected, or whose solve does not
 converge, publishes no pose: it is counted, logged (throttled) and shown in diagnostics,
 and ``solve_info`` carries converged = 0 for a failed solve. A slack cable's tension is
@@ -154,6 +156,8 @@ class EstimatorNode(Node):
         self.pose_pub = self.create_publisher(PoseStamped, prefix + 'pose', OUTPUT_QOS)
         self.tensions_pub = self.create_publisher(Float64MultiArray, prefix + 'tensions',
                                                   OUTPUT_QOS)
+        self.exit_tensions_pub = self.create_publisher(
+            Float64MultiArray, prefix + 'exit_tensions', OUTPUT_QOS)
         self.info_pub = self.create_publisher(Float64MultiArray, prefix + 'solve_info',
                                               OUTPUT_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, 'markers', OUTPUT_QOS) \
@@ -313,7 +317,9 @@ class EstimatorNode(Node):
         self.counts['answered'] += 1
         self.answered_times.append(time.monotonic())
         self.pose_pub.publish(pose_to_msg(result.pose, header_stamp, self.base_frame))
-        self.tensions_pub.publish(array_msg(result.tensions, ','.join(self.robot.cable_names)))
+        names = ','.join(self.robot.cable_names)
+        self.tensions_pub.publish(array_msg(result.tensions, names))
+        self.exit_tensions_pub.publish(array_msg(result.exit_tensions, names))
         self.on_solved(stamp, lengths, wrench, result)
         if self.marker_pub is not None and \
                 time.monotonic() - self._last_marker >= self.marker_period:

@@ -10,7 +10,8 @@ example one written by ``python -m cdpr_fk_ros.path --random N --slack 1``).
 Publishes, at ``rate`` Hz and with one stamp per waypoint: ``joint_states``
 (sensor_msgs/JointState, name = robot.cable_names, position = actuated lengths, m),
 ``wrench`` (geometry_msgs/WrenchStamped, external wrench on the platform, base frame),
-``ground_truth/pose`` and ``ground_truth/tensions``; after the last waypoint of a path
+``ground_truth/pose``, ``ground_truth/tensions`` and ``ground_truth/exit_tensions`` (N; for a
+catenary robot the sagging robot's, from its inverse kinematics); after the last waypoint of a path
 played once, ``path_complete`` (std_msgs/UInt32: number of waypoints).
 """
 
@@ -91,6 +92,8 @@ class WinchSim(Node):
         self.pose_pub = self.create_publisher(PoseStamped, 'ground_truth/pose', QOS)
         self.tensions_pub = self.create_publisher(Float64MultiArray, 'ground_truth/tensions',
                                                   QOS)
+        self.exit_tensions_pub = self.create_publisher(
+            Float64MultiArray, 'ground_truth/exit_tensions', QOS)
         self.complete_pub = self.create_publisher(UInt32, 'path_complete', QOS)
         self.start = None
         self.timer = self.create_timer(1.0 / self.rate, self._tick)
@@ -104,7 +107,8 @@ class WinchSim(Node):
                              f'{bad or "needs rows with every ground-truth column"}')
         truth = np.array([row.truth for row in rows])
         return GroundTruthPath(truth[:, :6], truth[:, 6:], np.array([r.lengths for r in rows]),
-                               np.array([r.wrench for r in rows]))
+                               np.array([r.wrench for r in rows]),
+                               np.array([r.exit_truth for r in rows]))
 
     def _tick(self):
         if self.done:
@@ -127,8 +131,9 @@ class WinchSim(Node):
         self.wrench_pub.publish(wrench_to_msg(self.path.wrenches[i], stamp, self.base_frame))
         self.joint_pub.publish(joints)
         self.pose_pub.publish(pose_to_msg(self.path.poses[i], stamp, self.base_frame))
-        self.tensions_pub.publish(array_msg(self.path.tensions[i],
-                                            ','.join(self.robot.cable_names)))
+        names = ','.join(self.robot.cable_names)
+        self.tensions_pub.publish(array_msg(self.path.tensions[i], names))
+        self.exit_tensions_pub.publish(array_msg(self.path.exit_tensions[i], names))
         self.index += 1
         if self.index == len(self.path) and not self.loop:
             self.done = True
