@@ -329,7 +329,7 @@ class CatenaryResidual:
         out[:m] = (rho - x) / self._r
         out[m:2 * m] = (-d[:, 2] - z) / self._r
         out[2 * m:2 * m + 3] = pulls.sum(axis=0)
-        out[2 * m + 3:] = np.cross(arms, pulls).sum(axis=0)
+        out[2 * m + 3:] = (arms.T @ pulls).ravel() @ _CROSS       # sum (R b_i) x c_i
         out[2 * m:] *= self._wscale
         out[2 * m:] += target[m:]
         return out
@@ -374,7 +374,7 @@ class CatenaryResidual:
         residual[:m] = (rho - x) * r_inv
         residual[m:2 * m] = (-d[:, 2] - z) * r_inv
         residual[2 * m:2 * m + 3] = pulls.sum(axis=0)
-        residual[2 * m + 3:] = np.cross(arms, pulls).sum(axis=0)
+        residual[2 * m + 3:] = (arms.T @ pulls).ravel() @ _CROSS
         residual[2 * m:] *= self._wscale
         residual[2 * m:] += target[m:]
         jac = self._jac
@@ -389,15 +389,22 @@ class CatenaryResidual:
         darms = np.zeros((m, 3, 6))
         darms[:, :, 3:] = dd[:, :, 3:]
         jac[2 * m:2 * m + 3, :6] = dpulls.sum(axis=0)
-        jac[2 * m + 3:, :6] = (np.cross(darms, pulls[:, :, None], axis=1)
-                               + np.cross(arms[:, :, None], dpulls, axis=1)).sum(axis=0)
-        horizontal = np.zeros((m, 3))
-        horizontal[:, :2] = unit
-        jac[2 * m:2 * m + 3, 6:6 + m] = horizontal.T
-        jac[2 * m:2 * m + 3, 6 + m:] = 0.0
+        # d/ds sum (R b_i) x c_i = sum d(R b_i)/ds x c_i + (R b_i) x dc_i/ds, contracted
+        # with the Levi-Civita symbol over the outer products summed over the cables.
+        outer = (np.tensordot(darms, pulls, axes=(0, 0)).transpose(0, 2, 1).reshape(9, 6)
+                 + np.tensordot(arms, dpulls, axes=(0, 0)).reshape(9, 6))
+        jac[2 * m + 3:, :6] = (outer.T @ _CROSS).T
+        jac[2 * m:2 * m + 2, 6:6 + m] = unit.T
+        jac[2 * m + 2, 6:6 + m] = 0.0
+        jac[2 * m:2 * m + 2, 6 + m:] = 0.0
         jac[2 * m + 2, 6 + m:] = -1.0
-        jac[2 * m + 3:, 6:6 + m] = np.cross(arms, horizontal).T
-        jac[2 * m + 3:, 6 + m:] = -np.cross(arms, np.array([0.0, 0.0, 1.0])).T
+        # (R b) x [e; 0] and -(R b) x z_hat, written out.
+        jac[2 * m + 3, 6:6 + m] = -arms[:, 2] * unit[:, 1]
+        jac[2 * m + 4, 6:6 + m] = arms[:, 2] * unit[:, 0]
+        jac[2 * m + 5, 6:6 + m] = arms[:, 0] * unit[:, 1] - arms[:, 1] * unit[:, 0]
+        jac[2 * m + 3, 6 + m:] = -arms[:, 1]
+        jac[2 * m + 4, 6 + m:] = arms[:, 0]
+        jac[2 * m + 5, 6 + m:] = 0.0
         jac[2 * m:] *= self._wscale[:, None]
         return residual, jac
 
@@ -432,7 +439,11 @@ class CatenaryResidual:
         projection = np.zeros((m, 2, 3))
         projection[:, 0, :2] = unit
         projection[:, 1, 2] = -1.0
-        stiffness = np.swapaxes(projection, 1, 2) @ np.linalg.solve(flex, projection)
+        det = flex[:, 0, 0] * flex[:, 1, 1] - flex[:, 0, 1] * flex[:, 1, 0]
+        inverse = np.empty_like(flex)                   # F^-1, the cable's 2x2 stiffness
+        inverse[:, 0, 0], inverse[:, 1, 1] = flex[:, 1, 1] / det, flex[:, 0, 0] / det
+        inverse[:, 0, 1], inverse[:, 1, 0] = -flex[:, 0, 1] / det, -flex[:, 1, 0] / det
+        stiffness = np.swapaxes(projection, 1, 2) @ (inverse @ projection)
         stiffness[:, :2, :2] += (h / rho)[:, None, None] * (
             np.eye(2) - unit[:, :, None] * unit[:, None, :])
         pulls = np.empty((m, 3))
