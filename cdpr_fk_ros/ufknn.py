@@ -363,6 +363,11 @@ class UFKNNEstimator(Estimator):
             if iterations >= self.max_iterations:
                 return self._finish(y, residual, iterations, 'iteration budget exhausted')
             iterations += 1
+            if not warm:
+                # From a seed, a full step may leap to another root of the equations (an
+                # unstable equilibrium): move at most 5 cm and 0.1 rad per update.
+                step = step / max(1.0, np.abs(step[:3]).max() / 0.05,
+                                  np.abs(step[3:6]).max() / 0.1)
             if kernel is None:
                 kernel = dpotrf(net.tangent_kernel(xn, hidden))[0]
             saved = net.copy_weights()
