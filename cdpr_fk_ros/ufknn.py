@@ -31,6 +31,7 @@ from scipy.linalg.lapack import dgesv, dgetrf, dgetrs, dpotrf, dpotrs
 from scipy.special import expit
 
 from .estimator import Estimator, SolveResult
+from .lm import LMEstimator
 from .residual import DEFAULT_MU
 
 PAPER_THRESHOLD = 1e-4
@@ -220,6 +221,7 @@ class UFKNNEstimator(Estimator):
         self._scores = np.zeros(len(_EXTRAPOLATION))
         self._candidates = None
         self.predictor = bool(predictor)
+        self._lm = None
         self._prediction = None
 
     # -- warm start -------------------------------------------------------------------
@@ -433,3 +435,23 @@ class UFKNNEstimator(Estimator):
             iterations += 1
         message = 'converged' if loss < self.loss_threshold else 'iteration budget exhausted'
         return self._finish(y, residual, iterations, message)
+
+    def _cold_start(self, target, x, iterations):
+        result = super()._cold_start(target, x, iterations)
+        if result.converged:
+            return result
+        # Recovery: Levenberg-Marquardt's trust region finds what the Newton updates from
+        # the seeds did not (a heavy, far sagging cable); the network then starts there.
+        if self._lm is None:
+            self._lm = LMEstimator(self.robot, self.problem.mu)
+        self._lm.reset()
+        lm = self._lm.solve(x[:self.robot.m], x[self.robot.m:])
+        if not lm.converged:
+            return result
+        final = self._solve_active(lm.solution, lm.taut, target, x, warm=False)
+        final.iterations += result.iterations + lm.iterations
+        final.recovered = True
+        final.solutions = lm.solutions
+        if final.converged:
+            final.message = f're-seeded from LM after: {result.message}'
+        return final
