@@ -5,12 +5,16 @@ ROS-free core (numpy and scipy only):
 - ``robot``: the robot description and its one loader (ROS 2 parameters YAML);
 - ``kinematics``: rotation, cable vectors, elastic cables, inverse kinematics, wrench
   matrix (Eqs. 1-7);
-- ``residual``: the homogenized loss of Eq. 10 as a residual, with its analytic Jacobian;
-- ``estimator``: the solve result, input checks and cold start shared by the solvers;
+- ``catenary``: Irvine's elastic catenary, a sagging cable (span, flexibility, inverses);
+- ``residual``: the homogenized loss of Eq. 10 as a residual, with its analytic Jacobian,
+  for straight elastic cables and for catenaries (one interface, ``make_residual``);
+- ``equilibrium``: potential energy, stiffness and stability margin, the energy descent;
+- ``estimator``: the solve result, input checks, the active set of taut cables, the
+  checks of a solution and the cold start shared by the solvers;
 - ``lm``: the Levenberg-Marquardt baseline; ``ufknn``: the network (Sect. 6);
 - ``methods``: the solvers by name, from parameters;
-- ``path``, ``csvio``, ``bench``, ``report``: paths with ground truth, the CSV formats and
-  the command-line tools.
+- ``path``, ``csvio``, ``bench``, ``report``, ``sag_bench``: paths with ground truth, the CSV
+  formats and the command-line tools.
 
 ROS layer (``cdpr_fk_ros.ros``): message conversions, the estimator node (``fk_node``,
 ``lm_comparison``), ``winch_sim``, ``demo``, ``echo_node`` and ``load_bench``.
