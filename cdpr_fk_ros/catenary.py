@@ -119,18 +119,27 @@ def solve_forces(x, z, lengths, weight, stiffness, horizontal=None, vertical=Non
         tension = np.maximum(stiffness * (chord / lengths - 1.0), weight * lengths)
         horizontal, vertical = tension * x / chord, tension * z / chord - 0.5 * weight * lengths
     h, v = np.array(horizontal, dtype=float), np.array(vertical, dtype=float)
+    sx, sz, flex, _, _ = span(h, v, lengths, weight, stiffness)
+    error = np.hypot(sx - x, sz - z)
     for _ in range(iterations):
-        sx, sz, flex, _, _ = span(h, v, lengths, weight, stiffness)
-        ex, ez = sx - x, sz - z
-        if max(np.abs(ex).max(), np.abs(ez).max()) < 1e-12:
+        if error.max() < 1e-12:
             return h, v, True
         det = flex[:, 0, 0] * flex[:, 1, 1] - flex[:, 0, 1] * flex[:, 1, 0]
-        dh = (flex[:, 1, 1] * ex - flex[:, 0, 1] * ez) / det
-        dv = (flex[:, 0, 0] * ez - flex[:, 1, 0] * ex) / det
-        h = np.maximum(h - dh, 0.1 * h)
-        v = v - dv
-    sx, sz, _, _, _ = span(h, v, lengths, weight, stiffness)
-    return h, v, bool(max(np.abs(sx - x).max(), np.abs(sz - z).max()) < 1e-12)
+        dh = (flex[:, 1, 1] * (sx - x) - flex[:, 0, 1] * (sz - z)) / det
+        dv = (flex[:, 0, 0] * (sz - z) - flex[:, 1, 0] * (sx - x)) / det
+        # Damped: a cable whose span error does not shrink halves its step (H stays > 0).
+        alpha = np.ones_like(h)
+        for _ in range(40):
+            trial_h = np.maximum(h - alpha * dh, 0.1 * h)
+            trial_v = v - alpha * dv
+            tx, tz, tflex, _, _ = span(trial_h, trial_v, lengths, weight, stiffness)
+            trial_error = np.hypot(tx - x, tz - z)
+            worse = ~(trial_error < error)
+            if not worse.any():
+                break
+            alpha = np.where(worse, 0.5 * alpha, alpha)
+        h, v, sx, sz, flex, error = trial_h, trial_v, tx, tz, tflex, trial_error
+    return h, v, bool(error.max() < 1e-12)
 
 
 def inverse_kinematics(x, z, tensions, weight, stiffness, iterations=50):
