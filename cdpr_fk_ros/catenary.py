@@ -121,25 +121,30 @@ def solve_forces(x, z, lengths, weight, stiffness, horizontal=None, vertical=Non
     h, v = np.array(horizontal, dtype=float), np.array(vertical, dtype=float)
     sx, sz, flex, _, _ = span(h, v, lengths, weight, stiffness)
     error = np.hypot(sx - x, sz - z)
+    # Met to 1e-12 m, or to rounding on a long cable.
+    tolerance = 1e-12 * np.maximum(1.0, lengths)
     for _ in range(iterations):
-        if error.max() < 1e-12:
+        if (error < tolerance).all():
             return h, v, True
         det = flex[:, 0, 0] * flex[:, 1, 1] - flex[:, 0, 1] * flex[:, 1, 0]
         dh = (flex[:, 1, 1] * (sx - x) - flex[:, 0, 1] * (sz - z)) / det
         dv = (flex[:, 0, 0] * (sz - z) - flex[:, 1, 0] * (sx - x)) / det
-        # Damped: a cable whose span error does not shrink halves its step (H stays > 0).
-        alpha = np.ones_like(h)
-        for _ in range(40):
+        # Damped: a cable whose span error does not shrink halves its step (H stays > 0);
+        # one already met keeps its forces.
+        alpha = np.where(error < tolerance, 0.0, 1.0)
+        for _ in range(30):
             trial_h = np.maximum(h - alpha * dh, 0.1 * h)
             trial_v = v - alpha * dv
             tx, tz, tflex, _, _ = span(trial_h, trial_v, lengths, weight, stiffness)
             trial_error = np.hypot(tx - x, tz - z)
-            worse = ~(trial_error < error)
+            worse = ~(trial_error < error) & (alpha > 0.0)
             if not worse.any():
                 break
             alpha = np.where(worse, 0.5 * alpha, alpha)
+        else:
+            break                               # no cable gets any closer: stagnation
         h, v, sx, sz, flex, error = trial_h, trial_v, tx, tz, tflex, trial_error
-    return h, v, bool(error.max() < 1e-12)
+    return h, v, bool((error < tolerance).all())
 
 
 def inverse_kinematics(x, z, tensions, weight, stiffness, iterations=50):
@@ -185,3 +190,65 @@ def inverse_kinematics(x, z, tensions, weight, stiffness, iterations=50):
         phi = phi - (a11 * ex - a01 * ez) / det
         lengths = np.maximum(lengths - (a00 * ez - a10 * ex) / det, 0.5 * lengths)
     raise ValueError('no catenary of that tension spans the cable ends')
+
+
+# Gauss-Legendre nodes and weights on [0, 1]: the integral of the cable's height (smooth in
+# s) to rounding with 12 points.
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(12)
+_NODES, _WEIGHTS = 0.5 * (_NODES + 1.0), 0.5 * _WEIGHTS
+
+
+def cable_energy(horizontal, vertical, lengths, weight, stiffness):
+    """Potential energy of each cable, its end B at height 0, J.
+
+    The strain energy, the integral of T(s)^2 / (2 EA) over the unstrained length,
+    [H^2 L0 + L0 (V_A^2 + V_A V + V^2) / 3] / (2 EA), plus the weight's, w times the
+    integral of the height z(s) of each point above B,
+    z(s) = (V s + w s^2 / 2) / EA + s (2 V + w s) / (T(s) + T_B) (Gauss-Legendre). With
+    the weight's w L0 z_B for B's height, its gradient with respect to B is the cable's
+    pull c = -f (the end force, by virtual work).
+
+    Returns
+    -------
+    ndarray, shape (m,)
+    """
+    h, v, length = horizontal, vertical, lengths
+    va = v + weight * length
+    strain = (h * h * length + length * (va * va + va * v + v * v) / 3.0) / (2.0 * stiffness)
+    s = length[:, None] * _NODES
+    vs = v[:, None] + weight * s
+    height = (v[:, None] * s + 0.5 * weight * s * s) / stiffness + s * (v[:, None] + vs) / (
+        np.hypot(h[:, None], vs) + np.hypot(h, v)[:, None])
+    return strain + weight * length * (height @ _WEIGHTS)
+
+
+def cable_stiffness(unit, horizontal, rho, flexibility):
+    """Each cable's stiffness dc/dB at fixed L0, ndarray shape (m, 3, 3), N/m.
+
+    c = H e - V z_hat is the pull (e the horizontal unit vector from A towards B), and
+    (H, V) follow B through the span: d(H, V) = F^-1 P dB with F the flexibility and
+    P = d(rho, z_BA)/dB = [[e, 0], [0, 0, -1]]; so dc/dB = P^T F^-1 P + (H / rho)
+    (I - e e^T) in the horizontal plane.
+
+    Parameters
+    ----------
+    unit : ndarray, shape (m, 2)
+        e.
+    horizontal, rho : ndarray, shape (m,)
+        H (N) and the horizontal distance (m).
+    flexibility : ndarray, shape (m, 2, 2)
+        From :func:`span`.
+    """
+    m = len(horizontal)
+    flex = flexibility
+    det = flex[:, 0, 0] * flex[:, 1, 1] - flex[:, 0, 1] * flex[:, 1, 0]
+    inverse = np.empty_like(flex)
+    inverse[:, 0, 0], inverse[:, 1, 1] = flex[:, 1, 1] / det, flex[:, 0, 0] / det
+    inverse[:, 0, 1], inverse[:, 1, 0] = -flex[:, 0, 1] / det, -flex[:, 1, 0] / det
+    projection = np.zeros((m, 2, 3))
+    projection[:, 0, :2] = unit
+    projection[:, 1, 2] = -1.0
+    stiffness = np.swapaxes(projection, 1, 2) @ (inverse @ projection)
+    stiffness[:, :2, :2] += (horizontal / rho)[:, None, None] * (
+        np.eye(2) - unit[:, :, None] * unit[:, None, :])
+    return stiffness

@@ -22,11 +22,13 @@ The stability margin is the smallest eigenvalue of S K S with S = diag(1, 1, 1, 
 1/r) (r the characteristic length), in N/m: rotations count as arcs of radius r.
 """
 
+import dataclasses
 import functools
 import math
 
 import numpy as np
 
+from .catenary import cable_energy, cable_stiffness, solve_forces, span
 from .kinematics import rotation_matrix
 
 _I3 = np.eye(3)
@@ -86,7 +88,7 @@ class CableState:
         self.taut = self.stretch > 0.0
         self.tensions = np.maximum(self.stiffness * self.stretch, 0.0)
 
-    def elastic_energy(self):
+    def energy(self):
         """sum_i E0 A0 (l_i - l_hat_i)^2 / (2 l_hat_i) over taut cables, J."""
         return 0.5 * float(self.stiffness @ (np.where(self.taut, self.stretch, 0.0) ** 2))
 
@@ -111,6 +113,71 @@ class CableState:
         return platform_stiffness(self.arms, t[:, None] * u, stiffness)
 
 
+class CatenaryState:
+    """Sagging cables (:mod:`cdpr_fk_ros.catenary`) at one pose, for given unstrained lengths.
+
+    The forces (H, V) come from the span by Newton's method (``guess``: a nearby state,
+    whose forces start it). When no catenary spans a cable's ends ``valid`` is False and
+    the energy infinite.
+
+    Attributes
+    ----------
+    arms : ndarray, shape (m, 3)
+        R b_i, m.
+    horizontal, vertical : ndarray, shape (m,)
+        H_i and V_i, N.
+    tensions : ndarray, shape (m,)
+        At the platform, N.
+    valid : bool
+    """
+
+    def __init__(self, robot, position, rotation, actuated, guess=None):
+        self._robot, self._actuated = robot, actuated
+        self.arms = robot.attachment_points @ rotation.T
+        self._b = position + self.arms
+        d = self._b - robot.exit_points
+        self._rho = np.hypot(d[:, 0], d[:, 1])
+        self._unit = d[:, :2] / self._rho[:, None]
+        start = (None, None) if guess is None else (guess.horizontal, guess.vertical)
+        self.horizontal, self.vertical, self.valid = solve_forces(
+            self._rho, -d[:, 2], actuated, robot.cable_weight, robot.axial_stiffness, *start)
+        self.tensions = np.hypot(self.horizontal, self.vertical)
+        self.taut = np.ones(robot.m, dtype=bool)
+        self._pulls = np.column_stack([self._unit * self.horizontal[:, None],
+                                       -self.vertical])
+
+    def energy(self):
+        """Strain and weight energy of the cables (their weight's from z = 0), J."""
+        if not self.valid:
+            return math.inf
+        robot = self._robot
+        w = robot.cable_weight
+        return float(np.sum(cable_energy(self.horizontal, self.vertical, self._actuated, w,
+                                         robot.axial_stiffness)
+                            + w * self._actuated * self._b[:, 2]))
+
+    def cable_wrench(self):
+        """sum_i [c_i; R b_i x c_i], shape (6,): the gradient of the energy."""
+        pulls = self._pulls
+        return np.concatenate([pulls.sum(axis=0), (self.arms.T @ pulls).ravel() @ _CROSS])
+
+    def hessian(self):
+        """Hessian of the energy in the chart [dp; theta] (:func:`platform_stiffness`)."""
+        robot = self._robot
+        _, _, flex, _, _ = span(self.horizontal, self.vertical, self._actuated,
+                                robot.cable_weight, robot.axial_stiffness)
+        return platform_stiffness(self.arms, self._pulls, cable_stiffness(
+            self._unit, self.horizontal, self._rho, flex))
+
+
+def cable_state(robot, position, rotation, actuated, guess=None):
+    """The cables' state by the robot's model: :class:`CableState` (straight elastic) or
+    :class:`CatenaryState`."""
+    if robot.cable_model == 'catenary':
+        return CatenaryState(robot, position, rotation, actuated, guess)
+    return CableState(robot, position, rotation, actuated)
+
+
 @functools.lru_cache(maxsize=16)
 def _scales(characteristic_length):
     """S = diag(1, 1, 1, 1/r, 1/r, 1/r) as a vector, and S_i S_j as a matrix."""
@@ -132,9 +199,9 @@ def potential_energy(robot, pose, actuated, wrench):
         External wrench [f; tau] at P, base frame, N and N m (tau does not enter).
     """
     pose = np.asarray(pose, dtype=float)
-    state = CableState(robot, pose[:3], rotation_matrix(*pose[3:6]),
-                       np.asarray(actuated, dtype=float))
-    return state.elastic_energy() - float(np.asarray(wrench, dtype=float)[:3] @ pose[:3])
+    state = cable_state(robot, pose[:3], rotation_matrix(*pose[3:6]),
+                        np.asarray(actuated, dtype=float))
+    return state.energy() - float(np.asarray(wrench, dtype=float)[:3] @ pose[:3])
 
 
 def stiffness_matrix(robot, pose, actuated):
@@ -144,8 +211,8 @@ def stiffness_matrix(robot, pose, actuated):
     dead-load wrench adds nothing in this chart (see the module docstring).
     """
     pose = np.asarray(pose, dtype=float)
-    return CableState(robot, pose[:3], rotation_matrix(*pose[3:6]),
-                      np.asarray(actuated, dtype=float)).hessian()
+    return cable_state(robot, pose[:3], rotation_matrix(*pose[3:6]),
+                       np.asarray(actuated, dtype=float)).hessian()
 
 
 def margin(stiffness, characteristic_length):
@@ -156,7 +223,7 @@ def margin(stiffness, characteristic_length):
 def stability_margin(robot, pose, actuated):
     """Smallest eigenvalue of S K S, N/m; > 0 for a stable equilibrium (module docstring).
 
-    Straight elastic cables, tensions from the elastic law at ``pose``.
+    Forces from the robot's cable model at ``pose`` (the elastic law, or the catenary).
     """
     return margin(stiffness_matrix(robot, pose, actuated), robot.characteristic_length)
 
@@ -167,7 +234,9 @@ def relax(robot, actuated, wrench, pose, max_iterations=60):
     Damped Newton steps in the chart [dp; theta], with the stiffness's eigenvalues taken
     in absolute value (so that a saddle or a maximum repels instead of attracting) and an
     Armijo backtracking line search on U. Slack cables need no special case: they store no
-    energy. Steps are bounded (0.2 m, 0.5 rad) so that a far seed moves by stages.
+    energy. Steps are bounded (0.2 m, 0.5 rad) so that a far seed moves by stages. A
+    sagging robot's cables (:class:`CatenaryState`) first descend as straight ones, the
+    cheap part of the way, then as catenaries.
 
     Parameters
     ----------
@@ -190,14 +259,20 @@ def relax(robot, actuated, wrench, pose, max_iterations=60):
     actuated = np.asarray(actuated, dtype=float)
     wrench = np.asarray(wrench, dtype=float)
     pose = np.asarray(pose, dtype=float)
+    iterations = 0
+    if robot.cable_model != 'elastic':
+        pose, _, iterations = relax(dataclasses.replace(
+            robot, cable_model='elastic', cable_mass_per_length=0.0), actuated, wrench, pose,
+            max_iterations)
     position, rotation = pose[:3].copy(), rotation_matrix(*pose[3:6])
     scales, outer = _scales(robot.characteristic_length)
     # Stop once the step is below a micrometre: the estimator's solver takes it from there.
     small = 1e-6
-    state = CableState(robot, position, rotation, actuated)
-    energy = state.elastic_energy()
-    iterations = 0
-    for iterations in range(1, max_iterations + 1):
+    state = cable_state(robot, position, rotation, actuated)
+    energy = state.energy()
+    steps = 0
+    # No catenary spans the ends at the start (B beyond a cable's reach): nothing to descend.
+    for steps in range(1, max_iterations + 1 if math.isfinite(energy) else 1):
         gradient = state.cable_wrench() - wrench
         values, vectors = np.linalg.eigh(state.hessian() * outer)
         values = np.maximum(np.abs(values), 1e-9 * max(1.0, float(np.abs(values).max())))
@@ -210,8 +285,8 @@ def relax(robot, actuated, wrench, pose, max_iterations=60):
         while True:
             trial_position = position + alpha * step[:3]
             trial_rotation = rotation_vector_matrix(alpha * step[3:]) @ rotation
-            trial = CableState(robot, trial_position, trial_rotation, actuated)
-            trial_energy = trial.elastic_energy()
+            trial = cable_state(robot, trial_position, trial_rotation, actuated, state)
+            trial_energy = trial.energy()
             # U changes by the elastic energy less the dead-load wrench's work.
             change = trial_energy - energy - alpha * float(wrench @ step)
             if change <= 1e-4 * alpha * slope or alpha < 1e-10:
@@ -221,7 +296,7 @@ def relax(robot, actuated, wrench, pose, max_iterations=60):
         if alpha * np.abs(step / scales).max() < small:
             break
     return (np.concatenate([position, euler_angles(rotation)]), state.tensions.copy(),
-            iterations)
+            iterations + steps)
 
 
 def platform_stiffness(arms, pulls, cable_stiffness):

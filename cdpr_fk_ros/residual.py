@@ -14,7 +14,7 @@ fused array operations.
 
 import numpy as np
 
-from .catenary import inverse_kinematics, span
+from .catenary import cable_stiffness, inverse_kinematics, span
 from .equilibrium import platform_stiffness, stiffness_matrix
 from .kinematics import (actuated_lengths, balanced_wrench, rotation_and_derivatives,
                          rotation_matrix)
@@ -436,16 +436,7 @@ class CatenaryResidual:
         rho = np.hypot(d[:, 0], d[:, 1])
         unit = d[:, :2] / rho[:, None]
         _, _, flex, _, _ = span(h, v, x[:m], self._w, self._ea)
-        projection = np.zeros((m, 2, 3))
-        projection[:, 0, :2] = unit
-        projection[:, 1, 2] = -1.0
-        det = flex[:, 0, 0] * flex[:, 1, 1] - flex[:, 0, 1] * flex[:, 1, 0]
-        inverse = np.empty_like(flex)                   # F^-1, the cable's 2x2 stiffness
-        inverse[:, 0, 0], inverse[:, 1, 1] = flex[:, 1, 1] / det, flex[:, 0, 0] / det
-        inverse[:, 0, 1], inverse[:, 1, 0] = -flex[:, 0, 1] / det, -flex[:, 1, 0] / det
-        stiffness = np.swapaxes(projection, 1, 2) @ (inverse @ projection)
-        stiffness[:, :2, :2] += (h / rho)[:, None, None] * (
-            np.eye(2) - unit[:, :, None] * unit[:, None, :])
+        stiffness = cable_stiffness(unit, h, rho, flex)
         pulls = np.empty((m, 3))
         pulls[:, :2] = unit * h[:, None]
         pulls[:, 2] = -v

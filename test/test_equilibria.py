@@ -44,7 +44,7 @@ def test_stiffness_is_the_finite_difference_hessian_of_the_energy(m, seed):
         # U in the chart [dp; theta]: the dead-load wrench's potential is linear there.
         state = CableState(robot, pose[:3] + xi[:3], rotation_vector_matrix(xi[3:]) @ rotation,
                            actuated)
-        return state.elastic_energy() - wrench @ xi
+        return state.energy() - wrench @ xi
 
     state = CableState(robot, pose[:3], rotation, actuated)
     assert state.taut.any() and not state.taut.all()      # both kinds of cable take part
