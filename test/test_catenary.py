@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from cdpr_fk_ros.catenary import inverse_kinematics, solve_forces, span
-from cdpr_fk_ros.equilibrium import rotation_vector_matrix
+from cdpr_fk_ros.equilibrium import CatenaryState, rotation_vector_matrix
 from cdpr_fk_ros.kinematics import rotation_matrix
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
@@ -193,3 +193,31 @@ def test_catenary_robot_descriptions_are_checked():
     assert robot.cable_weight == pytest.approx(0.1 * 9.81)
     with pytest.raises(ValueError, match='ufknn_paper solves the straight elastic model'):
         make_estimator('ufknn_paper', robot)
+
+
+def test_the_catenary_energy_has_the_pull_for_gradient_and_the_stiffness_for_hessian():
+    robot, height = catenary_robot(4, 5, 0.5)
+    # Soft cables (E0 A0 = 2 kN): every term of the Hessian shows in a finite difference.
+    robot = dataclasses.replace(robot, cable_young_modulus=2e3 / (
+        np.pi * robot.cable_diameter ** 2 / 4))
+    pose = np.array([0.1, -0.2, height - 1.4, 0.05, -0.04, 0.1])
+    rotation = rotation_matrix(*pose[3:])
+    lengths = 1.0005 * np.linalg.norm(pose[:3] + robot.attachment_points @ rotation.T
+                                      - robot.exit_points, axis=1)       # sagging
+
+    def energy(xi):
+        return CatenaryState(robot, pose[:3] + xi[:3],
+                             rotation_vector_matrix(xi[3:]) @ rotation, lengths).energy()
+
+    state = CatenaryState(robot, pose[:3], rotation, lengths)
+    assert state.valid and np.all(state.vertical > 0)
+    h = 1e-4
+    eye = np.eye(6) * h
+    gradient = np.array([(energy(e) - energy(-e)) / (2 * h) for e in eye])
+    hessian = np.array([[(energy(a + b) - energy(a - b) - energy(b - a) + energy(-a - b))
+                         / (4 * h * h) for b in eye] for a in eye])
+    # The energy carries the forces' own convergence (1e-12 m): differences of 1e-4 m see
+    # it at 1e-6 of the gradient.
+    np.testing.assert_allclose(gradient, state.cable_wrench(),
+                               atol=1e-5 * np.abs(gradient).max())
+    np.testing.assert_allclose(state.hessian(), hessian, atol=1e-4 * np.abs(hessian).max())
