@@ -117,8 +117,8 @@ class CatenaryState:
     """Sagging cables (:mod:`cdpr_fk_ros.catenary`) at one pose, for given unstrained lengths.
 
     The forces (H, V) come from the span by Newton's method (``guess``: a nearby state,
-    whose forces start it). When no catenary spans a cable's ends ``valid`` is False and
-    the energy infinite.
+    whose forces start it), unless ``forces`` gives them (a solver's solution). When no
+    catenary spans a cable's ends ``valid`` is False and the energy infinite.
 
     Attributes
     ----------
@@ -131,16 +131,20 @@ class CatenaryState:
     valid : bool
     """
 
-    def __init__(self, robot, position, rotation, actuated, guess=None):
+    def __init__(self, robot, position, rotation, actuated, guess=None, forces=None):
         self._robot, self._actuated = robot, actuated
         self.arms = robot.attachment_points @ rotation.T
         self._b = position + self.arms
         d = self._b - robot.exit_points
         self._rho = np.hypot(d[:, 0], d[:, 1])
         self._unit = d[:, :2] / self._rho[:, None]
-        start = (None, None) if guess is None else (guess.horizontal, guess.vertical)
-        self.horizontal, self.vertical, self.valid = solve_forces(
-            self._rho, -d[:, 2], actuated, robot.cable_weight, robot.axial_stiffness, *start)
+        if forces is not None:
+            (self.horizontal, self.vertical), self.valid = forces, True
+        else:
+            start = (None, None) if guess is None else (guess.horizontal, guess.vertical)
+            self.horizontal, self.vertical, self.valid = solve_forces(
+                self._rho, -d[:, 2], actuated, robot.cable_weight, robot.axial_stiffness,
+                *start)
         self.tensions = np.hypot(self.horizontal, self.vertical)
         self.taut = np.ones(robot.m, dtype=bool)
         self._pulls = np.column_stack([self._unit * self.horizontal[:, None],

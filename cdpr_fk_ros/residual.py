@@ -14,8 +14,8 @@ fused array operations.
 
 import numpy as np
 
-from .catenary import cable_stiffness, inverse_kinematics, span
-from .equilibrium import platform_stiffness, stiffness_matrix
+from .catenary import inverse_kinematics, span
+from .equilibrium import CatenaryState, stiffness_matrix
 from .kinematics import (actuated_lengths, balanced_wrench, rotation_and_derivatives,
                          rotation_matrix)
 
@@ -423,24 +423,11 @@ class CatenaryResidual:
         return out[0] if np.ndim(old) == 1 and np.ndim(y) == 1 else out
 
     def stiffness(self, y, x):
-        """Stiffness of the solution y for the measurement x, shape (6, 6) (chart of
-        :mod:`cdpr_fk_ros.equilibrium`): each cable's pull c and dc/dB at fixed L0,
-        P^T F^-1 P + (H / rho)(I - e e^T) in the horizontal plane, with F the catenary's
-        flexibility and P = d(rho, z_BA)/dB."""
+        """Stiffness of the solution y for the measurement x, shape (6, 6): the Hessian of
+        the cables' energy at its forces (:class:`cdpr_fk_ros.equilibrium.CatenaryState`)."""
         m = self.m
-        pose = y[:6]
-        h, v = y[6:6 + m], y[6 + m:]
-        rotation = rotation_matrix(pose[3], pose[4], pose[5])
-        arms = self._b @ rotation.T
-        d = arms + (pose[:3] - self._a)
-        rho = np.hypot(d[:, 0], d[:, 1])
-        unit = d[:, :2] / rho[:, None]
-        _, _, flex, _, _ = span(h, v, x[:m], self._w, self._ea)
-        stiffness = cable_stiffness(unit, h, rho, flex)
-        pulls = np.empty((m, 3))
-        pulls[:, :2] = unit * h[:, None]
-        pulls[:, 2] = -v
-        return platform_stiffness(arms, pulls, stiffness)
+        return CatenaryState(self.robot, y[:3], rotation_matrix(y[3], y[4], y[5]), x[:m],
+                             forces=(y[6:6 + m], y[6 + m:])).hessian()
 
 
 def make_residual(robot, mu=DEFAULT_MU):
