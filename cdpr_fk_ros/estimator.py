@@ -374,7 +374,8 @@ class Estimator:
             result.tensions, result.exit_tensions = self.problem.tensions(result.solution, x)
             pulls = self.problem.pulls(result.solution)
             pushing = bool((pulls[taut] < 0.0).any())
-            if not result.converged and not (pushing and np.isfinite(result.y).all()):
+            if not result.converged and not (pushing and self.problem.models_slack
+                                             and np.isfinite(result.y).all()):
                 break
             flip = None
             if pushing:
