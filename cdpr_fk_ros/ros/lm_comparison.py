@@ -48,8 +48,14 @@ class LMComparison(EstimatorNode):
         self.create_subscription(PoseStamped, 'ground_truth/pose', self._on_truth_pose, 100)
         self.create_subscription(Float64MultiArray, 'ground_truth/tensions',
                                  self._on_truth_tensions, 100)
+        self.create_subscription(
+            Float64MultiArray, 'ground_truth/exit_tensions',
+            lambda msg: self._on_tensions(msg, self._truth_stamp, 'truth_exit'), 100)
         self.create_subscription(PoseStamped, 'pose', self._on_fk_pose, 100)
         self.create_subscription(Float64MultiArray, 'tensions', self._on_fk_tensions, 100)
+        self.create_subscription(
+            Float64MultiArray, 'exit_tensions',
+            lambda msg: self._on_tensions(msg, self._fk_stamp, 'fk_exit'), 100)
         self.create_subscription(Float64MultiArray, 'solve_info', self._on_fk_info, 100)
         self.create_subscription(UInt32, 'path_complete', self._on_path_complete, 10)
         self.report_rows = None
@@ -68,18 +74,20 @@ class LMComparison(EstimatorNode):
 
     def _on_truth_tensions(self, msg):
         # Published right after the pose of the same waypoint.
-        if self._truth_stamp is not None:
-            self._record(self._truth_stamp)['truth_tensions'] = np.array(msg.data)
-            self._compare(self._truth_stamp)
+        self._on_tensions(msg, self._truth_stamp, 'truth_tensions')
+
+    def _on_tensions(self, msg, stamp, key):
+        """Tensions of the pose received last (their publisher sends them right after)."""
+        if stamp is not None:
+            self._record(stamp)[key] = np.array(msg.data)
+            self._compare(stamp)
 
     def _on_fk_pose(self, msg):
         self._fk_stamp = stamp_ns(msg.header.stamp)
         self._record(self._fk_stamp)['fk_pose'] = msg_to_pose(msg)
 
     def _on_fk_tensions(self, msg):
-        if self._fk_stamp is not None:
-            self._record(self._fk_stamp)['fk_tensions'] = np.array(msg.data)
-            self._compare(self._fk_stamp)
+        self._on_tensions(msg, self._fk_stamp, 'fk_tensions')
 
     def _on_fk_info(self, msg):
         stamp = int(msg.data[0]) * 1_000_000_000 + int(msg.data[1])
@@ -93,7 +101,8 @@ class LMComparison(EstimatorNode):
 
     def _compare(self, stamp):
         record = self.records.get(stamp, {})
-        keys = ('truth_pose', 'truth_tensions', 'fk_pose', 'fk_tensions', 'fk_info', 'lm')
+        keys = ('truth_pose', 'truth_tensions', 'truth_exit', 'fk_pose', 'fk_tensions',
+                'fk_exit', 'fk_info', 'lm')
         if record.get('published') or not all(k in record for k in keys):
             return
         record['published'] = True
@@ -122,9 +131,11 @@ class LMComparison(EstimatorNode):
             poses=np.array([r['truth_pose'] for r in records]),
             tensions=np.array([r['truth_tensions'] for r in records]),
             lengths=np.array([r['lengths'] for r in records]),
-            wrenches=np.array([r['wrench'] for r in records]))
+            wrenches=np.array([r['wrench'] for r in records]),
+            exit_tensions=np.array([r['truth_exit'] for r in records]))
         fk = [SolveResult(r['fk_pose'], r['fk_tensions'], float(r['fk_info'][2]),
-                          int(r['fk_info'][1]), bool(r['fk_info'][3]), float(r['fk_info'][0]))
+                          int(r['fk_info'][1]), bool(r['fk_info'][3]), float(r['fk_info'][0]),
+                          exit_tensions=r['fk_exit'])
               for r in records]
         lm = [r['lm'] for r in records]
         self.report_rows = write_report(out_dir, self.robot, path, {'ufknn': fk, 'lm': lm},
