@@ -312,6 +312,8 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         robot, _ = load_robot_file(args.params)
+        if args.slack and args.random is None:
+            raise ValueError('--slack needs --random N (the spiral keeps every cable taut)')
         if args.random is not None:
             path = sample_gravity_path(robot, args.random, args.slack,
                                        np.random.default_rng(args.rng_seed))
