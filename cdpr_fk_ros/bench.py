@@ -9,20 +9,31 @@ that cannot be solved (not a number, wrong field count, non-positive length) is 
 with NaN outputs and converged = 0, a warning naming it goes to stderr, and the run goes
 on. Exit status: 0 when every row is read (whether or not
 it converged), 2 for a malformed file or robot description.
+
+Each solved row also carries its uncertainty (columns ``sd_*``): first-order propagation
+of the noise that the robot file declares (``noise.*``; ``--wrench-known`` for a wrench
+that is gravity's, exact) through the solved equations. The noise that ``path`` draws
+(``--length-noise`` and the like) is the data's, and separate. With ground truth, the run
+prints the RMS of z = (estimate - truth) / sd per value: about 1 when the declared noise
+is the drawn one.
 """
 
 import argparse
 import sys
+import time
 
 import numpy as np
 
-from .csvio import CsvFormatError, read_path_csv, write_results_csv
+from .csvio import (CsvFormatError, POSE_COLUMNS, read_path_csv, tension_columns,
+                    write_results_csv)
 from .estimator import SolveResult
 from .methods import METHODS, make_estimator
-from .robot import RobotDescriptionError, load_robot_file
+from .robot import noise_from_parameters, RobotDescriptionError, load_robot_file
+from .uncertainty import solution_covariance
 
 
-def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False):
+def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False,
+             covariance=None):
     """Solve every row in order; return one :class:`SolveResult` per row.
 
     Parameters
@@ -35,6 +46,9 @@ def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False):
         Called with a message for each row that is not solved.
     cold : bool
         Forget the warm start before every row: each row is a cold start.
+    covariance : ndarray, shape (m + 6, m + 6), optional
+        The measurement's: each converged result gets its ``covariance``, and
+        ``covariance_time`` (s) the time that took.
     """
     results = []
     m = estimator.robot.m
@@ -48,6 +62,12 @@ def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False):
             result = SolveResult.failed(m, row.error)
         else:
             result = estimator.solve(row.lengths, row.wrench)
+        if covariance is not None and result.converged:
+            start = time.perf_counter()
+            result.covariance = solution_covariance(
+                estimator.problem, result, np.concatenate([row.lengths, row.wrench]),
+                covariance)
+            result.covariance_time = time.perf_counter() - start
         if not result.converged and warn is not None:
             warn(f'row {number}: not solved: {result.message}')
         results.append(result)
@@ -78,6 +98,8 @@ def main(argv=None):
     parser.add_argument('--out', required=True, help='output CSV')
     parser.add_argument('--init-from-truth', action='store_true',
                         help='seed the first row from its ground-truth columns')
+    parser.add_argument('--wrench-known', action='store_true',
+                        help='the wrench is gravity alone, exact: no wrench noise')
     parser.add_argument('--cold', action='store_true',
                         help='solve every row from a cold start (no warm start)')
     parser.add_argument('--weights-in', help='ufknn: load learned weights (.npz) first')
@@ -90,6 +112,7 @@ def main(argv=None):
 
     try:
         robot, params = load_robot_file(args.params)
+        noise = noise_from_parameters(params, robot)
         estimator = make_estimator(args.method, robot, params)
         rows = read_path_csv(args.path, robot.m)
     except (RobotDescriptionError, CsvFormatError, ValueError) as error:
@@ -104,7 +127,7 @@ def main(argv=None):
 
     results = run_path(estimator, rows, args.init_from_truth,
                        warn=lambda message: print(f'warning: {message}', file=sys.stderr),
-                       cold=args.cold)
+                       cold=args.cold, covariance=noise.covariance(args.wrench_known))
     write_results_csv(args.out, robot.m, results)
     if args.weights_out and estimator.trained:
         estimator.save(args.weights_out)
@@ -127,6 +150,19 @@ def main(argv=None):
         print(f'rows converged to the truth (1e-6 m, 1e-6 rad, 1e-4 N at both ends): '
               f'{exact}/{len(rows)}; '
               f'converged but more than 1 mm off: {wrong}')
+        z = np.array([(r.y - row.truth) / np.sqrt(np.diag(r.covariance))
+                      for r, row in zip(results, rows) if r.converged and row.truth is not None
+                      and np.all(np.diag(r.covariance) > 0)])
+        if len(z):
+            names = list(POSE_COLUMNS) + tension_columns(robot.m)
+            rms = np.sqrt(np.mean(z ** 2, axis=0))
+            print(f'z-score RMS, (estimate - truth) / sd over {len(z)} rows: ' + ', '.join(
+                f'{name} {value:.3f}' for name, value in zip(names, rms)))
+    both = np.array([r.solve_time + r.covariance_time for r in results if r.converged])
+    if len(both):
+        print(f'solve + covariance: median {np.median(both) * 1e3:.3f} ms, p99 '
+              f'{np.percentile(both, 99) * 1e3:.3f} ms; solve alone: median {median:.3f} ms, '
+              f'p99 {np.percentile(times, 99) * 1e3:.3f} ms')
     return 0
 
 

@@ -89,6 +89,11 @@ class SolveResult:
     exit_tensions : ndarray, shape (m,)
         Tensions at the exit points, N (a winch-side load cell reads them); ``tensions``
         when not given, as for straight cables.
+    covariance : ndarray, shape (6 + m, 6 + m), or None
+        Of [pose; tensions], when the caller asked for it
+        (:func:`cdpr_fk_ros.uncertainty.solution_covariance`).
+    covariance_time : float
+        The time that took, s.
     """
 
     pose: np.ndarray
@@ -106,6 +111,8 @@ class SolveResult:
     solutions: int = 0
     solution: object = None
     exit_tensions: object = None
+    covariance: object = None
+    covariance_time: float = 0.0
 
     def __post_init__(self):
         if self.exit_tensions is None:

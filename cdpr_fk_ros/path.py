@@ -278,6 +278,10 @@ def add_spiral_arguments(parser):
     group.add_argument('--length-noise', type=float, default=0.0, metavar='STD',
                        help='Gaussian noise added to the lengths (seeded), m; the ground '
                             'truth stays noise-free')
+    group.add_argument('--force-noise', type=float, default=0.0, metavar='STD',
+                       help='Gaussian noise added to each force component (seeded), N')
+    group.add_argument('--torque-noise', type=float, default=0.0, metavar='STD',
+                       help='Gaussian noise added to each torque component (seeded), N m')
 
 
 def path_from_arguments(robot, args):
@@ -288,11 +292,17 @@ def path_from_arguments(robot, args):
     poses = spiral(args.center, args.radius, args.z_start, args.z_end, args.turns,
                    args.waypoints, args.orientation)
     path = ground_truth_path(robot, poses, tensions)
-    if args.length_noise < 0:
-        raise ValueError(f'--length-noise must be >= 0 m, got {args.length_noise}')
+    for name, value in (('--length-noise', args.length_noise),
+                        ('--force-noise', args.force_noise),
+                        ('--torque-noise', args.torque_noise)):
+        if not value >= 0:
+            raise ValueError(f'{name} must be >= 0, got {value}')
+    rng = np.random.default_rng(0)
     if args.length_noise > 0:
-        rng = np.random.default_rng(0)
         path.lengths = path.lengths + rng.normal(0.0, args.length_noise, path.lengths.shape)
+    if args.force_noise > 0 or args.torque_noise > 0:
+        path.wrenches = path.wrenches + rng.normal(0.0, 1.0, path.wrenches.shape) * np.repeat(
+            [args.force_noise, args.torque_noise], 3)
     return path
 
 

@@ -103,9 +103,16 @@ class GeometricoStaticResidual:
         """First-order change of the residual at y when the target goes from old to new.
 
         The residual is target + model(y) here, so it is new - old (rows of 2-D arrays
-        alike).
+        alike), but for the rows of slack cables, which do not depend on it.
         """
-        return new - old
+        change = new - old
+        if self._slack.size:
+            change[..., self._slack] = 0.0
+        return change
+
+    def report_jacobian(self, y):
+        """d[pose; tensions]/dy: the identity, shape (6 + m, 6 + m)."""
+        return np.eye(self.n_unknowns)
 
     def stiffness(self, y, x):
         """Stiffness of the solution y for the measurement x, shape (6, 6) (see
@@ -421,6 +428,17 @@ class CatenaryResidual:
         stretch = (1.0 + ta / self._ea) / ta * (new2 - old2)[:, :m] / -self._r
         out = np.concatenate([h * stretch, va * stretch, (new2 - old2)[:, m:]], axis=1)
         return out[0] if np.ndim(old) == 1 and np.ndim(y) == 1 else out
+
+    def report_jacobian(self, y):
+        """d[pose; tensions]/dy, shape (6 + m, 6 + 2m): T = sqrt(H^2 + V^2)."""
+        m = self.m
+        h, v = y[6:6 + m], y[6 + m:]
+        tension = np.hypot(h, v)
+        out = np.zeros((6 + m, 6 + 2 * m))
+        out[:6, :6] = np.eye(6)
+        out[6 + self._diag, 6 + self._diag] = h / tension
+        out[6 + self._diag, 6 + m + self._diag] = v / tension
+        return out
 
     def stiffness(self, y, x):
         """Stiffness of the solution y for the measurement x, shape (6, 6): the Hessian of

@@ -275,6 +275,70 @@ def robot_from_parameters(params):
     return robot
 
 
+#: The measurement noise model: key -> (default, description). One standard deviation.
+NOISE_KEYS = {
+    'noise.length_stddev': (1e-5, 'encoder noise on each actuated length, m; one value, or '
+                                  'one per cable (default 10 um)'),
+    'noise.force_stddev': (0.1, 'wrench sensor noise on each force component, N '
+                                '(default 0.1); unused with wrench_source gravity'),
+    'noise.torque_stddev': (0.01, 'wrench sensor noise on each torque component, N m '
+                                  '(default 0.01); unused with wrench_source gravity'),
+}
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """Independent Gaussian noise on the measurement x = [lengths; f; tau].
+
+    Attributes
+    ----------
+    length_stddev : ndarray, shape (m,)
+        m.
+    force_stddev, torque_stddev : float
+        N and N m, per component.
+    """
+
+    length_stddev: np.ndarray
+    force_stddev: float
+    torque_stddev: float
+
+    def covariance(self, wrench_known=False):
+        """Covariance of x, ndarray shape (m + 6, m + 6), diagonal.
+
+        With ``wrench_known`` (gravity alone, no sensor) the wrench has no noise: the
+        platform's weight is taken as exact.
+        """
+        wrench = np.zeros(6) if wrench_known else np.repeat(
+            [self.force_stddev, self.torque_stddev], 3)
+        return np.diag(np.concatenate([self.length_stddev, wrench]) ** 2)
+
+
+def noise_from_parameters(params, robot):
+    """The :class:`NoiseModel` of flat parameters (:data:`NOISE_KEYS`, defaults elsewhere).
+
+    Raises
+    ------
+    RobotDescriptionError
+        Naming the key and value.
+    """
+    values = {}
+    for key, (default, _) in NOISE_KEYS.items():
+        value = params.get(key, default)
+        array = value if isinstance(value, (list, tuple)) else [value]
+        if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in array) or \
+                not all(math.isfinite(v) and v >= 0 for v in array):
+            raise RobotDescriptionError(f'{key} must be finite numbers >= 0, got {value!r}')
+        if key != 'noise.length_stddev' and len(array) != 1:
+            raise RobotDescriptionError(f'{key} must be one number, got {value!r}')
+        if len(array) not in (1, robot.m):
+            raise RobotDescriptionError(
+                f'{key} must have 1 or m = {robot.m} values, got {len(array)}')
+        values[key] = np.broadcast_to(np.asarray(array, dtype=float), (robot.m,)).copy() \
+            if key == 'noise.length_stddev' else float(array[0])
+    return NoiseModel(values['noise.length_stddev'], values['noise.force_stddev'],
+                      values['noise.torque_stddev'])
+
+
 def _flatten(tree, prefix=''):
     flat = {}
     for key, value in tree.items():
