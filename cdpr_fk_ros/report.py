@@ -29,7 +29,7 @@ from .csvio import PathRow
 from .methods import METHODS, make_estimator
 from .path import add_spiral_arguments, path_from_arguments
 from .residual import make_residual
-from .robot import RobotDescriptionError, load_robot_file
+from .robot import noise_from_parameters, RobotDescriptionError, load_robot_file
 
 PAPER_FIGURES = {
     'max cable length error (mm)': {'lm': '0.6', 'ufknn': '0.6'},
@@ -57,8 +57,11 @@ def machine_description():
             f'numpy {np.__version__}')
 
 
-def run_methods(robot, path, methods, params=None, init_from_truth=False):
+def run_methods(robot, path, methods, params=None, init_from_truth=False, covariance=None):
     """Run each method over the path, interleaved per waypoint.
+
+    With ``covariance`` (the measurement's, (m + 6, m + 6)) each solved waypoint carries
+    the covariance of its solution.
 
     Returns
     -------
@@ -73,7 +76,8 @@ def run_methods(robot, path, methods, params=None, init_from_truth=False):
     results = {method: [] for method in methods}
     for i, row in enumerate(rows):
         for method, estimator in estimators.items():
-            results[method] += run_path(estimator, [row], init_from_truth and i == 0)
+            results[method] += run_path(estimator, [row], init_from_truth and i == 0,
+                                        covariance=covariance)
     return results
 
 
@@ -221,6 +225,8 @@ def write_report(out_dir, robot, path, results, note=''):
               'UFKNN initial tuning about 1.5 min).']
     if robot.cable_model == 'catenary':
         lines += ['', *sag_cost(out_dir, robot, path)]
+    if all(r.covariance is not None for r in next(iter(results.values())) if r.converged):
+        lines += ['', *calibration(out_dir, robot, path, results)]
     with open(os.path.join(out_dir, 'summary.md'), 'w', encoding='utf-8') as stream:
         stream.write('\n'.join(lines) + '\n')
     return rows
@@ -280,6 +286,50 @@ def sag_cost(out_dir, robot, path):
             'Figure: `sag_cost.png`.']
 
 
+def calibration(out_dir, robot, path, results):
+    """The estimate's error against its declared uncertainty: ``uncertainty.png`` (error
+    with a +/- 3 sd band along the path) and the markdown lines of a calibration table."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    names = ['x (mm)', 'y (mm)', 'z (mm)', 'roll (mrad)', 'pitch (mrad)', 'yaw (mrad)'] + [
+        f't_{i + 1} (N)' for i in range(robot.m)]
+    units = np.array([1e3] * 6 + [1.0] * robot.m)
+    truth = np.hstack([path.poses, path.tensions])
+    lines = ['## Uncertainty: calibration', '',
+             'z = (estimate - truth) / sd per value, sd from the declared noise (robot '
+             'file `noise.*`): its RMS is about 1, and |z| > 3 rare, when the declared noise '
+             'is the drawn one. Figure: `uncertainty.png`.', '',
+             '| method | ' + ' | '.join(name.split()[0] for name in names) +
+             ' | share within 3 sd |',
+             '|---|' + '---|' * (len(names) + 1)]
+    shown = (0, 2, 5, 6)
+    fig, axes = plt.subplots(1, len(shown), figsize=(4.2 * len(shown), 3.6), squeeze=False)
+    for method, method_results in results.items():
+        solved = [k for k, r in enumerate(method_results) if r.converged]
+        estimate = np.array([method_results[k].y for k in solved])
+        sd = np.array([np.sqrt(np.diag(method_results[k].covariance)) for k in solved])
+        error = estimate - truth[solved]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            z = np.where(sd > 0, error / sd, 0.0)
+        rms = np.sqrt(np.mean(z ** 2, axis=0))
+        lines.append(f'| {method} | ' + ' | '.join(f'{v:.3f}' for v in rms) +
+                     f' | {np.mean(np.abs(z) <= 3):.4f} |')
+        for ax, j in zip(axes[0], shown):
+            waypoints = np.array(solved) + 1
+            ax.plot(waypoints, error[:, j] * units[j], '.', label=f'{method}: error')
+            ax.fill_between(waypoints, -3 * sd[:, j] * units[j], 3 * sd[:, j] * units[j],
+                            alpha=0.2, label=f'{method}: +/- 3 sd')
+            ax.set_title(f'{names[j]}: estimate - truth')
+            ax.set_xlabel('waypoint')
+            ax.grid(True, alpha=0.3)
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, 'uncertainty.png'), dpi=110)
+    plt.close(fig)
+    return lines
+
+
 def format_table(rows):
     """Plain-text table of summary rows."""
     methods = list(next(iter(rows.values())))
@@ -312,7 +362,8 @@ def main(argv=None):
     except (RobotDescriptionError, ValueError) as error:
         print(f'error: {error}', file=sys.stderr)
         return 2
-    results = run_methods(robot, path, methods, params, args.init_from_truth)
+    covariance = noise_from_parameters(params, robot).covariance()
+    results = run_methods(robot, path, methods, params, args.init_from_truth, covariance)
     note = 'Start: ' + ('ground truth of waypoint 1.' if args.init_from_truth
                         else 'cold (each estimator\'s own initial guess).')
     rows = write_report(args.out, robot, path, results, note)
