@@ -7,9 +7,13 @@ The platform's potential energy, for the measured (unstrained) lengths l_hat_a, 
 
 the elastic energy of the straight elastic cables (Eq. 2: t_i = E0 A0 (l_i / l_hat_i - 1))
 plus the potential of the external wrench [f; tau] treated as a dead load acting at P. A
-slack cable (l_i <= l_hat_i) stores nothing and pulls with 0 N. Its gradient is the
-unbalanced wrench, W t - [f; tau] (Eq. 4), so equilibria are its stationary points, and an
-equilibrium is **stable** when the Hessian of U, the stiffness matrix, is positive definite.
+slack cable (l_i <= l_hat_i) stores nothing and pulls with 0 N. For sagging cables
+(:class:`CatenaryState`) each cable's term is its strain energy and its weight's potential
+(:func:`cdpr_fk_ros.catenary.cable_energy`). Either way the gradient of U is the unbalanced
+wrench, [sum c_i; sum (R b_i) x c_i] - [f; tau] with c_i each cable's pull (W t for straight
+cables, Eq. 4), so equilibria are its stationary points, and an equilibrium is **stable**
+when the Hessian of U, the stiffness matrix, is positive definite (:func:`platform_stiffness`,
+the one formula for both models).
 
 Derivatives are taken in the local chart xi = [dp; theta] at a pose: the platform moved by
 dp and turned by the rotation vector theta about P, in the base frame (R -> exp([theta]x) R).
