@@ -7,9 +7,11 @@ Each target runs in its own process (``python -m``, default parameters plus the 
 robot file) on a ROS domain id of its own; this process publishes ``wrench`` and
 ``joint_states`` (rclpy's sensor-data QoS) along a spiral at ``rate`` Hz and records when
 each stamp's pose comes back (``pose``, or ``lm/pose``). Reported: share of messages
-answered, latency publish -> pose received (p50, p99, max), and for the memory run the
-node's resident memory after warm-up and at the end. Not a test: timings are noisy, so
-compare the rows of one run.
+answered, latency publish -> pose received (p50, p99, max), the target process's CPU time
+(user + system, from /proc) per message sent, and for the memory run the node's resident
+memory after warm-up and at the end. Not a test: timings are noisy, so compare the rows of
+one run. The default robot file is the installed package's (``share/cdpr_fk_ros/config``
+under a prefix of ``AMENT_PREFIX_PATH``), or the source tree's.
 """
 
 import argparse
@@ -38,8 +40,26 @@ TARGETS = {
     'fk_node': ('cdpr_fk_ros.ros.fk_node', 'pose'),
     'lm_comparison': ('cdpr_fk_ros.ros.lm_comparison', 'lm/pose'),
 }
-PAPER_YAML = os.path.normpath(os.path.join(os.path.dirname(__file__), '..', '..', 'config',
-                                           'paper_robot.yaml'))
+
+
+def _paper_yaml():
+    """config/paper_robot.yaml of the installed package, else of the source tree."""
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        candidate = os.path.join(prefix, 'share', 'cdpr_fk_ros', 'config', 'paper_robot.yaml')
+        if prefix and os.path.exists(candidate):
+            return candidate
+    return os.path.normpath(os.path.join(os.path.dirname(__file__), '..', '..', 'config',
+                                         'paper_robot.yaml'))
+
+
+PAPER_YAML = _paper_yaml()
+
+
+def cpu_time(pid):
+    """User + system CPU time of a process so far, s (/proc/PID/stat, fields 14 and 15)."""
+    with open(f'/proc/{pid}/stat', encoding='utf-8') as stream:
+        fields = stream.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def resident_memory(pid):
@@ -91,6 +111,7 @@ def run_target(name, rate, duration, domain_id, params_file):
             raise RuntimeError(f'{name} never answered')
         time.sleep(0.5)
         memory_start = resident_memory(process.pid)
+        cpu_start = cpu_time(process.pid)
         received.clear()
         sent = {}
         period = 1.0 / rate
@@ -107,6 +128,7 @@ def run_target(name, rate, duration, domain_id, params_file):
             publish(i, stamp)
         time.sleep(1.0)
         memory_end = resident_memory(process.pid)
+        cpu = cpu_time(process.pid) - cpu_start
         achieved = count / (time.perf_counter() - start - 1.0)
     finally:
         executor.shutdown()
@@ -126,6 +148,7 @@ def run_target(name, rate, duration, domain_id, params_file):
         'p99': np.percentile(latencies, 99) if len(latencies) else np.nan,
         'max': latencies.max() if len(latencies) else np.nan,
         'memory_start': memory_start, 'memory_end': memory_end,
+        'cpu_per_message': cpu / len(sent),
     }
 
 
@@ -150,13 +173,14 @@ def main(argv=None):
         rows.append(run_target(target, args.rate, duration, base + k, args.params))
     print()
     print(f'{"target":>14} {"s":>5} {"sent":>7} {"answered":>9} {"share %":>8} '
-          f'{"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} {"RSS start MB":>12} '
-          f'{"RSS end MB":>10} {"growth %":>8}')
+          f'{"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} {"CPU ms/msg":>10} '
+          f'{"RSS start MB":>12} {"RSS end MB":>10} {"growth %":>8}')
     for (target, duration), row in zip(runs, rows):
         growth = 100.0 * (row['memory_end'] / row['memory_start'] - 1.0)
         print(f'{target:>14} {duration:5.0f} {row["sent"]:7d} {row["answered"]:9d} '
               f'{100 * row["share"]:8.3f} {row["p50"] * 1e3:7.3f} {row["p99"] * 1e3:7.3f} '
-              f'{row["max"] * 1e3:7.2f} {row["memory_start"] / 1e6:12.1f} '
+              f'{row["max"] * 1e3:7.2f} {row["cpu_per_message"] * 1e3:10.3f} '
+              f'{row["memory_start"] / 1e6:12.1f} '
               f'{row["memory_end"] / 1e6:10.1f} {growth:8.2f}')
     return 0
 
