@@ -3,7 +3,8 @@
 # 8 cables, modelled as Irvine's elastic catenary; cables span up to 13 m. The exit points
 # are at the frame's top, the attachment points at the platform's top, cable i going from
 # corner i of the frame to corner i of the platform, then cables 5-8 from the middle of each
-# top edge to the middle of the same edge of the platform. Illustrative cable: E0 = 30 GPa, d0 = 4 mm.
+# top edge to the middle of the same edge of the platform. Illustrative cable: E0 = 30 GPa,
+# d0 = 4 mm.
 /**:
   ros__parameters:
     robot.cable_names: [cable_1, cable_2, cable_3, cable_4, cable_5, cable_6, cable_7, cable_8]
