@@ -86,6 +86,15 @@ def span(horizontal, vertical, lengths, weight, stiffness):
     return x, z, flexibility, tb, ta
 
 
+def length_rate(horizontal, vertical, lengths, weight, stiffness):
+    """d(x, z)/dL0 at fixed forces: the stretched unit tangent at A, (H, V_A) / T_A
+    (1 + T_A / EA). Arrays of any matching shape; returns the pair."""
+    va = vertical + weight * lengths
+    ta = np.hypot(horizontal, va)
+    stretch = (1.0 + ta / stiffness) / ta
+    return horizontal * stretch, va * stretch
+
+
 def solve_forces(x, z, lengths, weight, stiffness, horizontal=None, vertical=None,
                  iterations=50):
     """The forces (H, V) for which a cable of unstrained length L0 spans (x, z).
@@ -177,15 +186,14 @@ def inverse_kinematics(x, z, tensions, weight, stiffness, iterations=50):
     lengths = np.hypot(x, z) / (1.0 + tensions / stiffness)
     for _ in range(iterations):
         h, v = tensions * np.cos(phi), tensions * np.sin(phi)
-        sx, sz, flex, _, ta = span(h, v, lengths, weight, stiffness)
+        sx, sz, flex, _, _ = span(h, v, lengths, weight, stiffness)
         ex, ez = sx - x, sz - z
         if max(np.abs(ex).max(), np.abs(ez).max()) < 1e-13 * max(1.0, np.abs(x).max()):
             return lengths, h, v
-        # d(x, z)/dphi = F [-V, H]; d(x, z)/dL0 = (H, V + w L0) / T_A (1 + T_A / EA).
+        # d(x, z)/dphi = F [-V, H]; d(x, z)/dL0 from length_rate.
         a00 = flex[:, 0, 0] * -v + flex[:, 0, 1] * h
         a10 = flex[:, 1, 0] * -v + flex[:, 1, 1] * h
-        stretch = (1.0 + ta / stiffness) / ta
-        a01, a11 = h * stretch, (v + weight * lengths) * stretch
+        a01, a11 = length_rate(h, v, lengths, weight, stiffness)
         det = a00 * a11 - a01 * a10
         phi = phi - (a11 * ex - a01 * ez) / det
         lengths = np.maximum(lengths - (a00 * ez - a10 * ex) / det, 0.5 * lengths)

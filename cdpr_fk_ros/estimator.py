@@ -484,8 +484,8 @@ class Estimator:
             if min(found, key=lambda entry: entry[1])[2] >= CONFIRMATIONS:
                 break
         if not found:
-            failure = failure or SolveResult.failed(m, 'no seed')
-            failure.input_error = False
+            failure = failure or SolveResult(np.full(6, np.nan), np.full(m, np.nan), math.inf,
+                                             0, False, message='no seed')
             failure.refuse(f'no stable, plausible equilibrium from {tried} seeds: '
                            f'{failure.message}')
             best = failure

@@ -14,7 +14,7 @@ fused array operations.
 
 import numpy as np
 
-from .catenary import inverse_kinematics, span
+from .catenary import inverse_kinematics, length_rate, span
 from .equilibrium import CatenaryState, stiffness_matrix
 from .kinematics import (actuated_lengths, balanced_wrench, rotation_and_derivatives,
                          rotation_matrix)
@@ -418,15 +418,16 @@ class CatenaryResidual:
     def measurement_change(self, new, old, y):
         """First-order change of the residual at y when the target goes from old to new.
 
-        The statics rows change by new - old; the span rows by -(dx, dz)/dL0 dL0 / r, with
-        d(x, z)/dL0 = (H, V + w L0) / T_A (1 + T_A / EA), the stretched tangent at A.
+        The statics rows change by new - old; the span rows by -(dx, dz)/dL0 dL0 / r
+        (:func:`cdpr_fk_ros.catenary.length_rate`).
         """
         m = self.m
         new2, old2, y2 = np.atleast_2d(new, old, y)
-        h, va = y2[:, 6:6 + m], y2[:, 6 + m:] + self._w * old2[:, :m]
-        ta = np.hypot(h, va)
-        stretch = (1.0 + ta / self._ea) / ta * (new2 - old2)[:, :m] / -self._r
-        out = np.concatenate([h * stretch, va * stretch, (new2 - old2)[:, m:]], axis=1)
+        rate_x, rate_z = length_rate(y2[:, 6:6 + m], y2[:, 6 + m:], old2[:, :m], self._w,
+                                     self._ea)
+        change = (new2 - old2)[:, :m] / -self._r
+        out = np.concatenate([rate_x * change, rate_z * change, (new2 - old2)[:, m:]],
+                             axis=1)
         return out[0] if np.ndim(old) == 1 and np.ndim(y) == 1 else out
 
     def report_jacobian(self, y):
