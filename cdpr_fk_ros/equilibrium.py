@@ -150,7 +150,6 @@ class CatenaryState:
                 self._rho, -d[:, 2], actuated, robot.cable_weight, robot.axial_stiffness,
                 *start)
         self.tensions = np.hypot(self.horizontal, self.vertical)
-        self.taut = np.ones(robot.m, dtype=bool)
         self._pulls = np.column_stack([self._unit * self.horizontal[:, None],
                                        -self.vertical])
 

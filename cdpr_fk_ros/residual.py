@@ -61,7 +61,6 @@ class GeometricoStaticResidual:
         self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
         self._target_scale = np.concatenate([np.full(self.m, 1.0 / self._r),
                                              -self._wscale])
-        self.taut = np.ones(self.m, dtype=bool)
         self._slack = np.zeros(0, dtype=int)
 
     #: The active set may hold cables slack.
@@ -69,8 +68,7 @@ class GeometricoStaticResidual:
 
     def set_taut(self, taut):
         """Hold the cables where ``taut`` (bool, shape (m,)) is False slack: t_i = 0."""
-        self.taut = np.array(taut, dtype=bool)
-        self._slack = np.flatnonzero(~self.taut)
+        self._slack = np.flatnonzero(~np.asarray(taut, dtype=bool))
 
     def tensions(self, y, x):
         """Platform-end and exit-end tensions of a solution y, N: both y[6:] here."""
@@ -257,7 +255,6 @@ class CatenaryResidual:
         self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
         self._target_scale = np.concatenate([np.ones(m), -self._wscale])
         self._diag = np.arange(m)
-        self.taut = np.ones(m, dtype=bool)
 
     #: A slack catenary cable (one that piles up or hangs free) is not modelled.
     models_slack = False
