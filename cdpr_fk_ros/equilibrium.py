@@ -26,7 +26,6 @@ The stability margin is the smallest eigenvalue of S K S with S = diag(1, 1, 1, 
 1/r) (r the characteristic length), in N/m: rotations count as arcs of radius r.
 """
 
-import dataclasses
 import functools
 import math
 
@@ -268,9 +267,7 @@ def relax(robot, actuated, wrench, pose, max_iterations=60):
     pose = np.asarray(pose, dtype=float)
     iterations = 0
     if robot.cable_model != 'elastic':
-        pose, _, iterations = relax(dataclasses.replace(
-            robot, cable_model='elastic', cable_mass_per_length=0.0), actuated, wrench, pose,
-            max_iterations)
+        pose, _, iterations = relax(robot.straight(), actuated, wrench, pose, max_iterations)
     position, rotation = pose[:3].copy(), rotation_matrix(*pose[3:6])
     scales, outer = _scales(robot.characteristic_length)
     # Stop once the step is below a micrometre: the estimator's solver takes it from there.

@@ -14,7 +14,6 @@ and plotted (``sag_cost.png``). ``ufknn_paper`` solves straight cables only and 
 out of the default methods there.
 """
 
-import dataclasses
 
 import argparse
 import csv
@@ -237,8 +236,7 @@ def sag_cost(out_dir, robot, path):
 
     Writes ``sag_cost.png``; returns the markdown lines of its section.
     """
-    straight = dataclasses.replace(robot, cable_model='elastic', cable_mass_per_length=0.0)
-    estimator = make_estimator('lm', straight)
+    estimator = make_estimator('lm', robot.straight())
     results = [estimator.solve(path.lengths[i], path.wrenches[i]) for i in range(len(path))]
     solved = np.array([r.converged for r in results])
     poses = np.array([r.pose for r in results])

@@ -131,6 +131,12 @@ class Robot:
         """E0 A0, N: tension that would double a cable's length (Eq. 2)."""
         return self.cable_young_modulus * math.pi * self.cable_diameter ** 2 / 4.0
 
+    def straight(self):
+        """The same robot with massless straight elastic cables (itself if it has them)."""
+        if self.cable_model == 'elastic':
+            return self
+        return dataclasses.replace(self, cable_model='elastic', cable_mass_per_length=0.0)
+
     @property
     def cable_weight(self):
         """w, the cables' weight per length, N/m (0 for elastic cables)."""

@@ -11,7 +11,6 @@ solve time of each model and their ratio.
 """
 
 import argparse
-import dataclasses
 import sys
 
 import numpy as np
@@ -23,9 +22,7 @@ from .robot import RobotDescriptionError, load_robot_file
 
 def compare(robot, params, method, waypoints):
     """Median warm solve times (s) of the straight twin and the catenary robot."""
-    twins = {'straight': dataclasses.replace(robot, cable_model='elastic',
-                                             cable_mass_per_length=0.0),
-             'catenary': robot}
+    twins = {'straight': robot.straight(), 'catenary': robot}
     poses = spiral(waypoints=waypoints)
     paths = {k: ground_truth_path(r, poses, default_tensions(r)) for k, r in twins.items()}
     estimators = {k: make_estimator(method, r, params) for k, r in twins.items()}
