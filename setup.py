@@ -24,6 +24,8 @@ setup(
         'console_scripts': [
             'winch_sim = cdpr_fk_ros.ros.winch_sim:main',
             'fk_node = cdpr_fk_ros.ros.fk_node:main',
+            'lm_node = cdpr_fk_ros.ros.lm_node:main',
+            'comparison = cdpr_fk_ros.ros.comparison:main',
             'lm_comparison = cdpr_fk_ros.ros.lm_comparison:main',
             'demo = cdpr_fk_ros.ros.demo:main',
             'load_bench = cdpr_fk_ros.ros.load_bench:main',

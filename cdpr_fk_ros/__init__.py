@@ -16,6 +16,18 @@ ROS-free core (numpy and scipy only):
 - ``path``, ``csvio``, ``bench``, ``report``, ``sag_bench``: paths with ground truth, the CSV
   formats and the command-line tools.
 
-ROS layer (``cdpr_fk_ros.ros``): message conversions, the estimator node (``fk_node``,
-``lm_comparison``), ``winch_sim``, ``demo``, ``echo_node`` and ``load_bench``.
+ROS layer (``cdpr_fk_ros.ros``): ``contract`` (topics, QoS, parameters, message
+layouts), ``conversions`` (messages <-> arrays), ``pairing``, the estimator node
+(``fk_node``, ``lm_node``), ``comparison`` (both against the ground truth; with
+``lm_node`` in one process as ``lm_comparison``), ``winch_sim``, ``demo``, ``echo_node``,
+``runner`` and ``load_bench``.
 """
+
+import os
+
+# Every matrix here is small (10 x 10 at most per message): a threaded BLAS only costs.
+# OpenBLAS's worker threads spin (sched_yield) after each call, which took a whole core
+# from fk_node at 1 kHz. Set before numpy and scipy load their BLAS; a value the user set
+# is kept. It has no effect when numpy was imported before this package.
+for _variable in ('OPENBLAS_NUM_THREADS', 'OMP_NUM_THREADS', 'MKL_NUM_THREADS'):
+    os.environ.setdefault(_variable, '1')

@@ -105,15 +105,25 @@ class CableState:
         """Hessian of the elastic energy in the chart [dp; theta], shape (6, 6).
 
         :func:`platform_stiffness` with each taut cable's pull t u and stiffness
-        (E0 A0 / l_hat) u u^T + (t / l)(I - u u^T) (its stretch and its turn); a slack
-        cable has neither.
+        K = a u u^T + c I, a = E0 A0 / l_hat - c, c = t / l (its stretch and its turn; a
+        slack cable has neither), summed in closed form: with g = [u; v x u] and v = R b,
+        D^T (a u u^T) D = a g g^T and D^T D = [[I, -[v]x], [[v]x, |v|^2 I - v v^T]].
         """
-        u, t = self.units, self.tensions
-        axial = self.stiffness * self.taut
-        turn = t / self.lengths
-        stiffness = (axial - turn)[:, None, None] * (u[:, :, None] * u[:, None, :])
-        stiffness += turn[:, None, None] * _I3
-        return platform_stiffness(self.arms, t[:, None] * u, stiffness)
+        u, t, v = self.units, self.tensions, self.arms
+        m = len(t)
+        c = t / self.lengths
+        g = np.concatenate([u, (v[:, :, None] * u[:, None, :]).reshape(m, 9) @ _CROSS], axis=1)
+        hess = (g.T * (self.stiffness * self.taut - c)) @ g
+        cv = c @ v
+        skew = (cv @ _SKEW).reshape(3, 3)
+        hess[:3, :3].flat[::4] += c.sum()
+        hess[:3, 3:] -= skew
+        hess[3:, :3] += skew
+        # The turn's rotation block, and the arms' own turn ((p v^T + v p^T) / 2 - p . v I).
+        pv = (u.T * t) @ v
+        hess[3:, 3:] += 0.5 * (pv + pv.T) - (v.T * c) @ v
+        hess[3:, 3:].flat[::4] += c @ np.einsum('ij,ij->i', v, v) - pv.trace()
+        return hess
 
 
 class CatenaryState:

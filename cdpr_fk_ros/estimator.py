@@ -268,6 +268,7 @@ class Estimator:
         self._exit_z = robot.exit_points[:, 2]
         self.last = None
         self.taut = np.ones(robot.m, dtype=bool)
+        self.stamp = None
 
     def reset(self):
         """Forget the warm start: the next solve is a cold start."""
@@ -280,7 +281,7 @@ class Estimator:
         self.last = self.problem.unknowns(y[:6], y[6:])
         self.taut = y[6:] > 0.0
 
-    def solve(self, lengths, wrench):
+    def solve(self, lengths, wrench, stamp=None):
         """Solve one measurement, warm-started from the previous good solution.
 
         Parameters
@@ -289,6 +290,10 @@ class Estimator:
             Actuated cable lengths l_hat, m, in ``robot.cable_names`` order.
         wrench : array_like, shape (6,)
             External wrench [f; tau] on the platform at P, base frame, N and N m.
+        stamp : float, optional
+            Time of the measurement, s. A warm start's predictor extrapolates at the true
+            times, so skipped measurements are a gap, not one step; without stamps the
+            measurements are taken as evenly spaced.
 
         Returns
         -------
@@ -296,6 +301,7 @@ class Estimator:
             With NaN outputs and converged False for an invalid measurement.
         """
         start = time.perf_counter()
+        self.stamp = None if stamp is None else float(stamp)
         try:
             x = check_measurement(self.robot, lengths, wrench, self.max_length,
                                   self.max_wrench)

@@ -14,6 +14,7 @@ Conventions, used throughout the package:
 import math
 
 import numpy as np
+from scipy.optimize import nnls
 
 
 def rotation_matrix(roll, pitch, yaw):
@@ -112,3 +113,25 @@ def balanced_wrench(robot, pose, tensions):
     """External wrench [f; tau] (N, N m) in equilibrium with tensions t at pose s, shape (6,)."""
     w = wrench_matrix(robot, pose) @ np.asarray(tensions, dtype=float)
     return np.concatenate([w[:3], w[3:] * robot.characteristic_length])
+
+
+def statics_tensions(robot, pose, wrench):
+    """Tensions t >= 0 that best balance a wrench at a pose: min |W(s) t - w_e| (Eq. 4).
+
+    Non-negative least squares: exact when the pose is an equilibrium of ``wrench``; else
+    the nearest pulls, a starting point for a solver.
+
+    Parameters
+    ----------
+    robot : Robot
+    pose : array_like, shape (6,)
+        m and rad.
+    wrench : array_like, shape (6,)
+        External wrench [f; tau], N and N m.
+
+    Returns
+    -------
+    ndarray, shape (m,)
+        N.
+    """
+    return nnls(wrench_matrix(robot, pose), homogenized_wrench(robot, wrench))[0]

@@ -1,24 +1,8 @@
 """The estimators by name, built from the parameters of a ROS 2 parameters file.
 
 One factory for the bench, the report and the nodes. Settings are read from the flat
-parameters (``solver.mu``, ``lm.*``, ``ufknn.*``) with these defaults:
-
-=============================  ======  ====================================================
-parameter                      default meaning
-=============================  ======  ====================================================
-solver.mu                      50      penalty weight of the statics term of Eq. (10)
-lm.tolerance                   1e-8    ftol = xtol = gtol of least_squares (Table 1)
-lm.max_evaluations             50000   max_nfev of least_squares (Table 1)
-ufknn.hidden                   64      h, hidden sigmoid units (Table 1)
-ufknn.alpha                    1e-5    learning rate of ufknn_paper (Table 1)
-ufknn.loss_threshold           0       L_hat to stop at; 0: 1e-4 (paper) or 1e-12 (ufknn)
-ufknn.max_iterations           0       weight updates per solve; 0: 100000 (paper), 30
-ufknn.predictor                true    ufknn: continuation predictor on warm starts
-ufknn.position_tolerance       1e-9    ufknn: remaining position error to stop at, m
-ufknn.orientation_tolerance    1e-9    ufknn: remaining orientation error, rad
-ufknn.tension_tolerance        1e-6    ufknn: remaining tension error, N
-ufknn.seed                     0       seed of the initial weights
-=============================  ======  ====================================================
+parameters (``solver.mu``, ``lm.*``, ``ufknn.*``); :data:`SETTINGS` holds each one's
+default, type and meaning (``config/nodes.yaml`` lists them at their defaults).
 """
 
 from .lm import LMEstimator
@@ -27,20 +11,23 @@ from .ufknn import UFKNNEstimator
 
 METHODS = ('lm', 'ufknn', 'ufknn_paper')
 
-#: Settings read from parameters: name -> (default, type).
+#: Settings read from parameters: name -> (default, type, meaning with its unit).
 SETTINGS = {
-    'solver.mu': (DEFAULT_MU, float),
-    'lm.tolerance': (1e-8, float),
-    'lm.max_evaluations': (50000, int),
-    'ufknn.hidden': (64, int),
-    'ufknn.alpha': (1e-5, float),
-    'ufknn.loss_threshold': (0.0, float),
-    'ufknn.max_iterations': (0, int),
-    'ufknn.predictor': (True, bool),
-    'ufknn.position_tolerance': (1e-9, float),
-    'ufknn.orientation_tolerance': (1e-9, float),
-    'ufknn.tension_tolerance': (1e-6, float),
-    'ufknn.seed': (0, int),
+    'solver.mu': (DEFAULT_MU, float, 'penalty weight of the statics term of Eq. (10)'),
+    'lm.tolerance': (1e-8, float, 'ftol = xtol = gtol of least_squares (Table 1)'),
+    'lm.max_evaluations': (50000, int, 'max_nfev of least_squares (Table 1)'),
+    'ufknn.hidden': (64, int, 'h, hidden sigmoid units (Table 1)'),
+    'ufknn.alpha': (1e-5, float, 'learning rate of ufknn_paper (Table 1)'),
+    'ufknn.loss_threshold': (0.0, float, 'L_hat to stop at; 0: 1e-4 (ufknn_paper) or '
+                             '1e-12 (ufknn)'),
+    'ufknn.max_iterations': (0, int, 'weight updates per solve; 0: 100000 (ufknn_paper), '
+                             '30 (ufknn)'),
+    'ufknn.predictor': (True, bool, 'ufknn: continuation predictor on warm starts'),
+    'ufknn.position_tolerance': (1e-9, float, 'ufknn: remaining position error to stop at, '
+                                 'm'),
+    'ufknn.orientation_tolerance': (1e-9, float, 'ufknn: remaining orientation error, rad'),
+    'ufknn.tension_tolerance': (1e-6, float, 'ufknn: remaining tension error, N'),
+    'ufknn.seed': (0, int, 'seed of the initial weights'),
 }
 
 
@@ -53,7 +40,7 @@ def settings_from_parameters(params):
         Naming the parameter and the value.
     """
     values = {}
-    for name, (default, kind) in SETTINGS.items():
+    for name, (default, kind, _) in SETTINGS.items():
         value = params.get(name, default)
         if kind is bool:
             ok = isinstance(value, bool)

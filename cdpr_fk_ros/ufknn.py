@@ -45,6 +45,48 @@ _EXTRAPOLATION = np.array([[(-1.0) ** (k + 1) * math.comb(n, k) if k <= n else 0
                             for k in range(1, 7)] for n in range(1, 7)])
 
 
+def extrapolation_weights(times, t):
+    """Weights of the predictor's extrapolations to stamp t from samples at ``times``.
+
+    Stamps are counted in steps of the history's median spacing and rounded: jitter
+    leaves the samples one step apart (:data:`_EXTRAPOLATION`, evenly spaced), while
+    skipped measurements make a gap of several steps. Across a gap the polynomials are
+    evaluated at the true step counts, and only the orders 1 and 2 are offered: a high
+    order amplifies noise by the gap to its power.
+
+    Parameters
+    ----------
+    times : sequence of float, length k
+        Stamps of the samples, newest first, s.
+    t : float
+        Stamp of the measurement to predict, s.
+
+    Returns
+    -------
+    ndarray, shape (k, k), lower triangular
+        Row n - 1: the weights of the polynomial through the n newest samples.
+    """
+    k = len(times)
+    steps = sorted(times[j] - times[j + 1] for j in range(k - 1))
+    if not steps or not steps[len(steps) // 2] > 0:
+        return _EXTRAPOLATION[:k, :k]
+    step = steps[len(steps) // 2]
+    counts = [round((t - time) / step) for time in times]
+    if counts == list(range(1, k + 1)):
+        return _EXTRAPOLATION[:k, :k]
+    if counts[0] < 1 or any(a >= b for a, b in zip(counts, counts[1:])):
+        return _EXTRAPOLATION[:1, :1]          # out of order: the newest sample alone
+    positions = -np.array(counts, dtype=float)      # the samples' places, t at 0
+    diff = positions[:, None] - positions[None, :]
+    np.fill_diagonal(diff, 1.0)
+    ratios = -positions[None, :] / diff
+    np.fill_diagonal(ratios, 1.0)
+    weights = np.tril(np.cumprod(ratios, axis=1).T)
+    if counts[0] > 1:
+        weights[2:] = weights[1]
+    return weights
+
+
 class Network:
     """Two-layer sigmoid network y = offset + scale * V sigma(W x_n + B) (Eq. 18).
 
@@ -215,6 +257,7 @@ class UFKNNEstimator(Estimator):
         self._solves = 0
         # The last solutions and targets, newest first, for the predictor.
         self._history = np.zeros((len(_EXTRAPOLATION), n_out + n_in))
+        self._times = np.zeros(len(_EXTRAPOLATION))       # their stamps, s (NaN: none)
         self._count = 0
         # Predictor order (samples used) and how well each order did of late (log error).
         self._order = 1
@@ -324,7 +367,13 @@ class UFKNNEstimator(Estimator):
             # Extrapolations of every order the history allows; the one that has predicted
             # best of late is used (high orders for smooth dense paths, low ones for noise).
             count = self._count
-            self._candidates = _EXTRAPOLATION[:count, :count] @ self._history[:count]
+            times = self._times[:count].tolist()
+            if self.stamp is None or not all(map(math.isfinite, times)):
+                weights = _EXTRAPOLATION[:count, :count]      # no stamps: evenly spaced
+            else:
+                weights = extrapolation_weights(times, self.stamp)
+            count = len(weights)
+            self._candidates = weights @ self._history[:count]
             past = self._candidates[min(self._order, count) - 1]
             n = len(y)
             # y_goal - y = (Y_c - y) - J^-1 (T - T_c); the output layer alone moves y there
@@ -408,6 +457,8 @@ class UFKNNEstimator(Estimator):
         if not warm:
             self._count = 0
         self._history[1:] = self._history[:-1]
+        self._times[1:] = self._times[:-1]
+        self._times[0] = math.nan if self.stamp is None else self.stamp
         self._history[0, :len(y)] = refined
         self._history[0, len(y):] = target
         self._count = min(self._count + 1, len(self._history))

@@ -1,46 +1,125 @@
-# Node settings, each at its default. Pass after the robot file:
+# Node settings, each at its default (written by
+#   python -m cdpr_fk_ros.ros.contract > config/nodes.yaml
+# from cdpr_fk_ros/ros/contract.py and cdpr_fk_ros/methods.py). Pass it after the
+# robot file:
 #   ros2 run cdpr_fk_ros fk_node --ros-args --params-file config/paper_robot.yaml \
 #       --params-file config/nodes.yaml
 # Units are SI (m, N, rad, s). Read-only ones cannot change while the node runs.
 fk_node:
   ros__parameters:
-    estimator.method: ufknn        # ufknn, ufknn_paper or lm (read-only)
-    base_frame: cdpr_base          # frame_id of the published pose: the base frame F_b
-    wrench_source: stamped         # stamped: wrench of the same stamp; latest; gravity
-    stamp_tolerance: 1.0e-4        # s, largest |wrench stamp - joint_states stamp| paired
-    wrench_timeout: 0.5            # s, a JointState waits at most this for its wrench
-    input_depth: 1000              # keep-last depth of the best-effort inputs (1 s at 1 kHz)
-    marker_period: 0.1             # s between markers messages; 0: no markers
-    weights_file: ""               # ufknn .npz: loaded at start if present, saved at exit
-    ufknn.hidden: 64               # h, hidden sigmoid units (Table 1)
-    ufknn.alpha: 1.0e-5            # learning rate of ufknn_paper (Table 1)
-    ufknn.loss_threshold: 0.0      # L_hat to stop at; 0: 1e-4 (ufknn_paper), 1e-12 (ufknn)
-    ufknn.max_iterations: 0        # weight updates per solve; 0: 100000 (paper), 30
-    ufknn.predictor: true          # ufknn: continuation predictor on warm starts
-    ufknn.position_tolerance: 1.0e-9     # m, remaining error to stop at (ufknn)
-    ufknn.orientation_tolerance: 1.0e-9  # rad
-    ufknn.tension_tolerance: 1.0e-6      # N
-    ufknn.seed: 0                  # seed of the initial weights
-lm_comparison:
+    # solver: lm, ufknn, ufknn_paper (read-only)
+    estimator.method: "ufknn"
+    # frame_id of every output: the base frame F_b (read-only)
+    base_frame: "cdpr_base"
+    # stamped: the wrench with the JointState stamp; latest: the newest wrench; gravity: no
+    #   sensor, gravity alone
+    wrench_source: "stamped"
+    # largest |wrench stamp - JointState stamp| paired, s
+    stamp_tolerance: 0.0001
+    # a wrench older than this is not used; a JointState waits at most this for its wrench, s
+    wrench_timeout: 0.5
+    # a JointState more than this older than the newest one received is skipped as stale, not
+    #   answered, s; 0: answer every one
+    max_age: 0.01
+    # keep-last depth of the input subscriptions (read-only)
+    input_depth: 1000
+    # least time between two markers messages, s; 0: none (read-only)
+    marker_period: 0.1
+    # ufknn: learned weights (.npz), loaded at start if present and saved at shutdown; empty:
+    #   none (read-only)
+    weights_file: ""
+    # diagnostics WARN when the position standard deviation (largest axis) exceeds this, m
+    diagnostics.max_position_stddev: 0.005
+    # diagnostics WARN when the orientation standard deviation (largest axis) exceeds this, rad
+    diagnostics.max_orientation_stddev: 0.02
+    # penalty weight of the statics term of Eq. (10) (read-only)
+    solver.mu: 50.0
+    # h, hidden sigmoid units (Table 1) (read-only)
+    ufknn.hidden: 64
+    # learning rate of ufknn_paper (Table 1) (read-only)
+    ufknn.alpha: 1e-05
+    # L_hat to stop at; 0: 1e-4 (ufknn_paper) or 1e-12 (ufknn) (read-only)
+    ufknn.loss_threshold: 0.0
+    # weight updates per solve; 0: 100000 (ufknn_paper), 30 (ufknn) (read-only)
+    ufknn.max_iterations: 0
+    # ufknn: continuation predictor on warm starts (read-only)
+    ufknn.predictor: true
+    # ufknn: remaining position error to stop at, m (read-only)
+    ufknn.position_tolerance: 1e-09
+    # ufknn: remaining orientation error, rad (read-only)
+    ufknn.orientation_tolerance: 1e-09
+    # ufknn: remaining tension error, N (read-only)
+    ufknn.tension_tolerance: 1e-06
+    # seed of the initial weights (read-only)
+    ufknn.seed: 0
+lm_node:
   ros__parameters:
-    lm.tolerance: 1.0e-8           # ftol = xtol = gtol of least_squares (Table 1)
-    lm.max_evaluations: 50000      # max_nfev (Table 1)
-    wrench_source: stamped
-    report_dir: cdpr_fk_report     # where the comparison report goes; "": nowhere
-    report_max_waypoints: 10000    # newest waypoints kept for the report
+    # solver: lm, ufknn, ufknn_paper (read-only)
+    estimator.method: "lm"
+    # frame_id of every output: the base frame F_b (read-only)
+    base_frame: "cdpr_base"
+    # stamped: the wrench with the JointState stamp; latest: the newest wrench; gravity: no
+    #   sensor, gravity alone
+    wrench_source: "stamped"
+    # largest |wrench stamp - JointState stamp| paired, s
+    stamp_tolerance: 0.0001
+    # a wrench older than this is not used; a JointState waits at most this for its wrench, s
+    wrench_timeout: 0.5
+    # a JointState more than this older than the newest one received is skipped as stale, not
+    #   answered, s; 0: answer every one
+    max_age: 0.01
+    # keep-last depth of the input subscriptions (read-only)
+    input_depth: 1000
+    # least time between two markers messages, s; 0: none (read-only)
+    marker_period: 0.1
+    # ufknn: learned weights (.npz), loaded at start if present and saved at shutdown; empty:
+    #   none (read-only)
+    weights_file: ""
+    # diagnostics WARN when the position standard deviation (largest axis) exceeds this, m
+    diagnostics.max_position_stddev: 0.005
+    # diagnostics WARN when the orientation standard deviation (largest axis) exceeds this, rad
+    diagnostics.max_orientation_stddev: 0.02
+    # penalty weight of the statics term of Eq. (10) (read-only)
+    solver.mu: 50.0
+    # ftol = xtol = gtol of least_squares (Table 1) (read-only)
+    lm.tolerance: 1e-08
+    # max_nfev of least_squares (Table 1) (read-only)
+    lm.max_evaluations: 50000
+comparison:
+  ros__parameters:
+    # where the comparison report is written; empty: nowhere
+    report_dir: "cdpr_fk_report"
+    # waypoints kept for the report (the newest) (read-only)
+    report_max_waypoints: 10000
 winch_sim:
   ros__parameters:
-    rate: 50.0                     # Hz, waypoints per second
-    loop: false                    # play the path again and again
-    length_noise: 0.0              # m, std of Gaussian noise on the lengths
-    wait_for_subscribers: 0        # start once joint_states has this many subscribers
-    spiral.center: [0.0, 0.0]      # m, axis x, y
-    spiral.radius: 0.5             # m
-    spiral.z_start: 0.8            # m
-    spiral.z_end: 1.8              # m
+    # axis x, y, m (read-only)
+    spiral.center: [0.0, 0.0]
+    # m (read-only)
+    spiral.radius: 0.5
+    # first height, m (read-only)
+    spiral.z_start: 0.8
+    # last height, m (read-only)
+    spiral.z_end: 1.8
+    # turns (read-only)
     spiral.turns: 2.0
+    # waypoints (read-only)
     spiral.waypoints: 50
-    spiral.orientation: [0.0, 0.0, 0.0]  # rad, roll, pitch, yaw
-    spiral.tensions: [0.0]         # N per cable; [0.0]: the paper's 15 18 25 20
-    path_file: ""                  # bench input CSV with ground truth to play instead of
-                                   # the spiral (e.g. python -m cdpr_fk_ros.path --random N)
+    # roll, pitch, yaw, rad (read-only)
+    spiral.orientation: [0.0, 0.0, 0.0]
+    # fixed tensions, N, one per cable; [0.0]: the paper's for 4 cables, 1.4 m_E g / m
+    #   otherwise (read-only)
+    spiral.tensions: [0.0]
+    # bench input CSV with ground truth to play instead of the spiral (e.g. python -m
+    #   cdpr_fk_ros.path --random N); empty: the spiral (read-only)
+    path_file: ""
+    # waypoints per second, Hz (read-only)
+    rate: 50.0
+    # play the path again and again (read-only)
+    loop: false
+    # std of Gaussian noise drawn on the lengths, m (read-only)
+    length_noise: 0.0
+    # start once joint_states has this many subscribers (read-only)
+    wait_for_subscribers: 0
+    # frame_id of every output: the base frame F_b (read-only)
+    base_frame: "cdpr_base"

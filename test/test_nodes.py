@@ -17,9 +17,11 @@ from cdpr_fk_ros.csvio import write_path_csv
 from cdpr_fk_ros.path import (default_tensions, GroundTruthPath, ground_truth_path,
                               sample_gravity_path, spiral)
 from cdpr_fk_ros.robot import load_robot_file, read_parameters_file, RobotDescriptionError
-from cdpr_fk_ros.ros.conversions import msg_to_pose, stamp_ns, wrench_to_msg
+from cdpr_fk_ros.ros.conversions import JointStateReader, msg_to_pose, stamp_ns, wrench_to_msg
 from cdpr_fk_ros.ros.fk_node import FKNode
-from cdpr_fk_ros.ros.lm_comparison import LMComparison
+from cdpr_fk_ros.ros.comparison import Comparison
+from cdpr_fk_ros.ros.contract import COMPARISON_FIELDS, decode
+from cdpr_fk_ros.ros.lm_node import LMNode
 from cdpr_fk_ros.ros.winch_sim import WinchSim
 
 from conftest import PAPER_YAML, ROOT
@@ -27,16 +29,21 @@ from ros_helpers import overrides, ros_context, spin_until
 from test_equilibria import slack_switch_path, top_heavy_robot, TOP_HEAVY_LENGTHS
 
 NODES_YAML = ROOT / 'config' / 'nodes.yaml'
+ROBOT, _ = load_robot_file(PAPER_YAML)
 
 
 class Probe:
-    """Subscribes to a node's outputs and remembers them by stamp."""
+    """Subscribes to an estimator's stamped outputs and files them by stamp."""
 
-    def __init__(self, node, prefix=''):
-        self.poses, self.tensions = {}, []
+    def __init__(self, node, prefix='', cable_names=None):
+        reader = JointStateReader(cable_names or ROBOT.cable_names)
+        self.poses, self.tensions, self.exit_tensions = {}, {}, {}
         node.create_subscription(PoseStamped, prefix + 'pose', self._pose, 10)
-        node.create_subscription(Float64MultiArray, prefix + 'tensions',
-                                 lambda m: self.tensions.append(np.array(m.data)), 10)
+        for topic, store in (('cable_tensions', self.tensions),
+                             ('cable_exit_tensions', self.exit_tensions)):
+            node.create_subscription(JointState, prefix + topic, lambda m, store=store:
+                                     store.__setitem__(stamp_ns(m.header.stamp),
+                                                       reader.values(m, m.effort)), 10)
 
     def _pose(self, msg):
         self.poses[stamp_ns(msg.header.stamp)] = (msg, msg_to_pose(msg))
@@ -60,7 +67,7 @@ def test_sim_to_fk_node_answers_every_waypoint_with_ground_truth(domain_id):
             executor.add_node(node)
         # Discovery first: the sim starts once every output has its subscriber.
         assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
-                          fk.tensions_pub.get_subscription_count() and
+                          fk.cable_tensions_pub.get_subscription_count() and
                           sim.pose_pub.get_subscription_count() and
                           sim.joint_pub.get_subscription_count() and
                           sim.wrench_pub.get_subscription_count(), timeout=20)
@@ -76,7 +83,7 @@ def test_sim_to_fk_node_answers_every_waypoint_with_ground_truth(domain_id):
         assert msg.header.frame_id == 'world'
         assert np.abs(pose[:3] - truth[stamp][:3]).max() < 1e-6
         assert np.abs(pose[3:] - truth[stamp][3:]).max() < 1e-6
-        assert np.abs(probe.tensions[k] - path.tensions[k]).max() < 1e-4
+        assert np.abs(probe.tensions[stamp] - path.tensions[k]).max() < 1e-4
 
 
 def rclpy_node(context, name):
@@ -98,7 +105,7 @@ def test_pairing_by_stamp_with_shuffled_arrival_and_shuffled_names(domain_id):
         assert spin_until(executor, lambda: joints_pub.get_subscription_count() and
                           wrench_pub.get_subscription_count() and
                           fk.pose_pub.get_subscription_count() and
-                          fk.tensions_pub.get_subscription_count(), timeout=20)
+                          fk.cable_tensions_pub.get_subscription_count(), timeout=20)
         messages = []
         for i in range(len(path)):
             stamp = Time(sec=100 + i, nanosec=0)
@@ -120,7 +127,7 @@ def test_pairing_by_stamp_with_shuffled_arrival_and_shuffled_names(domain_id):
     for i in range(len(path)):
         _, pose = probe.poses[(100 + i) * 1_000_000_000]
         assert np.abs(pose[:3] - path.poses[i, :3]).max() < 1e-6
-        assert np.abs(probe.tensions[i] - path.tensions[i]).max() < 1e-4
+        assert np.abs(probe.tensions[(100 + i) * 10 ** 9] - path.tensions[i]).max() < 1e-4
 
 
 @pytest.mark.parametrize('key,value,message', [
@@ -141,32 +148,34 @@ def test_missing_robot_description_names_the_key(domain_id):
             FKNode(context=context)
 
 
-def test_sim_to_fk_node_and_lm_comparison_writes_the_comparison(domain_id, tmp_path):
+def test_sim_to_fk_node_lm_node_and_comparison_writes_the_comparison(domain_id, tmp_path):
     waypoints = 20
     with ros_context(domain_id) as (context, executor):
         fk = FKNode(context=context, parameter_overrides=overrides(PAPER_YAML))
-        lm = LMComparison(context=context, parameter_overrides=overrides(
+        lm = LMNode(context=context, parameter_overrides=overrides(PAPER_YAML))
+        comparison = Comparison(context=context, parameter_overrides=overrides(
             PAPER_YAML, report_dir=str(tmp_path / 'report')))
         sim = WinchSim(context=context, parameter_overrides=overrides(
-            PAPER_YAML, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=2))
+            PAPER_YAML, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=3))
         errors = []
         probe = rclpy_node(context, 'probe')
         probe.create_subscription(Float64MultiArray, 'comparison/errors',
-                                  lambda m: errors.append(np.array(m.data)), 100)
+                                  lambda m: errors.append(decode(m, COMPARISON_FIELDS)), 100)
         lm_probe = Probe(probe, 'lm/')
-        for node in (fk, lm, probe):
+        for node in (fk, lm, comparison, probe):
             executor.add_node(node)
-        assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
-                          fk.info_pub.get_subscription_count() and
-                          lm.errors_pub.get_subscription_count() and
-                          lm.pose_pub.get_subscription_count() and
-                          sim.pose_pub.get_subscription_count(), timeout=20)
+        assert spin_until(executor, lambda: all(
+            pub.get_subscription_count() for node in (fk, lm)
+            for pub in (node.pose_pub, node.info_pub, node.cable_tensions_pub,
+                        node.cable_exit_pub)) and comparison.errors_pub.get_subscription_count()
+            and sim.pose_pub.get_subscription_count() >= 1, timeout=20)
         executor.add_node(sim)
         assert spin_until(executor, lambda: len(errors) >= waypoints and
                           len(lm_probe.poses) >= waypoints, timeout=60)
-        rows = lm.write_report()
-    errors = np.array(errors)
-    assert np.all(errors[:, [0, 3]] < 1e-6) and np.all(errors[:, [2, 5]] < 1e-4)
+        rows = comparison.write_report()
+    for e in errors:
+        assert e['ufknn_position_m'] < 1e-6 and e['lm_position_m'] < 1e-6
+        assert e['ufknn_tension_N'] < 1e-4 and e['lm_tension_N'] < 1e-4
     assert rows['converged waypoints'] == {'ufknn': f'{waypoints}/{waypoints}',
                                            'lm': f'{waypoints}/{waypoints}'}
     for name in ('fig4_time.png', 'fig5_length_error.png', 'fig6_tension_error.png',
@@ -253,7 +262,7 @@ def test_graph_faults_publisher_restart_wrench_dropout_and_fk_node_restart(domai
         assert fk.counts['answered'] == 10
 
 
-@pytest.mark.parametrize('node_class', [FKNode, LMComparison, WinchSim])
+@pytest.mark.parametrize('node_class', [FKNode, LMNode, Comparison, WinchSim])
 def test_config_nodes_yaml_documents_the_defaults(domain_id, node_class):
     with ros_context(domain_id) as (context, _):
         node = node_class(context=context, parameter_overrides=overrides(PAPER_YAML))
@@ -285,7 +294,7 @@ def test_a_cable_going_slack_and_taut_again_from_winch_sim_to_fk_node(domain_id,
         for node in (fk, probe_node):
             executor.add_node(node)
         assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
-                          fk.tensions_pub.get_subscription_count() and
+                          fk.cable_tensions_pub.get_subscription_count() and
                           sim.joint_pub.get_subscription_count(), timeout=20)
         executor.add_node(sim)
         assert spin_until(executor, lambda: len(probe.poses) >= len(poses) and
@@ -294,11 +303,11 @@ def test_a_cable_going_slack_and_taut_again_from_winch_sim_to_fk_node(domain_id,
     for k, stamp in enumerate(sorted(probe.poses)):
         _, pose = probe.poses[stamp]
         assert np.abs(pose - poses[k]).max() < 1e-6
-        assert np.abs(probe.tensions[k] - tensions[k]).max() < 1e-4
+        assert np.abs(probe.tensions[stamp] - tensions[k]).max() < 1e-4
         cables, recovered = slack[stamp]
         assert recovered == (k == 0)          # the warm start follows both switches
         if 8 <= k < 16:
-            assert cables == [1] and probe.tensions[k][1] == 0.0
+            assert cables == [1] and probe.tensions[stamp][1] == 0.0
         else:
             assert cables == []
 
@@ -316,6 +325,7 @@ def test_diagnostics_name_slack_cables_and_warn_of_several_equilibria(domain_id,
             msg = JointState(name=list(robot.cable_names), position=[float(v) for v in lengths])
             msg.header.stamp = Time(sec=seconds)
             fk._on_joint_state(msg)
+            fk._solve_pending()
             fk._publish_diagnostics()
             return statuses[-1], {kv.key: kv.value for kv in statuses[-1].values}
 
@@ -346,26 +356,27 @@ def test_sim_to_fk_node_on_a_sagging_robot(domain_id):
             robot_yaml, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=1))
         probe_node = rclpy_node(context, 'probe')
         probe = Probe(probe_node)
-        exit_tensions, truth = [], []
-        probe_node.create_subscription(Float64MultiArray, 'exit_tensions',
-                                       lambda m: exit_tensions.append(np.array(m.data)), 10)
-        probe_node.create_subscription(Float64MultiArray, 'ground_truth/exit_tensions',
-                                       lambda m: truth.append(np.array(m.data)), 10)
+        truth = {}
+        reader = JointStateReader(robot.cable_names)
+        probe_node.create_subscription(
+            JointState, 'ground_truth/cable_exit_tensions', lambda m: truth.__setitem__(
+                stamp_ns(m.header.stamp), reader.values(m, m.effort)), 10)
         for node in (fk, probe_node):
             executor.add_node(node)
         assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
-                          fk.exit_tensions_pub.get_subscription_count() and
+                          fk.cable_exit_pub.get_subscription_count() and
                           sim.exit_tensions_pub.get_subscription_count() and
                           sim.joint_pub.get_subscription_count(), timeout=20)
         executor.add_node(sim)
         assert spin_until(executor, lambda: len(probe.poses) >= waypoints and len(
-                          exit_tensions) >= waypoints and len(truth) >= waypoints, timeout=60)
+                          probe.exit_tensions) >= waypoints and len(truth) >= waypoints,
+                          timeout=60)
         assert fk.counts['answered'] == waypoints and fk.counts['rejected'] == 0
     for k, stamp in enumerate(sorted(probe.poses)):
         _, pose = probe.poses[stamp]
         assert np.abs(pose - path.poses[k]).max() < 1e-6
-        assert np.abs(probe.tensions[k] - path.tensions[k]).max() < 1e-4
+        assert np.abs(probe.tensions[stamp] - path.tensions[k]).max() < 1e-4
         # The winch-side tension is larger by the weight the cable carries.
-        assert np.abs(exit_tensions[k] - path.exit_tensions[k]).max() < 1e-4
-        assert np.abs(truth[k] - path.exit_tensions[k]).max() < 1e-9
-        assert np.all(exit_tensions[k] - probe.tensions[k] > 0.5)
+        assert np.abs(probe.exit_tensions[stamp] - path.exit_tensions[k]).max() < 1e-4
+        assert np.abs(truth[stamp] - path.exit_tensions[k]).max() < 1e-9
+        assert np.all(probe.exit_tensions[stamp] - probe.tensions[stamp] > 0.5)

@@ -15,7 +15,7 @@ from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
 from cdpr_fk_ros.robot import load_robot_file, RobotDescriptionError, robot_from_parameters
 from cdpr_fk_ros.ros.fk_node import FKNode
-from cdpr_fk_ros.ros.estimator_node import SOLVE_INFO_LABEL
+from cdpr_fk_ros.ros.contract import decode, SOLVE_INFO_FIELDS
 
 from conftest import PAPER_YAML, random_robot_parameters
 from ros_helpers import overrides, ros_context
@@ -63,8 +63,12 @@ class Recorder:
         self.node = node
         self.poses = []
         self.infos = []
+        # As if somebody subscribed: the node builds only what is subscribed.
+        for pub in (node.pose_pub, node.info_pub):
+            pub.get_subscription_count = lambda: 1
         node.pose_pub.publish = self._pose
-        node.info_pub.publish = lambda msg: self.infos.append(list(msg.data))
+        node.info_pub.publish = lambda msg: self.infos.append(
+            decode(msg, SOLVE_INFO_FIELDS))
 
     def _pose(self, msg):
         result = self.node.last_result
@@ -97,6 +101,8 @@ def test_no_callback_raises_and_no_unflagged_or_nonfinite_pose_is_published(fk, 
             msg = JointState(name=names, position=positions)
             msg.header.stamp = stamp
             node._on_joint_state(msg)
+    while node.pending:
+        node._solve_pending()
     node._expire()
     for msg, result in recorder.poses[before:]:
         p, o = msg.pose.position, msg.pose.orientation
@@ -106,13 +112,13 @@ def test_no_callback_raises_and_no_unflagged_or_nonfinite_pose_is_published(fk, 
         assert result.converged and np.all(np.isfinite(result.y))
         assert np.all(result.tensions >= 0)
     for info in recorder.infos:
-        assert len(info) == len(SOLVE_INFO_LABEL.split(','))
         # A converged solve is a stable equilibrium: its margin is positive.
-        assert info[5] == 0.0 or info[6] > 0.0
-    # Every JointState is answered, rejected (failed solves included) or still waiting
-    # for its wrench: none is lost silently.
+        assert info['converged'] == 0.0 or info['stability_margin'] > 0.0
+    # Every JointState is answered, rejected (failed solves included), skipped as stale or
+    # still waiting for its wrench: none is lost silently.
     counts = node.counts
-    assert counts['received'] == counts['answered'] + counts['rejected'] + len(node.pairing)
+    assert counts['received'] == counts['answered'] + counts['rejected'] + len(
+        node.pairing) + counts['skipped stale']
 
 
 robot_values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(),

@@ -2,14 +2,14 @@
 
 Poses are [x, y, z, roll, pitch, yaw] (m, rad, R = Rz(yaw) Ry(pitch) Rx(roll)); messages
 carry unit quaternions (x, y, z, w) as geometry_msgs does. Stamps are handled as integer
-nanoseconds.
+nanoseconds. A pose covariance over the Euler angles becomes the ROS convention's over
+rotations about the fixed (base frame) axes with :func:`euler_rate_matrix`.
 """
 
 import math
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 
 def stamp_ns(stamp):
@@ -67,15 +67,32 @@ def wrench_to_msg(wrench, stamp, frame_id):
 def msg_to_wrench(msg):
     """geometry_msgs/WrenchStamped -> ndarray [fx, fy, fz, tx, ty, tz]."""
     f, t = msg.wrench.force, msg.wrench.torque
-    return np.array([f.x, f.y, f.z, t.x, t.y, t.z])
+    return np.array((f.x, f.y, f.z, t.x, t.y, t.z))
 
 
-def array_msg(values, label):
-    """ndarray -> std_msgs/Float64MultiArray with one labelled dimension."""
-    msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label=label, size=len(values), stride=len(values))]
-    msg.data = [float(v) for v in values]
-    return msg
+def euler_rate_matrix(roll, pitch, yaw):
+    """E with omega = E d(roll, pitch, yaw): small Euler changes as a rotation about the
+    fixed axes, ndarray shape (3, 3).
+
+    For R = Rz(yaw) Ry(pitch) Rx(roll), dR R^T = [omega]x with
+    omega = Rz Ry e_x droll + Rz e_y dpitch + e_z dyaw (base frame, rad).
+    """
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array([[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]])
+
+
+def ros_pose_covariance(pose, covariance):
+    """Covariance over [x, y, z, roll, pitch, yaw] -> the ROS convention's, shape (6, 6).
+
+    The ROS convention (geometry_msgs/PoseWithCovariance) is over (x, y, z, rotation about
+    the fixed X, Y and Z axes); here the fixed axes are the base frame's. To first order
+    the rotation is E d(roll, pitch, yaw) (:func:`euler_rate_matrix`), so the covariance
+    is J C J^T with J = diag(I, E).
+    """
+    jac = np.eye(6)
+    jac[3:, 3:] = euler_rate_matrix(*pose[3:6])
+    return jac @ covariance @ jac.T
 
 
 class JointStateReader:
@@ -89,20 +106,34 @@ class JointStateReader:
 
     def __init__(self, cable_names):
         self.names = tuple(cable_names)
+        self._names = list(self.names)
         self._index = {name: i for i, name in enumerate(self.names)}
 
     def lengths(self, msg):
-        """Actuated lengths in robot order, ndarray shape (m,).
+        """Actuated lengths (``position``) in robot order, ndarray shape (m,).
 
         Raises
         ------
         ValueError
             Naming the problem: count, unknown, missing or duplicated names.
         """
-        names, positions = list(msg.name), list(msg.position)
-        if len(names) != len(positions):
-            raise ValueError(f'joint_states has {len(names)} names but {len(positions)} '
-                             f'positions')
+        return self.values(msg, msg.position, 'positions')
+
+    def values(self, msg, values, what='efforts'):
+        """A JointState field (``msg.position``, ``msg.effort``) in robot order, shape (m,).
+
+        Raises
+        ------
+        ValueError
+            Naming the problem: count, unknown, missing or duplicated names.
+        """
+        names = msg.name
+        if names == self._names and len(values) == len(names):
+            return np.array(values, dtype=float)       # the usual case: robot order
+        names, values = list(names), list(values)
+        if len(names) != len(values):
+            raise ValueError(f'joint_states has {len(names)} names but {len(values)} '
+                             f'{what}')
         if len(set(names)) != len(names):
             duplicated = sorted({n for n in names if names.count(n) > 1})
             raise ValueError(f'joint_states names {duplicated} more than once')
@@ -113,7 +144,7 @@ class JointStateReader:
         missing = [n for n in self.names if n not in names]
         if missing:
             raise ValueError(f'joint_states lacks cable(s) {missing}')
-        lengths = np.empty(len(self.names))
-        for name, value in zip(names, positions):
-            lengths[self._index[name]] = value
-        return lengths
+        out = np.empty(len(self.names))
+        for name, value in zip(names, values):
+            out[self._index[name]] = value
+        return out

@@ -1,4 +1,4 @@
-"""demo: winch_sim, fk_node and lm_comparison in one process, the paper's spiral once.
+"""demo: winch_sim, fk_node, lm_node and comparison in one process, the paper's spiral once.
 
     ros2 run cdpr_fk_ros demo [--ros-args --params-file config/paper_robot.yaml]
     python -m cdpr_fk_ros.ros.demo [--out DIR] [--waypoints N] [--rate HZ]
@@ -19,8 +19,9 @@ from rclpy.parameter import Parameter
 
 from ..report import format_table
 from ..robot import RobotDescriptionError, read_parameters_file
+from .comparison import Comparison
 from .fk_node import FKNode
-from .lm_comparison import LMComparison
+from .lm_node import LMNode
 from .winch_sim import WinchSim
 
 PAPER_YAML = os.path.join(os.path.dirname(__file__), '..', '..', 'config', 'paper_robot.yaml')
@@ -59,29 +60,31 @@ def main(args=None):
     nodes = []
     try:
         fk = FKNode(parameter_overrides=robot_params)
-        lm = LMComparison(parameter_overrides=robot_params + [
+        lm = LMNode(parameter_overrides=robot_params)
+        comparison = Comparison(parameter_overrides=robot_params + [
             Parameter('report_dir', value=options.out)])
-        nodes = [fk, lm]
+        nodes = [fk, lm, comparison]
         for node in nodes:
             executor.add_node(node)
         deadline = time.monotonic() + options.timeout
         # Discovery first, so that the first waypoint is not lost.
-        while time.monotonic() < deadline and not (
-                fk.pose_pub.get_subscription_count() and fk.info_pub.get_subscription_count()
-                and fk.tensions_pub.get_subscription_count()):
+        while time.monotonic() < deadline and not all(
+                pub.get_subscription_count() for node in (fk, lm)
+                for pub in (node.pose_pub, node.info_pub, node.cable_tensions_pub,
+                            node.cable_exit_pub)):
             executor.spin_once(timeout_sec=0.05)
         sim = WinchSim(parameter_overrides=sim_params)
         nodes.append(sim)
         executor.add_node(sim)
         while time.monotonic() < deadline and not (
-                sim.done and len(lm.complete_records()) >= options.waypoints):
+                sim.done and len(comparison.complete_records()) >= options.waypoints):
             executor.spin_once(timeout_sec=0.05)
-        rows = lm.write_report(options.out)
+        rows = comparison.write_report(options.out)
         if rows is None:
             print('error: no waypoint was compared', file=sys.stderr)
             return 1
-        print(f'{len(lm.complete_records())}/{options.waypoints} waypoints answered by both '
-              f'fk_node (ufknn) and lm_comparison (lm)')
+        print(f'{len(comparison.complete_records())}/{options.waypoints} waypoints answered '
+              'by both fk_node (ufknn) and lm_node (lm)')
         print(format_table(rows))
         print(f'report written to {options.out}')
         return 0

@@ -12,7 +12,7 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 
-from .estimator_node import OUTPUT_QOS
+from .contract import JOINT_STATES, OUTPUT_QOS, POSE
 from .runner import run_node
 
 
@@ -21,8 +21,8 @@ class EchoNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('echo_node', **kwargs)
-        self.publisher = self.create_publisher(PoseStamped, 'pose', OUTPUT_QOS)
-        self.create_subscription(JointState, 'joint_states', self._echo,
+        self.publisher = self.create_publisher(PoseStamped, POSE, OUTPUT_QOS)
+        self.create_subscription(JointState, JOINT_STATES, self._echo,
                                  qos_profile_sensor_data)
 
     def _echo(self, msg):

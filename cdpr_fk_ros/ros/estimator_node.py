@@ -1,83 +1,66 @@
-"""The ROS side of an estimator: parameters, inputs, pairing, checks, outputs, diagnostics.
+"""An estimator node: convert the inputs, call the core, publish. Nothing here does numerics.
 
-``fk_node`` (UFKNN) and ``lm_comparison`` (Levenberg-Marquardt) are this node with another
-method and output prefix. Per message: convert, check, call the core, publish. Nothing here
-does numerics.
+``fk_node`` (UFKNN) and ``lm_node`` (Levenberg-Marquardt) are this node with another
+method and output prefix. Topics, QoS, parameters and layouts are in
+:mod:`cdpr_fk_ros.ros.contract`.
 
-Inputs (best effort, keep-last ``input_depth``): ``joint_states`` (cable lengths by name, m)
-and ``wrench`` (external wrench on the platform at P, base frame, N and N m). Outputs
-(reliable, depth 10): ``<prefix>pose``, ``<prefix>tensions`` (at the platform),
-``<prefix>exit_tensions`` (at the exit points: equal for straight cables, larger by a
-sagging cable's weight), ``<prefix>solve_info``,
-``markers`` and ``/diagnostics``. A message that is rejected, or whose solve does not
-converge, publishes no pose: it is counted, logged (throttled) and shown in diagnostics,
-and ``solve_info`` carries converged = 0 for a failed solve. A slack cable's tension is
-0 N; diagnostics name the slack cables, give the stability margin and WARN while the last
-cold start found more than one stable equilibrium (the lowest in energy is followed).
+Per JointState: check its stamp and names, pair it with its wrench (``wrench_source``),
+and queue it. The queue is solved after the executor has taken every message that had
+arrived (a zero-period timer, re-armed per solve, whose turn comes after the messages
+already queued in rclpy's events executor): the oldest queued measurement is solved, and
+those more than ``max_age`` older than the newest JointState received are skipped as
+stale and counted. Caught up, every message is answered; behind, the node answers the
+freshest and drops the backlog, never falling further behind. The solve gets the stamps,
+so a warm start's predictor sees a skip as a gap.
+
+A message that is rejected, or whose solve does not converge, publishes no pose: it is
+counted, logged (throttled) and shown in diagnostics, and ``solve_info`` carries converged
+= 0 for a failed solve. Outputs that nobody subscribes to are not built; the covariance is
+computed only for ``pose_with_covariance``, ``cable_tension_stddev`` and the diagnostics.
 """
 
 import collections
+import dataclasses
 import math
 import os
 import re
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PoseStamped, WrenchStamped
+from geometry_msgs.msg import (Point, PoseStamped, PoseWithCovarianceStamped,
+                               WrenchStamped)
 import numpy as np
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..kinematics import rotation_matrix
-from ..methods import METHODS, SETTINGS, make_estimator
-from ..robot import ROBOT_KEYS, robot_from_parameters
-from .conversions import (array_msg, JointStateReader, msg_to_wrench, pose_to_msg,
-                          stamp_ns)
+from ..kinematics import cable_vectors, statics_tensions
+from ..methods import make_estimator
+from ..robot import noise_from_parameters
+from ..uncertainty import solution_covariance, standard_deviations
+from . import contract
+from .conversions import (euler_to_quaternion, JointStateReader, msg_to_pose,
+                          msg_to_wrench, ros_pose_covariance, stamp_ns)
 from .pairing import WrenchPairing
 
-WRENCH_SOURCES = ('stamped', 'latest', 'gravity')
 _NUMBERS = re.compile(r'[-+]?[0-9][0-9.e+-]*|nan|inf')
-#: solve_info fields: stability_margin in N/m (NaN when not computed); solutions, the
-#: stable plausible equilibria found (a cold start's count; 1 for a warm start).
-SOLVE_INFO_LABEL = ('stamp_sec,stamp_nanosec,solve_time_s,iterations,loss,converged,'
-                    'stability_margin,solutions')
+#: Parameters read on every message, kept as attributes and updated when they are set.
+_LIVE = ('wrench_source', 'stamp_tolerance', 'wrench_timeout', 'max_age',
+         'diagnostics.max_position_stddev', 'diagnostics.max_orientation_stddev')
 
 
-def input_qos(depth):
-    """Best effort keep-last: matches reliable and best-effort publishers alike."""
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
-                      reliability=ReliabilityPolicy.BEST_EFFORT)
+@dataclasses.dataclass
+class Measurement:
+    """A complete measurement waiting for its solve."""
 
-
-OUTPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
-                        reliability=ReliabilityPolicy.RELIABLE)
-
-
-def declare_robot(node):
-    """Declare the read-only ``robot.*`` parameters and build the Robot from them.
-
-    Raises
-    ------
-    RobotDescriptionError
-        Naming the key and value, when the parameters do not describe a robot.
-    """
-    # rclpy ignores an override nobody declares: a misspelt robot key would fall back to
-    # its default unseen. Hand every robot.* override to the loader, which refuses it.
-    values = {key: None for key in getattr(node, '_parameter_overrides', {})
-              if key.startswith('robot.') and key not in ROBOT_KEYS}
-    for key, (_, description) in ROBOT_KEYS.items():
-        descriptor = ParameterDescriptor(description=description,
-                                         read_only=True, dynamic_typing=True)
-        value = node.declare_parameter(key, None, descriptor).value
-        if value is not None:
-            # Arrays come back as array.array or list: the validation takes lists.
-            values[key] = value if isinstance(value, (str, bool, int, float)) else list(value)
-    return robot_from_parameters(values)
+    stamp: int                   # ns
+    header_stamp: object         # builtin_interfaces/Time
+    lengths: np.ndarray          # m, robot order
+    wrench: np.ndarray           # N, N m
 
 
 class EstimatorNode(Node):
@@ -97,102 +80,102 @@ class EstimatorNode(Node):
 
     def __init__(self, name, default_method, prefix='', **kwargs):
         super().__init__(name, **kwargs)
-        self.robot = declare_robot(self)
+        self.robot, robot_values = contract.declare_robot(self)
+        self.noise = noise_from_parameters(robot_values, self.robot)
+        table = dict(contract.ESTIMATOR_PARAMETERS)
+        table['estimator.method'] = dataclasses.replace(table['estimator.method'],
+                                                        default=default_method)
+        params = contract.declare(self, table)
+        self.estimator = make_estimator(params['estimator.method'], self.robot,
+                                        contract.declare_settings(self))
         self.prefix = prefix
-        method = self.declare_parameter('estimator.method', default_method, ParameterDescriptor(
-            description=f'solver: {", ".join(METHODS)}', read_only=True)).value
-        settings = {}
-        for key, (default, _) in SETTINGS.items():
-            # Typed by settings_from_parameters (which takes 50 for 50.0), not by rclpy.
-            descriptor = ParameterDescriptor(description=f'see cdpr_fk_ros.methods; default '
-                                             f'{default}', read_only=True, dynamic_typing=True)
-            settings[key] = self.declare_parameter(key, default, descriptor).value
-        self.estimator = make_estimator(method, self.robot, settings)
-        self.base_frame = self.declare_parameter('base_frame', 'cdpr_base', ParameterDescriptor(
-            description='frame_id of the published pose (the base frame F_b)',
-            read_only=True)).value
-        depth = self.declare_parameter('input_depth', 1000, ParameterDescriptor(
-            description='keep-last depth of the input subscriptions (1 s at 1 kHz)',
-            integer_range=[IntegerRange(from_value=1, to_value=10000, step=1)],
-            read_only=True)).value
-        self.declare_parameter('wrench_source', 'stamped', ParameterDescriptor(
-            description='stamped: the wrench with the JointState stamp; latest: the newest '
-                        'wrench; gravity: no wrench sensor, gravity alone'))
-        self.declare_parameter('stamp_tolerance', 1e-4, ParameterDescriptor(
-            description='largest |wrench stamp - joint_states stamp| to pair them, s',
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=10.0)]))
-        self.declare_parameter('wrench_timeout', 0.5, ParameterDescriptor(
-            description='a wrench older than this is not used; a JointState waits at most '
-                        'this for its wrench, s',
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=60.0)]))
-        self.weights_file = self.declare_parameter('weights_file', '', ParameterDescriptor(
-            description='ufknn: learned weights (.npz), loaded at start if present and saved '
-                        'at shutdown; empty: none', read_only=True)).value
-        period = self.declare_parameter('marker_period', 0.1, ParameterDescriptor(
-            description='least time between two markers messages, s; 0: no markers',
-            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=60.0)],
-            read_only=True)).value
-        # Read on every message: kept here, updated by _on_set_parameters.
-        self.wrench_source = self.get_parameter('wrench_source').value
-        self._check_wrench_source(self.wrench_source)
-        self.stamp_tolerance = self.get_parameter('stamp_tolerance').value
-        self.wrench_timeout = self.get_parameter('wrench_timeout').value
+        self.base_frame = params['base_frame']
+        self.weights_file = params['weights_file']
+        self.marker_period = params['marker_period']
+        for key in _LIVE:
+            setattr(self, key.replace('.', '_'), params[key])
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._load_weights()
 
+        depth = params['input_depth']
         self.reader = JointStateReader(self.robot.cable_names)
-        # Waiting JointStates carry (header stamp, lengths, arrival monotonic time).
+        # JointStates waiting for their wrench: (header stamp, lengths, arrival time).
         self.pairing = WrenchPairing(depth)
-        self.last_stamp = None
-        self.newest_stamp = 0
+        self.pending = []               # complete measurements not yet solved
+        self.last_stamp = None          # newest JointState stamp accepted, ns
+        self.newest_stamp = 0           # newest stamp of either input, ns
+        self.skipped = 0                # stale ones skipped since the last solve
         self.counts = collections.Counter()
         self.last_rejection = ''
         self.last_result = None
+        self.last_x = None
         self.cold_start_solutions = 0
         self.solve_times = collections.deque(maxlen=1000)
         self.answered_times = collections.deque(maxlen=1000)
         self._last_marker = 0.0
         self._last_warning = {}
-        self.pose_pub = self.create_publisher(PoseStamped, prefix + 'pose', OUTPUT_QOS)
-        self.tensions_pub = self.create_publisher(Float64MultiArray, prefix + 'tensions',
-                                                  OUTPUT_QOS)
-        self.exit_tensions_pub = self.create_publisher(
-            Float64MultiArray, prefix + 'exit_tensions', OUTPUT_QOS)
-        self.info_pub = self.create_publisher(Float64MultiArray, prefix + 'solve_info',
-                                              OUTPUT_QOS)
-        self.marker_pub = self.create_publisher(MarkerArray, 'markers', OUTPUT_QOS) \
-            if period > 0 else None
-        self.marker_period = period
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics',
-                                                     OUTPUT_QOS)
-        self.create_subscription(JointState, 'joint_states', self._on_joint_state,
-                                 input_qos(depth))
-        self.create_subscription(WrenchStamped, 'wrench', self._on_wrench, input_qos(depth))
-        self.create_timer(1.0, self._publish_diagnostics)
-        self.create_timer(0.05, self._expire)
+
+        def publisher(kind, topic):
+            return self.create_publisher(kind, prefix + topic, contract.OUTPUT_QOS)
+        self.pose_pub = publisher(PoseStamped, contract.POSE)
+        self.pose_cov_pub = publisher(PoseWithCovarianceStamped,
+                                      contract.POSE_WITH_COVARIANCE)
+        self.cable_tensions_pub = publisher(JointState, contract.CABLE_TENSIONS)
+        self.cable_exit_pub = publisher(JointState, contract.CABLE_EXIT_TENSIONS)
+        self.stddev_pub = publisher(JointState, contract.CABLE_TENSION_STDDEV)
+        self.tensions_pub = publisher(Float64MultiArray, contract.TENSIONS)
+        self.exit_tensions_pub = publisher(Float64MultiArray, contract.EXIT_TENSIONS)
+        self.info_pub = publisher(Float64MultiArray, contract.SOLVE_INFO)
+        self.marker_pub = self.create_publisher(MarkerArray, contract.MARKERS,
+                                                contract.OUTPUT_QOS) \
+            if self.marker_period > 0 else None
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, contract.DIAGNOSTICS,
+                                                     contract.OUTPUT_QOS)
+        self._messages()
+        self.create_subscription(JointState, contract.JOINT_STATES, self._on_joint_state,
+                                 contract.input_qos(depth))
+        self.create_subscription(WrenchStamped, contract.WRENCH, self._on_wrench,
+                                 contract.input_qos(depth))
+        self.create_subscription(PoseWithCovarianceStamped, contract.INITIAL_POSE,
+                                 self._on_initial_pose, contract.OUTPUT_QOS)
+        self.create_service(Trigger, contract.RESET, self._on_reset)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._solve_timer = self.create_timer(0.0, self._solve_pending, clock=steady)
+        self._solve_timer.cancel()
+        self._scheduled = False
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        self.create_timer(0.05, self._expire, clock=steady)
 
         self.get_logger().info(
-            f'{method} estimator for {self.robot.m} cables {list(self.robot.cable_names)}; '
-            f'wrench source {self.wrench_source}')
+            f'{self.estimator.method} estimator for {self.robot.m} cables '
+            f'{list(self.robot.cable_names)}; wrench source {self.wrench_source}')
+
+    def _messages(self):
+        """The output messages, built once and filled per solve (rclpy serializes on
+        publish, so a message can be reused)."""
+        names = list(self.robot.cable_names)
+        self._label = ','.join(names)
+        self._pose_msg = PoseStamped()
+        self._pose_cov_msg = PoseWithCovarianceStamped()
+        self._joint_msgs = {}
+        for pub in (self.cable_tensions_pub, self.cable_exit_pub, self.stddev_pub):
+            self._joint_msgs[pub] = JointState(name=names)
+        for msg in (self._pose_msg, self._pose_cov_msg, *self._joint_msgs.values()):
+            msg.header.frame_id = self.base_frame
 
     # -- parameters -------------------------------------------------------------------
 
-    @staticmethod
-    def _check_wrench_source(value):
-        if value not in WRENCH_SOURCES:
-            raise ValueError(f'wrench_source must be one of {", ".join(WRENCH_SOURCES)}, '
-                             f'got {value!r}')
-
     def _on_set_parameters(self, parameters):
         for parameter in parameters:
-            if parameter.name == 'wrench_source':
+            if parameter.name in contract.ESTIMATOR_PARAMETERS:
                 try:
-                    self._check_wrench_source(parameter.value)
+                    contract.ESTIMATOR_PARAMETERS[parameter.name].check(parameter.name,
+                                                                        parameter.value)
                 except ValueError as error:
                     return SetParametersResult(successful=False, reason=str(error))
         for parameter in parameters:
-            if parameter.name in ('wrench_source', 'stamp_tolerance', 'wrench_timeout'):
-                setattr(self, parameter.name, parameter.value)
+            if parameter.name in _LIVE:
+                setattr(self, parameter.name.replace('.', '_'), parameter.value)
         return SetParametersResult(successful=True)
 
     def _load_weights(self):
@@ -228,9 +211,16 @@ class EstimatorNode(Node):
             self._last_warning[key] = now
             self.get_logger().warning(message)
 
+    def _queue(self, stamp, header_stamp, lengths, wrench):
+        """Queue a complete measurement; its solve comes once the inputs are taken."""
+        self.pending.append(Measurement(stamp, header_stamp, lengths, wrench))
+        if not self._scheduled:
+            self._scheduled = True
+            self._solve_timer.reset()
+
     def _on_wrench(self, msg):
         wrench = msg_to_wrench(msg)
-        if not np.isfinite(wrench).all():
+        if not all(map(math.isfinite, wrench.tolist())):
             self.counts['wrench rejected'] += 1
             self.last_rejection = f'wrench rejected: not finite {wrench.tolist()}'
             self._warn(self.last_rejection)
@@ -239,8 +229,7 @@ class EstimatorNode(Node):
         self.newest_stamp = max(self.newest_stamp, stamp)
         for joint_stamp, (header_stamp, lengths, _), match in self.pairing.add_wrench(
                 stamp, wrench, self.stamp_tolerance * 1e9):
-            self._solve(joint_stamp, header_stamp, lengths, match)
-        self._expire()
+            self._queue(joint_stamp, header_stamp, lengths, match)
 
     def _on_joint_state(self, msg):
         self.counts['received'] += 1
@@ -259,14 +248,14 @@ class EstimatorNode(Node):
         self.newest_stamp = max(self.newest_stamp, stamp)
         source = self.wrench_source
         if source == 'gravity':
-            self._solve(stamp, msg.header.stamp, lengths, self.robot.gravity_wrench())
+            self._queue(stamp, msg.header.stamp, lengths, self.robot.gravity_wrench())
         elif source == 'latest':
             latest = self.pairing.latest()
             if latest is None or stamp - latest[0] > self.wrench_timeout * 1e9:
                 self._reject('wrench', 'joint_states rejected: no wrench within '
                              f'wrench_timeout = {self.wrench_timeout:g} s')
                 return
-            self._solve(stamp, msg.header.stamp, lengths, latest[1])
+            self._queue(stamp, msg.header.stamp, lengths, latest[1])
         else:
             match, dropped = self.pairing.add_joint_state(
                 stamp, (msg.header.stamp, lengths, time.monotonic()),
@@ -275,8 +264,7 @@ class EstimatorNode(Node):
                 self._reject('wrench', f'joint_states at {old * 1e-9:.9f} s rejected: no '
                              'wrench with its stamp before input_depth newer messages')
             if match is not None:
-                self._solve(stamp, msg.header.stamp, lengths, match)
-            self._expire()
+                self._queue(stamp, msg.header.stamp, lengths, match)
 
     def _expire(self):
         """Reject the JointStates that waited ``wrench_timeout`` for their wrench.
@@ -284,6 +272,8 @@ class EstimatorNode(Node):
         The wait is measured in stamps (newer messages have come) or in wall time (nothing
         has come), whichever ends first.
         """
+        if not len(self.pairing):
+            return
         timeout = self.wrench_timeout
         now = time.monotonic()
         for stamp, _ in self.pairing.expire(
@@ -292,46 +282,145 @@ class EstimatorNode(Node):
             self._reject('wrench', f'joint_states at {stamp * 1e-9:.9f} s rejected: no '
                          f'wrench with its stamp within wrench_timeout = {timeout:g} s')
 
+    def _on_reset(self, request, response):
+        self.estimator.reset()
+        self.counts['resets'] += 1
+        response.success = True
+        response.message = 'warm start forgotten: the next measurement is a cold start'
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_initial_pose(self, msg):
+        """Start the next solve from this pose, tensions from the statics there."""
+        if msg.header.frame_id not in ('', self.base_frame):
+            self._warn(f'initial_pose ignored: frame_id {msg.header.frame_id!r} is not '
+                       f'base_frame {self.base_frame!r}')
+            return
+        pose = msg_to_pose(msg.pose)
+        latest = self.pairing.latest()
+        wrench = latest[1] if self.wrench_source != 'gravity' and latest is not None \
+            else self.robot.gravity_wrench()
+        if not np.isfinite(pose).all():
+            self._warn(f'initial_pose ignored: not finite {pose.tolist()}')
+            return
+        tensions = statics_tensions(self.robot, pose, wrench)
+        self.estimator.seed(np.concatenate([pose, tensions]))
+        self.counts['initial poses'] += 1
+        self.get_logger().info(f'next solve starts from initial_pose {np.round(pose, 4)}')
+
     # -- solve and publish ------------------------------------------------------------
 
-    def _solve(self, stamp, header_stamp, lengths, wrench):
-        result = self.estimator.solve(lengths, wrench)
+    def _solve_pending(self):
+        """Solve the oldest fresh measurement; skip the stale; re-arm while any is left."""
+        if self.max_age > 0:
+            limit = self.last_stamp - self.max_age * 1e9
+            fresh = [m for m in self.pending if m.stamp >= limit]
+            self.skipped += len(self.pending) - len(fresh)
+            self.counts['skipped stale'] += len(self.pending) - len(fresh)
+            self.pending = fresh
+        if self.pending:
+            if len(self.pending) > 1:
+                self.pending.sort(key=lambda m: m.stamp)
+            self._solve(self.pending.pop(0))
+        if not self.pending:
+            self._solve_timer.cancel()
+            self._scheduled = False
+
+    def _solve(self, measurement):
+        lengths, wrench = measurement.lengths, measurement.wrench
+        result = self.estimator.solve(lengths, wrench, measurement.stamp * 1e-9)
         if result.input_error:
             self._reject('measurement', f'joint_states rejected: {result.message}')
             return
         self.last_result = result
+        self.last_x = (lengths, wrench)
         if result.recovered:
             self.cold_start_solutions = result.solutions
         self.solve_times.append(result.solve_time)
-        self.info_pub.publish(array_msg(
-            [header_stamp.sec, header_stamp.nanosec, result.solve_time, result.iterations,
-             result.loss, float(result.converged), result.stability_margin,
-             float(result.solutions)], SOLVE_INFO_LABEL))
+        stamp = measurement.header_stamp
+        if self.info_pub.get_subscription_count():
+            self.info_pub.publish(contract.encode(contract.SOLVE_INFO_FIELDS, (
+                stamp.sec, stamp.nanosec, result.solve_time, result.iterations, result.loss,
+                float(result.converged), result.stability_margin, float(result.solutions),
+                float(result.recovered), float(self.skipped))))
+        self.skipped = 0
         if not result.converged:
             self.counts['failed'] += 1
             self.counts['rejected'] += 1
             self.last_rejection = f'solve failed: {result.message}'
-            self._warn(f'joint_states at {stamp * 1e-9:.9f} s: no pose published, solve '
-                       f'failed: {result.message}')
+            self._warn(f'joint_states at {measurement.stamp * 1e-9:.9f} s: no pose '
+                       f'published, solve failed: {result.message}')
             return
         self.counts['answered'] += 1
         self.answered_times.append(time.monotonic())
-        self.pose_pub.publish(pose_to_msg(result.pose, header_stamp, self.base_frame))
-        names = ','.join(self.robot.cable_names)
-        self.tensions_pub.publish(array_msg(result.tensions, names))
-        self.exit_tensions_pub.publish(array_msg(result.exit_tensions, names))
-        self.on_solved(stamp, lengths, wrench, result)
-        if self.marker_pub is not None and \
-                time.monotonic() - self._last_marker >= self.marker_period:
-            self._last_marker = time.monotonic()
-            self.marker_pub.publish(self._markers(result, header_stamp))
+        self._publish(result, stamp)
+        self.on_solved(measurement.stamp, lengths, wrench, result)
+
+    def _publish(self, result, stamp):
+        """Fill and publish each output somebody subscribes to."""
+        pose = result.pose
+        if self.pose_pub.get_subscription_count():
+            msg = self._pose_msg
+            msg.header.stamp = stamp
+            self._fill_pose(msg.pose, pose)
+            self.pose_pub.publish(msg)
+        covariance = None
+        if self.pose_cov_pub.get_subscription_count():
+            covariance = self.covariance(result)
+            msg = self._pose_cov_msg
+            msg.header.stamp = stamp
+            self._fill_pose(msg.pose.pose, pose)
+            msg.pose.covariance = ros_pose_covariance(pose, covariance[:6, :6]).ravel()
+            self.pose_cov_pub.publish(msg)
+        if self.stddev_pub.get_subscription_count():
+            if covariance is None:
+                covariance = self.covariance(result)
+            self._publish_joints(self.stddev_pub, stamp,
+                                 standard_deviations(covariance)[6:])
+        self._publish_joints(self.cable_tensions_pub, stamp, result.tensions)
+        self._publish_joints(self.cable_exit_pub, stamp, result.exit_tensions)
+        if self.tensions_pub.get_subscription_count():
+            self.tensions_pub.publish(contract.array_msg(result.tensions, self._label))
+        if self.exit_tensions_pub.get_subscription_count():
+            self.exit_tensions_pub.publish(contract.array_msg(result.exit_tensions,
+                                                              self._label))
+        if self.marker_pub is not None and self.marker_pub.get_subscription_count():
+            now = time.monotonic()
+            if now - self._last_marker >= self.marker_period:
+                self._last_marker = now
+                self.marker_pub.publish(self._markers(result, stamp))
+
+    @staticmethod
+    def _fill_pose(target, pose):
+        position, orientation = target.position, target.orientation
+        position.x, position.y, position.z = float(pose[0]), float(pose[1]), float(pose[2])
+        orientation.x, orientation.y, orientation.z, orientation.w = euler_to_quaternion(
+            float(pose[3]), float(pose[4]), float(pose[5]))
+
+    def _publish_joints(self, pub, stamp, values):
+        if pub.get_subscription_count():
+            msg = self._joint_msgs[pub]
+            msg.header.stamp = stamp
+            msg.effort = values.tolist()
+            pub.publish(msg)
+
+    def covariance(self, result):
+        """Covariance of [pose; tensions] of the last solved measurement, shape (6 + m,) * 2.
+
+        From the robot file's noise model (``noise.*``); with ``wrench_source`` gravity
+        the wrench is known exactly.
+        """
+        lengths, wrench = self.last_x
+        return solution_covariance(
+            self.estimator.problem, result, np.concatenate([lengths, wrench]),
+            self.noise.covariance(wrench_known=self.wrench_source == 'gravity'))
 
     def on_solved(self, stamp, lengths, wrench, result):
-        """Hook for subclasses: called after each published solution."""
+        """Hook for subclasses and tests: called after each published solution."""
 
     def _markers(self, result, header_stamp):
-        rot = rotation_matrix(*result.pose[3:6])
-        points = result.pose[:3] + self.robot.attachment_points @ rot.T
+        exits = self.robot.exit_points
+        points = exits + cable_vectors(self.robot, result.pose)
         cables = Marker(ns=self.prefix + 'cables', id=0, type=Marker.LINE_LIST,
                         action=Marker.ADD)
         cables.header.frame_id = self.base_frame
@@ -339,7 +428,7 @@ class EstimatorNode(Node):
         cables.scale.x = 0.01
         cables.color.r, cables.color.g, cables.color.b, cables.color.a = 0.9, 0.6, 0.1, 1.0
         cables.pose.orientation.w = 1.0
-        for a, b in zip(self.robot.exit_points, points):
+        for a, b in zip(exits, points):
             cables.points.append(Point(x=float(a[0]), y=float(a[1]), z=float(a[2])))
             cables.points.append(Point(x=float(b[0]), y=float(b[1]), z=float(b[2])))
         platform = Marker(ns=self.prefix + 'platform', id=1, type=Marker.TRIANGLE_LIST,
@@ -360,6 +449,9 @@ class EstimatorNode(Node):
         status = DiagnosticStatus(name=f'{self.get_name()}: forward kinematics',
                                   hardware_id=','.join(self.robot.cable_names))
         result = self.last_result
+        sd = None
+        if result is not None and result.converged:
+            sd = standard_deviations(self.covariance(result))
         if result is None:
             status.level, status.message = DiagnosticStatus.WARN, 'no measurement solved yet'
         elif not result.converged:
@@ -371,6 +463,16 @@ class EstimatorNode(Node):
             status.level = DiagnosticStatus.WARN
             status.message = (f'{self.cold_start_solutions} stable equilibria fit the last '
                               'cold start: following the lowest in potential energy')
+        elif sd[:3].max() > self.diagnostics_max_position_stddev:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f'position standard deviation {sd[:3].max():.3g} m exceeds '
+                              'diagnostics.max_position_stddev = '
+                              f'{self.diagnostics_max_position_stddev:g} m')
+        elif sd[3:6].max() > self.diagnostics_max_orientation_stddev:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f'orientation standard deviation {sd[3:6].max():.3g} rad '
+                              'exceeds diagnostics.max_orientation_stddev = '
+                              f'{self.diagnostics_max_orientation_stddev:g} rad')
         else:
             status.level, status.message = DiagnosticStatus.OK, 'solving'
         now = time.monotonic()
@@ -379,6 +481,7 @@ class EstimatorNode(Node):
             'method': self.estimator.method,
             'received': self.counts['received'],
             'answered': self.counts['answered'],
+            'skipped stale': self.counts['skipped stale'],
             'rejected': self.counts['rejected'],
             'failed solves': self.counts['failed'],
             'rejected bad stamps': self.counts['rejected.stamp'],
@@ -386,6 +489,8 @@ class EstimatorNode(Node):
             'rejected no wrench in time': self.counts['rejected.wrench'],
             'wrench messages rejected': self.counts['wrench rejected'],
             'rejected bad lengths or wrench values': self.counts['rejected.measurement'],
+            'resets': self.counts['resets'],
+            'initial poses': self.counts['initial poses'],
             'last rejection': self.last_rejection,
             'output rate (Hz)': rate,
         }
@@ -402,6 +507,13 @@ class EstimatorNode(Node):
                 or 'none',
                 'stability margin (N/m)': f'{result.stability_margin:.6g}',
                 'equilibria found (last cold start)': self.cold_start_solutions,
+            })
+        if sd is not None:
+            values.update({
+                'position stddev x, y, z (mm)': ', '.join(f'{v * 1e3:.4g}' for v in sd[:3]),
+                'orientation stddev roll, pitch, yaw (mrad)':
+                    ', '.join(f'{v * 1e3:.4g}' for v in sd[3:6]),
+                'tension stddev (N)': ', '.join(f'{v:.4g}' for v in sd[6:]),
             })
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         msg = DiagnosticArray(status=[status])

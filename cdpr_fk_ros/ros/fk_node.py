@@ -2,7 +2,8 @@
 
     ros2 run cdpr_fk_ros fk_node --ros-args --params-file config/paper_robot.yaml
 
-See :mod:`cdpr_fk_ros.ros.estimator_node` for topics, parameters and QoS.
+See :mod:`cdpr_fk_ros.ros.contract` for topics, parameters and QoS, and
+:mod:`cdpr_fk_ros.ros.estimator_node` for what happens per message.
 """
 
 import sys

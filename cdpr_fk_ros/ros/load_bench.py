@@ -1,17 +1,20 @@
 """Load benchmark: a node fed at 1 kHz from another process, next to a bare echo node.
 
-    python -m cdpr_fk_ros.ros.load_bench [--rate 1000] [--duration 60]
-        [--targets echo fk_node lm_comparison] [--memory-duration 600]
+    ros2 run cdpr_fk_ros load_bench [--rate 1000] [--duration 20]
+        [--targets echo fk_node lm_node] [--overload 3] [--overload-duration 10]
+        [--memory-duration 600] [--params ROBOT.yaml]
 
 Each target runs in its own process (``python -m``, default parameters plus the paper's
 robot file) on a ROS domain id of its own; this process publishes ``wrench`` and
 ``joint_states`` (rclpy's sensor-data QoS) along a spiral at ``rate`` Hz and records when
 each stamp's pose comes back (``pose``, or ``lm/pose``). Reported: share of messages
-answered, latency publish -> pose received (p50, p99, max), the target process's CPU time
-(user + system, from /proc) per message sent, and for the memory run the node's resident
-memory after warm-up and at the end. Not a test: timings are noisy, so compare the rows of
-one run. The default robot file is the installed package's (``share/cdpr_fk_ros/config``
-under a prefix of ``AMENT_PREFIX_PATH``), or the source tree's.
+answered, latency publish -> pose received (p50, p99, max, of the answered ones), the
+target process's CPU time (user + system, from /proc) per message sent, and for the memory
+run the node's resident memory after warm-up and at the end. The overload run feeds fk_node
+at ``overload`` times ``rate``: it must answer fresh data, not a growing backlog. Not a
+test: timings are noisy, so compare the rows of one run. The default robot file is the
+installed package's (``share/cdpr_fk_ros/config`` under a prefix of ``AMENT_PREFIX_PATH``),
+or the source tree's.
 """
 
 import argparse
@@ -38,7 +41,7 @@ from .conversions import stamp_ns, wrench_to_msg
 TARGETS = {
     'echo': ('cdpr_fk_ros.ros.echo_node', 'pose'),
     'fk_node': ('cdpr_fk_ros.ros.fk_node', 'pose'),
-    'lm_comparison': ('cdpr_fk_ros.ros.lm_comparison', 'lm/pose'),
+    'lm_node': ('cdpr_fk_ros.ros.lm_node', 'lm/pose'),
 }
 
 
@@ -79,8 +82,7 @@ def run_target(name, rate, duration, domain_id, params_file):
     path = ground_truth_path(robot, spiral(waypoints=count + 1), default_tensions(robot))
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
     process = subprocess.Popen(
-        [sys.executable, '-m', module, '--ros-args', '--params-file', params_file,
-         '-p', "report_dir:=''" if name == 'lm_comparison' else 'marker_period:=0.1'],
+        [sys.executable, '-m', module, '--ros-args', '--params-file', params_file],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
@@ -156,28 +158,33 @@ def main(argv=None):
     parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.ros.load_bench',
                                      description=__doc__.split('\n\n')[0])
     parser.add_argument('--rate', type=float, default=1000.0, help='Hz')
-    parser.add_argument('--duration', type=float, default=60.0, help='s per target')
+    parser.add_argument('--duration', type=float, default=20.0, help='s per target')
     parser.add_argument('--targets', nargs='+', choices=list(TARGETS),
                         default=list(TARGETS))
+    parser.add_argument('--overload', type=float, default=3.0,
+                        help='rate factor of the overload run of fk_node (0: none)')
+    parser.add_argument('--overload-duration', type=float, default=10.0, help='s')
     parser.add_argument('--memory-duration', type=float, default=0.0,
                         help='s of an extra fk_node run for resident memory (0: none)')
     parser.add_argument('--params', default=PAPER_YAML, help='robot parameters YAML file')
     args = parser.parse_args(argv)
     base = 60 + os.getpid() % 40
-    runs = [(t, args.duration) for t in args.targets]
+    runs = [(t, args.rate, args.duration) for t in args.targets]
+    if args.overload > 0:
+        runs.append(('fk_node', args.overload * args.rate, args.overload_duration))
     if args.memory_duration > 0:
-        runs.append(('fk_node', args.memory_duration))
+        runs.append(('fk_node', args.rate, args.memory_duration))
     rows = []
-    for k, (target, duration) in enumerate(runs):
-        print(f'running {target} for {duration:g} s at {args.rate:g} Hz...', flush=True)
-        rows.append(run_target(target, args.rate, duration, base + k, args.params))
+    for k, (target, rate, duration) in enumerate(runs):
+        print(f'running {target} for {duration:g} s at {rate:g} Hz...', flush=True)
+        rows.append(run_target(target, rate, duration, base + k, args.params))
     print()
-    print(f'{"target":>14} {"s":>5} {"sent":>7} {"answered":>9} {"share %":>8} '
+    print(f'{"target":>14} {"Hz":>6} {"s":>5} {"sent":>7} {"answered":>9} {"share %":>8} '
           f'{"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} {"CPU ms/msg":>10} '
           f'{"RSS start MB":>12} {"RSS end MB":>10} {"growth %":>8}')
-    for (target, duration), row in zip(runs, rows):
+    for (target, rate, duration), row in zip(runs, rows):
         growth = 100.0 * (row['memory_end'] / row['memory_start'] - 1.0)
-        print(f'{target:>14} {duration:5.0f} {row["sent"]:7d} {row["answered"]:9d} '
+        print(f'{target:>14} {rate:6.0f} {duration:5.0f} {row["sent"]:7d} {row["answered"]:9d} '
               f'{100 * row["share"]:8.3f} {row["p50"] * 1e3:7.3f} {row["p99"] * 1e3:7.3f} '
               f'{row["max"] * 1e3:7.2f} {row["cpu_per_message"] * 1e3:10.3f} '
               f'{row["memory_start"] / 1e6:12.1f} '

@@ -11,7 +11,8 @@ from ..robot import RobotDescriptionError
 
 try:
     # rclpy's events executor (C++ event queue; in Jazzy's rclpy as experimental): it does
-    # not rebuild a wait set for every callback, which is most of the cost at 1 kHz.
+    # not rebuild a wait set for every callback, which is most of the cost at 1 kHz, and it
+    # runs events in arrival order, which the estimator's freshness rule relies on.
     from rclpy.experimental import EventsExecutor
 except ImportError:
     EventsExecutor = None
@@ -25,32 +26,37 @@ def make_executor(context=None):
 
 
 def run_node(factory, args=None, on_shutdown=None):
-    """Spin the node made by ``factory()`` until shutdown; return a process exit status.
+    """Spin the node(s) made by ``factory()`` until shutdown; return a process exit status.
 
-    A node that cannot start (invalid parameters) logs why and returns 2.
+    ``factory`` returns a node or a list of nodes (spun by one executor). A node that
+    cannot start (invalid parameters) logs why and returns 2; an error raised while
+    spinning is not caught here.
     """
     rclpy.init(args=args)
-    node = None
+    nodes = []
     try:
-        node = factory()
+        try:
+            made = factory()
+        except (RobotDescriptionError, ValueError, ParameterException) as error:
+            print(f'error: invalid parameters: {error}', file=sys.stderr)
+            return 2
+        nodes = made if isinstance(made, list) else [made]
         # What exists now lives as long as the node: keep it out of the collector's scans,
         # which otherwise grow with it and pause the node.
         gc.collect()
         gc.freeze()
         executor = make_executor()
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         # spin_once in a loop, not spin(): signals are handled between two calls.
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
-    except (RobotDescriptionError, ValueError, ParameterException) as error:
-        print(f'error: invalid parameters: {error}', file=sys.stderr)
-        return 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
-            if on_shutdown is not None:
-                on_shutdown(node)
+        if on_shutdown is not None and nodes:
+            on_shutdown(made)
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0

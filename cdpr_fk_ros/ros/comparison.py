@@ -1,0 +1,147 @@
+"""comparison: records both estimators and the ground truth by stamp, and reports.
+
+    ros2 run cdpr_fk_ros lm_comparison --ros-args --params-file config/paper_robot.yaml
+
+Subscribes to the inputs (``joint_states``, ``wrench``), to the simulator's ground truth
+(``ground_truth/pose``, ``ground_truth/cable_tensions``, ``ground_truth/cable_exit_tensions``)
+and, alike for each estimator of :data:`~cdpr_fk_ros.ros.contract.PREFIXES` (fk_node's
+UFKNN, lm_node's LM), to its ``pose``, ``cable_tensions``, ``cable_exit_tensions`` and
+``solve_info``. Every message is filed under its stamp; once a waypoint has them all it
+publishes ``comparison/errors`` (layout :data:`~cdpr_fk_ros.ros.contract.COMPARISON_FIELDS`),
+and it writes the comparison report (as ``python -m cdpr_fk_ros.report`` does) into
+``report_dir`` when ``path_complete`` arrives and at shutdown.
+"""
+
+import sys
+
+import numpy as np
+from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, UInt32
+
+from ..estimator import SolveResult
+from ..path import GroundTruthPath
+from ..report import format_table, write_report
+from . import contract
+from .conversions import JointStateReader, msg_to_pose, msg_to_wrench, stamp_ns
+from .runner import run_node
+
+#: A recorder's subscriptions: reliable and deep, it must miss nothing of a path.
+RECORDER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                          reliability=ReliabilityPolicy.RELIABLE)
+
+
+class Comparison(Node):
+    """Pairs both estimators' outputs with the ground truth by stamp."""
+
+    def __init__(self, **kwargs):
+        super().__init__('comparison', **kwargs)
+        self.robot, _ = contract.declare_robot(self)
+        params = contract.declare(self, contract.COMPARISON_PARAMETERS)
+        self.report_dir = params['report_dir']
+        self.max_records = params['report_max_waypoints']
+        self.reader = JointStateReader(self.robot.cable_names)
+        self.records = {}          # stamp ns -> what has arrived for that waypoint
+        self.keys = ['lengths', 'wrench', 'truth_pose', 'truth_tensions', 'truth_exit']
+        self.report_rows = None
+        self.errors_pub = self.create_publisher(Float64MultiArray, contract.COMPARISON_ERRORS,
+                                                contract.OUTPUT_QOS)
+
+        def subscribe(kind, topic, key, read):
+            self.create_subscription(kind, topic, lambda msg: self._file(
+                stamp_ns(msg.header.stamp), key, read(msg)), RECORDER_QOS)
+
+        def efforts(msg):
+            return self.reader.values(msg, msg.effort)
+
+        subscribe(JointState, contract.JOINT_STATES, 'lengths', self.reader.lengths)
+        subscribe(WrenchStamped, contract.WRENCH, 'wrench', msg_to_wrench)
+        truth = contract.GROUND_TRUTH
+        subscribe(PoseStamped, truth + contract.POSE, 'truth_pose', msg_to_pose)
+        subscribe(JointState, truth + contract.CABLE_TENSIONS, 'truth_tensions', efforts)
+        subscribe(JointState, truth + contract.CABLE_EXIT_TENSIONS, 'truth_exit', efforts)
+        for method, prefix in contract.PREFIXES.items():
+            subscribe(PoseStamped, prefix + contract.POSE, method + '_pose', msg_to_pose)
+            subscribe(JointState, prefix + contract.CABLE_TENSIONS, method + '_tensions',
+                      efforts)
+            subscribe(JointState, prefix + contract.CABLE_EXIT_TENSIONS, method + '_exit',
+                      efforts)
+            self.create_subscription(Float64MultiArray, prefix + contract.SOLVE_INFO,
+                                     lambda msg, key=method + '_info': self._on_info(msg, key),
+                                     RECORDER_QOS)
+            self.keys += [method + k for k in ('_pose', '_tensions', '_exit', '_info')]
+        self.create_subscription(UInt32, contract.PATH_COMPLETE, self._on_path_complete, 10)
+
+    def _on_info(self, msg, key):
+        info = contract.decode(msg, contract.SOLVE_INFO_FIELDS)
+        stamp = int(info['stamp_sec']) * 1_000_000_000 + int(info['stamp_nanosec'])
+        if info['converged']:
+            self._file(stamp, key, info)
+
+    def _file(self, stamp, key, value):
+        record = self.records.get(stamp)
+        if record is None:
+            record = self.records[stamp] = {}
+            while len(self.records) > self.max_records:
+                del self.records[next(iter(self.records))]
+        record[key] = value
+        if not record.get('published') and all(k in record for k in self.keys):
+            record['published'] = True
+            self.errors_pub.publish(contract.encode(contract.COMPARISON_FIELDS,
+                                                    self._errors(record)))
+
+    def _errors(self, record):
+        truth = record['truth_pose']
+        errors = []
+        for method in contract.PREFIXES:
+            pose = record[method + '_pose']
+            errors += [np.linalg.norm(pose[:3] - truth[:3]), np.abs(pose[3:] - truth[3:]).max(),
+                       np.abs(record[method + '_tensions'] - record['truth_tensions']).max(),
+                       record[method + '_info']['solve_time_s']]
+        return errors
+
+    def complete_records(self):
+        """Waypoints with everything, in stamp order."""
+        return [self.records[s] for s in sorted(self.records)
+                if self.records[s].get('published')]
+
+    def write_report(self, out_dir=None):
+        """Write the report of the waypoints compared so far; return the summary rows."""
+        out_dir = out_dir or self.report_dir
+        records = self.complete_records()
+        if not out_dir or not records:
+            return None
+        path = GroundTruthPath(
+            poses=np.array([r['truth_pose'] for r in records]),
+            tensions=np.array([r['truth_tensions'] for r in records]),
+            lengths=np.array([r['lengths'] for r in records]),
+            wrenches=np.array([r['wrench'] for r in records]),
+            exit_tensions=np.array([r['truth_exit'] for r in records]))
+        results = {}
+        for method in contract.PREFIXES:
+            results[method] = [SolveResult(
+                r[method + '_pose'], r[method + '_tensions'], r[method + '_info']['loss'],
+                int(r[method + '_info']['iterations']), True,
+                r[method + '_info']['solve_time_s'], exit_tensions=r[method + '_exit'])
+                for r in records]
+        self.report_rows = write_report(out_dir, self.robot, path, results,
+                                        'Measured on ROS messages, fk_node and lm_node.')
+        self.get_logger().info(f'comparison of {len(records)} waypoints written to {out_dir}')
+        return self.report_rows
+
+    def _on_path_complete(self, msg):
+        self.write_report()
+
+
+def main(args=None):
+    def finish(node):
+        rows = node.write_report()
+        if rows:
+            print(format_table(rows))
+    return run_node(Comparison, args, on_shutdown=finish)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
