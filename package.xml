@@ -7,17 +7,21 @@
     Forward geometrico-static estimation (platform pose and cable tensions) for
     under-constrained suspended cable-driven parallel robots with elastic cables, from winch
     encoder lengths and the external wrench: the unsupervised neural network (UFKNN) of
-    Mishra and Caro, warm-started on every message, with a Levenberg-Marquardt baseline.
+    Mishra and Caro, warm-started on every message, with a Levenberg-Marquardt baseline,
+    straight or sagging (catenary) cables, and the covariance of every estimate.
   </description>
   <maintainer email="maintainers@cdpr-fk-ros.org">cdpr_fk_ros maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

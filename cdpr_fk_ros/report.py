@@ -176,8 +176,9 @@ def write_report(out_dir, robot, path, results, note=''):
     _plot({k: {'length': v['length'] * 1e3} for k, v in errors.items()}, 'length',
           'cable length error (mm)', 'Cable length error (Fig. 5)',
           os.path.join(out_dir, 'fig5_length_error.png'), per_cable=True)
-    _plot(errors, 'tension', 'tension error (N)', 'Tension error (Fig. 6)',
-          os.path.join(out_dir, 'fig6_tension_error.png'), per_cable=True)
+    # Log scale: UFKNN's 1e-8 N and LM's 0.1 N are both readable.
+    _plot(errors, 'tension', '|tension error| (N)', 'Tension error (Fig. 6)',
+          os.path.join(out_dir, 'fig6_tension_error.png'), per_cable=True, log=True)
     _plot({k: {'cartesian': v['cartesian'] * 1e3} for k, v in errors.items()}, 'cartesian',
           'Cartesian error (mm)', 'Cartesian pose error',
           os.path.join(out_dir, 'cartesian_error.png'), log=True)

@@ -48,7 +48,7 @@ _EXTRAPOLATION = np.array([[(-1.0) ** (k + 1) * math.comb(n, k) if k <= n else 0
 def extrapolation_weights(times, t):
     """Weights of the predictor's extrapolations to stamp t from samples at ``times``.
 
-    Stamps are counted in steps of the history's median spacing and rounded: jitter
+    Stamps are counted in steps of the history's (lower) median spacing and rounded: jitter
     leaves the samples one step apart (:data:`_EXTRAPOLATION`, evenly spaced), while
     skipped measurements make a gap of several steps. Across a gap the polynomials are
     evaluated at the true step counts, and only the orders 1 and 2 are offered: a high
@@ -68,9 +68,9 @@ def extrapolation_weights(times, t):
     """
     k = len(times)
     steps = sorted(times[j] - times[j + 1] for j in range(k - 1))
-    if not steps or not steps[len(steps) // 2] > 0:
+    step = steps[(len(steps) - 1) // 2] if steps else 0.0      # the lower median
+    if not step > 0:
         return _EXTRAPOLATION[:k, :k]
-    step = steps[len(steps) // 2]
     counts = [round((t - time) / step) for time in times]
     if counts == list(range(1, k + 1)):
         return _EXTRAPOLATION[:k, :k]

@@ -4,7 +4,7 @@ import re
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import PoseStamped, WrenchStamped
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, WrenchStamped
 import numpy as np
 import pytest
 from rclpy.node import Node
@@ -12,15 +12,17 @@ from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
 from cdpr_fk_ros.csvio import write_path_csv
 from cdpr_fk_ros.path import (default_tensions, GroundTruthPath, ground_truth_path,
                               sample_gravity_path, spiral)
 from cdpr_fk_ros.robot import load_robot_file, read_parameters_file, RobotDescriptionError
-from cdpr_fk_ros.ros.conversions import JointStateReader, msg_to_pose, stamp_ns, wrench_to_msg
+from cdpr_fk_ros.ros.conversions import (JointStateReader, msg_to_pose, pose_to_msg, stamp_ns,
+                                         wrench_to_msg)
 from cdpr_fk_ros.ros.fk_node import FKNode
 from cdpr_fk_ros.ros.comparison import Comparison
-from cdpr_fk_ros.ros.contract import COMPARISON_FIELDS, decode
+from cdpr_fk_ros.ros.contract import COMPARISON_FIELDS, decode, SOLVE_INFO_FIELDS
 from cdpr_fk_ros.ros.lm_node import LMNode
 from cdpr_fk_ros.ros.winch_sim import WinchSim
 
@@ -380,3 +382,142 @@ def test_sim_to_fk_node_on_a_sagging_robot(domain_id):
         assert np.abs(probe.exit_tensions[stamp] - path.exit_tensions[k]).max() < 1e-4
         assert np.abs(truth[stamp] - path.exit_tensions[k]).max() < 1e-9
         assert np.all(probe.exit_tensions[stamp] - probe.tensions[stamp] > 0.5)
+
+
+def _info_by_stamp(infos):
+    def on_info(msg):
+        info = decode(msg, SOLVE_INFO_FIELDS)
+        infos[int(info['stamp_sec']) * 10 ** 9 + int(info['stamp_nanosec'])] = info
+    return on_info
+
+
+@pytest.mark.parametrize('max_age,answered', [(0.01, 11), (0.0, 30)])
+def test_behind_the_node_answers_the_freshest_and_counts_the_stale(domain_id, max_age,
+                                                                   answered):
+    path = ground_truth_path(ROBOT, spiral(waypoints=400), default_tensions(ROBOT))
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(PAPER_YAML, max_age=max_age))
+        probe_node = rclpy_node(context, 'probe')
+        probe, infos = Probe(probe_node), {}
+        probe_node.create_subscription(Float64MultiArray, 'solve_info', _info_by_stamp(infos),
+                                       100)
+        for node in (fk, probe_node):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
+                          fk.info_pub.get_subscription_count(), timeout=20)
+
+        def arrive(i):
+            """What the executor does with one waypoint's messages: take them."""
+            stamp = Time(sec=50, nanosec=i * 1_000_000)
+            fk._on_wrench(wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))
+            msg = JointState(name=list(ROBOT.cable_names), position=path.lengths[i].tolist())
+            msg.header.stamp = stamp
+            fk._on_joint_state(msg)
+            return stamp_ns(stamp)
+
+        # Caught up: each waypoint is solved before the next one comes.
+        for i in range(5):
+            stamp = arrive(i)
+            assert spin_until(executor, lambda: stamp in probe.poses, timeout=10)
+        # Behind: 30 waypoints are taken before the node's solve gets its turn.
+        burst = [arrive(i) for i in range(5, 35)]
+        assert spin_until(executor, lambda: not fk.pending and len(probe.poses) == 5 + answered
+                          and len(infos) == 5 + answered, timeout=20)
+        statuses = []
+        fk.diagnostics_pub.publish = lambda msg: statuses.append(msg.status[0])
+        fk._publish_diagnostics()
+    fresh = burst[len(burst) - answered:]
+    assert sorted(probe.poses)[5:] == fresh                   # the newest, in order
+    assert fk.counts['skipped stale'] == 30 - answered
+    assert {kv.key: kv.value for kv in statuses[0].values}['skipped stale'] == str(30 - answered)
+    assert infos[fresh[0]]['skipped_stale'] == 30 - answered
+    for k, stamp in enumerate(fresh):
+        # The warm start bridges the skip: right, and no cold start.
+        assert infos[stamp]['cold_start'] == 0.0
+        assert np.abs(probe.poses[stamp][1] - path.poses[35 - answered + k]).max() < 1e-6
+
+
+def test_pose_with_covariance_and_stamped_tensions_come_with_every_pose(domain_id):
+    waypoints = 15
+    path = ground_truth_path(ROBOT, spiral(waypoints=waypoints), default_tensions(ROBOT))
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context,
+                    parameter_overrides=overrides(PAPER_YAML, base_frame='world'))
+        sim = WinchSim(context=context, parameter_overrides=overrides(
+            PAPER_YAML, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=1))
+        probe_node = rclpy_node(context, 'probe')
+        probe, covariances, stddevs = Probe(probe_node), {}, {}
+        probe_node.create_subscription(
+            PoseWithCovarianceStamped, 'pose_with_covariance',
+            lambda m: covariances.__setitem__(stamp_ns(m.header.stamp), m), 10)
+        reader = JointStateReader(ROBOT.cable_names)
+        probe_node.create_subscription(
+            JointState, 'cable_tension_stddev', lambda m: stddevs.__setitem__(
+                stamp_ns(m.header.stamp), reader.values(m, m.effort)), 10)
+        for node in (fk, probe_node):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: all(pub.get_subscription_count() for pub in (
+            fk.pose_pub, fk.pose_cov_pub, fk.cable_tensions_pub, fk.stddev_pub))
+            and sim.joint_pub.get_subscription_count(), timeout=20)
+        executor.add_node(sim)
+        assert spin_until(executor, lambda: min(len(probe.poses), len(covariances),
+                                                len(probe.tensions), len(stddevs))
+                          >= waypoints, timeout=60)
+    assert sorted(probe.poses) == sorted(covariances) == sorted(probe.tensions) == \
+        sorted(stddevs)
+    for k, stamp in enumerate(sorted(probe.poses)):
+        msg = covariances[stamp]
+        assert msg.header.frame_id == 'world'
+        assert np.abs(msg_to_pose(msg.pose) - path.poses[k]).max() < 1e-6
+        covariance = np.array(msg.pose.covariance).reshape(6, 6)
+        np.testing.assert_allclose(covariance, covariance.T, atol=1e-15)
+        eigenvalues = np.linalg.eigvalsh(covariance)
+        assert eigenvalues.min() >= -1e-12 * eigenvalues.max() and eigenvalues.max() > 0
+        assert np.abs(probe.tensions[stamp] - path.tensions[k]).max() < 1e-4
+        assert np.all(stddevs[stamp] > 0)
+
+
+def test_reset_makes_a_cold_start_and_a_far_initial_pose_is_recovered_from(domain_id):
+    path = ground_truth_path(ROBOT, spiral(waypoints=40), default_tensions(ROBOT))
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(PAPER_YAML))
+        driver = rclpy_node(context, 'driver')
+        joints_pub = driver.create_publisher(JointState, 'joint_states', 10)
+        wrench_pub = driver.create_publisher(WrenchStamped, 'wrench', 10)
+        initial_pub = driver.create_publisher(PoseWithCovarianceStamped, 'initial_pose', 10)
+        reset = driver.create_client(Trigger, 'fk_node/reset')
+        probe, infos = Probe(driver), {}
+        driver.create_subscription(Float64MultiArray, 'solve_info', _info_by_stamp(infos), 100)
+        for node in (fk, driver):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: reset.service_is_ready() and all(
+            p.get_subscription_count() for p in (joints_pub, wrench_pub, initial_pub,
+                                                 fk.pose_pub, fk.info_pub)), timeout=20)
+
+        def answer(i):
+            stamp = Time(sec=60, nanosec=i * 10_000_000)
+            wrench_pub.publish(wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))
+            msg = JointState(name=list(ROBOT.cable_names), position=path.lengths[i].tolist())
+            msg.header.stamp = stamp
+            joints_pub.publish(msg)
+            key = stamp_ns(stamp)
+            assert spin_until(executor, lambda: key in probe.poses and key in infos,
+                              timeout=10), i
+            assert np.abs(probe.poses[key][1] - path.poses[i]).max() < 1e-6, i
+            return infos[key]
+
+        assert answer(0)['cold_start'] == 1.0
+        assert all(answer(i)['cold_start'] == 0.0 for i in range(1, 5))
+        future = reset.call_async(Trigger.Request())
+        assert spin_until(executor, future.done, timeout=10) and future.result().success
+        assert answer(5)['cold_start'] == 1.0                 # and right (answer checks)
+        assert answer(6)['cold_start'] == 0.0
+        # A seed 40 cm and 0.5 rad away from the truth: the next answer is still right.
+        seed = PoseWithCovarianceStamped()
+        seed.header.frame_id = 'cdpr_base'
+        far = path.poses[7] + [0.4, -0.3, 0.2, 0.3, -0.2, 0.5]
+        seed.pose.pose = pose_to_msg(far, Time(), 'cdpr_base').pose
+        initial_pub.publish(seed)
+        assert spin_until(executor, lambda: fk.counts['initial poses'] == 1, timeout=10)
+        answer(7)
+        assert all(answer(i)['cold_start'] == 0.0 for i in range(8, 11))

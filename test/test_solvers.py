@@ -130,3 +130,37 @@ def test_absurd_wrench_is_refused_naming_the_limit(paper_robot):
     result = make_estimator('lm', paper_robot).solve(path.lengths[0],
                                                      [0, 0, -1e200, 0, 0, 0])
     assert result.input_error and 'wrench components must be <=' in result.message
+
+
+def test_the_predictor_counts_a_skip_as_a_gap_and_jitter_as_one_step():
+    from cdpr_fk_ros.ufknn import _EXTRAPOLATION, extrapolation_weights
+    times = [5.0, 4.0, 3.0, 2.0, 1.0, 0.0]
+    np.testing.assert_array_equal(extrapolation_weights(times, 6.0), _EXTRAPOLATION)
+    jitter = [t + dt for t, dt in zip(times, (0.1, -0.05, 0.08, 0.0, -0.1, 0.03))]
+    np.testing.assert_array_equal(extrapolation_weights(jitter, 6.02), _EXTRAPOLATION)
+    # Three steps skipped: linear extrapolation over the true four steps, no higher order.
+    gap = extrapolation_weights(times, 9.0)
+    np.testing.assert_allclose(gap[1], [5.0, -4.0, 0, 0, 0, 0])
+    np.testing.assert_allclose(gap[2:], np.tile(gap[1], (4, 1)))
+    # A gap inside the history: the samples are placed at their true step counts.
+    np.testing.assert_allclose(extrapolation_weights([5.0, 2.0, 1.0], 6.0)[1],
+                               [4 / 3, -1 / 3, 0.0])
+
+
+def test_a_warm_start_across_skipped_measurements_with_stamps_stays_quick(paper_robot):
+    path = ground_truth_path(paper_robot, spiral(waypoints=400),
+                             default_tensions(paper_robot))
+    skipped = list(range(0, 40)) + list(range(60, 70))
+    after = {}
+    for stamps in (True, False):
+        estimator = make_estimator('ufknn', paper_robot)
+        iterations = []
+        for i in skipped:
+            result = estimator.solve(path.lengths[i], path.wrenches[i],
+                                     i * 1e-3 if stamps else None)
+            assert result.converged and (i == 0 or not result.recovered)
+            assert np.abs(result.pose - path.poses[i]).max() < 1e-8
+            iterations.append(result.iterations)
+        after[stamps] = iterations[40:]
+    # Without stamps the history's gap is taken for one step and the predictor misleads.
+    assert max(after[True]) <= 8 and sum(after[True]) < sum(after[False]) / 2, after

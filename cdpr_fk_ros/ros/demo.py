@@ -8,7 +8,6 @@ summary table (errors and timings of UFKNN and LM) and writes the report to DIR.
 """
 
 import argparse
-import os
 import sys
 import time
 
@@ -22,18 +21,8 @@ from ..robot import RobotDescriptionError, read_parameters_file
 from .comparison import Comparison
 from .fk_node import FKNode
 from .lm_node import LMNode
+from .runner import config_file
 from .winch_sim import WinchSim
-
-PAPER_YAML = os.path.join(os.path.dirname(__file__), '..', '..', 'config', 'paper_robot.yaml')
-
-
-def _default_params_file():
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        return os.path.join(get_package_share_directory('cdpr_fk_ros'), 'config',
-                            'paper_robot.yaml')
-    except (ImportError, LookupError, ValueError, OSError):
-        return os.path.normpath(PAPER_YAML)
 
 
 def main(args=None):
@@ -45,7 +34,7 @@ def main(args=None):
     parser.add_argument('--rate', type=float, default=50.0, help='Hz')
     parser.add_argument('--timeout', type=float, default=120.0, help='s')
     options = parser.parse_args(argv)
-    params_file = options.params or _default_params_file()
+    params_file = options.params or config_file('paper_robot.yaml')
     try:
         values = read_parameters_file(params_file)
     except RobotDescriptionError as error:

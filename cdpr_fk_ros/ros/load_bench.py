@@ -37,6 +37,7 @@ from sensor_msgs.msg import JointState
 from ..path import default_tensions, ground_truth_path, spiral
 from ..robot import load_robot_file
 from .conversions import stamp_ns, wrench_to_msg
+from .runner import config_file
 
 TARGETS = {
     'echo': ('cdpr_fk_ros.ros.echo_node', 'pose'),
@@ -45,17 +46,7 @@ TARGETS = {
 }
 
 
-def _paper_yaml():
-    """config/paper_robot.yaml of the installed package, else of the source tree."""
-    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
-        candidate = os.path.join(prefix, 'share', 'cdpr_fk_ros', 'config', 'paper_robot.yaml')
-        if prefix and os.path.exists(candidate):
-            return candidate
-    return os.path.normpath(os.path.join(os.path.dirname(__file__), '..', '..', 'config',
-                                         'paper_robot.yaml'))
-
-
-PAPER_YAML = _paper_yaml()
+PAPER_YAML = config_file('paper_robot.yaml')
 
 
 def cpu_time(pid):

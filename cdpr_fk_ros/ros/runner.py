@@ -1,6 +1,7 @@
-"""main() of every node: init, build, spin, and a quiet, clean shutdown."""
+"""main() of every node: init, build, spin, and a quiet, clean shutdown; the config files."""
 
 import gc
+import os
 import sys
 
 import rclpy
@@ -16,6 +17,18 @@ try:
     from rclpy.experimental import EventsExecutor
 except ImportError:
     EventsExecutor = None
+
+
+def config_file(name):
+    """A file of the package's ``config/``: the installed one (``share/cdpr_fk_ros/config``
+    under a prefix of ``AMENT_PREFIX_PATH``, as ``colcon build`` installs it), else the
+    source tree's."""
+    for prefix in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep):
+        candidate = os.path.join(prefix, 'share', 'cdpr_fk_ros', 'config', name)
+        if prefix and os.path.exists(candidate):
+            return candidate
+    return os.path.normpath(os.path.join(os.path.dirname(__file__), '..', '..', 'config',
+                                         name))
 
 
 def make_executor(context=None):

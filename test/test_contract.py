@@ -1,0 +1,98 @@
+"""The ROS contract: held in one place, and what the nodes do with it."""
+
+import re
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.node import Node
+
+from cdpr_fk_ros.kinematics import rotation_matrix
+from cdpr_fk_ros.ros import contract
+from cdpr_fk_ros.ros.conversions import euler_rate_matrix, ros_pose_covariance
+from cdpr_fk_ros.ros.runner import run_node
+
+from conftest import ROOT
+
+PACKAGE = ROOT / 'cdpr_fk_ros'
+NODE_MODULES = ('estimator_node', 'fk_node', 'lm_node', 'lm_comparison', 'winch_sim',
+                'echo_node', 'comparison', 'demo')
+
+
+def test_config_nodes_yaml_is_the_one_generated_from_the_tables():
+    assert (ROOT / 'config' / 'nodes.yaml').read_text() == contract.nodes_yaml(), \
+        'regenerate: python -m cdpr_fk_ros.ros.contract > config/nodes.yaml'
+
+
+def test_no_module_imports_a_node_module_for_its_constants():
+    # Only the executables that run nodes (and a node's own subclasses) import them.
+    allowed = {'fk_node': ['estimator_node'], 'lm_node': ['estimator_node'],
+               'lm_comparison': ['comparison', 'lm_node'],
+               'demo': ['comparison', 'fk_node', 'lm_node', 'winch_sim']}
+    for path in list(PACKAGE.rglob('*.py')) + list((ROOT / 'test').glob('*.py')):
+        imported = re.findall(r'(?:from|import) +(?:cdpr_fk_ros\.ros)?\.?(\w+) import',
+                              path.read_text())
+        if path.parent.name == 'test':
+            # Tests build the nodes themselves: they import node classes, never constants.
+            for line in path.read_text().splitlines():
+                match = re.match(r'from cdpr_fk_ros\.ros\.(\w+) import (.+)', line)
+                if match and match.group(1) in NODE_MODULES:
+                    names = {n.strip() for n in match.group(2).split(',')}
+                    assert all(n[0].isupper() and not n.isupper() for n in names), line
+            continue
+        nodes = sorted({m for m in imported if m in NODE_MODULES})
+        assert nodes == allowed.get(path.stem, []), (path, nodes)
+
+
+def test_a_layout_is_decoded_by_its_label_not_by_position():
+    values = list(range(len(contract.SOLVE_INFO_FIELDS)))
+    msg = contract.encode(contract.SOLVE_INFO_FIELDS, values)
+    msg.data = list(reversed(msg.data))
+    msg.layout.dim[0].label = ','.join(reversed(contract.SOLVE_INFO_FIELDS))
+    assert contract.decode(msg, contract.SOLVE_INFO_FIELDS) == dict(
+        zip(contract.SOLVE_INFO_FIELDS, map(float, values)))
+    msg.layout.dim[0].label = 'stamp_sec,stamp_nanosec'
+    with pytest.raises(ValueError, match='label has 2 names for 10 values'):
+        contract.decode(msg, contract.SOLVE_INFO_FIELDS)
+    with pytest.raises(ValueError, match='10 values expected'):
+        contract.encode(contract.SOLVE_INFO_FIELDS, [1.0])
+
+
+@pytest.mark.parametrize('seed', range(5))
+def test_the_pose_covariance_is_turned_to_rotations_about_the_fixed_axes(seed):
+    rng = np.random.default_rng(seed)
+    pose = np.concatenate([rng.normal(size=3), rng.uniform(-1.2, 1.2, 3)])
+    delta = rng.normal(size=3) * 1e-7
+    # omega of R(e + de) = exp([omega]x) R(e), to first order.
+    turn = rotation_matrix(*(pose[3:] + delta)) @ rotation_matrix(*pose[3:]).T
+    omega = 0.5 * np.array([turn[2, 1] - turn[1, 2], turn[0, 2] - turn[2, 0],
+                            turn[1, 0] - turn[0, 1]])
+    np.testing.assert_allclose(omega, euler_rate_matrix(*pose[3:]) @ delta, rtol=1e-5,
+                               atol=1e-15)
+    # Samples of small Euler errors, turned one by one, have the converted covariance.
+    a = rng.normal(size=(6, 6)) * 1e-3
+    covariance = a @ a.T
+    samples = rng.multivariate_normal(np.zeros(6), covariance, 20000)
+    turned = samples.copy()
+    turned[:, 3:] = samples[:, 3:] @ euler_rate_matrix(*pose[3:]).T
+    np.testing.assert_allclose(np.cov(turned.T), ros_pose_covariance(pose, covariance),
+                               atol=0.05 * np.abs(covariance).max())
+
+
+class _Broken(Node):
+    def __init__(self):
+        super().__init__('broken')
+        self.create_timer(0.0, self._tick)
+
+    def _tick(self):
+        raise ValueError('a bug in a callback')
+
+
+def test_run_node_reports_only_construction_errors_as_invalid_parameters(capfd):
+    def refused():
+        raise ValueError('robot.platform_mass must be finite and > 0, got -1.0')
+    assert run_node(refused, args=[]) == 2
+    assert 'invalid parameters: robot.platform_mass' in capfd.readouterr().err
+    with pytest.raises(ValueError, match='a bug in a callback'):
+        run_node(_Broken, args=[])
+    assert not rclpy.ok()
