@@ -7,6 +7,7 @@ import sys
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.task import Future
 
 from ..robot import RobotDescriptionError
 
@@ -38,6 +39,21 @@ def make_executor(context=None):
     return SingleThreadedExecutor(context=context)
 
 
+def spin(executor):
+    """Spin until shutdown, in slices of 0.1 s: signals are handled between two.
+
+    The events executor runs a slice in C++ (waiting on a future that never completes),
+    not one Python call per event; another executor, one ``spin_once`` per event.
+    """
+    if EventsExecutor is not None and not isinstance(executor, SingleThreadedExecutor):
+        never = Future()
+        while rclpy.ok():
+            executor.spin_until_future_complete(never, timeout_sec=0.1)
+    else:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+
+
 def run_node(factory, args=None, on_shutdown=None):
     """Spin the node(s) made by ``factory()`` until shutdown; return a process exit status.
 
@@ -61,9 +77,7 @@ def run_node(factory, args=None, on_shutdown=None):
         executor = make_executor()
         for node in nodes:
             executor.add_node(node)
-        # spin_once in a loop, not spin(): signals are handled between two calls.
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
