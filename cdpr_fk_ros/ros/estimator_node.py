@@ -6,7 +6,7 @@ method and output prefix. Topics, QoS, parameters and layouts are in
 
 Per JointState: check its stamp and names, pair it with its wrench (``wrench_source``),
 and queue it. The queue is solved after the executor has taken every message that had
-arrived (a zero-period timer, re-armed per solve, whose turn comes after the messages
+arrived (an executor task, queued again per solve, whose turn comes after the messages
 already queued in rclpy's events executor): the oldest queued measurement is solved, and
 those more than ``max_age`` older than the newest JointState received are skipped as
 stale and counted. Caught up, every message is answered; behind, the node answers the
@@ -140,8 +140,6 @@ class EstimatorNode(Node):
                                  self._on_initial_pose, contract.OUTPUT_QOS)
         self.create_service(Trigger, contract.RESET, self._on_reset)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self._solve_timer = self.create_timer(0.0, self._solve_pending, clock=steady)
-        self._solve_timer.cancel()
         self._scheduled = False
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.create_timer(0.05, self._expire, clock=steady)
@@ -214,9 +212,13 @@ class EstimatorNode(Node):
     def _queue(self, stamp, header_stamp, lengths, wrench):
         """Queue a complete measurement; its solve comes once the inputs are taken."""
         self.pending.append(Measurement(stamp, header_stamp, lengths, wrench))
-        if not self._scheduled:
+        self._schedule()
+
+    def _schedule(self):
+        """Queue the solve as an executor task: it runs after the events already queued."""
+        if not self._scheduled and self.executor is not None:
             self._scheduled = True
-            self._solve_timer.reset()
+            self.executor.create_task(self._solve_pending)
 
     def _on_wrench(self, msg):
         wrench = msg_to_wrench(msg)
@@ -311,7 +313,8 @@ class EstimatorNode(Node):
     # -- solve and publish ------------------------------------------------------------
 
     def _solve_pending(self):
-        """Solve the oldest fresh measurement; skip the stale; re-arm while any is left."""
+        """Solve the oldest fresh measurement; skip the stale; queue again while any is left."""
+        self._scheduled = False
         if self.max_age > 0:
             limit = self.last_stamp - self.max_age * 1e9
             fresh = [m for m in self.pending if m.stamp >= limit]
@@ -322,9 +325,8 @@ class EstimatorNode(Node):
             if len(self.pending) > 1:
                 self.pending.sort(key=lambda m: m.stamp)
             self._solve(self.pending.pop(0))
-        if not self.pending:
-            self._solve_timer.cancel()
-            self._scheduled = False
+        if self.pending:
+            self._schedule()
 
     def _solve(self, measurement):
         lengths, wrench = measurement.lengths, measurement.wrench
