@@ -10,6 +10,9 @@ from cdpr_fk_ros.robot import load_robot_file, robot_from_parameters
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PAPER_YAML = ROOT / 'config' / 'paper_robot.yaml'
+# Before any participant exists (see the file); node processes the tests start inherit it.
+os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE',
+                      str(ROOT / 'test' / 'fastdds_no_intraprocess.xml'))
 
 
 @pytest.fixture(scope='session')
