@@ -26,7 +26,8 @@ from .kinematics import actuated_lengths, elongated_lengths, homogenized_wrench,
 from .residual import make_residual
 from .robot import RobotDescriptionError, load_robot_file
 
-#: The paper's spiral (Sect. 7): vertical, in the middle of the frame, 50 waypoints.
+#: The reference spiral: vertical, in the middle of the frame, 50 waypoints, like the path
+#: of Sect. 7. The paper gives no radius, heights or number of turns: these values are ours.
 PAPER_SPIRAL = {
     'center': (0.0, 0.0),
     'radius': 0.5,

@@ -9,8 +9,10 @@ and is trained without labels on the homogenized loss L_hat = |r(y)|^2 of Eq. (1
 the analytic back-propagation of Eqs. (12-22). Its weights carry over from one measurement
 to the next: that is the warm start. Two training rules:
 
-* ``ufknn_paper``, the paper's recipe: no scaling (offset 0, scale 1, x_ref 0, x_scale 1),
-  plain gradient descent W <- W - alpha dL/dW (Eqs. 15-17) until L_hat < 1e-4.
+* ``ufknn_paper``, the paper's recipe: no output scaling (offset 0, scale 1), the input
+  x = [l_hat; f; tau / r] as the paper's (homogenized torque), plain gradient descent
+  W <- W - alpha dL/dW (Eqs. 15-17) until L_hat < 1e-4. Its initial W is divided per
+  input by the input's typical size, so that its sigmoids do not start saturated.
 * ``ufknn``, the same network and loss with input/output scaling and a second-order weight
   update: each update is the smallest change of the weights (W, B, V) whose linearized
   effect on y is a (damped) Newton step of the loss. With the network's tangent kernel
@@ -250,6 +252,18 @@ class UFKNNEstimator(Estimator):
             self.net.set_scale(np.concatenate([
                 np.full(3, robot.characteristic_length), np.ones(3),
                 np.full(n_out - 6, robot.weight / robot.m)]))
+        else:
+            # The paper's input w_e is homogenized: [f; tau / r] (Eq. 4), so the torques
+            # enter divided by r. Its unscaled inputs (lengths of metres, |f_z| = m_E g of
+            # tens of newtons) put W ~ N(0, 1/n) sigmoids deep in saturation (40-60 % of
+            # them on the paper's robot): each input's column starts divided by its typical
+            # size instead (the frame's half-width for lengths, m_E g for the wrench), so
+            # that the units start where they can learn. The rule itself is the paper's.
+            self.net.x_scale[robot.m + 3:] = robot.characteristic_length
+            spread = np.linalg.norm(robot.exit_points - robot.exit_points.mean(axis=0),
+                                    axis=1).mean()
+            self.net.weights /= np.concatenate([np.full(robot.m, max(1.0, spread)),
+                                                np.full(6, max(1.0, robot.weight))])
         self.trained = False
         self._pending_seed = None
         self._factors = None

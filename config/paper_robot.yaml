@@ -27,7 +27,8 @@
     robot.platform_mass: 5.6
     # g, m/s^2 (default 9.81).
     robot.gravity: 9.81
-    # r of Eq. (5), m (Table 1: 0.396). 0 means sqrt(mean |b_i|^2) of the points above.
+    # r of Eq. (5), m: Table 1's 0.396. The attachment points above are guessed (the paper
+    # gives none), and they give sqrt(mean |b_i|^2) = 0.222 m; 0 would mean that value.
     robot.characteristic_length: 0.396
     # E0, Pa (Table 1: 70 GPa).
     robot.cable_young_modulus: 70.0e9

@@ -164,3 +164,57 @@ def test_a_warm_start_across_skipped_measurements_with_stamps_stays_quick(paper_
         after[stamps] = iterations[40:]
     # Without stamps the history's gap is taken for one step and the predictor misleads.
     assert max(after[True]) <= 8 and sum(after[True]) < sum(after[False]) / 2, after
+
+
+@pytest.mark.parametrize('mode', ['ufknn', 'ufknn_paper'])
+def test_backpropagate_is_the_gradient_of_the_loss_for_w_b_and_v(paper_robot, mode):
+    path = ground_truth_path(paper_robot, spiral(waypoints=5), default_tensions(paper_robot))
+    estimator = make_estimator(mode, paper_robot)
+    net, problem = estimator.net, estimator.problem
+    rng = np.random.default_rng(3)
+    net.output[...] = rng.normal(0.0, 0.1, net.output.shape)     # away from V = 0
+    x = np.concatenate([path.lengths[2], path.wrenches[2]])
+    target = problem.target(x)
+    xn = net.normalize(x)
+
+    def loss():
+        residual = problem.residual(net.forward(xn)[1], target)
+        return residual @ residual
+
+    hidden, y = net.forward(xn)
+    residual, jac = problem.evaluate(y, target)
+    before = net.copy_weights()
+    net.backpropagate(xn, hidden, 2.0 * jac.T @ residual, 1.0)       # theta -= dL/dtheta
+    after = net.copy_weights()
+    net.restore_weights(before)
+    for k, (old, new) in enumerate(zip(before, after)):
+        gradient = old - new
+        array = net._weights_and_bias if k == 0 else net.output
+        for index in [tuple(rng.integers(0, n) for n in array.shape) for _ in range(12)]:
+            step = 1e-6 * max(1.0, abs(array[index]))
+            array[index] += step
+            up = loss()
+            array[index] -= 2 * step
+            down = loss()
+            array[index] += step
+            numeric = (up - down) / (2 * step)
+            assert abs(gradient[index] - numeric) <= 1e-6 * max(1.0, abs(numeric)), (
+                k, index, gradient[index], numeric)
+
+
+def test_the_paper_modes_sigmoids_do_not_start_saturated(paper_robot):
+    path = ground_truth_path(paper_robot, spiral(waypoints=50), default_tensions(paper_robot))
+    inputs = np.hstack([path.lengths, path.wrenches])
+
+    def saturated(net, weights):
+        net.weights[...] = weights
+        hidden = np.array([net.forward(net.normalize(x))[0] for x in inputs])
+        return np.mean(hidden * (1 - hidden) < 0.01)           # sigma' below 1 % of its top
+
+    net = make_estimator('ufknn_paper', paper_robot).net
+    assert saturated(net, net.weights.copy()) < 0.02
+    # W ~ N(0, 1/n) on the raw inputs, as before: most units start saturated.
+    raw = np.random.default_rng(0).normal(0.0, 1.0 / np.sqrt(inputs.shape[1]),
+                                          net.weights.shape)
+    net.x_scale[:] = 1.0
+    assert saturated(net, raw) > 0.3

@@ -1,4 +1,4 @@
-"""demo: winch_sim, fk_node, lm_node and comparison in one process, the paper's spiral once.
+"""demo: winch_sim, fk_node, lm_node and comparison in one process, the reference spiral once.
 
     ros2 run cdpr_fk_ros demo [--ros-args --params-file config/paper_robot.yaml]
     python -m cdpr_fk_ros.ros.demo [--out DIR] [--waypoints N] [--rate HZ]

@@ -34,7 +34,7 @@ from .runner import run_node
 
 
 class WinchSim(Node):
-    """Simulated winches and wrench sensor along the paper's spiral."""
+    """Simulated winches and wrench sensor along the reference spiral (path.PAPER_SPIRAL)."""
 
     def __init__(self, **kwargs):
         super().__init__('winch_sim', **kwargs)
