@@ -124,7 +124,7 @@ def run_target(name, rate, duration, domain_id, params_file):
         cpu = cpu_time(process.pid) - cpu_start
         achieved = count / (time.perf_counter() - start - 1.0)
     finally:
-        executor.shutdown()
+        executor.shutdown(timeout_sec=5.0)
         node.destroy_node()
         context.try_shutdown()
         process.send_signal(signal.SIGINT)
@@ -165,21 +165,21 @@ def main(argv=None):
         runs.append(('fk_node', args.overload * args.rate, args.overload_duration))
     if args.memory_duration > 0:
         runs.append(('fk_node', args.rate, args.memory_duration))
-    rows = []
+    header = (f'{"target":>14} {"Hz":>6} {"s":>5} {"sent":>7} {"answered":>9} {"share %":>8} '
+              f'{"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} {"CPU ms/msg":>10} '
+              f'{"RSS start MB":>12} {"RSS end MB":>10} {"growth %":>8}')
+    lines = []
     for k, (target, rate, duration) in enumerate(runs):
         print(f'running {target} for {duration:g} s at {rate:g} Hz...', flush=True)
-        rows.append(run_target(target, rate, duration, base + k, args.params))
-    print()
-    print(f'{"target":>14} {"Hz":>6} {"s":>5} {"sent":>7} {"answered":>9} {"share %":>8} '
-          f'{"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} {"CPU ms/msg":>10} '
-          f'{"RSS start MB":>12} {"RSS end MB":>10} {"growth %":>8}')
-    for (target, rate, duration), row in zip(runs, rows):
+        row = run_target(target, rate, duration, base + k, args.params)
         growth = 100.0 * (row['memory_end'] / row['memory_start'] - 1.0)
-        print(f'{target:>14} {rate:6.0f} {duration:5.0f} {row["sent"]:7d} {row["answered"]:9d} '
-              f'{100 * row["share"]:8.3f} {row["p50"] * 1e3:7.3f} {row["p99"] * 1e3:7.3f} '
-              f'{row["max"] * 1e3:7.2f} {row["cpu_per_message"] * 1e3:10.3f} '
-              f'{row["memory_start"] / 1e6:12.1f} '
-              f'{row["memory_end"] / 1e6:10.1f} {growth:8.2f}')
+        lines.append(f'{target:>14} {rate:6.0f} {duration:5.0f} {row["sent"]:7d} '
+                     f'{row["answered"]:9d} {100 * row["share"]:8.3f} {row["p50"] * 1e3:7.3f} '
+                     f'{row["p99"] * 1e3:7.3f} {row["max"] * 1e3:7.2f} '
+                     f'{row["cpu_per_message"] * 1e3:10.3f} {row["memory_start"] / 1e6:12.1f} '
+                     f'{row["memory_end"] / 1e6:10.1f} {growth:8.2f}')
+        print(lines[-1], flush=True)          # each row as soon as it is measured
+    print('\n' + header + '\n' + '\n'.join(lines), flush=True)
     return 0
 
 
