@@ -96,3 +96,14 @@ def test_run_node_reports_only_construction_errors_as_invalid_parameters(capfd):
     with pytest.raises(ValueError, match='a bug in a callback'):
         run_node(_Broken, args=[])
     assert not rclpy.ok()
+
+
+def test_config_files_are_found_in_an_installed_package_first(tmp_path, monkeypatch):
+    from cdpr_fk_ros.ros.runner import config_file
+    share = tmp_path / 'share' / 'cdpr_fk_ros' / 'config'
+    share.mkdir(parents=True)
+    (share / 'paper_robot.yaml').write_text('/**:\n  ros__parameters: {}\n')
+    monkeypatch.setenv('AMENT_PREFIX_PATH', f'/nonexistent:{tmp_path}')
+    assert config_file('paper_robot.yaml') == str(share / 'paper_robot.yaml')
+    monkeypatch.setenv('AMENT_PREFIX_PATH', '')
+    assert config_file('paper_robot.yaml') == str(ROOT / 'config' / 'paper_robot.yaml')
