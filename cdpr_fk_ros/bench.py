@@ -62,6 +62,11 @@ def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False,
             result = SolveResult.failed(m, row.error)
         else:
             result = estimator.solve(row.lengths, row.wrench)
+        if result.prediction is not None and not row.error:
+            x = np.concatenate([row.lengths, row.wrench])
+            result.predicted = np.concatenate([
+                result.prediction[:6],
+                estimator.problem.tensions(result.prediction, x)[0]])
         if covariance is not None and result.converged:
             start = time.perf_counter()
             result.covariance = solution_covariance(

@@ -94,6 +94,9 @@ class SolveResult:
         (:func:`cdpr_fk_ros.uncertainty.solution_covariance`).
     covariance_time : float
         The time that took, s.
+    predicted : ndarray, shape (6 + m,), or None
+        UFKNN: ``prediction`` as [pose; tensions at the platform], when the caller asked
+        (the bench's ``p_*`` columns).
     """
 
     pose: np.ndarray
@@ -113,6 +116,7 @@ class SolveResult:
     exit_tensions: object = None
     covariance: object = None
     covariance_time: float = 0.0
+    predicted: object = None
 
     def __post_init__(self):
         if self.exit_tensions is None:

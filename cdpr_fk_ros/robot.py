@@ -25,6 +25,7 @@ nodes, which read the same keys as ROS parameters) goes through the same validat
 
 import dataclasses
 from dataclasses import dataclass
+import json
 import math
 import re
 
@@ -150,6 +151,25 @@ class Robot:
     def gravity_wrench(self):
         """Wrench of gravity alone at the platform origin, ndarray shape (6,), N and N m."""
         return np.array([0.0, 0.0, -self.weight, 0.0, 0.0, 0.0])
+
+
+def robot_fingerprint(robot):
+    """The robot and cable model a learned network was trained for, as a string.
+
+    Names, geometry, mass, gravity, r, cable and model; the tension limits are left out
+    (they refuse solutions, they do not change the map).
+    """
+    def numbers(values):
+        return [float(f'{v:.12g}') for v in np.ravel(values)]
+    return json.dumps({
+        'cable_names': list(robot.cable_names),
+        'exit_points': numbers(robot.exit_points),
+        'attachment_points': numbers(robot.attachment_points),
+        'platform_mass': numbers(robot.platform_mass), 'gravity': numbers(robot.gravity),
+        'characteristic_length': numbers(robot.characteristic_length),
+        'cable_young_modulus': numbers(robot.cable_young_modulus),
+        'cable_diameter': numbers(robot.cable_diameter), 'cable_model': robot.cable_model,
+        'cable_mass_per_length': numbers(robot.cable_mass_per_length)}, sort_keys=True)
 
 
 def _positive(params, key, default=None):

@@ -35,6 +35,7 @@ from scipy.special import expit
 from .estimator import Estimator, SolveResult
 from .lm import LMEstimator
 from .residual import DEFAULT_MU
+from .robot import robot_fingerprint
 
 PAPER_THRESHOLD = 1e-4
 PAPER_ALPHA = 1e-5
@@ -265,6 +266,9 @@ class UFKNNEstimator(Estimator):
             self.net.weights /= np.concatenate([np.full(robot.m, max(1.0, spread)),
                                                 np.full(6, max(1.0, robot.weight))])
         self.trained = False
+        # The map a trainer learned (cdpr_fk_ros.train): every network array, kept apart
+        # from the weights the warm solves move. A cold solve starts from its prediction.
+        self.learned = None
         self._pending_seed = None
         self._factors = None
         self._prediction_pays = False
@@ -292,15 +296,35 @@ class UFKNNEstimator(Estimator):
         super().seed(y)
         self._pending_seed = np.array(y, dtype=float)
 
-    def save(self, filename):
-        """Save the learned weights and the warm start to an ``.npz`` file."""
+    def save(self, filename, workspace=None):
+        """Save the weights and the warm start to an ``.npz`` file (no pickle).
+
+        With a learned map (:mod:`cdpr_fk_ros.train`) the learned weights are saved, with
+        the robot they were trained for and ``workspace`` (a description, text); else the
+        current ones, which a restarted node resumes from.
+        """
         if not self.trained:
             raise ValueError('nothing learned yet: solve at least one measurement first')
+        extra = {}
+        state = self.net.state()
+        if self.learned is not None:
+            state = self.learned
+            extra = {'trained_for': np.array(robot_fingerprint(self.robot)),
+                     'workspace': np.array(workspace or '')}
+        last = self.last if self.last is not None else np.full(self.problem.n_unknowns,
+                                                               np.nan)
         np.savez(filename, method=np.array(self.method), hidden=np.array(self.hidden),
-                 m=np.array(self.robot.m), last=self.last, **self.net.state())
+                 m=np.array(self.robot.m), last=last, **state, **extra)
 
     def load(self, filename):
-        """Load weights saved by :meth:`save` (``allow_pickle=False``); checks they fit."""
+        """Load weights saved by :meth:`save` (``allow_pickle=False``); checks they fit.
+
+        Raises
+        ------
+        ValueError
+            When the file is for another size, method, or (a learned map) another robot or
+            cable model.
+        """
         with np.load(filename, allow_pickle=False) as data:
             if int(data['m']) != self.robot.m or int(data['hidden']) != self.hidden:
                 raise ValueError(
@@ -309,9 +333,17 @@ class UFKNNEstimator(Estimator):
             if str(data['method']) != self.method:
                 raise ValueError(f'weights file {filename} is for {str(data["method"])}, '
                                  f'not {self.method}')
+            learned = 'trained_for' in data.files
+            if learned and str(data['trained_for']) != robot_fingerprint(self.robot):
+                raise ValueError(f'weights file {filename} was trained for another robot or '
+                                 f'cable model: {str(data["trained_for"])}')
             self.net.load_state(data)
-            self.last = np.array(data['last'], dtype=float)
+            last = np.array(data['last'], dtype=float)
+            self.last = last if np.isfinite(last).all() else None
         self.trained = True
+        self._factors, self._count = None, 0
+        if learned:
+            self.learned = {key: value.copy() for key, value in self.net.state().items()}
 
     # -- solving ----------------------------------------------------------------------
 
@@ -502,6 +534,20 @@ class UFKNNEstimator(Estimator):
         return self._finish(y, residual, iterations, message)
 
     def _cold_start(self, target, x, iterations):
+        if self.learned is not None:
+            # The learned map's own prediction, then the corrector: no seed search.
+            self.net.load_state(self.learned)
+            self.trained = True
+            self._factors, self._count = None, 0
+            prediction = self.net.forward(self.net.normalize(x))[1]
+            taut = np.ones(self.robot.m, dtype=bool)
+            result = self._solve_active(prediction, taut, target, x, warm=True)
+            result.iterations += iterations
+            if result.converged:
+                result.recovered, result.solutions = True, 1
+                result.message = 'cold start from the learned prediction'
+                return result
+            iterations = result.iterations
         result = super()._cold_start(target, x, iterations)
         if result.converged:
             return result

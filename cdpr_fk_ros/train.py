@@ -1,0 +1,231 @@
+"""Unsupervised training of the UFKNN network over a robot's workspace, or a log.
+
+    python -m cdpr_fk_ros.train --params ROBOT.yaml --out WEIGHTS.npz [--max-seconds 300]
+        [--samples 600] [--hidden 64] [--rng-seed 0]
+        [--margin 0.15] [--heights 0.2 0.8] [--yaw 0.6]
+    python -m cdpr_fk_ros.train --params ROBOT.yaml --out WEIGHTS.npz --from-log LOG.csv
+
+The loss is the paper's (Eq. 10, homogenized): the sum over many measurements x_k of
+|r(y(x_k), x_k)|^2, with y = V sigma(W x_n + B) the network's output. No pose and no tension
+enters it: a measurement is only lengths and a wrench. The measurements are
+
+- **the workspace, sampled** (default): measurements the robot can produce under gravity
+  alone (:func:`cdpr_fk_ros.path.sample_gravity_path`): x, y in the exit points' box less
+  ``margin`` of its width on each side, z within ``heights`` of the lowest exit point's
+  height, yaw within +/- ``yaw``; the statics fix the rest for m = 4 (roll and pitch and the
+  tensions); with other m the statics fix the tensions and 6 - m pose components. Poses
+  whose tensions are not positive, plausible and stable are dropped. Every cable is taut.
+- **a log** (``--from-log``): the bench's input CSV of lengths and wrenches recorded on a
+  robot, no truth needed, every cable taken taut.
+
+The network is the paper's kind, one sigmoid hidden layer (h = 64), with inputs scaled to
+zero mean and unit spread over the samples and the outputs scaled as ``ufknn``'s. The
+optimizer is Levenberg-Marquardt on all the weights: the loss is a sum of squares of a
+model whose Jacobian is exact and cheap (the residual's times the network's), so a
+second-order method converges in hundreds of steps where the paper's gradient descent
+needs hundreds of thousands; with about 1400 weights its normal equations are small.
+
+The weights file (``.npz``, no pickle) is the one ``ufknn`` loads (bench ``--weights-in``,
+node ``weights_file``); it records the robot and cable model it was trained for, which
+``ufknn`` checks, and the workspace. With it, a cold solve starts from the network's own
+prediction and its corrector, before any seed search.
+
+Only straight elastic cables are sampled from the workspace (the catenary's sampler does
+not exist yet); a log can come from any robot.
+"""
+
+import argparse
+import json
+import math
+import sys
+import time
+
+import numpy as np
+from scipy.linalg import LinAlgError, cho_factor, cho_solve
+
+from .csvio import read_path_csv
+from .methods import make_estimator
+from .path import (sample_gravity_path, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN,
+                   WORKSPACE_YAW)
+from .robot import RobotDescriptionError, load_robot_file
+
+
+def network_outputs(net, xn):
+    """Hidden activations (N, h) and outputs (N, n_out) for normalized inputs (N, n_in + 1)."""
+    hidden = 1.0 / (1.0 + np.exp(-(xn @ net._weights_and_bias.T)))
+    return hidden, net.offset + net.scale * (hidden @ net.output.T)
+
+
+def _residuals(problem, outputs, targets):
+    return np.array([problem.residual(y, t) for y, t in zip(outputs, targets)])
+
+
+def _jacobian(problem, net, xn, hidden, outputs, targets):
+    """d(residuals)/d(weights [W B; V]), shape (N * n_r, n_weights)."""
+    count = len(xn)
+    dr_dy = np.array([problem.evaluate(y, t)[1] for y, t in zip(outputs, targets)])
+    scaled = dr_dy * net.scale[None, None, :]                       # (N, n_r, n_out)
+    d_output = np.einsum('kru,kj->kruj', scaled, hidden).reshape(count, scaled.shape[1], -1)
+    through = (scaled @ net.output) * (hidden * (1.0 - hidden))[:, None, :]    # (N, n_r, h)
+    d_input = np.einsum('krj,ki->krji', through, xn).reshape(count, scaled.shape[1], -1)
+    return np.concatenate([d_input, d_output], axis=2).reshape(-1, d_input.shape[2]
+                                                               + d_output.shape[2])
+
+
+def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None):
+    """Train ``estimator``'s network on measurements, without labels; return a summary.
+
+    Parameters
+    ----------
+    estimator : UFKNNEstimator
+        ``ufknn`` mode; its network is re-initialized here.
+    inputs : ndarray, shape (N, m + 6)
+        Measurements [lengths; wrench], m, N and N m.
+    max_seconds : float
+        Wall-time budget, s.
+    max_steps : int
+        Levenberg-Marquardt steps at most.
+    progress : callable, optional
+        Called as progress(step, elapsed, loss) after each step.
+
+    Returns
+    -------
+    dict
+        ``loss`` (mean L_hat per measurement at the end), ``loss_start``, ``steps``,
+        ``seconds``, ``samples``.
+    """
+    if estimator.paper:
+        raise ValueError('train needs the ufknn mode, not ufknn_paper')
+    start = time.monotonic()
+    net, problem = estimator.net, estimator.problem
+    m = estimator.robot.m
+    problem.set_taut(np.ones(m, dtype=bool))
+    # A first solution, by the model alone, places the outputs: no label is involved.
+    first = None
+    for x in inputs:
+        estimator.reset()
+        result = estimator.solve(x[:m], x[m:])
+        if result.converged:
+            first = result.solution
+            break
+    if first is None:
+        raise ValueError('no measurement could be solved to place the outputs')
+    estimator.reset()
+    problem.set_taut(np.ones(m, dtype=bool))
+    spread = inputs.std(axis=0)
+    net.x_ref[:] = inputs.mean(axis=0)
+    net.x_scale[:] = np.where(spread > 1e-9 * np.abs(inputs).max(axis=0).clip(1e-300),
+                              spread, net.x_scale)
+    net.offset[:] = first
+    net.output[:] = 0.0
+    rng = np.random.default_rng(estimator.seed_value)
+    net.weights[...] = rng.normal(0.0, 1.0 / math.sqrt(inputs.shape[1]), net.weights.shape)
+    net.bias[:] = 0.0
+    xn = np.array([net.normalize(x) for x in inputs])
+    targets = np.array([problem.target(x) for x in inputs])
+    hidden, outputs = network_outputs(net, xn)
+    residuals = _residuals(problem, outputs, targets)
+    loss = float((residuals * residuals).sum())
+    loss_start = loss
+    damping = 1e-2
+    steps = 0
+    while steps < max_steps and time.monotonic() - start < max_seconds and damping < 1e10:
+        jac = _jacobian(problem, net, xn, hidden, outputs, targets)
+        gradient = jac.T @ residuals.ravel()
+        normal = jac.T @ jac
+        saved = net.copy_weights()
+        flat = np.concatenate([saved[0].ravel(), saved[1].ravel()])
+        while damping < 1e10:
+            lhs = normal + damping * np.diag(np.diag(normal) + 1e-12)
+            try:
+                step = -cho_solve(cho_factor(lhs), gradient)
+            except LinAlgError:
+                damping *= 4.0
+                continue
+            trial = flat + step
+            k = saved[0].size
+            net.restore_weights((trial[:k].reshape(saved[0].shape),
+                                 trial[k:].reshape(saved[1].shape)))
+            new_hidden, new_outputs = network_outputs(net, xn)
+            new_residuals = _residuals(problem, new_outputs, targets)
+            new_loss = float((new_residuals * new_residuals).sum())
+            if new_loss < loss:
+                hidden, outputs, residuals, loss = (new_hidden, new_outputs, new_residuals,
+                                                    new_loss)
+                damping = max(damping / 3.0, 1e-9)
+                break
+            net.restore_weights(saved)
+            damping *= 4.0
+        steps += 1
+        if progress is not None:
+            progress(steps, time.monotonic() - start, loss / len(inputs))
+    estimator.trained = True
+    estimator.last = None
+    estimator.learned = {key: value.copy() for key, value in net.state().items()}
+    return {'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
+            'steps': steps, 'seconds': time.monotonic() - start, 'samples': len(inputs)}
+
+
+def _progress_bar(budget):
+    def show(step, elapsed, loss):
+        done = min(1.0, elapsed / budget)
+        bar = '#' * int(30 * done)
+        print(f'\r[{bar:<30}] {elapsed:5.0f}/{budget:.0f} s  step {step:5d}  '
+              f'loss {loss:.3e}', end='', file=sys.stderr, flush=True)
+    return show
+
+
+def main(argv=None):
+    """Command line; see the module docstring."""
+    parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.train',
+                                     description=__doc__.split('\n\n')[0])
+    parser.add_argument('--params', required=True, help='robot parameters YAML file')
+    parser.add_argument('--out', required=True, help='weights file (.npz)')
+    parser.add_argument('--max-seconds', type=float, default=300.0, help='s')
+    parser.add_argument('--from-log', help='bench input CSV of lengths and wrenches')
+    parser.add_argument('--samples', type=int, default=600,
+                        help='workspace measurements to train on')
+    parser.add_argument('--hidden', type=int, default=64, help='h, sigmoid units')
+    parser.add_argument('--rng-seed', type=int, default=0)
+    parser.add_argument('--margin', type=float, default=WORKSPACE_MARGIN,
+                        help="share of the exit points' box width left out on each side")
+    parser.add_argument('--heights', type=float, nargs=2, default=WORKSPACE_HEIGHTS,
+                        help="z range, shares of the lowest exit point's height")
+    parser.add_argument('--yaw', type=float, default=WORKSPACE_YAW, help='|yaw| at most, rad')
+    args = parser.parse_args(argv)
+    try:
+        robot, params = load_robot_file(args.params)
+    except RobotDescriptionError as error:
+        print(f'error: {error}', file=sys.stderr)
+        return 2
+    if args.from_log:
+        rows = read_path_csv(args.from_log, robot.m)
+        inputs = np.array([np.concatenate([r.lengths, r.wrench]) for r in rows
+                           if not r.error])
+        workspace = {'log': args.from_log, 'rows': len(inputs)}
+    else:
+        try:
+            path = sample_gravity_path(robot, args.samples,
+                                       rng=np.random.default_rng(args.rng_seed),
+                                       margin=args.margin, heights=tuple(args.heights),
+                                       yaw=args.yaw)
+        except ValueError as error:
+            print(f'error: {error}', file=sys.stderr)
+            return 2
+        inputs = np.hstack([path.lengths, path.wrenches])
+        workspace = {'margin': args.margin, 'heights': list(args.heights), 'yaw': args.yaw,
+                     'samples': args.samples, 'rng_seed': args.rng_seed}
+    settings = dict(params, **{'ufknn.hidden': args.hidden})
+    estimator = make_estimator('ufknn', robot, settings)
+    summary = train(estimator, inputs, args.max_seconds, progress=_progress_bar(
+        args.max_seconds))
+    print(file=sys.stderr)
+    estimator.save(args.out, workspace=json.dumps(workspace))
+    print(f'trained on {summary["samples"]} measurements, {summary["steps"]} steps in '
+          f'{summary["seconds"]:.0f} s: mean loss {summary["loss_start"]:.3e} -> '
+          f'{summary["loss"]:.3e}; weights written to {args.out}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
