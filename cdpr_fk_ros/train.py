@@ -1,7 +1,7 @@
 """Unsupervised training of the UFKNN network over a robot's workspace, or a log.
 
     python -m cdpr_fk_ros.train --params ROBOT.yaml --out WEIGHTS.npz [--max-seconds 300]
-        [--samples 600] [--hidden 64] [--rng-seed 0]
+        [--samples 600] [--hidden H] [--rng-seed 0]
         [--margin 0.15] [--heights 0.2 0.8] [--yaw 0.6]
     python -m cdpr_fk_ros.train --params ROBOT.yaml --out WEIGHTS.npz --from-log LOG.csv
 
@@ -185,7 +185,8 @@ def main(argv=None):
     parser.add_argument('--from-log', help='bench input CSV of lengths and wrenches')
     parser.add_argument('--samples', type=int, default=600,
                         help='workspace measurements to train on')
-    parser.add_argument('--hidden', type=int, default=64, help='h, sigmoid units')
+    parser.add_argument('--hidden', type=int, default=None,
+                        help="h, sigmoid units (default: the file's ufknn.hidden, or 64)")
     parser.add_argument('--rng-seed', type=int, default=0)
     parser.add_argument('--margin', type=float, default=WORKSPACE_MARGIN,
                         help="share of the exit points' box width left out on each side")
@@ -215,7 +216,9 @@ def main(argv=None):
         inputs = np.hstack([path.lengths, path.wrenches])
         workspace = {'margin': args.margin, 'heights': list(args.heights), 'yaw': args.yaw,
                      'samples': args.samples, 'rng_seed': args.rng_seed}
-    settings = dict(params, **{'ufknn.hidden': args.hidden})
+    settings = dict(params)
+    if args.hidden is not None:
+        settings['ufknn.hidden'] = args.hidden
     estimator = make_estimator('ufknn', robot, settings)
     summary = train(estimator, inputs, args.max_seconds, progress=_progress_bar(
         args.max_seconds))

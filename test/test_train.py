@@ -1,0 +1,80 @@
+"""The unsupervised trainer: it learns the map from measurements alone, and uses it."""
+
+import numpy as np
+import pytest
+
+from cdpr_fk_ros.methods import make_estimator
+from cdpr_fk_ros.path import sample_gravity_path
+from cdpr_fk_ros.robot import robot_from_parameters
+from cdpr_fk_ros.train import network_outputs, train
+
+from conftest import random_robot, random_robot_parameters, write_robot_yaml
+from test_bench import run
+
+
+def _prediction_errors(estimator, path):
+    net = estimator.net
+    xn = np.array([net.normalize(x) for x in np.hstack([path.lengths, path.wrenches])])
+    outputs = network_outputs(net, xn)[1]
+    return np.linalg.norm(outputs[:, :3] - path.poses[:, :3], axis=1)
+
+
+def test_training_on_measurements_alone_learns_the_map_and_starts_cold_solves(tmp_path):
+    robot, _ = random_robot(4, 11)
+    rng = np.random.default_rng(1)
+    workspace, held_out = (sample_gravity_path(robot, n, rng=rng) for n in (100, 25))
+    estimator = make_estimator('ufknn', robot, {'ufknn.hidden': 16})
+    # Only lengths and wrenches go in: the truth of the samples is never passed.
+    summary = train(estimator, np.hstack([workspace.lengths, workspace.wrenches]),
+                    max_seconds=4.0)
+    assert summary['loss'] < 1e-2 * summary['loss_start'] and summary['steps'] > 10
+    errors = _prediction_errors(estimator, held_out)
+    # Against a network that outputs one solution everywhere (where training starts).
+    spread = np.linalg.norm(held_out.poses[:, :3] - held_out.poses[:, :3].mean(axis=0),
+                            axis=1)
+    assert np.median(errors) < 0.2 * np.median(spread), (np.median(errors),
+                                                         np.median(spread))
+    weights = tmp_path / 'learned.npz'
+    estimator.save(weights, workspace='test')
+    fresh = make_estimator('ufknn', robot, {'ufknn.hidden': 16})
+    fresh.load(weights)
+    seeded = make_estimator('ufknn', robot, {'ufknn.hidden': 16})
+    learned_starts = 0
+    for i in range(len(held_out)):
+        x = (held_out.lengths[i], held_out.wrenches[i])
+        fresh.reset()
+        result = fresh.solve(*x)
+        # Right either way: from the prediction, or from the seeds where it fell short.
+        assert result.converged and np.abs(result.pose - held_out.poses[i]).max() < 1e-6
+        if result.message == 'cold start from the learned prediction':
+            learned_starts += 1
+            seeded.reset()
+            assert result.iterations < seeded.solve(*x).iterations, i
+    assert learned_starts >= 0.8 * len(held_out), learned_starts
+    # Another robot refuses the file, naming why.
+    params, _ = random_robot_parameters(4, 12)
+    other = make_estimator('ufknn', robot_from_parameters(params), {'ufknn.hidden': 16})
+    with pytest.raises(ValueError, match='trained for another robot'):
+        other.load(weights)
+
+
+def test_the_trainer_command_runs_on_the_workspace_and_on_a_log(tmp_path):
+    params, _ = random_robot_parameters(4, 11)
+    params['ufknn.hidden'] = 16                     # read by the trainer and the bench
+    robot_yaml = write_robot_yaml(tmp_path / 'robot.yaml', params)
+    done = run('cdpr_fk_ros.train', '--params', str(robot_yaml), '--out',
+               str(tmp_path / 'w.npz'), '--max-seconds', '1.5', '--samples', '40')
+    assert done.returncode == 0, done.stderr
+    assert 'trained on 40 measurements' in done.stdout and 'loss' in done.stderr
+    log = tmp_path / 'log.csv'
+    assert run('cdpr_fk_ros.path', '--params', str(robot_yaml), '--out', str(log),
+               '--random', '30').returncode == 0
+    done = run('cdpr_fk_ros.train', '--params', str(robot_yaml), '--out',
+               str(tmp_path / 'w2.npz'), '--max-seconds', '1.5', '--from-log', str(log))
+    assert done.returncode == 0, done.stderr
+    assert 'trained on 30 measurements' in done.stdout
+    # The bench uses the learned map for its cold solves.
+    done = run('cdpr_fk_ros.bench', '--params', str(robot_yaml), '--path', str(log),
+               '--method', 'ufknn', '--out', str(tmp_path / 'o.csv'), '--cold',
+               '--weights-in', str(tmp_path / 'w2.npz'))
+    assert done.returncode == 0 and '30/30 rows converged' in done.stdout, done.stderr
