@@ -13,6 +13,7 @@ ROS-free core (numpy and scipy only):
   checks of a solution and the cold start shared by the solvers;
 - ``lm``: the Levenberg-Marquardt baseline; ``ufknn``: the network (Sect. 6);
 - ``methods``: the solvers by name, from parameters;
+- ``train``: the unsupervised trainer of the network over the workspace or a log;
 - ``path``, ``csvio``, ``bench``, ``report``, ``sag_bench``: paths with ground truth, the CSV
   formats and the command-line tools.
 

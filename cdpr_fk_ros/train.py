@@ -63,7 +63,8 @@ def _residuals(problem, outputs, targets):
 def _jacobian(problem, net, xn, hidden, outputs, targets):
     """d(residuals)/d(weights [W B; V]), shape (N * n_r, n_weights)."""
     count = len(xn)
-    dr_dy = np.array([problem.evaluate(y, t)[1] for y, t in zip(outputs, targets)])
+    # evaluate reuses its Jacobian array from call to call: copy each one.
+    dr_dy = np.array([problem.evaluate(y, t)[1].copy() for y, t in zip(outputs, targets)])
     scaled = dr_dy * net.scale[None, None, :]                       # (N, n_r, n_out)
     d_output = np.einsum('kru,kj->kruj', scaled, hidden).reshape(count, scaled.shape[1], -1)
     through = (scaled @ net.output) * (hidden * (1.0 - hidden))[:, None, :]    # (N, n_r, h)

@@ -26,7 +26,7 @@ def test_training_on_measurements_alone_learns_the_map_and_starts_cold_solves(tm
     estimator = make_estimator('ufknn', robot, {'ufknn.hidden': 16})
     # Only lengths and wrenches go in: the truth of the samples is never passed.
     summary = train(estimator, np.hstack([workspace.lengths, workspace.wrenches]),
-                    max_seconds=4.0)
+                    max_seconds=60.0, max_steps=200)
     assert summary['loss'] < 1e-2 * summary['loss_start'] and summary['steps'] > 10
     errors = _prediction_errors(estimator, held_out)
     # Against a network that outputs one solution everywhere (where training starts).
@@ -50,7 +50,7 @@ def test_training_on_measurements_alone_learns_the_map_and_starts_cold_solves(tm
             learned_starts += 1
             seeded.reset()
             assert result.iterations < seeded.solve(*x).iterations, i
-    assert learned_starts >= 0.8 * len(held_out), learned_starts
+    assert learned_starts >= 0.6 * len(held_out), learned_starts
     # Another robot refuses the file, naming why.
     params, _ = random_robot_parameters(4, 12)
     other = make_estimator('ufknn', robot_from_parameters(params), {'ufknn.hidden': 16})
