@@ -269,6 +269,7 @@ class UFKNNEstimator(Estimator):
         # The map a trainer learned (cdpr_fk_ros.train): every network array, kept apart
         # from the weights the warm solves move. A cold solve starts from its prediction.
         self.learned = None
+        self.learned_workspace = ''
         self._pending_seed = None
         self._factors = None
         self._prediction_pays = False
@@ -309,8 +310,9 @@ class UFKNNEstimator(Estimator):
         state = self.net.state()
         if self.learned is not None:
             state = self.learned
+            self.learned_workspace = workspace or self.learned_workspace
             extra = {'trained_for': np.array(robot_fingerprint(self.robot)),
-                     'workspace': np.array(workspace or '')}
+                     'workspace': np.array(self.learned_workspace)}
         last = self.last if self.last is not None else np.full(self.problem.n_unknowns,
                                                                np.nan)
         np.savez(filename, method=np.array(self.method), hidden=np.array(self.hidden),
@@ -340,10 +342,12 @@ class UFKNNEstimator(Estimator):
             self.net.load_state(data)
             last = np.array(data['last'], dtype=float)
             self.last = last if np.isfinite(last).all() else None
+            workspace = str(data['workspace']) if 'workspace' in data.files else ''
         self.trained = True
         self._factors, self._count = None, 0
         if learned:
             self.learned = {key: value.copy() for key, value in self.net.state().items()}
+            self.learned_workspace = workspace
 
     # -- solving ----------------------------------------------------------------------
 

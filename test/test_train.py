@@ -78,3 +78,22 @@ def test_the_trainer_command_runs_on_the_workspace_and_on_a_log(tmp_path):
                '--method', 'ufknn', '--out', str(tmp_path / 'o.csv'), '--cold',
                '--weights-in', str(tmp_path / 'w2.npz'))
     assert done.returncode == 0 and '30/30 rows converged' in done.stdout, done.stderr
+
+
+def test_a_node_saves_the_learned_map_back_not_the_weights_it_moved(tmp_path):
+    robot, _ = random_robot(4, 11)
+    path = sample_gravity_path(robot, 30, rng=np.random.default_rng(2))
+    estimator = make_estimator('ufknn', robot, {'ufknn.hidden': 8})
+    train(estimator, np.hstack([path.lengths, path.wrenches]), max_seconds=30, max_steps=20)
+    first = tmp_path / 'a.npz'
+    estimator.save(first, workspace='sampled')
+    loaded = make_estimator('ufknn', robot, {'ufknn.hidden': 8})
+    loaded.load(first)
+    for i in range(10):                          # warm solves move the live weights
+        assert loaded.solve(path.lengths[i], path.wrenches[i]).converged
+    second = tmp_path / 'b.npz'
+    loaded.save(second)
+    with np.load(first) as a, np.load(second) as b:
+        for key in ('W', 'B', 'V', 'x_ref', 'offset'):
+            np.testing.assert_array_equal(a[key], b[key])
+        assert str(b['workspace']) == 'sampled'
