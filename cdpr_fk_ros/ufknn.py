@@ -90,6 +90,13 @@ def extrapolation_weights(times, t):
     return weights
 
 
+def learned_output(state, x):
+    """The output of a network given by its arrays (``Network.state``) at input x."""
+    xn = np.concatenate(((x - state['x_ref']) / state['x_scale'], _ONE))
+    hidden = expit(state['W'] @ xn[:-1] + state['B'])
+    return state['offset'] + state['scale'] * (state['V'] @ hidden)
+
+
 class Network:
     """Two-layer sigmoid network y = offset + scale * V sigma(W x_n + B) (Eq. 18).
 
@@ -270,6 +277,8 @@ class UFKNNEstimator(Estimator):
         # from the weights the warm solves move. A cold solve starts from its prediction.
         self.learned = None
         self.learned_workspace = ''
+        self._learned_candidate = None
+        self._learned_score = 0.0                # log error of late, like _scores
         self._pending_seed = None
         self._factors = None
         self._prediction_pays = False
@@ -412,7 +421,7 @@ class UFKNNEstimator(Estimator):
         self._prediction = y
         kernel = None
         iterations = 0
-        self._candidates = None
+        self._candidates = self._learned_candidate = None
         if warm and self._factors is not None and self.predictor and self._count:
             # Extrapolations of every order the history allows; the one that has predicted
             # best of late is used (high orders for smooth dense paths, low ones for noise).
@@ -425,6 +434,13 @@ class UFKNNEstimator(Estimator):
             count = len(weights)
             self._candidates = weights @ self._history[:count]
             past = self._candidates[min(self._order, count) - 1]
+            if self.learned is not None:
+                # The learned map is a candidate too, taken when it has predicted better
+                # of late than the best extrapolation (a sparse or jumpy path).
+                self._learned_candidate = np.concatenate([learned_output(self.learned, x),
+                                                          target])
+                if self._learned_score < self._scores[min(self._order, count) - 1]:
+                    past = self._learned_candidate
             n = len(y)
             # y_goal - y = (Y_c - y) - J^-1 (T - T_c); the output layer alone moves y there
             # exactly (y is linear in V), so no tangent kernel is needed for this step.
@@ -504,6 +520,11 @@ class UFKNNEstimator(Estimator):
             scores = self._scores[:len(errors)]
             scores += 0.3 * (np.log(errors + 1e-30) - scores)
             self._order = int(np.argmin(scores)) + 1
+            if self._learned_candidate is not None:
+                # Same input: its goal is the candidate itself (no measurement change).
+                error = (np.abs(self._learned_candidate[:n] - refined)
+                         / self.tolerances).max()
+                self._learned_score += 0.3 * (math.log(error + 1e-30) - self._learned_score)
         if not warm:
             self._count = 0
         self._history[1:] = self._history[:-1]

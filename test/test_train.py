@@ -51,6 +51,18 @@ def test_training_on_measurements_alone_learns_the_map_and_starts_cold_solves(tm
             seeded.reset()
             assert result.iterations < seeded.solve(*x).iterations, i
     assert learned_starts >= 0.6 * len(held_out), learned_starts
+    # Warm solves along a jumpy sequence (each equilibrium far from the last): the learned
+    # map, as the predictor's candidate or as the cold start, saves most of the work.
+    iterations = {}
+    for name, estimator in (('learned', fresh), ('plain', seeded)):
+        estimator.reset()
+        total = 0
+        for i in range(len(held_out)):
+            result = estimator.solve(held_out.lengths[i], held_out.wrenches[i])
+            assert result.converged and np.abs(result.pose - held_out.poses[i]).max() < 1e-6
+            total += result.iterations
+        iterations[name] = total
+    assert iterations['learned'] < 0.5 * iterations['plain'], iterations
     # Another robot refuses the file, naming why.
     params, _ = random_robot_parameters(4, 12)
     other = make_estimator('ufknn', robot_from_parameters(params), {'ufknn.hidden': 16})
