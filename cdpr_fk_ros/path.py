@@ -16,6 +16,7 @@ more length than the distance between its ends.
 import argparse
 from dataclasses import dataclass
 import sys
+import time
 
 import numpy as np
 from scipy.optimize import root
@@ -202,7 +203,8 @@ def gravity_equilibrium(robot, pose, taut):
 
 
 def sample_gravity_path(robot, count, slack=0, rng=None, extra=(0.02, 0.08),
-                        margin=WORKSPACE_MARGIN, heights=WORKSPACE_HEIGHTS, yaw=WORKSPACE_YAW):
+                        margin=WORKSPACE_MARGIN, heights=WORKSPACE_HEIGHTS, yaw=WORKSPACE_YAW,
+                        max_seconds=None):
     """Random stable equilibria under gravity alone, with ``slack`` cables slack.
 
     Poses are drawn with x and y in the exit points' box less ``margin`` of its width on
@@ -212,6 +214,9 @@ def sample_gravity_path(robot, count, slack=0, rng=None, extra=(0.02, 0.08),
     and > 0, and the equilibrium is stable. Each slack cable (drawn at random) is given
     ``extra`` (m, uniform in the range) more length than the distance between its ends.
 
+    With ``max_seconds`` the search stops after that time and returns what it found (at
+    least one sample).
+
     Returns
     -------
     GroundTruthPath
@@ -220,7 +225,8 @@ def sample_gravity_path(robot, count, slack=0, rng=None, extra=(0.02, 0.08),
     Raises
     ------
     ValueError
-        If fewer than ``count`` samples are found in 200 tries per sample.
+        If fewer than ``count`` samples are found in 200 tries per sample (without
+        ``max_seconds``), or none at all.
     """
     if robot.cable_model != 'elastic':
         raise ValueError('sample_gravity_path samples straight elastic cables only, not '
@@ -230,8 +236,9 @@ def sample_gravity_path(robot, count, slack=0, rng=None, extra=(0.02, 0.08),
     low, high = robot.exit_points.min(axis=0), robot.exit_points.max(axis=0)
     width = high - low
     poses, tensions, lengths = [], [], []
+    deadline = None if max_seconds is None else time.monotonic() + max_seconds
     for _ in range(200 * count):
-        if len(poses) == count:
+        if len(poses) == count or (deadline is not None and time.monotonic() > deadline):
             break
         pose = np.zeros(6)
         pose[:2] = rng.uniform(low[:2] + margin * width[:2], high[:2] - margin * width[:2])
@@ -254,10 +261,10 @@ def sample_gravity_path(robot, count, slack=0, rng=None, extra=(0.02, 0.08),
         poses.append(pose)
         tensions.append(t)
         lengths.append(actuated)
-    if len(poses) < count:
+    if len(poses) < count and (max_seconds is None or not poses):
         raise ValueError(f'found {len(poses)} of {count} stable equilibria in the workspace')
     return GroundTruthPath(np.array(poses), np.array(tensions), np.array(lengths),
-                           np.tile(robot.gravity_wrench(), (count, 1)))
+                           np.tile(robot.gravity_wrench(), (len(poses), 1)))
 
 
 def add_spiral_arguments(parser):

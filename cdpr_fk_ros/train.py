@@ -206,14 +206,21 @@ def main(argv=None):
                            if not r.error])
         workspace = {'log': args.from_log, 'rows': len(inputs)}
     else:
+        # Sampling takes at most a quarter of the budget; the rest trains.
+        began = time.monotonic()
         try:
             path = sample_gravity_path(robot, args.samples,
                                        rng=np.random.default_rng(args.rng_seed),
                                        margin=args.margin, heights=tuple(args.heights),
-                                       yaw=args.yaw)
+                                       yaw=args.yaw, max_seconds=0.25 * args.max_seconds)
         except ValueError as error:
             print(f'error: {error}', file=sys.stderr)
             return 2
+        if len(path) < args.samples:
+            print(f'warning: found {len(path)} of {args.samples} stable equilibria in the '
+                  f'workspace in {time.monotonic() - began:.0f} s: training on those',
+                  file=sys.stderr)
+        args.max_seconds -= time.monotonic() - began
         inputs = np.hstack([path.lengths, path.wrenches])
         workspace = {'margin': args.margin, 'heights': list(args.heights), 'yaw': args.yaw,
                      'samples': args.samples, 'rng_seed': args.rng_seed}

@@ -1,5 +1,7 @@
 """The unsupervised trainer: it learns the map from measurements alone, and uses it."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -77,7 +79,10 @@ def test_the_trainer_command_runs_on_the_workspace_and_on_a_log(tmp_path):
     done = run('cdpr_fk_ros.train', '--params', str(robot_yaml), '--out',
                str(tmp_path / 'w.npz'), '--max-seconds', '1.5', '--samples', '40')
     assert done.returncode == 0, done.stderr
-    assert 'trained on 40 measurements' in done.stdout and 'loss' in done.stderr
+    # Sampling gets a quarter of the budget: it may find fewer than asked, and says so.
+    found = int(re.search(r'trained on (\d+) measurements', done.stdout).group(1))
+    assert 0 < found <= 40 and 'loss' in done.stderr
+    assert (found == 40) == ('warning: found' not in done.stderr)
     log = tmp_path / 'log.csv'
     assert run('cdpr_fk_ros.path', '--params', str(robot_yaml), '--out', str(log),
                '--random', '30').returncode == 0
@@ -109,3 +114,11 @@ def test_a_node_saves_the_learned_map_back_not_the_weights_it_moved(tmp_path):
         for key in ('W', 'B', 'V', 'x_ref', 'offset'):
             np.testing.assert_array_equal(a[key], b[key])
         assert str(b['workspace']) == 'sampled'
+
+
+def test_the_workspace_sampler_stops_at_its_time_budget_with_what_it_found():
+    robot, _ = random_robot(4, 11)
+    path = sample_gravity_path(robot, 100000, rng=np.random.default_rng(3), max_seconds=0.3)
+    assert 0 < len(path) < 100000
+    with pytest.raises(ValueError, match='found 0 of 5'):
+        sample_gravity_path(robot, 5, max_seconds=0.0)
