@@ -153,9 +153,7 @@ class Param:
     def descriptor(self):
         descriptor = ParameterDescriptor(description=self.description,
                                          read_only=self.read_only)
-        if self.low is not None and isinstance(self.default, bool):
-            pass
-        elif self.low is not None and isinstance(self.default, int):
+        if self.low is not None and isinstance(self.default, int):
             descriptor.integer_range = [IntegerRange(from_value=self.low, to_value=self.high,
                                                      step=1)]
         elif self.low is not None:

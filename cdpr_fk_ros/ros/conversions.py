@@ -36,15 +36,20 @@ def quaternion_to_euler(x, y, z, w):
     return roll, pitch, yaw
 
 
+def fill_pose(target, pose):
+    """Write [x, y, z, roll, pitch, yaw] into a geometry_msgs/Pose (reused messages too)."""
+    position, orientation = target.position, target.orientation
+    position.x, position.y, position.z = float(pose[0]), float(pose[1]), float(pose[2])
+    orientation.x, orientation.y, orientation.z, orientation.w = euler_to_quaternion(
+        float(pose[3]), float(pose[4]), float(pose[5]))
+
+
 def pose_to_msg(pose, stamp, frame_id):
     """[x, y, z, roll, pitch, yaw] -> geometry_msgs/PoseStamped."""
     msg = PoseStamped()
     msg.header.stamp = stamp
     msg.header.frame_id = frame_id
-    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(v) for v in pose[:3])
-    q = euler_to_quaternion(*(float(v) for v in pose[3:6]))
-    o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = q
+    fill_pose(msg.pose, pose)
     return msg
 
 

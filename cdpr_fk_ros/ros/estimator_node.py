@@ -43,8 +43,8 @@ from ..methods import make_estimator
 from ..robot import noise_from_parameters
 from ..uncertainty import solution_covariance, standard_deviations
 from . import contract
-from .conversions import (euler_to_quaternion, JointStateReader, msg_to_pose,
-                          msg_to_wrench, ros_pose_covariance, stamp_ns)
+from .conversions import (fill_pose, JointStateReader, msg_to_pose, msg_to_wrench,
+                          ros_pose_covariance, stamp_ns)
 from .pairing import WrenchPairing
 
 _NUMBERS = re.compile(r'[-+]?[0-9][0-9.e+-]*|nan|inf')
@@ -364,14 +364,14 @@ class EstimatorNode(Node):
         if self.pose_pub.get_subscription_count():
             msg = self._pose_msg
             msg.header.stamp = stamp
-            self._fill_pose(msg.pose, pose)
+            fill_pose(msg.pose, pose)
             self.pose_pub.publish(msg)
         covariance = None
         if self.pose_cov_pub.get_subscription_count():
             covariance = self.covariance(result)
             msg = self._pose_cov_msg
             msg.header.stamp = stamp
-            self._fill_pose(msg.pose.pose, pose)
+            fill_pose(msg.pose.pose, pose)
             msg.pose.covariance = ros_pose_covariance(pose, covariance[:6, :6]).ravel()
             self.pose_cov_pub.publish(msg)
         if self.stddev_pub.get_subscription_count():
@@ -391,13 +391,6 @@ class EstimatorNode(Node):
             if now - self._last_marker >= self.marker_period:
                 self._last_marker = now
                 self.marker_pub.publish(self._markers(result, stamp))
-
-    @staticmethod
-    def _fill_pose(target, pose):
-        position, orientation = target.position, target.orientation
-        position.x, position.y, position.z = float(pose[0]), float(pose[1]), float(pose[2])
-        orientation.x, orientation.y, orientation.z, orientation.w = euler_to_quaternion(
-            float(pose[3]), float(pose[4]), float(pose[5]))
 
     def _publish_joints(self, pub, stamp, values):
         if pub.get_subscription_count():
