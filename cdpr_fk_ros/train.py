@@ -50,12 +50,6 @@ from .path import (sample_gravity_path, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN,
 from .robot import RobotDescriptionError, load_robot_file
 
 
-def network_outputs(net, xn):
-    """Hidden activations (N, h) and outputs (N, n_out) for normalized inputs (N, n_in + 1)."""
-    hidden = 1.0 / (1.0 + np.exp(-(xn @ net._weights_and_bias.T)))
-    return hidden, net.offset + net.scale * (hidden @ net.output.T)
-
-
 def _residuals(problem, outputs, targets):
     return np.array([problem.residual(y, t) for y, t in zip(outputs, targets)])
 
@@ -124,7 +118,7 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None)
     net.bias[:] = 0.0
     xn = np.array([net.normalize(x) for x in inputs])
     targets = np.array([problem.target(x) for x in inputs])
-    hidden, outputs = network_outputs(net, xn)
+    hidden, outputs = net.forward(xn)
     residuals = _residuals(problem, outputs, targets)
     loss = float((residuals * residuals).sum())
     loss_start = loss
@@ -147,7 +141,7 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None)
             k = saved[0].size
             net.restore_weights((trial[:k].reshape(saved[0].shape),
                                  trial[k:].reshape(saved[1].shape)))
-            new_hidden, new_outputs = network_outputs(net, xn)
+            new_hidden, new_outputs = net.forward(xn)
             new_residuals = _residuals(problem, new_outputs, targets)
             new_loss = float((new_residuals * new_residuals).sum())
             if new_loss < loss:
@@ -162,7 +156,7 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None)
             progress(steps, time.monotonic() - start, loss / len(inputs))
     estimator.trained = True
     estimator.last = None
-    estimator.learned = {key: value.copy() for key, value in net.state().items()}
+    estimator.learned = net.copy()
     return {'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
             'steps': steps, 'seconds': time.monotonic() - start, 'samples': len(inputs)}
 

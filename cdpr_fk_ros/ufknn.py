@@ -90,13 +90,6 @@ def extrapolation_weights(times, t):
     return weights
 
 
-def learned_output(state, x):
-    """The output of a network given by its arrays (``Network.state``) at input x."""
-    xn = np.concatenate(((x - state['x_ref']) / state['x_scale'], _ONE))
-    hidden = expit(state['W'] @ xn[:-1] + state['B'])
-    return state['offset'] + state['scale'] * (state['V'] @ hidden)
-
-
 class Network:
     """Two-layer sigmoid network y = offset + scale * V sigma(W x_n + B) (Eq. 18).
 
@@ -158,9 +151,19 @@ class Network:
         return np.concatenate(((x - self.x_ref) / self.x_scale, _ONE))
 
     def forward(self, xn):
-        """Hidden activations sigma and output y for a normalized input (Eqs. 18-19)."""
-        hidden = expit(self._weights_and_bias @ xn)
-        return hidden, self.offset + self.scale * (self.output @ hidden)
+        """Hidden activations sigma and output y for a normalized input (Eqs. 18-19).
+
+        ``xn`` is one input, shape (n_in + 1,), or a batch, shape (N, n_in + 1).
+        """
+        hidden = expit(xn @ self._weights_and_bias.T)
+        return hidden, self.offset + self.scale * (hidden @ self.output.T)
+
+    def copy(self):
+        """An independent network with the same arrays."""
+        n_out, hidden = self.output.shape
+        twin = Network(len(self.x_ref), n_out, hidden, np.random.default_rng(0))
+        twin.load_state(self.state())
+        return twin
 
     def backpropagate(self, xn, hidden, grad_y, rate):
         """theta <- theta - rate * dy/dtheta^T grad_y for W, B, V (Eqs. 15-17, 20-22).
@@ -273,8 +276,8 @@ class UFKNNEstimator(Estimator):
             self.net.weights /= np.concatenate([np.full(robot.m, max(1.0, spread)),
                                                 np.full(6, max(1.0, robot.weight))])
         self.trained = False
-        # The map a trainer learned (cdpr_fk_ros.train): every network array, kept apart
-        # from the weights the warm solves move. A cold solve starts from its prediction.
+        # The map a trainer learned (cdpr_fk_ros.train): a Network of its own, apart from
+        # the weights the warm solves move. A cold solve starts from its prediction.
         self.learned = None
         self.learned_workspace = ''
         self._learned_candidate = None
@@ -318,7 +321,7 @@ class UFKNNEstimator(Estimator):
         extra = {}
         state = self.net.state()
         if self.learned is not None:
-            state = self.learned
+            state = self.learned.state()
             self.learned_workspace = workspace or self.learned_workspace
             extra = {'trained_for': np.array(robot_fingerprint(self.robot)),
                      'workspace': np.array(self.learned_workspace)}
@@ -355,7 +358,7 @@ class UFKNNEstimator(Estimator):
         self.trained = True
         self._factors, self._count = None, 0
         if learned:
-            self.learned = {key: value.copy() for key, value in self.net.state().items()}
+            self.learned = self.net.copy()
             self.learned_workspace = workspace
 
     # -- solving ----------------------------------------------------------------------
@@ -437,8 +440,9 @@ class UFKNNEstimator(Estimator):
             if self.learned is not None:
                 # The learned map is a candidate too, taken when it has predicted better
                 # of late than the best extrapolation (a sparse or jumpy path).
-                self._learned_candidate = np.concatenate([learned_output(self.learned, x),
-                                                          target])
+                learned = self.learned
+                self._learned_candidate = np.concatenate([
+                    learned.forward(learned.normalize(x))[1], target])
                 if self._learned_score < self._scores[min(self._order, count) - 1]:
                     past = self._learned_candidate
             n = len(y)
@@ -561,7 +565,7 @@ class UFKNNEstimator(Estimator):
     def _cold_start(self, target, x, iterations):
         if self.learned is not None:
             # The learned map's own prediction, then the corrector: no seed search.
-            self.net.load_state(self.learned)
+            self.net.load_state(self.learned.state())
             self.trained = True
             self._factors, self._count = None, 0
             prediction = self.net.forward(self.net.normalize(x))[1]

@@ -8,7 +8,7 @@ import pytest
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import sample_gravity_path
 from cdpr_fk_ros.robot import robot_from_parameters
-from cdpr_fk_ros.train import network_outputs, train
+from cdpr_fk_ros.train import train
 
 from conftest import random_robot, random_robot_parameters, write_robot_yaml
 from test_bench import run
@@ -17,7 +17,7 @@ from test_bench import run
 def _prediction_errors(estimator, path):
     net = estimator.net
     xn = np.array([net.normalize(x) for x in np.hstack([path.lengths, path.wrenches])])
-    outputs = network_outputs(net, xn)[1]
+    outputs = net.forward(xn)[1]
     return np.linalg.norm(outputs[:, :3] - path.poses[:, :3], axis=1)
 
 
