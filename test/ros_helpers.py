@@ -7,8 +7,10 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from sensor_msgs.msg import JointState
 
 from cdpr_fk_ros.robot import read_parameters_file
+from cdpr_fk_ros.ros.conversions import wrench_to_msg
 
 
 def overrides(path, **extra):
@@ -40,3 +42,11 @@ def spin_until(executor, condition, timeout):
             return True
         executor.spin_once(timeout_sec=0.05)
     return condition()
+
+
+def waypoint_messages(robot, path, i, stamp):
+    """(WrenchStamped, JointState) of waypoint i of a GroundTruthPath, both at ``stamp``."""
+    joints = JointState(name=list(robot.cable_names),
+                        position=[float(v) for v in path.lengths[i]])
+    joints.header.stamp = stamp
+    return wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'), joints

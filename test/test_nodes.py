@@ -27,7 +27,7 @@ from cdpr_fk_ros.ros.lm_node import LMNode
 from cdpr_fk_ros.ros.winch_sim import WinchSim
 
 from conftest import PAPER_YAML, ROOT
-from ros_helpers import overrides, ros_context, spin_until
+from ros_helpers import overrides, ros_context, spin_until, waypoint_messages
 from test_equilibria import slack_switch_path, top_heavy_robot, TOP_HEAVY_LENGTHS
 
 NODES_YAML = ROOT / 'config' / 'nodes.yaml'
@@ -212,11 +212,9 @@ def test_graph_faults_publisher_restart_wrench_dropout_and_fk_node_restart(domai
 
         def send(pubs, i, with_wrench=True):
             stamp = Time(sec=10 + i)
+            wrench, joints = waypoint_messages(robot, path, i, stamp)
             if with_wrench:
-                pubs[1].publish(wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))
-            joints = JointState(name=list(robot.cable_names),
-                                position=[float(v) for v in path.lengths[i]])
-            joints.header.stamp = stamp
+                pubs[1].publish(wrench)
             pubs[0].publish(joints)
             return stamp_ns(stamp)
 
@@ -409,10 +407,9 @@ def test_behind_the_node_answers_the_freshest_and_counts_the_stale(domain_id, ma
         def arrive(i):
             """What the executor does with one waypoint's messages: take them."""
             stamp = Time(sec=50, nanosec=i * 1_000_000)
-            fk._on_wrench(wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))
-            msg = JointState(name=list(ROBOT.cable_names), position=path.lengths[i].tolist())
-            msg.header.stamp = stamp
-            fk._on_joint_state(msg)
+            wrench, joints = waypoint_messages(ROBOT, path, i, stamp)
+            fk._on_wrench(wrench)
+            fk._on_joint_state(joints)
             return stamp_ns(stamp)
 
         # Caught up: each waypoint is solved before the next one comes.
@@ -496,10 +493,9 @@ def test_reset_makes_a_cold_start_and_a_far_initial_pose_is_recovered_from(domai
 
         def answer(i):
             stamp = Time(sec=60, nanosec=i * 10_000_000)
-            wrench_pub.publish(wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))
-            msg = JointState(name=list(ROBOT.cable_names), position=path.lengths[i].tolist())
-            msg.header.stamp = stamp
-            joints_pub.publish(msg)
+            wrench, joints = waypoint_messages(ROBOT, path, i, stamp)
+            wrench_pub.publish(wrench)
+            joints_pub.publish(joints)
             key = stamp_ns(stamp)
             assert spin_until(executor, lambda: key in probe.poses and key in infos,
                               timeout=10), i
