@@ -379,8 +379,10 @@ class EstimatorNode(Node):
                 covariance = self.covariance(result)
             self._publish_joints(self.stddev_pub, stamp,
                                  standard_deviations(covariance)[6:])
-        self._publish_joints(self.cable_tensions_pub, stamp, result.tensions)
-        self._publish_joints(self.cable_exit_pub, stamp, result.exit_tensions)
+        for pub, values in ((self.cable_tensions_pub, result.tensions),
+                            (self.cable_exit_pub, result.exit_tensions)):
+            if pub.get_subscription_count():
+                self._publish_joints(pub, stamp, values)
         if self.tensions_pub.get_subscription_count():
             self.tensions_pub.publish(contract.array_msg(result.tensions, self._label))
         if self.exit_tensions_pub.get_subscription_count():
@@ -393,11 +395,11 @@ class EstimatorNode(Node):
                 self.marker_pub.publish(self._markers(result, stamp))
 
     def _publish_joints(self, pub, stamp, values):
-        if pub.get_subscription_count():
-            msg = self._joint_msgs[pub]
-            msg.header.stamp = stamp
-            msg.effort = values.tolist()
-            pub.publish(msg)
+        """Publish ``values`` (one per cable) as the effort of ``pub``'s reused JointState."""
+        msg = self._joint_msgs[pub]
+        msg.header.stamp = stamp
+        msg.effort = values.tolist()
+        pub.publish(msg)
 
     def covariance(self, result):
         """Covariance of [pose; tensions] of the last solved measurement, shape (6 + m,) * 2.
