@@ -17,7 +17,6 @@ import sys
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, UInt32
 
@@ -27,10 +26,6 @@ from ..report import format_table, write_report
 from . import contract
 from .conversions import JointStateReader, msg_to_pose, msg_to_wrench, stamp_ns
 from .runner import run_node
-
-#: A recorder's subscriptions: reliable and deep, it must miss nothing of a path.
-RECORDER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
-                          reliability=ReliabilityPolicy.RELIABLE)
 
 
 class Comparison(Node):
@@ -51,7 +46,7 @@ class Comparison(Node):
 
         def subscribe(kind, topic, key, read):
             self.create_subscription(kind, topic, lambda msg: self._file(
-                stamp_ns(msg.header.stamp), key, read(msg)), RECORDER_QOS)
+                stamp_ns(msg.header.stamp), key, read(msg)), contract.RECORDER_QOS)
 
         def efforts(msg):
             return self.reader.values(msg, msg.effort)
@@ -70,7 +65,7 @@ class Comparison(Node):
                       efforts)
             self.create_subscription(Float64MultiArray, prefix + contract.SOLVE_INFO,
                                      lambda msg, key=method + '_info': self._on_info(msg, key),
-                                     RECORDER_QOS)
+                                     contract.RECORDER_QOS)
             self.keys += [method + k for k in ('_pose', '_tensions', '_exit', '_info')]
         self.create_subscription(UInt32, contract.PATH_COMPLETE, self._on_path_complete, 10)
 

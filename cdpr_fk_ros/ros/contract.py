@@ -86,6 +86,10 @@ OUTPUT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 SIMULATOR_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
                            reliability=ReliabilityPolicy.RELIABLE)
 
+#: The comparison's subscriptions: reliable and deep, a recorder must miss nothing of a path.
+RECORDER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
+                          reliability=ReliabilityPolicy.RELIABLE)
+
 # -- message layouts ----------------------------------------------------------------------
 
 #: ``solve_info``, one value each, in this order (the label of its one dimension):
