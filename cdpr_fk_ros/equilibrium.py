@@ -102,28 +102,61 @@ class CableState:
         return np.concatenate([self.tensions @ self.units, self.tensions @ moments])
 
     def hessian(self):
-        """Hessian of the elastic energy in the chart [dp; theta], shape (6, 6).
+        """Hessian of the elastic energy in the chart [dp; theta], shape (6, 6)
+        (:func:`straight_stiffness`)."""
+        return straight_stiffness(self.arms, self.units, self.lengths, self.stiffness,
+                                  self.tensions)
 
-        :func:`platform_stiffness` with each taut cable's pull t u and stiffness
-        K = a u u^T + c I, a = E0 A0 / l_hat - c, c = t / l (its stretch and its turn; a
-        slack cable has neither), summed in closed form: with g = [u; v x u] and v = R b,
-        D^T (a u u^T) D = a g g^T and D^T D = [[I, -[v]x], [[v]x, |v|^2 I - v v^T]].
-        """
-        u, t, v = self.units, self.tensions, self.arms
-        m = len(t)
-        c = t / self.lengths
-        g = np.concatenate([u, (v[:, :, None] * u[:, None, :]).reshape(m, 9) @ _CROSS], axis=1)
-        hess = (g.T * (self.stiffness * self.taut - c)) @ g
-        cv = c @ v
-        skew = (cv @ _SKEW).reshape(3, 3)
-        hess[:3, :3].flat[::4] += c.sum()
-        hess[:3, 3:] -= skew
-        hess[3:, :3] += skew
-        # The turn's rotation block, and the arms' own turn ((p v^T + v p^T) / 2 - p . v I).
-        pv = (u.T * t) @ v
-        hess[3:, 3:] += 0.5 * (pv + pv.T) - (v.T * c) @ v
-        hess[3:, 3:].flat[::4] += c @ np.einsum('ij,ij->i', v, v) - pv.trace()
-        return hess
+
+def straight_stiffness(arms, units, lengths, stiffness, tensions):
+    """Hessian of the straight elastic cables' energy in the chart [dp; theta], (6, 6).
+
+    :func:`platform_stiffness` with each taut cable's pull t u and stiffness
+    K = a u u^T + c I, a = E0 A0 / l_hat - c, c = t / l (its stretch and its turn; a slack
+    cable, t = 0, has neither), summed in closed form: with g = [u; v x u] and v = R b,
+    D^T (a u u^T) D = a g g^T and D^T D = [[I, -[v]x], [[v]x, |v|^2 I - v v^T]], plus the
+    arms' own turn (p v^T + v p^T) / 2 - (p . v) I, p = sum t u v^T. The per-message
+    stability check calls this: a few fused array operations.
+
+    Parameters
+    ----------
+    arms, units : ndarray, shape (m, 3)
+        R b_i (m) and u_i.
+    lengths : ndarray, shape (m,)
+        |A_i B_i|, m.
+    stiffness : ndarray, shape (m,)
+        E0 A0 / l_hat_i, N/m.
+    tensions : ndarray, shape (m,)
+        Elastic tensions, N, 0 for a slack cable.
+
+    Returns
+    -------
+    ndarray, shape (6, 6)
+        N/m, N and N m / rad blocks.
+    """
+    m = len(tensions)
+    c = tensions / lengths
+    # Rows g_i = [u_i, v_i x u_i], weighted a_i, and the rows of each D_i, weighted c_i.
+    rows = _stiffness_rows(m).copy()
+    rows[:m, :3] = units
+    rows[:m, 3:] = (arms[:, :, None] * units[:, None, :]).reshape(m, 9) @ _CROSS
+    rows[m:, 3:] = (arms @ _SKEW).reshape(3 * m, 3)
+    rows[m:, 3:] *= -1.0
+    weights = np.concatenate([np.where(tensions > 0.0, stiffness, 0.0) - c, np.repeat(c, 3)])
+    hess = (rows.T * weights) @ rows
+    pv = (units.T * tensions) @ arms
+    turn = hess[3:, 3:]
+    turn += 0.5 * (pv + pv.T)
+    turn.flat[::4] -= pv.trace()
+    return hess
+
+
+@functools.lru_cache(maxsize=16)
+def _stiffness_rows(m):
+    """The (4m, 6) rows of :func:`straight_stiffness` with D_i's identity blocks set."""
+    rows = np.zeros((4 * m, 6))
+    rows[m:, :3] = np.tile(_I3, (m, 1))
+    return rows
 
 
 class CatenaryState:
@@ -231,9 +264,14 @@ def stiffness_matrix(robot, pose, actuated):
                        np.asarray(actuated, dtype=float)).hessian()
 
 
+def scale_stiffness(stiffness, characteristic_length):
+    """S K S for a stiffness K (6, 6), N/m: rotations as arcs of radius r (module docstring)."""
+    return stiffness * _scales(characteristic_length)[1]
+
+
 def margin(stiffness, characteristic_length):
     """Smallest eigenvalue of S K S for a stiffness K (6, 6), N/m (module docstring)."""
-    return float(np.linalg.eigvalsh(stiffness * _scales(characteristic_length)[1])[0])
+    return float(np.linalg.eigvalsh(scale_stiffness(stiffness, characteristic_length))[0])
 
 
 def stability_margin(robot, pose, actuated):

@@ -18,8 +18,9 @@ import math
 import time
 
 import numpy as np
+from scipy.linalg.lapack import dpotrf
 
-from .equilibrium import euler_angles, margin, potential_energy, relax
+from .equilibrium import euler_angles, potential_energy, relax, scale_stiffness
 from .kinematics import elongated_lengths, homogenized_wrench, rotation_matrix, wrench_matrix
 from .residual import DEFAULT_MU, make_residual
 from .robot import MAX_STRAIN
@@ -78,7 +79,10 @@ class SolveResult:
         The active set: True for a taut cable, False for a slack one.
     stability_margin : float
         Smallest eigenvalue of the scaled stiffness at the solution, N/m (> 0: stable;
-        see :mod:`cdpr_fk_ros.equilibrium`); NaN when not computed.
+        see :mod:`cdpr_fk_ros.equilibrium`); NaN when not computed. Computed from
+        ``scaled_stiffness`` when asked for.
+    scaled_stiffness : ndarray, shape (6, 6), or None
+        S K S at the solution (N/m), when the stability check was reached.
     solutions : int
         Distinct stable, plausible equilibria a cold start found for this measurement (the
         lowest in potential energy is reported); 1 for a warm start, which follows
@@ -110,7 +114,7 @@ class SolveResult:
     input_error: bool = False
     prediction: object = None
     taut: object = None
-    stability_margin: float = math.nan
+    scaled_stiffness: object = None
     solutions: int = 0
     solution: object = None
     exit_tensions: object = None
@@ -121,6 +125,13 @@ class SolveResult:
     def __post_init__(self):
         if self.exit_tensions is None:
             self.exit_tensions = self.tensions
+
+    @property
+    def stability_margin(self):
+        """See the class docstring."""
+        if self.scaled_stiffness is None:
+            return math.nan
+        return float(np.linalg.eigvalsh(self.scaled_stiffness)[0])
 
     @property
     def y(self):
@@ -175,16 +186,19 @@ def check_measurement(robot, lengths, wrench, max_length=None, max_wrench=None):
     if wrench.shape != (6,):
         raise MeasurementError(f'wrench must have shape (6,), got {wrench.shape}')
     x = np.concatenate([lengths, wrench])
-    if not np.isfinite(x).all():
+    # On a per-message path: a few values, checked as Python floats.
+    values = x.tolist()
+    if not all(map(math.isfinite, values)):
         for name, value in (('lengths', lengths), ('wrench', wrench)):
             if not np.isfinite(value).all():
                 raise MeasurementError(f'{name} must be finite, got {value.tolist()}')
-    if lengths.min() <= 0.0:
+    m = robot.m
+    if min(values[:m]) <= 0.0:
         raise MeasurementError(f'lengths must be > 0 m, got {lengths.tolist()}')
-    if max_length is not None and lengths.max() > max_length:
+    if max_length is not None and max(values[:m]) > max_length:
         raise MeasurementError(
             f'lengths must be <= {max_length:.6g} m for this robot, got {lengths.tolist()}')
-    if max_wrench is not None and np.abs(wrench).max() > max_wrench:
+    if max_wrench is not None and max(map(abs, values[m:])) > max_wrench:
         raise MeasurementError(f'wrench components must be <= {max_wrench:.6g} N or N m in '
                                f'magnitude for this robot, got {wrench.tolist()}')
     return x
@@ -434,14 +448,16 @@ class Estimator:
         roll, pitch = float(y[3]), float(y[4])
         cp = math.cos(pitch)
         # Height of B_i above A_i: z + (R b_i)_z - a_iz, with R's last row.
-        heights = robot.attachment_points @ (
-            -math.sin(pitch), cp * math.sin(roll), cp * math.cos(roll)) - self._exit_z
+        heights = robot.attachment_points @ np.array(
+            (-math.sin(pitch), cp * math.sin(roll), cp * math.cos(roll))) - self._exit_z
         if heights.max() >= -y[2]:
             result.refuse('the platform is above an exit point (not a suspended pose)')
             return
         # The limits hold at both ends of a cable (they differ by a sagging cable's weight).
-        taut = np.concatenate([result.tensions[result.taut], result.exit_tensions[result.taut]])
-        if taut.size and (taut.max() > robot.max_tension or taut.min() < robot.min_tension):
+        ends = np.concatenate([result.tensions, result.exit_tensions])
+        if not result.taut.all():
+            ends = ends[np.concatenate([result.taut, result.taut])]
+        if ends.size and (ends.max() > robot.max_tension or ends.min() < robot.min_tension):
             high = result.taut & (np.maximum(result.tensions, result.exit_tensions)
                                   > robot.max_tension)
             low = result.taut & (np.minimum(result.tensions, result.exit_tensions)
@@ -451,9 +467,11 @@ class Estimator:
             result.refuse(f'implausible tension: {robot.cable_names[i]} at '
                           f'{result.tensions[i]:.6g} N, robot.{key}_tension = {bound:.6g} N')
             return
-        result.stability_margin = margin(self.problem.stiffness(result.solution, x),
-                                         robot.characteristic_length)
-        if not result.stability_margin > 0.0:
+        # Stable when S K S is positive definite: its Cholesky factorization exists (the
+        # margin, its smallest eigenvalue, is computed when it is asked for).
+        result.scaled_stiffness = scale_stiffness(self.problem.stiffness(result.solution, x),
+                                                  robot.characteristic_length)
+        if dpotrf(result.scaled_stiffness)[1] != 0:
             result.refuse(f'unstable equilibrium: stability margin '
                           f'{result.stability_margin:.6g} N/m')
 

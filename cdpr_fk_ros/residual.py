@@ -15,7 +15,7 @@ fused array operations.
 import numpy as np
 
 from .catenary import inverse_kinematics, length_rate, span
-from .equilibrium import CatenaryState, stiffness_matrix
+from .equilibrium import CatenaryState, straight_stiffness
 from .kinematics import (actuated_lengths, balanced_wrench, rotation_and_derivatives,
                          rotation_matrix)
 
@@ -62,6 +62,7 @@ class GeometricoStaticResidual:
         self._target_scale = np.concatenate([np.full(self.m, 1.0 / self._r),
                                              -self._wscale])
         self._slack = np.zeros(0, dtype=int)
+        self._geometry = None       # (pose bytes, R b_i, u_i, l_i) of the last residual
 
     #: The active set may hold cables slack.
     models_slack = True
@@ -114,8 +115,23 @@ class GeometricoStaticResidual:
 
     def stiffness(self, y, x):
         """Stiffness of the solution y for the measurement x, shape (6, 6) (see
-        :func:`cdpr_fk_ros.equilibrium.stiffness_matrix`; tensions from the elastic law)."""
-        return stiffness_matrix(self.robot, y[:6], x[:self.m])
+        :func:`cdpr_fk_ros.equilibrium.stiffness_matrix`; tensions from the elastic law).
+
+        The cables' geometry at y is the last residual's when that was evaluated at y's
+        pose (a solver's last step), so the per-message check does not compute it again.
+        """
+        key = y[:6].tobytes()
+        if self._geometry is not None and self._geometry[0] == key:
+            _, arms, u, lengths = self._geometry
+        else:
+            arms = self._b @ rotation_matrix(y[3], y[4], y[5]).T
+            d = arms + (y[:3] - self._a)
+            lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
+            u = d / lengths[:, None]
+        actuated = x[:self.m]
+        k = self._ea / actuated
+        tensions = np.maximum(k * (lengths - actuated), 0.0)
+        return straight_stiffness(arms, u, lengths, k, tensions)
 
     def target(self, x):
         """Constant part of the residual for one measurement.
@@ -140,6 +156,7 @@ class GeometricoStaticResidual:
         d = arms + (y[:3] - self._a)
         lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
         u = d / lengths[:, None]
+        self._geometry = (y[:6].tobytes(), arms, u, lengths)
         cu = (arms[:, :, None] * u[:, None, :]).reshape(self.m, 9) @ _CROSS
         m = self.m
         model = np.empty(m + 6)
@@ -180,6 +197,7 @@ class GeometricoStaticResidual:
         d = p + arms - self._a
         lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
         u = d / lengths[:, None]
+        self._geometry = (y[:6].tobytes(), arms, u, lengths)
         dd = self._dd
         dd[:, :, 3:] = cd[1:].transpose(1, 2, 0)        # (m, 3, 6): d(d_i)/ds
         dl = (u[:, None, :] @ dd)[:, 0, :]              # (m, 6): d(l_i)/ds

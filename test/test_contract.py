@@ -2,14 +2,18 @@
 
 import re
 
+from builtin_interfaces.msg import Time
 import numpy as np
 import pytest
 import rclpy
 from rclpy.node import Node
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
 
 from cdpr_fk_ros.kinematics import rotation_matrix
-from cdpr_fk_ros.ros import contract
-from cdpr_fk_ros.ros.conversions import euler_rate_matrix, ros_pose_covariance
+from cdpr_fk_ros.ros import contract, conversions
+from cdpr_fk_ros.ros.conversions import (euler_rate_matrix, JointStateReader, msg_to_wrench,
+                                         ros_pose_covariance, stamp_ns, wrench_to_msg)
 from cdpr_fk_ros.ros.runner import run_node
 
 from conftest import ROOT
@@ -107,3 +111,48 @@ def test_config_files_are_found_in_an_installed_package_first(tmp_path, monkeypa
     assert config_file('paper_robot.yaml') == str(share / 'paper_robot.yaml')
     monkeypatch.setenv('AMENT_PREFIX_PATH', '')
     assert config_file('paper_robot.yaml') == str(ROOT / 'config' / 'paper_robot.yaml')
+
+
+def _joint_state(names, positions, frame_id='', velocity=()):
+    msg = JointState(name=list(names), position=[float(v) for v in positions],
+                     velocity=list(velocity))
+    msg.header.stamp = Time(sec=1234, nanosec=567_890)
+    msg.header.frame_id = frame_id
+    return msg
+
+
+@pytest.mark.parametrize('frame_id', ['', 'a', 'ab', 'abc', 'abcd', 'base_link_12'])
+def test_serialized_inputs_are_read_from_their_bytes_as_rclpy_reads_them(frame_id,
+                                                                         monkeypatch):
+    rng = np.random.default_rng(len(frame_id))
+    names = ('cable_1', 'c2', 'third', 'x4')
+    reader = JointStateReader(names)
+    joints = _joint_state(names, rng.uniform(0.1, 9.0, 4), frame_id,
+                          velocity=rng.normal(size=len(frame_id) % 2 * 4))
+    wrench = wrench_to_msg(rng.normal(size=6), Time(sec=7, nanosec=8), frame_id)
+    expected = ((stamp_ns(joints.header.stamp), reader.lengths(joints)),
+                (stamp_ns(wrench.header.stamp), msg_to_wrench(wrench)))
+    joints, wrench = serialize_message(joints), serialize_message(wrench)
+    # The usual layout never reaches the deserializer.
+    with monkeypatch.context() as patch:
+        patch.setattr(conversions, 'deserialize_message', None)
+        read = (reader.read_serialized(joints), conversions.read_serialized_wrench(wrench))
+    for (stamp, values), (want_stamp, want) in zip(read, expected):
+        assert stamp_ns(stamp) == want_stamp and np.array_equal(values, want)
+
+
+def test_serialized_joint_states_of_another_layout_are_read_by_name_with_the_same_errors():
+    names = ('cable_1', 'c2', 'third', 'x4')
+    reader = JointStateReader(names)
+    shuffled = _joint_state(names[::-1], [4.0, 3.0, 2.0, 1.0], 'f')
+    stamp, lengths = reader.read_serialized(serialize_message(shuffled))
+    assert stamp_ns(stamp) == 1234_000_567_890 and lengths.tolist() == [1.0, 2.0, 3.0, 4.0]
+    for bad in (_joint_state(names[:3], [1.0, 2.0, 3.0]),
+                _joint_state(names + ('extra',), [1.0] * 5),
+                _joint_state(('cable_1', 'c2', 'third', 'x5'), [1.0] * 4),
+                _joint_state(names, [1.0] * 3)):
+        with pytest.raises(ValueError) as direct:
+            reader.lengths(bad)
+        with pytest.raises(ValueError) as serialized:
+            reader.read_serialized(serialize_message(bad))
+        assert str(serialized.value) == str(direct.value)

@@ -10,6 +10,7 @@ import pytest
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -324,7 +325,7 @@ def test_diagnostics_name_slack_cables_and_warn_of_several_equilibria(domain_id,
         def send(seconds, lengths):
             msg = JointState(name=list(robot.cable_names), position=[float(v) for v in lengths])
             msg.header.stamp = Time(sec=seconds)
-            fk._on_joint_state(msg)
+            fk._on_joint_state(serialize_message(msg))
             fk._solve_pending()
             fk._publish_diagnostics()
             return statuses[-1], {kv.key: kv.value for kv in statuses[-1].values}
@@ -408,8 +409,8 @@ def test_behind_the_node_answers_the_freshest_and_counts_the_stale(domain_id, ma
             """What the executor does with one waypoint's messages: take them."""
             stamp = Time(sec=50, nanosec=i * 1_000_000)
             wrench, joints = waypoint_messages(ROBOT, path, i, stamp)
-            fk._on_wrench(wrench)
-            fk._on_joint_state(joints)
+            fk._on_wrench(serialize_message(wrench))
+            fk._on_joint_state(serialize_message(joints))
             return stamp_ns(stamp)
 
         # Caught up: each waypoint is solved before the next one comes.

@@ -8,6 +8,7 @@ from geometry_msgs.msg import WrenchStamped
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 import pytest
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 
 from cdpr_fk_ros.estimator import SolveResult
@@ -96,11 +97,11 @@ def test_no_callback_raises_and_no_unflagged_or_nonfinite_pose_is_published(fk, 
             msg.header.stamp = stamp
             (msg.wrench.force.x, msg.wrench.force.y, msg.wrench.force.z,
              msg.wrench.torque.x, msg.wrench.torque.y, msg.wrench.torque.z) = wrench
-            node._on_wrench(msg)
+            node._on_wrench(serialize_message(msg))
         if kind in ('joint', 'both'):
             msg = JointState(name=names, position=positions)
             msg.header.stamp = stamp
-            node._on_joint_state(msg)
+            node._on_joint_state(serialize_message(msg))
     while node.pending:
         node._solve_pending()
     node._expire()

@@ -4,12 +4,29 @@ Poses are [x, y, z, roll, pitch, yaw] (m, rad, R = Rz(yaw) Ry(pitch) Rx(roll)); 
 carry unit quaternions (x, y, z, w) as geometry_msgs does. Stamps are handled as integer
 nanoseconds. A pose covariance over the Euler angles becomes the ROS convention's over
 rotations about the fixed (base frame) axes with :func:`euler_rate_matrix`.
+
+The estimator nodes take their inputs serialized (rclpy's ``raw=True`` subscriptions) and
+read them here: :func:`read_serialized_wrench` and :meth:`JointStateReader.read_serialized`
+parse the CDR bytes of the usual layout (little endian, the robot's cable names in order)
+directly, and hand anything else to rclpy's deserializer and the message readers, so the
+result and the errors are the same either way. That skips building a Python message per
+input, most of what an input costs the node.
 """
 
 import math
+import struct
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
+from rclpy.serialization import deserialize_message
+from sensor_msgs.msg import JointState
+
+# CDR encapsulation header of plain little-endian data; offsets align from after it.
+_CDR_LE = b'\x00\x01'
+_HEADER = struct.Struct('<iII')        # stamp.sec, stamp.nanosec, frame_id length
+_COUNT = struct.Struct('<I')
+_WRENCH = struct.Struct('<6d')
 
 
 def stamp_ns(stamp):
@@ -75,6 +92,32 @@ def msg_to_wrench(msg):
     return np.array((f.x, f.y, f.z, t.x, t.y, t.z))
 
 
+def _after_header(data):
+    """(sec, nanosec, offset after header.frame_id) of serialized little-endian CDR."""
+    sec, nanosec, size = _HEADER.unpack_from(data, 4)
+    return sec, nanosec, 16 + size
+
+
+def _align(offset, alignment):
+    """Offset rounded up to a multiple of ``alignment`` from the CDR origin (byte 4)."""
+    return offset + (-(offset - 4) % alignment)
+
+
+def read_serialized_wrench(data):
+    """Serialized geometry_msgs/WrenchStamped -> (builtin_interfaces/Time, wrench (6,)).
+
+    The wrench is [fx, fy, fz, tx, ty, tz], N and N m.
+    """
+    if data[:2] == _CDR_LE and len(data) >= 16:
+        sec, nanosec, offset = _after_header(data)
+        offset = _align(offset, 8)
+        if offset + 48 <= len(data):
+            return (Time(sec=sec, nanosec=nanosec),
+                    np.array(_WRENCH.unpack_from(data, offset)))
+    msg = deserialize_message(data, WrenchStamped)
+    return msg.header.stamp, msg_to_wrench(msg)
+
+
 def euler_rate_matrix(roll, pitch, yaw):
     """E with omega = E d(roll, pitch, yaw): small Euler changes as a rotation about the
     fixed axes, ndarray shape (3, 3).
@@ -113,6 +156,51 @@ class JointStateReader:
         self.names = tuple(cable_names)
         self._names = list(self.names)
         self._index = {name: i for i, name in enumerate(self.names)}
+        # Each name as CDR writes it: its length with the terminating NUL, then the bytes.
+        self._encoded = [(len(name.encode()) + 1, name.encode() + b'\x00')
+                         for name in self.names]
+        self._positions = struct.Struct(f'<{len(self.names)}d')
+
+    def read_serialized(self, data):
+        """Serialized sensor_msgs/JointState -> (builtin_interfaces/Time, lengths (m,)).
+
+        The usual layout (little endian, the robot's names in robot order, one position
+        each) is read from the bytes; anything else is deserialized and read by name with
+        :meth:`lengths`, so the result and the errors are the same.
+
+        Raises
+        ------
+        ValueError
+            As :meth:`lengths`.
+        """
+        lengths = None
+        if data[:2] == _CDR_LE and len(data) >= 16:
+            sec, nanosec, offset = _after_header(data)
+            lengths = self._read_positions(data, _align(offset, 4))
+        if lengths is None:
+            msg = deserialize_message(data, JointState)
+            return msg.header.stamp, self.lengths(msg)
+        return Time(sec=sec, nanosec=nanosec), lengths
+
+    def _read_positions(self, data, offset):
+        """The positions after the names at ``offset``, or None if they are not the usual."""
+        end = len(data)
+        if offset + 4 > end or _COUNT.unpack_from(data, offset)[0] != len(self.names):
+            return None
+        offset += 4
+        for size, encoded in self._encoded:
+            offset = _align(offset, 4)
+            if offset + 4 + size > end or _COUNT.unpack_from(data, offset)[0] != size or \
+                    data[offset + 4:offset + 4 + size] != encoded:
+                return None
+            offset += 4 + size
+        offset = _align(offset, 4)
+        if offset + 4 > end or _COUNT.unpack_from(data, offset)[0] != len(self.names):
+            return None
+        offset = _align(offset + 4, 8)
+        if offset + self._positions.size > end:
+            return None
+        return np.array(self._positions.unpack_from(data, offset))
 
     def lengths(self, msg):
         """Actuated lengths (``position``) in robot order, ndarray shape (m,).

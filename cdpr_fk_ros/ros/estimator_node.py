@@ -43,7 +43,7 @@ from ..methods import make_estimator
 from ..robot import noise_from_parameters
 from ..uncertainty import solution_covariance, standard_deviations
 from . import contract
-from .conversions import (fill_pose, JointStateReader, msg_to_pose, msg_to_wrench,
+from .conversions import (fill_pose, JointStateReader, msg_to_pose, read_serialized_wrench,
                           ros_pose_covariance, stamp_ns)
 from .pairing import WrenchPairing
 
@@ -132,10 +132,11 @@ class EstimatorNode(Node):
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, contract.DIAGNOSTICS,
                                                      contract.OUTPUT_QOS)
         self._messages()
+        # Inputs serialized: read by conversions without a Python message each.
         self.create_subscription(JointState, contract.JOINT_STATES, self._on_joint_state,
-                                 contract.input_qos(depth))
+                                 contract.input_qos(depth), raw=True)
         self.create_subscription(WrenchStamped, contract.WRENCH, self._on_wrench,
-                                 contract.input_qos(depth))
+                                 contract.input_qos(depth), raw=True)
         self.create_subscription(PoseWithCovarianceStamped, contract.INITIAL_POSE,
                                  self._on_initial_pose, contract.OUTPUT_QOS)
         self.create_service(Trigger, contract.RESET, self._on_reset)
@@ -220,53 +221,53 @@ class EstimatorNode(Node):
             self._scheduled = True
             self.executor.create_task(self._solve_pending)
 
-    def _on_wrench(self, msg):
-        wrench = msg_to_wrench(msg)
+    def _on_wrench(self, data):
+        header_stamp, wrench = read_serialized_wrench(data)
         if not all(map(math.isfinite, wrench.tolist())):
             self.counts['wrench rejected'] += 1
             self.last_rejection = f'wrench rejected: not finite {wrench.tolist()}'
             self._warn(self.last_rejection)
             return
-        stamp = stamp_ns(msg.header.stamp)
+        stamp = stamp_ns(header_stamp)
         self.newest_stamp = max(self.newest_stamp, stamp)
         for joint_stamp, (header_stamp, lengths, _), match in self.pairing.add_wrench(
                 stamp, wrench, self.stamp_tolerance * 1e9):
             self._queue(joint_stamp, header_stamp, lengths, match)
 
-    def _on_joint_state(self, msg):
+    def _on_joint_state(self, data):
         self.counts['received'] += 1
-        stamp = stamp_ns(msg.header.stamp)
+        try:
+            header_stamp, lengths = self.reader.read_serialized(data)
+        except ValueError as error:
+            self._reject('names', f'joint_states rejected: {error}')
+            return
+        stamp = stamp_ns(header_stamp)
         if self.last_stamp is not None and stamp <= self.last_stamp:
             what = 'repeats' if stamp == self.last_stamp else 'goes backwards'
             self._reject('stamp', f'joint_states rejected: stamp {stamp * 1e-9:.9f} s {what} '
                          f'(last {self.last_stamp * 1e-9:.9f} s)')
             return
-        try:
-            lengths = self.reader.lengths(msg)
-        except ValueError as error:
-            self._reject('names', f'joint_states rejected: {error}')
-            return
         self.last_stamp = stamp
         self.newest_stamp = max(self.newest_stamp, stamp)
         source = self.wrench_source
         if source == 'gravity':
-            self._queue(stamp, msg.header.stamp, lengths, self.robot.gravity_wrench())
+            self._queue(stamp, header_stamp, lengths, self.robot.gravity_wrench())
         elif source == 'latest':
             latest = self.pairing.latest()
             if latest is None or stamp - latest[0] > self.wrench_timeout * 1e9:
                 self._reject('wrench', 'joint_states rejected: no wrench within '
                              f'wrench_timeout = {self.wrench_timeout:g} s')
                 return
-            self._queue(stamp, msg.header.stamp, lengths, latest[1])
+            self._queue(stamp, header_stamp, lengths, latest[1])
         else:
             match, dropped = self.pairing.add_joint_state(
-                stamp, (msg.header.stamp, lengths, time.monotonic()),
+                stamp, (header_stamp, lengths, time.monotonic()),
                 self.stamp_tolerance * 1e9)
             for old, _ in dropped:
                 self._reject('wrench', f'joint_states at {old * 1e-9:.9f} s rejected: no '
                              'wrench with its stamp before input_depth newer messages')
             if match is not None:
-                self._queue(stamp, msg.header.stamp, lengths, match)
+                self._queue(stamp, header_stamp, lengths, match)
 
     def _expire(self):
         """Reject the JointStates that waited ``wrench_timeout`` for their wrench.
