@@ -356,8 +356,9 @@ class Estimator:
             result = self._cold_start(target, x, iterations)
             if warm_failure and result.converged:
                 result.message = f'cold start after the warm start failed: {warm_failure}'
-        if np.isfinite(result.pose).all() and (
-                np.abs(result.pose[3:]).max() > math.pi or abs(result.pose[4]) > math.pi / 2):
+        roll, pitch, yaw = result.pose[3:].tolist()
+        if (abs(roll) > math.pi or abs(yaw) > math.pi or abs(pitch) > math.pi / 2) and \
+                np.isfinite(result.pose).all():
             # The solvers may wander off by whole turns, or to the other Euler angles of the
             # same rotation: report roll and yaw in [-pi, pi], pitch in [-pi/2, pi/2].
             result.pose = np.concatenate([
@@ -404,14 +405,15 @@ class Estimator:
             result.solution = result.solution.copy()
             result.tensions, result.exit_tensions = self.problem.tensions(result.solution, x)
             pulls = self.problem.pulls(result.solution)
-            pushing = bool((pulls[taut] < 0.0).any())
+            all_taut = bool(taut.all())
+            pushing = bool((pulls if all_taut else pulls[taut]).min(initial=0.0) < 0.0)
             if not result.converged and not (pushing and self.problem.models_slack
                                              and np.isfinite(result.y).all()):
                 break
             flip = None
             if pushing:
                 flip = int(np.argmin(np.where(taut, pulls, np.inf)))
-            elif not taut.all():
+            elif not all_taut:
                 excess = np.where(taut, -np.inf,
                                   elongated_lengths(self.robot, result.pose) - x[:m])
                 if excess.max() > SLACK_TOLERANCE:
@@ -421,8 +423,9 @@ class Estimator:
                               'are not modelled with robot.cable_model catenary')
                 break
             if flip is None:
-                result.tensions = np.where(taut, result.tensions, 0.0)
-                result.exit_tensions = np.where(taut, result.exit_tensions, 0.0)
+                if not all_taut:
+                    result.tensions = np.where(taut, result.tensions, 0.0)
+                    result.exit_tensions = np.where(taut, result.exit_tensions, 0.0)
                 self._check(result, x)
                 break
             taut = taut.copy()

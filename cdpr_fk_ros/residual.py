@@ -62,6 +62,7 @@ class GeometricoStaticResidual:
         self._target_scale = np.concatenate([np.full(self.m, 1.0 / self._r),
                                              -self._wscale])
         self._slack = np.zeros(0, dtype=int)
+        self._taut_key = np.ones(self.m, dtype=bool).tobytes()
         self._geometry = None       # (pose bytes, R b_i, u_i, l_i) of the last residual
 
     #: The active set may hold cables slack.
@@ -69,7 +70,10 @@ class GeometricoStaticResidual:
 
     def set_taut(self, taut):
         """Hold the cables where ``taut`` (bool, shape (m,)) is False slack: t_i = 0."""
-        self._slack = np.flatnonzero(~np.asarray(taut, dtype=bool))
+        key = np.asarray(taut, dtype=bool).tobytes()
+        if key != self._taut_key:
+            self._taut_key = key
+            self._slack = np.flatnonzero(~np.asarray(taut, dtype=bool))
 
     def tensions(self, y, x):
         """Platform-end and exit-end tensions of a solution y, N: both y[6:] here."""
