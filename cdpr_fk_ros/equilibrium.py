@@ -43,6 +43,7 @@ _CROSS[7, 0] = _CROSS[2, 1] = _CROSS[3, 2] = -1.0
 _SKEW = np.zeros((3, 9))
 _SKEW[2, 1] = _SKEW[0, 5] = _SKEW[1, 6] = -1.0
 _SKEW[1, 2] = _SKEW[2, 3] = _SKEW[0, 7] = 1.0
+_NEG_SKEW = -_SKEW
 
 
 def rotation_vector_matrix(theta):
@@ -140,9 +141,10 @@ def straight_stiffness(arms, units, lengths, stiffness, tensions):
     rows = _stiffness_rows(m).copy()
     rows[:m, :3] = units
     rows[:m, 3:] = (arms[:, :, None] * units[:, None, :]).reshape(m, 9) @ _CROSS
-    rows[m:, 3:] = (arms @ _SKEW).reshape(3 * m, 3)
-    rows[m:, 3:] *= -1.0
-    weights = np.concatenate([np.where(tensions > 0.0, stiffness, 0.0) - c, np.repeat(c, 3)])
+    rows[m:, 3:] = (arms @ _NEG_SKEW).reshape(3 * m, 3)
+    weights = np.empty(4 * m)
+    weights[:m] = np.where(tensions > 0.0, stiffness, 0.0) - c
+    weights[m:].reshape(m, 3)[:] = c[:, None]
     hess = (rows.T * weights) @ rows
     pv = (units.T * tensions) @ arms
     turn = hess[3:, 3:]

@@ -137,8 +137,9 @@ def test_serialized_inputs_are_read_from_their_bytes_as_rclpy_reads_them(frame_i
     with monkeypatch.context() as patch:
         patch.setattr(conversions, 'deserialize_message', None)
         read = (reader.read_serialized(joints), conversions.read_serialized_wrench(wrench))
-    for (stamp, values), (want_stamp, want) in zip(read, expected):
-        assert stamp_ns(stamp) == want_stamp and np.array_equal(values, want)
+    (stamp, lengths), (wrench_stamp, wrench) = read
+    assert stamp_ns(stamp) == expected[0][0] and np.array_equal(lengths, expected[0][1])
+    assert wrench_stamp == expected[1][0] and np.array_equal(wrench, expected[1][1])
 
 
 def test_serialized_joint_states_of_another_layout_are_read_by_name_with_the_same_errors():

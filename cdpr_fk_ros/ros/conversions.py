@@ -104,7 +104,7 @@ def _align(offset, alignment):
 
 
 def read_serialized_wrench(data):
-    """Serialized geometry_msgs/WrenchStamped -> (builtin_interfaces/Time, wrench (6,)).
+    """Serialized geometry_msgs/WrenchStamped -> (stamp, int ns; wrench, shape (6,)).
 
     The wrench is [fx, fy, fz, tx, ty, tz], N and N m.
     """
@@ -112,10 +112,10 @@ def read_serialized_wrench(data):
         sec, nanosec, offset = _after_header(data)
         offset = _align(offset, 8)
         if offset + 48 <= len(data):
-            return (Time(sec=sec, nanosec=nanosec),
+            return (sec * 1_000_000_000 + nanosec,
                     np.array(_WRENCH.unpack_from(data, offset)))
     msg = deserialize_message(data, WrenchStamped)
-    return msg.header.stamp, msg_to_wrench(msg)
+    return stamp_ns(msg.header.stamp), msg_to_wrench(msg)
 
 
 def euler_rate_matrix(roll, pitch, yaw):

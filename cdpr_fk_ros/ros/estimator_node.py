@@ -222,13 +222,12 @@ class EstimatorNode(Node):
             self.executor.create_task(self._solve_pending)
 
     def _on_wrench(self, data):
-        header_stamp, wrench = read_serialized_wrench(data)
+        stamp, wrench = read_serialized_wrench(data)
         if not all(map(math.isfinite, wrench.tolist())):
             self.counts['wrench rejected'] += 1
             self.last_rejection = f'wrench rejected: not finite {wrench.tolist()}'
             self._warn(self.last_rejection)
             return
-        stamp = stamp_ns(header_stamp)
         self.newest_stamp = max(self.newest_stamp, stamp)
         for joint_stamp, (header_stamp, lengths, _), match in self.pairing.add_wrench(
                 stamp, wrench, self.stamp_tolerance * 1e9):
