@@ -68,19 +68,28 @@ def span(horizontal, vertical, lengths, weight, stiffness):
     # (T_A - T_B) / w, exact and free of cancellation.
     rise = length * (v + va) / (ta + tb)
     same_sign = v * va >= 0.0
-    with np.errstate(divide='ignore', invalid='ignore'):
-        g = length * (v + va) / np.where(same_sign, va * tb + v * ta, 1.0)
-        h_safe = np.where(h > 0.0, h, 1e-300)
-        direct = (np.arcsinh(va / h_safe) - np.arcsinh(v / h_safe)) / weight
-        # k = (V_A / T_A - V / T_B) / w: in the same-sign case H^2 g / (T_A T_B).
-        k = np.where(same_sign, h * h * g / (ta * tb), (va / ta - v / tb) / weight)
-    run = np.where(same_sign, h * g * _asinhc(weight * g), h * direct)
+    if same_sign.all():
+        # The usual case (the lowest point is not between the ends), on a per-message
+        # path: (H / w)(asinh(V_A / H) - asinh(V / H)) = H g asinhc(w g), g > 0 finite.
+        g = length * (v + va) / (va * tb + v * ta)
+        along = g * _asinhc(weight * g)
+        run = h * along
+        # k = (V_A / T_A - V / T_B) / w = H^2 g / (T_A T_B).
+        k = h * h * g / (ta * tb)
+    else:
+        with np.errstate(divide='ignore', invalid='ignore'):
+            g = length * (v + va) / np.where(same_sign, va * tb + v * ta, 1.0)
+            h_safe = np.where(h > 0.0, h, 1e-300)
+            direct = (np.arcsinh(va / h_safe) - np.arcsinh(v / h_safe)) / weight
+            k = np.where(same_sign, h * h * g / (ta * tb), (va / ta - v / tb) / weight)
+        along = np.where(same_sign, g * _asinhc(weight * g), direct)
+        run = h * along
     elastic = length / stiffness
     x = h * elastic + run
     z = 0.5 * (v + va) * elastic + rise
     cross = -h * rise / (ta * tb)
     flexibility = np.empty(h.shape + (2, 2))
-    flexibility[..., 0, 0] = elastic + np.where(same_sign, g * _asinhc(weight * g), direct) - k
+    flexibility[..., 0, 0] = elastic + along - k
     flexibility[..., 0, 1] = flexibility[..., 1, 0] = cross
     flexibility[..., 1, 1] = elastic + k
     return x, z, flexibility, tb, ta

@@ -7,6 +7,11 @@ All methods start from the same first waypoint and are run side by side, waypoin
 waypoint (interleaved, so that machine noise hits them alike). DIR receives Fig. 4-6 style
 PNG plots, the Cartesian error plot, ``per_waypoint.csv`` and ``summary.md``.
 
+With ``--weights-in WEIGHTS.npz`` (from :mod:`cdpr_fk_ros.train`) the report adds "the
+learned map": the network's own prediction, before any update, against reusing the
+previous solution, along the path and over random stable equilibria of the workspace, and
+cold solves with and without the weights (``learned_map.png``).
+
 For a sagging robot (``robot.cable_model: catenary``) the report adds "what ignoring sag
 costs": the straight-cable model (the same robot with massless cables, LM) solves the
 sagging robot's measurements, and its errors against the catenary truth are tabulated
@@ -167,7 +172,7 @@ def summarize(errors, results):
     return rows
 
 
-def write_report(out_dir, robot, path, results, note=''):
+def write_report(out_dir, robot, path, results, note='', learned=None):
     """Write plots, per_waypoint.csv and summary.md; return the summary rows."""
     os.makedirs(out_dir, exist_ok=True)
     errors = {method: waypoint_errors(robot, path, r) for method, r in results.items()}
@@ -227,6 +232,8 @@ def write_report(out_dir, robot, path, results, note=''):
         lines += ['', *sag_cost(out_dir, robot, path)]
     if all(r.covariance is not None for r in next(iter(results.values())) if r.converged):
         lines += ['', *calibration(out_dir, robot, path, results)]
+    if learned:
+        lines += ['', *learned_map(out_dir, robot, path, **learned)]
     with open(os.path.join(out_dir, 'summary.md'), 'w', encoding='utf-8') as stream:
         stream.write('\n'.join(lines) + '\n')
     return rows
@@ -283,6 +290,87 @@ def sag_cost(out_dir, robot, path):
             f'| tension at the exit point (N) | {worst(exit_tension):.3g} | '
             f'{np.nanmedian(exit_tension[solved]):.3g} |', '',
             'Figure: `sag_cost.png`.']
+
+
+def learned_map(out_dir, robot, path, weights_file, params=None, samples=200, rng_seed=1):
+    """With and without learned weights: prediction error and cold solves.
+
+    The network's prediction for a measurement (its output before any update for it) is
+    compared with what an estimator without a learned map starts from, the previous
+    solution: the previous waypoint along ``path``, the previous sample over ``samples``
+    random stable equilibria of the workspace (:func:`sample_gravity_path`, the trainer's
+    default workspace). Every measurement is then solved cold with and without the
+    weights, interleaved. Writes ``learned_map.png``; returns the markdown lines.
+    """
+    import time
+    from .path import sample_gravity_path
+    learned = make_estimator('ufknn', robot, params)
+    learned.load(weights_file)
+    plain = make_estimator('ufknn', robot, params)
+    workspace = sample_gravity_path(robot, samples, rng=np.random.default_rng(rng_seed))
+    lines = ['## The learned map', '',
+             f'Weights `{os.path.basename(weights_file)}` (workspace '
+             f'{learned.learned_workspace or "not recorded"}). Prediction: the network\'s '
+             'own output for a measurement, before any update for it. Without weights an '
+             'estimator starts from the previous solution. Cold: the warm start forgotten '
+             'before every measurement; converged means within 1e-6 m of the truth.', '',
+             '| measurements | prediction error, median / p95 (mm) | previous solution, '
+             'median / p95 (mm) | cold solves converged, with / without | cold solve '
+             'median with / without (ms) |', '|---|---|---|---|---|']
+    errors = {}
+    for name, sampled in (('reference path', path), ('random workspace', workspace)):
+        x = np.hstack([sampled.lengths, sampled.wrenches])
+        predicted = np.array([learned.learned.forward(learned.learned.normalize(row))[1][:3]
+                              for row in x])
+        error = np.linalg.norm(predicted - sampled.poses[:, :3], axis=1)
+        reuse = np.linalg.norm(sampled.poses[:-1, :3] - sampled.poses[1:, :3], axis=1)
+        times = {'with': [], 'without': []}
+        right = {'with': 0, 'without': 0}
+        for k in range(len(sampled)):
+            for key, estimator in (('with', learned), ('without', plain)):
+                estimator.reset()
+                start = time.perf_counter()
+                result = estimator.solve(sampled.lengths[k], sampled.wrenches[k])
+                times[key].append(time.perf_counter() - start)
+                right[key] += bool(result.converged and np.linalg.norm(
+                    result.pose[:3] - sampled.poses[k, :3]) <= 1e-6)
+        errors[name] = (sampled, error)
+        n = len(sampled)
+        lines.append(
+            f'| {name} ({n}) | {np.median(error) * 1e3:.3g} / '
+            f'{np.percentile(error, 95) * 1e3:.3g} | {np.median(reuse) * 1e3:.3g} / '
+            f'{np.percentile(reuse, 95) * 1e3:.3g} | {right["with"]}/{n} / '
+            f'{right["without"]}/{n} | {np.median(times["with"]) * 1e3:.3g} / '
+            f'{np.median(times["without"]) * 1e3:.3g} |')
+    import matplotlib
+    matplotlib.use('Agg')
+    from matplotlib.colors import LogNorm
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(11.5, 4.2))
+    sampled, error = errors['random workspace']
+    dots = axes[0].scatter(sampled.poses[:, 0], sampled.poses[:, 1], c=error * 1e3,
+                           norm=LogNorm(), cmap='viridis', s=18)
+    axes[0].plot(robot.exit_points[:, 0], robot.exit_points[:, 1], 'k^', label='exit points')
+    fig.colorbar(dots, ax=axes[0], label='prediction error (mm)')
+    axes[0].set_xlabel('x (m)')
+    axes[0].set_ylabel('y (m)')
+    axes[0].set_title('Network prediction error over the workspace')
+    axes[0].legend(fontsize=7)
+    sampled, error = errors['reference path']
+    waypoints = np.arange(1, len(sampled) + 1)
+    axes[1].semilogy(waypoints, error * 1e3, '.', label='network prediction')
+    axes[1].semilogy(waypoints[1:], np.linalg.norm(
+        sampled.poses[:-1, :3] - sampled.poses[1:, :3], axis=1) * 1e3, '.',
+        label='previous solution')
+    axes[1].set_xlabel('waypoint')
+    axes[1].set_ylabel('position error (mm)')
+    axes[1].set_title('Along the reference path')
+    axes[1].grid(True, alpha=0.3)
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, 'learned_map.png'), dpi=110)
+    plt.close(fig)
+    return lines + ['', 'Figure: `learned_map.png`.']
 
 
 def calibration(out_dir, robot, path, results):
@@ -349,6 +437,10 @@ def main(argv=None):
                         help='default: all (less ufknn_paper for a catenary robot)')
     parser.add_argument('--init-from-truth', action='store_true',
                         help='seed the first waypoint from the ground truth, as the paper')
+    parser.add_argument('--weights-in', help='learned weights (.npz, from '
+                        'cdpr_fk_ros.train): adds the section "the learned map"')
+    parser.add_argument('--learned-samples', type=int, default=200,
+                        help='random workspace equilibria of that section')
     add_spiral_arguments(parser)
     args = parser.parse_args(argv)
     try:
@@ -358,14 +450,18 @@ def main(argv=None):
                                    or m != 'ufknn_paper']
         for method in methods:
             make_estimator(method, robot, params)       # refuses what cannot run, at once
-    except (RobotDescriptionError, ValueError) as error:
+        if args.weights_in:
+            make_estimator('ufknn', robot, params).load(args.weights_in)   # a mismatch, now
+    except (RobotDescriptionError, ValueError, OSError) as error:
         print(f'error: {error}', file=sys.stderr)
         return 2
     covariance = noise_from_parameters(params, robot).covariance()
     results = run_methods(robot, path, methods, params, args.init_from_truth, covariance)
     note = 'Start: ' + ('ground truth of waypoint 1.' if args.init_from_truth
                         else 'cold (each estimator\'s own initial guess).')
-    rows = write_report(args.out, robot, path, results, note)
+    learned = args.weights_in and {'weights_file': args.weights_in, 'params': params,
+                                   'samples': args.learned_samples}
+    rows = write_report(args.out, robot, path, results, note, learned)
     print(format_table(rows))
     print(f'report written to {args.out}')
     return 0

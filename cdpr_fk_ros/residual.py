@@ -14,8 +14,8 @@ fused array operations.
 
 import numpy as np
 
-from .catenary import inverse_kinematics, length_rate, span
-from .equilibrium import CatenaryState, straight_stiffness
+from .catenary import cable_stiffness, inverse_kinematics, length_rate, span
+from .equilibrium import CatenaryState, platform_stiffness, straight_stiffness
 from .kinematics import (actuated_lengths, balanced_wrench, rotation_and_derivatives,
                          rotation_matrix)
 
@@ -277,6 +277,7 @@ class CatenaryResidual:
         self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
         self._target_scale = np.concatenate([np.ones(m), -self._wscale])
         self._diag = np.arange(m)
+        self._geometry = None       # (y and L0 bytes, R b_i, B_i - A_i, rho_i, flexibility)
 
     #: A slack catenary cable (one that piles up or hangs free) is not modelled.
     models_slack = False
@@ -347,7 +348,8 @@ class CatenaryResidual:
         arms = self._b @ rotation.T
         d = arms + (y[:3] - self._a)
         rho = np.hypot(d[:, 0], d[:, 1])
-        x, z, _, _, _ = self._spans(y, target)
+        x, z, flex, _, _ = self._spans(y, target)
+        self._geometry = (y.tobytes() + target[:m].tobytes(), arms, d, rho, flex)
         pulls = np.empty((m, 3))
         pulls[:, :2] = d[:, :2] * (h / rho)[:, None]
         pulls[:, 2] = -v
@@ -387,6 +389,7 @@ class CatenaryResidual:
         rho = np.hypot(d[:, 0], d[:, 1])
         unit = d[:, :2] / rho[:, None]                  # horizontal, from A towards B
         x, z, flex, _, _ = self._spans(y, target)
+        self._geometry = (y.tobytes() + target[:m].tobytes(), arms, d, rho, flex)
         drho = np.einsum('ij,ijk->ik', unit, dd[:, :2])            # (m, 6)
         # d(unit)/ds = (I - unit unit^T) d(d_xy)/ds / rho
         dunit = (dd[:, :2] - unit[:, :, None] * drho[:, None, :]) / rho[:, None, None]
@@ -462,10 +465,24 @@ class CatenaryResidual:
 
     def stiffness(self, y, x):
         """Stiffness of the solution y for the measurement x, shape (6, 6): the Hessian of
-        the cables' energy at its forces (:class:`cdpr_fk_ros.equilibrium.CatenaryState`)."""
+        the cables' energy at its forces (:class:`cdpr_fk_ros.equilibrium.CatenaryState`).
+
+        The geometry and the flexibility are the last residual's when it was evaluated at
+        this y and these lengths (a solver's last step), so the per-message check does
+        not compute the catenaries again.
+        """
         m = self.m
-        return CatenaryState(self.robot, y[:3], rotation_matrix(y[3], y[4], y[5]), x[:m],
-                             forces=(y[6:6 + m], y[6 + m:])).hessian()
+        key = y.tobytes() + x[:m].tobytes()
+        if self._geometry is None or self._geometry[0] != key:
+            return CatenaryState(self.robot, y[:3], rotation_matrix(y[3], y[4], y[5]), x[:m],
+                                 forces=(y[6:6 + m], y[6 + m:])).hessian()
+        _, arms, d, rho, flex = self._geometry
+        h = y[6:6 + m]
+        unit = d[:, :2] / rho[:, None]
+        pulls = np.empty((m, 3))
+        pulls[:, :2] = unit * h[:, None]
+        pulls[:, 2] = -y[6 + m:]
+        return platform_stiffness(arms, pulls, cable_stiffness(unit, h, rho, flex))
 
 
 def make_residual(robot, mu=DEFAULT_MU):

@@ -221,3 +221,26 @@ def test_the_catenary_energy_has_the_pull_for_gradient_and_the_stiffness_for_hes
     np.testing.assert_allclose(gradient, state.cable_wrench(),
                                atol=1e-5 * np.abs(gradient).max())
     np.testing.assert_allclose(state.hessian(), hessian, atol=1e-4 * np.abs(hessian).max())
+
+
+def test_the_check_reuses_the_last_residual_only_where_it_was_evaluated(paper_robot):
+    robot = dataclasses.replace(paper_robot, cable_model='catenary',
+                                cable_mass_per_length=0.1)
+    estimator = make_estimator('ufknn', robot, {})
+    path = ground_truth_path(robot, spiral(waypoints=3), default_tensions(robot))
+    result = estimator.solve(path.lengths[0], path.wrenches[0])
+    problem, x = estimator.problem, np.concatenate([path.lengths[0], path.wrenches[0]])
+    fresh = CatenaryState(robot, result.pose[:3], rotation_matrix(*result.pose[3:]),
+                          path.lengths[0], forces=np.split(result.solution[6:], 2)).hessian()
+    problem.residual(result.solution, problem.target(x))
+    np.testing.assert_allclose(problem.stiffness(result.solution, x), fresh, rtol=1e-12,
+                               atol=1e-12 * np.abs(fresh).max())
+    # Elsewhere (another y, or other lengths) it is computed afresh.
+    moved = result.solution + 1e-3
+    other = CatenaryState(robot, moved[:3], rotation_matrix(*moved[3:6]), path.lengths[0],
+                          forces=np.split(moved[6:], 2)).hessian()
+    np.testing.assert_allclose(problem.stiffness(moved, x), other, rtol=1e-12,
+                               atol=1e-12 * np.abs(other).max())
+    longer = x.copy()
+    longer[:robot.m] += 1e-3
+    assert not np.allclose(problem.stiffness(result.solution, longer), fresh, rtol=1e-9)

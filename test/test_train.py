@@ -7,10 +7,10 @@ import pytest
 
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import sample_gravity_path
-from cdpr_fk_ros.robot import robot_from_parameters
+from cdpr_fk_ros.robot import read_parameters_file, robot_from_parameters
 from cdpr_fk_ros.train import train
 
-from conftest import random_robot, random_robot_parameters, write_robot_yaml
+from conftest import PAPER_YAML, random_robot, random_robot_parameters, write_robot_yaml
 from test_bench import run
 
 
@@ -122,3 +122,34 @@ def test_the_workspace_sampler_stops_at_its_time_budget_with_what_it_found():
     assert 0 < len(path) < 100000
     with pytest.raises(ValueError, match='found 0 of 5'):
         sample_gravity_path(robot, 5, max_seconds=0.0)
+
+
+def test_the_report_shows_the_learned_map_with_and_without_its_weights(tmp_path):
+    params = read_parameters_file(PAPER_YAML)
+    params['ufknn.hidden'] = 16
+    robot_yaml = write_robot_yaml(tmp_path / 'robot.yaml', params)
+    weights = tmp_path / 'w.npz'
+    assert run('cdpr_fk_ros.train', '--params', str(robot_yaml), '--out', str(weights),
+               '--max-seconds', '4', '--samples', '30').returncode == 0
+    out = tmp_path / 'report'
+    done = run('cdpr_fk_ros.report', '--params', str(robot_yaml), '--out', str(out),
+               '--methods', 'ufknn', '--waypoints', '6', '--weights-in', str(weights),
+               '--learned-samples', '6')
+    assert done.returncode == 0, done.stderr
+    summary = (out / 'summary.md').read_text()
+    assert '## The learned map' in summary and (out / 'learned_map.png').stat().st_size
+    rows = re.findall(r'^\| (reference path|random workspace) \((\d+)\) \| ([0-9.e+-]+) / '
+                      r'[0-9.e+-]+ \| ([0-9.e+-]+) / [0-9.e+-]+ \| (\d+)/\d+ / (\d+)/\d+ \|',
+                      summary, re.M)
+    assert [(name, int(n)) for name, n, *_ in rows] == [('reference path', 6),
+                                                        ('random workspace', 6)], summary
+    for *_, prediction, reuse, right_with, right_without in rows:
+        assert float(prediction) > 0 and float(reuse) > 0
+        assert int(right_with) == int(right_without) == 6      # cold solves reach the truth
+    # Weights of another robot are refused before any work, naming why.
+    other = tmp_path / 'other.yaml'
+    other_params = dict(params, **{'robot.platform_mass': params['robot.platform_mass'] * 2})
+    write_robot_yaml(other, other_params)
+    done = run('cdpr_fk_ros.report', '--params', str(other), '--out', str(out),
+               '--methods', 'ufknn', '--waypoints', '6', '--weights-in', str(weights))
+    assert done.returncode == 2 and 'trained for another robot' in done.stderr
