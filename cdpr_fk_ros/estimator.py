@@ -283,6 +283,7 @@ class Estimator:
         a, b = robot.exit_points, robot.attachment_points
         self._span = (np.linalg.norm(a[:, None] - a[None], axis=2)
                       - np.linalg.norm(b[:, None] - b[None], axis=2)) / (1.0 + MAX_STRAIN)
+        self._widest = float(self._span.max())
         self._exit_z = robot.exit_points[:, 2]
         self.last = None
         self.taut = np.ones(robot.m, dtype=bool)
@@ -326,8 +327,10 @@ class Estimator:
         except MeasurementError as error:
             return SolveResult.failed(self.robot.m, str(error))
         lengths = x[:self.robot.m]
-        gap = self._span - (lengths[:, None] + lengths[None])
-        if gap.max() > 0.0:
+        # Cables all at least half the widest span long reach across every pair of exit
+        # points: the pairs need checking only when one is shorter.
+        if 2.0 * lengths.min() < self._widest and \
+                (gap := self._span - (lengths[:, None] + lengths[None])).max() > 0.0:
             i, j = np.unravel_index(np.argmax(gap), gap.shape)
             return SolveResult.failed(self.robot.m, (
                 f'lengths cannot both hold: {self.robot.cable_names[i]} ({lengths[i]:.6g} m) '

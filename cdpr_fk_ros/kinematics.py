@@ -25,11 +25,10 @@ def rotation_matrix(roll, pitch, yaw):
         cy, sy = math.cos(yaw), math.sin(yaw)
     except ValueError:          # an infinite angle: a solver step that diverged
         return np.full((3, 3), np.nan)
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
+    # One flat tuple: half the cost of nested lists on a per-message path.
+    return np.array((cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+                     sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+                     -sp, cp * sr, cp * cr)).reshape(3, 3)
 
 
 def rotation_and_derivatives(roll, pitch, yaw):
