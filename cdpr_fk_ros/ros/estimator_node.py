@@ -131,6 +131,13 @@ class EstimatorNode(Node):
             if self.marker_period > 0 else None
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, contract.DIAGNOSTICS,
                                                      contract.OUTPUT_QOS)
+        # Is an output subscribed? Asked of each output on every solve, so the C call
+        # itself: rclpy's get_subscription_count wraps it in a handle guard that costs
+        # three times as much, and this node destroys no publisher while it spins.
+        self._subscribed = {pub: pub.handle.get_subscription_count for pub in (
+            self.pose_pub, self.pose_cov_pub, self.cable_tensions_pub, self.cable_exit_pub,
+            self.stddev_pub, self.tensions_pub, self.exit_tensions_pub, self.info_pub,
+            self.marker_pub) if pub is not None}
         self._messages()
         # Inputs serialized: read by conversions without a Python message each.
         self.create_subscription(JointState, contract.JOINT_STATES, self._on_joint_state,
@@ -340,7 +347,7 @@ class EstimatorNode(Node):
             self.cold_start_solutions = result.solutions
         self.solve_times.append(result.solve_time)
         stamp = measurement.header_stamp
-        if self.info_pub.get_subscription_count():
+        if self._subscribed[self.info_pub]():
             self.info_pub.publish(contract.encode(contract.SOLVE_INFO_FIELDS, (
                 stamp.sec, stamp.nanosec, result.solve_time, result.iterations, result.loss,
                 float(result.converged), result.stability_margin, float(result.solutions),
@@ -361,34 +368,34 @@ class EstimatorNode(Node):
     def _publish(self, result, stamp):
         """Fill and publish each output somebody subscribes to."""
         pose = result.pose
-        if self.pose_pub.get_subscription_count():
+        if self._subscribed[self.pose_pub]():
             msg = self._pose_msg
             msg.header.stamp = stamp
             fill_pose(msg.pose, pose)
             self.pose_pub.publish(msg)
         covariance = None
-        if self.pose_cov_pub.get_subscription_count():
+        if self._subscribed[self.pose_cov_pub]():
             covariance = self.covariance(result)
             msg = self._pose_cov_msg
             msg.header.stamp = stamp
             fill_pose(msg.pose.pose, pose)
             msg.pose.covariance = ros_pose_covariance(pose, covariance[:6, :6]).ravel()
             self.pose_cov_pub.publish(msg)
-        if self.stddev_pub.get_subscription_count():
+        if self._subscribed[self.stddev_pub]():
             if covariance is None:
                 covariance = self.covariance(result)
             self._publish_joints(self.stddev_pub, stamp,
                                  standard_deviations(covariance)[6:])
         for pub, values in ((self.cable_tensions_pub, result.tensions),
                             (self.cable_exit_pub, result.exit_tensions)):
-            if pub.get_subscription_count():
+            if self._subscribed[pub]():
                 self._publish_joints(pub, stamp, values)
-        if self.tensions_pub.get_subscription_count():
+        if self._subscribed[self.tensions_pub]():
             self.tensions_pub.publish(contract.array_msg(result.tensions, self._label))
-        if self.exit_tensions_pub.get_subscription_count():
+        if self._subscribed[self.exit_tensions_pub]():
             self.exit_tensions_pub.publish(contract.array_msg(result.exit_tensions,
                                                               self._label))
-        if self.marker_pub is not None and self.marker_pub.get_subscription_count():
+        if self.marker_pub is not None and self._subscribed[self.marker_pub]():
             now = time.monotonic()
             if now - self._last_marker >= self.marker_period:
                 self._last_marker = now
