@@ -109,7 +109,7 @@ class CableState:
                                   self.tensions)
 
 
-def straight_stiffness(arms, units, lengths, stiffness, tensions):
+def straight_stiffness(arms, units, lengths, stiffness, tensions, moments=None):
     """Hessian of the straight elastic cables' energy in the chart [dp; theta], (6, 6).
 
     :func:`platform_stiffness` with each taut cable's pull t u and stiffness
@@ -129,6 +129,8 @@ def straight_stiffness(arms, units, lengths, stiffness, tensions):
         E0 A0 / l_hat_i, N/m.
     tensions : ndarray, shape (m,)
         Elastic tensions, N, 0 for a slack cable.
+    moments : ndarray, shape (m, 3), optional
+        R b_i x u_i, m, when already known.
 
     Returns
     -------
@@ -140,7 +142,8 @@ def straight_stiffness(arms, units, lengths, stiffness, tensions):
     # Rows g_i = [u_i, v_i x u_i], weighted a_i, and the rows of each D_i, weighted c_i.
     rows = _stiffness_rows(m).copy()
     rows[:m, :3] = units
-    rows[:m, 3:] = (arms[:, :, None] * units[:, None, :]).reshape(m, 9) @ _CROSS
+    rows[:m, 3:] = (arms[:, :, None] * units[:, None, :]).reshape(m, 9) @ _CROSS \
+        if moments is None else moments
     rows[m:, 3:] = (arms @ _NEG_SKEW).reshape(3 * m, 3)
     weights = np.empty(4 * m)
     weights[:m] = np.where(tensions > 0.0, stiffness, 0.0) - c

@@ -63,7 +63,7 @@ class GeometricoStaticResidual:
                                              -self._wscale])
         self._slack = np.zeros(0, dtype=int)
         self._taut_key = np.ones(self.m, dtype=bool).tobytes()
-        self._geometry = None       # (pose bytes, R b_i, u_i, l_i) of the last residual
+        self._geometry = None   # (pose bytes, R b_i, u_i, l_i, R b_i x u_i): last residual's
 
     #: The active set may hold cables slack.
     models_slack = True
@@ -126,16 +126,17 @@ class GeometricoStaticResidual:
         """
         key = y[:6].tobytes()
         if self._geometry is not None and self._geometry[0] == key:
-            _, arms, u, lengths = self._geometry
+            _, arms, u, lengths, moments = self._geometry
         else:
             arms = self._b @ rotation_matrix(y[3], y[4], y[5]).T
             d = arms + (y[:3] - self._a)
             lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
             u = d / lengths[:, None]
+            moments = None
         actuated = x[:self.m]
         k = self._ea / actuated
         tensions = np.maximum(k * (lengths - actuated), 0.0)
-        return straight_stiffness(arms, u, lengths, k, tensions)
+        return straight_stiffness(arms, u, lengths, k, tensions, moments)
 
     def target(self, x):
         """Constant part of the residual for one measurement.
@@ -160,8 +161,8 @@ class GeometricoStaticResidual:
         d = arms + (y[:3] - self._a)
         lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
         u = d / lengths[:, None]
-        self._geometry = (y[:6].tobytes(), arms, u, lengths)
         cu = (arms[:, :, None] * u[:, None, :]).reshape(self.m, 9) @ _CROSS
+        self._geometry = (y[:6].tobytes(), arms, u, lengths, cu)
         m = self.m
         model = np.empty(m + 6)
         model[:m] = lengths / ((1.0 + t / self._ea) * -self._r)
@@ -201,13 +202,13 @@ class GeometricoStaticResidual:
         d = p + arms - self._a
         lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
         u = d / lengths[:, None]
-        self._geometry = (y[:6].tobytes(), arms, u, lengths)
         dd = self._dd
         dd[:, :, 3:] = cd[1:].transpose(1, 2, 0)        # (m, 3, 6): d(d_i)/ds
         dl = (u[:, None, :] @ dd)[:, 0, :]              # (m, 6): d(l_i)/ds
         du = (dd - u[:, :, None] * dl[:, None, :]) / lengths[:, None, None]
         skews = self._skew(np.concatenate([arms, u]))   # [R b_i]x and [u_i]x
         cu = (skews[:m] @ u[:, :, None])[:, :, 0]       # (R b_i) x u_i
+        self._geometry = (y[:6].tobytes(), arms, u, lengths, cu)
         dmoment = skews[:m] @ du                        # d((R b_i) x u_i)/ds ...
         dmoment[:, :, 3:] -= skews[m:] @ dd[:, :, 3:]   # ... + d(R b_i)/ds x u_i
         stretch = 1.0 / (1.0 + t / self._ea)
