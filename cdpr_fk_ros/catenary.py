@@ -256,16 +256,17 @@ def cable_stiffness(unit, horizontal, rho, flexibility):
     flexibility : ndarray, shape (m, 2, 2)
         From :func:`span`.
     """
+    # With F^-1 = [[a, b], [b, c]] (F is symmetric): P^T F^-1 P = [[a e e^T, -b e],
+    # [-b e^T, c]], written out (a per-message path).
     m = len(horizontal)
-    flex = flexibility
-    det = flex[:, 0, 0] * flex[:, 1, 1] - flex[:, 0, 1] * flex[:, 1, 0]
-    inverse = np.empty_like(flex)
-    inverse[:, 0, 0], inverse[:, 1, 1] = flex[:, 1, 1] / det, flex[:, 0, 0] / det
-    inverse[:, 0, 1], inverse[:, 1, 0] = -flex[:, 0, 1] / det, -flex[:, 1, 0] / det
-    projection = np.zeros((m, 2, 3))
-    projection[:, 0, :2] = unit
-    projection[:, 1, 2] = -1.0
-    stiffness = np.swapaxes(projection, 1, 2) @ (inverse @ projection)
-    stiffness[:, :2, :2] += (horizontal / rho)[:, None, None] * (
-        np.eye(2) - unit[:, :, None] * unit[:, None, :])
+    f00, f01, f11 = flexibility[:, 0, 0], flexibility[:, 0, 1], flexibility[:, 1, 1]
+    det = f00 * f11 - f01 * f01
+    turn = horizontal / rho
+    stiffness = np.empty((m, 3, 3))
+    stiffness[:, :2, :2] = (f11 / det - turn)[:, None, None] * (
+        unit[:, :, None] * unit[:, None, :])
+    stiffness[:, 0, 0] += turn
+    stiffness[:, 1, 1] += turn
+    stiffness[:, 2, :2] = stiffness[:, :2, 2] = (f01 / det)[:, None] * unit
+    stiffness[:, 2, 2] = f00 / det
     return stiffness

@@ -445,6 +445,15 @@ class CatenaryResidual:
         (:func:`cdpr_fk_ros.catenary.length_rate`).
         """
         m = self.m
+        if new.ndim == old.ndim == y.ndim == 1:          # one measurement: per message
+            rate_x, rate_z = length_rate(y[6:6 + m], y[6 + m:], old[:m], self._w, self._ea)
+            diff = new - old
+            change = diff[:m] / -self._r
+            out = np.empty(2 * m + 6)
+            out[:m] = rate_x * change
+            out[m:2 * m] = rate_z * change
+            out[2 * m:] = diff[m:]
+            return out
         new2, old2, y2 = np.atleast_2d(new, old, y)
         rate_x, rate_z = length_rate(y2[:, 6:6 + m], y2[:, 6 + m:], old2[:, :m], self._w,
                                      self._ea)

@@ -244,3 +244,23 @@ def test_the_check_reuses_the_last_residual_only_where_it_was_evaluated(paper_ro
     longer = x.copy()
     longer[:robot.m] += 1e-3
     assert not np.allclose(problem.stiffness(result.solution, longer), fresh, rtol=1e-9)
+
+
+def test_the_residuals_change_with_the_lengths_alike_for_one_measurement_and_a_batch(
+        paper_robot):
+    robot = dataclasses.replace(paper_robot, cable_model='catenary',
+                                cable_mass_per_length=0.1)
+    problem = CatenaryResidual(robot)
+    path = ground_truth_path(robot, spiral(waypoints=3), default_tensions(robot))
+    estimator = make_estimator('lm', robot, {})
+    y = estimator.solve(path.lengths[0], path.wrenches[0]).solution
+    x = np.concatenate([path.lengths[0], path.wrenches[0]])
+    moved = x + np.concatenate([np.full(robot.m, 1e-5), np.full(6, 1e-3)])
+    new, old = problem.target(moved), problem.target(x)
+    one = problem.measurement_change(new, old, y)
+    batch = problem.measurement_change(np.array([new, new]), np.array([old, old]),
+                                       np.array([y, y]))
+    np.testing.assert_array_equal(batch, [one, one])
+    # To first order it is the residual's change.
+    step = problem.residual(y, new) - problem.residual(y, old)
+    np.testing.assert_allclose(one, step, rtol=1e-3, atol=1e-3 * np.abs(step).max())
