@@ -202,6 +202,50 @@ def gravity_equilibrium(robot, pose, taut):
     return pose, tensions, success
 
 
+def _gravity_sample(robot, pose, taut, extra):
+    """Complete ``pose`` to a stable, plausible equilibrium under gravity, or (None,) * 3.
+
+    Slack cables get ``extra()`` (m, one per slack cable, drawn once the tensions pass)
+    more length than their ends' distance. Returns the pose, the tensions (N) and the
+    actuated lengths (m).
+    """
+    pose, t, success = gravity_equilibrium(robot, pose, taut)
+    # A solved z or tilt may run off to where the cables hang vertical: out of bounds.
+    if not success or np.abs(pose[3:5]).max() > 1.0 or \
+            not 0.0 < pose[2] < robot.exit_points[:, 2].min():
+        return None, None, None
+    if (t[taut] <= 0).any() or (t[taut] < robot.min_tension).any() or \
+            (t > robot.max_tension).any():
+        return None, None, None
+    actuated = actuated_lengths(robot, pose, t)
+    actuated[~taut] = elongated_lengths(robot, pose)[~taut] + extra()
+    if not stability_margin(robot, pose, actuated) > 0:
+        return None, None, None
+    return pose, t, actuated
+
+
+def gravity_path(robot, poses):
+    """The equilibria under gravity alone nearest a path's poses, every cable taut.
+
+    Each pose keeps its x, y, z and yaw; the statics fix roll, pitch and the tensions
+    (4 cables; see :func:`gravity_equilibrium`). Poses with no stable, plausible
+    equilibrium are left out.
+
+    Returns
+    -------
+    GroundTruthPath
+        Its wrenches are gravity's.
+    """
+    taut = np.ones(robot.m, dtype=bool)
+    kept = [_gravity_sample(robot, pose, taut, lambda: 0.0) for pose in poses]
+    kept = [k for k in kept if k[0] is not None]
+    if not kept:
+        raise ValueError('no pose of the path has a stable equilibrium under gravity')
+    pose, tensions, lengths = (np.array(column) for column in zip(*kept))
+    return GroundTruthPath(pose, tensions, lengths,
+                           np.tile(robot.gravity_wrench(), (len(kept), 1)))
+
+
 def sample_gravity_path(robot, count, slack=0, rng=None, extra=(0.02, 0.08),
                         margin=WORKSPACE_MARGIN, heights=WORKSPACE_HEIGHTS, yaw=WORKSPACE_YAW,
                         max_seconds=None):
@@ -246,17 +290,9 @@ def sample_gravity_path(robot, count, slack=0, rng=None, extra=(0.02, 0.08),
         pose[5] = rng.uniform(-yaw, yaw)
         taut = np.ones(m, dtype=bool)
         taut[rng.choice(m, size=slack, replace=False)] = False
-        pose, t, success = gravity_equilibrium(robot, pose, taut)
-        # A solved z or tilt may run off to where the cables hang vertical: out of bounds.
-        if not success or np.abs(pose[3:5]).max() > 1.0 or not 0.0 < pose[2] < low[2]:
-            continue
-        if (t[taut] <= 0).any() or (t[taut] < robot.min_tension).any() or \
-                (t > robot.max_tension).any():
-            continue
-        actuated = actuated_lengths(robot, pose, t)
-        actuated[~taut] = elongated_lengths(robot, pose)[~taut] + rng.uniform(
-            *extra, size=slack)
-        if not stability_margin(robot, pose, actuated) > 0:
+        pose, t, actuated = _gravity_sample(robot, pose, taut,
+                                            lambda: rng.uniform(*extra, size=slack))
+        if pose is None:
             continue
         poses.append(pose)
         tensions.append(t)

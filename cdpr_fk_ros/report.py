@@ -297,13 +297,16 @@ def learned_map(out_dir, robot, path, weights_file, params=None, samples=200, rn
 
     The network's prediction for a measurement (its output before any update for it) is
     compared with what an estimator without a learned map starts from, the previous
-    solution: the previous waypoint along ``path``, the previous sample over ``samples``
+    solution: the previous waypoint along the path, the previous sample over ``samples``
     random stable equilibria of the workspace (:func:`sample_gravity_path`, the trainer's
-    default workspace). Every measurement is then solved cold with and without the
-    weights, interleaved. Writes ``learned_map.png``; returns the markdown lines.
+    default workspace). The path is ``path`` under gravity alone (:func:`gravity_path`:
+    its x, y, z and yaw, the statics fixing the rest), the measurements the trainer's
+    workspace holds; ``path`` itself carries a wrench other than gravity's. Every
+    measurement is then solved cold with and without the weights, interleaved. Writes
+    ``learned_map.png``; returns the markdown lines.
     """
     import time
-    from .path import sample_gravity_path
+    from .path import gravity_path, sample_gravity_path
     learned = make_estimator('ufknn', robot, params)
     learned.load(weights_file)
     plain = make_estimator('ufknn', robot, params)
@@ -312,13 +315,16 @@ def learned_map(out_dir, robot, path, weights_file, params=None, samples=200, rn
              f'Weights `{os.path.basename(weights_file)}` (workspace '
              f'{learned.learned_workspace or "not recorded"}). Prediction: the network\'s '
              'own output for a measurement, before any update for it. Without weights an '
-             'estimator starts from the previous solution. Cold: the warm start forgotten '
+             'estimator starts from the previous solution. The reference path is taken '
+             'under gravity alone, as the trainer\'s workspace (its x, y, z and yaw; the '
+             'statics fix roll, pitch and the tensions). Cold: the warm start forgotten '
              'before every measurement; converged means within 1e-6 m of the truth.', '',
              '| measurements | prediction error, median / p95 (mm) | previous solution, '
              'median / p95 (mm) | cold solves converged, with / without | cold solve '
              'median with / without (ms) |', '|---|---|---|---|---|']
     errors = {}
-    for name, sampled in (('reference path', path), ('random workspace', workspace)):
+    for name, sampled in (('reference path under gravity', gravity_path(robot, path.poses)),
+                          ('random workspace', workspace)):
         x = np.hstack([sampled.lengths, sampled.wrenches])
         predicted = np.array([learned.learned.forward(learned.learned.normalize(row))[1][:3]
                               for row in x])
@@ -356,7 +362,7 @@ def learned_map(out_dir, robot, path, weights_file, params=None, samples=200, rn
     axes[0].set_ylabel('y (m)')
     axes[0].set_title('Network prediction error over the workspace')
     axes[0].legend(fontsize=7)
-    sampled, error = errors['reference path']
+    sampled, error = errors['reference path under gravity']
     waypoints = np.arange(1, len(sampled) + 1)
     axes[1].semilogy(waypoints, error * 1e3, '.', label='network prediction')
     axes[1].semilogy(waypoints[1:], np.linalg.norm(
@@ -364,7 +370,7 @@ def learned_map(out_dir, robot, path, weights_file, params=None, samples=200, rn
         label='previous solution')
     axes[1].set_xlabel('waypoint')
     axes[1].set_ylabel('position error (mm)')
-    axes[1].set_title('Along the reference path')
+    axes[1].set_title('Along the reference path, under gravity')
     axes[1].grid(True, alpha=0.3)
     axes[1].legend(fontsize=7)
     fig.tight_layout()

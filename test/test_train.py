@@ -138,14 +138,16 @@ def test_the_report_shows_the_learned_map_with_and_without_its_weights(tmp_path)
     assert done.returncode == 0, done.stderr
     summary = (out / 'summary.md').read_text()
     assert '## The learned map' in summary and (out / 'learned_map.png').stat().st_size
-    rows = re.findall(r'^\| (reference path|random workspace) \((\d+)\) \| ([0-9.e+-]+) / '
-                      r'[0-9.e+-]+ \| ([0-9.e+-]+) / [0-9.e+-]+ \| (\d+)/\d+ / (\d+)/\d+ \|',
-                      summary, re.M)
-    assert [(name, int(n)) for name, n, *_ in rows] == [('reference path', 6),
-                                                        ('random workspace', 6)], summary
-    for *_, prediction, reuse, right_with, right_without in rows:
+    rows = re.findall(r'^\| (reference path under gravity|random workspace) \((\d+)\) \| '
+                      r'([0-9.e+-]+) / [0-9.e+-]+ \| ([0-9.e+-]+) / [0-9.e+-]+ \| (\d+)/(\d+) / '
+                      r'(\d+)/\d+ \|', summary, re.M)
+    assert [name for name, *_ in rows] == ['reference path under gravity',
+                                           'random workspace'], summary
+    assert int(rows[1][1]) == 6 and 1 <= int(rows[0][1]) <= 6
+    for _, n, prediction, reuse, right_with, count, right_without in rows:
         assert float(prediction) > 0 and float(reuse) > 0
-        assert int(right_with) == int(right_without) == 6      # cold solves reach the truth
+        # Cold solves reach the truth, with the weights and without.
+        assert int(right_with) == int(right_without) == int(count) == int(n)
     # Weights of another robot are refused before any work, naming why.
     other = tmp_path / 'other.yaml'
     other_params = dict(params, **{'robot.platform_mass': params['robot.platform_mass'] * 2})
