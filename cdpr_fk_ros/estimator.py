@@ -460,9 +460,10 @@ class Estimator:
             result.refuse('the platform is above an exit point (not a suspended pose)')
             return
         # The limits hold at both ends of a cable (they differ by a sagging cable's weight).
-        ends = np.concatenate([result.tensions, result.exit_tensions])
+        ends = result.tensions if result.exit_tensions is result.tensions else \
+            np.concatenate([result.tensions, result.exit_tensions])
         if not result.taut.all():
-            ends = ends[np.concatenate([result.taut, result.taut])]
+            ends = ends[np.tile(result.taut, len(ends) // len(result.taut))]
         if ends.size and (ends.max() > robot.max_tension or ends.min() < robot.min_tension):
             high = result.taut & (np.maximum(result.tensions, result.exit_tensions)
                                   > robot.max_tension)

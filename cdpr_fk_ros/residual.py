@@ -76,8 +76,10 @@ class GeometricoStaticResidual:
             self._slack = np.flatnonzero(~np.asarray(taut, dtype=bool))
 
     def tensions(self, y, x):
-        """Platform-end and exit-end tensions of a solution y, N: both y[6:] here."""
-        return y[6:], y[6:]
+        """Platform-end and exit-end tensions of a solution y, N: both y[6:] here (one
+        array, twice)."""
+        tensions = y[6:]
+        return tensions, tensions
 
     def unknowns(self, pose, tensions):
         """The unknowns y for a pose and platform-end tensions: [pose; tensions]."""
