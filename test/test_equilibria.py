@@ -231,3 +231,20 @@ def test_a_cold_start_reports_every_equilibrium_it_found_and_the_lowest(method, 
     assert len(energies) == 2 and np.ptp(energies) > 0.01        # two, not one twice
     assert potential_energy(robot, result.pose, TOP_HEAVY_LENGTHS, wrench) == \
         pytest.approx(min(energies), abs=1e-9)
+
+
+def test_the_check_reuses_the_last_residual_only_at_its_pose(paper_robot):
+    estimator = make_estimator('ufknn', paper_robot, {})
+    path = ground_truth_path(paper_robot, spiral(waypoints=3), default_tensions(paper_robot))
+    result = estimator.solve(path.lengths[0], path.wrenches[0])
+    problem, x = estimator.problem, np.concatenate([path.lengths[0], path.wrenches[0]])
+    y = result.solution
+    fresh = stiffness_matrix(paper_robot, y[:6], path.lengths[0])
+    for evaluate in (problem.residual, problem.evaluate):
+        evaluate(y, problem.target(x))
+        np.testing.assert_allclose(problem.stiffness(y, x), fresh, rtol=1e-12,
+                                   atol=1e-12 * np.abs(fresh).max())
+    moved = y + 1e-3
+    np.testing.assert_allclose(problem.stiffness(moved, x),
+                               stiffness_matrix(paper_robot, moved[:6], path.lengths[0]),
+                               rtol=1e-12, atol=1e-12 * np.abs(fresh).max())
