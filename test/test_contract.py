@@ -3,11 +3,12 @@
 import re
 
 from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
 import rclpy
 from rclpy.node import Node
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 from cdpr_fk_ros.kinematics import rotation_matrix
@@ -157,3 +158,17 @@ def test_serialized_joint_states_of_another_layout_are_read_by_name_with_the_sam
         with pytest.raises(ValueError) as serialized:
             reader.read_serialized(serialize_message(bad))
         assert str(serialized.value) == str(direct.value)
+
+
+@pytest.mark.parametrize('frame_id', ['', 'a', 'ab', 'abc', 'abcd', 'abcde', 'cdpr_base'])
+def test_the_pose_written_as_bytes_is_the_message_rclpy_would_send(frame_id):
+    rng = np.random.default_rng(len(frame_id))
+    writer = conversions.PoseStampedWriter(frame_id)
+    for _ in range(20):
+        pose = np.concatenate([rng.uniform(-5, 5, 3), rng.uniform(-3, 3, 3)])
+        stamp = Time(sec=int(rng.integers(0, 2 ** 31)), nanosec=int(rng.integers(0, 10 ** 9)))
+        expected = conversions.pose_to_msg(pose, stamp, frame_id)
+        data = writer.serialize(stamp, pose)
+        # The same message and size as rclpy's own bytes (whose padding is not defined).
+        assert len(data) == len(serialize_message(expected))
+        assert deserialize_message(data, PoseStamped) == expected

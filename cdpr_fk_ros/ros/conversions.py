@@ -27,6 +27,8 @@ _CDR_LE = b'\x00\x01'
 _HEADER = struct.Struct('<iII')        # stamp.sec, stamp.nanosec, frame_id length
 _COUNT = struct.Struct('<I')
 _WRENCH = struct.Struct('<6d')
+_STAMP = struct.Struct('<iI')
+_POSE = struct.Struct('<7d')
 
 
 def stamp_ns(stamp):
@@ -59,6 +61,28 @@ def fill_pose(target, pose):
     position.x, position.y, position.z = float(pose[0]), float(pose[1]), float(pose[2])
     orientation.x, orientation.y, orientation.z, orientation.w = euler_to_quaternion(
         float(pose[3]), float(pose[4]), float(pose[5]))
+
+
+class PoseStampedWriter:
+    """geometry_msgs/PoseStamped as CDR bytes (little endian), for one ``frame_id``.
+
+    rclpy publishes bytes as they are, skipping the conversion of a Python message: the
+    estimator node's pose, on every solve, is written here.
+    """
+
+    def __init__(self, frame_id):
+        encoded = frame_id.encode() + b'\x00'
+        # The encapsulation, the stamp (8 bytes) and frame_id, then padding to the doubles'
+        # alignment of 8 from the CDR origin (byte 4).
+        size = 8 + 4 + len(encoded)
+        self._frame = struct.pack('<I', len(encoded)) + encoded + b'\x00' * (-size % 8)
+
+    def serialize(self, stamp, pose):
+        """builtin_interfaces/Time and [x, y, z, roll, pitch, yaw] (m, rad) -> bytes."""
+        x, y, z, roll, pitch, yaw = (float(v) for v in pose[:6])
+        return b''.join((_CDR_LE + b'\x00\x00', _STAMP.pack(stamp.sec, stamp.nanosec),
+                         self._frame,
+                         _POSE.pack(x, y, z, *euler_to_quaternion(roll, pitch, yaw))))
 
 
 def pose_to_msg(pose, stamp, frame_id):

@@ -43,8 +43,8 @@ from ..methods import make_estimator
 from ..robot import noise_from_parameters
 from ..uncertainty import solution_covariance, standard_deviations
 from . import contract
-from .conversions import (fill_pose, JointStateReader, msg_to_pose, read_serialized_wrench,
-                          ros_pose_covariance, stamp_ns)
+from .conversions import (fill_pose, JointStateReader, msg_to_pose, PoseStampedWriter,
+                          read_serialized_wrench, ros_pose_covariance, stamp_ns)
 from .pairing import WrenchPairing
 
 _NUMBERS = re.compile(r'[-+]?[0-9][0-9.e+-]*|nan|inf')
@@ -161,12 +161,12 @@ class EstimatorNode(Node):
         publish, so a message can be reused)."""
         names = list(self.robot.cable_names)
         self._label = ','.join(names)
-        self._pose_msg = PoseStamped()
+        self._pose_writer = PoseStampedWriter(self.base_frame)     # written as bytes
         self._pose_cov_msg = PoseWithCovarianceStamped()
         self._joint_msgs = {}
         for pub in (self.cable_tensions_pub, self.cable_exit_pub, self.stddev_pub):
             self._joint_msgs[pub] = JointState(name=names)
-        for msg in (self._pose_msg, self._pose_cov_msg, *self._joint_msgs.values()):
+        for msg in (self._pose_cov_msg, *self._joint_msgs.values()):
             msg.header.frame_id = self.base_frame
 
     # -- parameters -------------------------------------------------------------------
@@ -369,10 +369,7 @@ class EstimatorNode(Node):
         """Fill and publish each output somebody subscribes to."""
         pose = result.pose
         if self._subscribed[self.pose_pub]():
-            msg = self._pose_msg
-            msg.header.stamp = stamp
-            fill_pose(msg.pose, pose)
-            self.pose_pub.publish(msg)
+            self.pose_pub.publish(self._pose_writer.serialize(stamp, pose))
         covariance = None
         if self._subscribed[self.pose_cov_pub]():
             covariance = self.covariance(result)
