@@ -25,13 +25,15 @@ import csv
 import os
 import platform
 import sys
+import time
 
 import numpy as np
 
 from .bench import run_path
 from .csvio import PathRow
 from .methods import METHODS, make_estimator
-from .path import add_spiral_arguments, path_from_arguments
+from .path import (add_spiral_arguments, gravity_path, path_from_arguments,
+                   sample_gravity_path)
 from .residual import make_residual
 from .robot import noise_from_parameters, RobotDescriptionError, load_robot_file
 
@@ -305,8 +307,10 @@ def learned_map(out_dir, robot, path, weights_file, params=None, samples=200, rn
     measurement is then solved cold with and without the weights, interleaved. Writes
     ``learned_map.png``; returns the markdown lines.
     """
-    import time
-    from .path import gravity_path, sample_gravity_path
+    if robot.cable_model != 'elastic':
+        return ['## The learned map', '', 'Not measured: the workspace sampler and the '
+                f'path under gravity are for straight cables, not robot.cable_model '
+                f'{robot.cable_model}.']
     learned = make_estimator('ufknn', robot, params)
     learned.load(weights_file)
     plain = make_estimator('ufknn', robot, params)
