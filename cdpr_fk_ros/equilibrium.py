@@ -381,13 +381,19 @@ def platform_stiffness(arms, pulls, cable_stiffness):
         N/m, N and N m / rad blocks.
     """
     m = len(arms)
-    skews = (arms @ _SKEW).reshape(m, 3, 3)
-    turned = cable_stiffness @ skews
+    rows = _platform_rows(m).copy()                     # D_i, shape (m, 3, 6)
+    rows[:, :, 3:] = (arms @ _NEG_SKEW).reshape(m, 3, 3)
+    hess = (rows.transpose(0, 2, 1) @ (cable_stiffness @ rows)).sum(axis=0)
     cv = pulls.T @ arms
-    hess = np.empty((6, 6))
-    hess[:3, :3] = cable_stiffness.sum(axis=0)
-    hess[:3, 3:] = -turned.sum(axis=0)
-    hess[3:, :3] = hess[:3, 3:].T
-    hess[3:, 3:] = 0.5 * (cv + cv.T) - (skews @ turned).sum(axis=0)
-    hess[3:, 3:].flat[::4] -= cv.trace()
+    turn = hess[3:, 3:]
+    turn += 0.5 * (cv + cv.T)
+    turn.flat[::4] -= cv.trace()
     return hess
+
+
+@functools.lru_cache(maxsize=16)
+def _platform_rows(m):
+    """D_i = [I, -[R b_i]x] of :func:`platform_stiffness` with the identity blocks set."""
+    rows = np.zeros((m, 3, 6))
+    rows[:, :, :3] = _I3
+    return rows
