@@ -284,7 +284,7 @@ class UFKNNEstimator(Estimator):
         self._learned_score = 0.0                # log error of late, like _scores
         self._pending_seed = None
         self._factors = None
-        self._pay_rate = 0.0        # how often the prediction was within tolerance, of late
+        self._prediction_pays = False
         self._solves = 0
         # The last solutions and targets, newest first, for the predictor.
         self._history = np.zeros((len(_EXTRAPOLATION), n_out + n_in))
@@ -410,7 +410,7 @@ class UFKNNEstimator(Estimator):
         y_goal = Y_c - J^-1 (T - T_c), with the previous measurement's Jacobian. It moves
         the output layer alone, which realizes the step exactly (y is linear in V). On a
         densely sampled path the prediction may already be within tolerance: that is
-        checked (with the previous Jacobian) while it has paid off one time in four of late.
+        checked (with the previous Jacobian) while it keeps paying off, and now and then.
         Corrector: the Jacobian J = dr/dy is evaluated at the predicted point and Newton
         steps dy = -J^-1 r are taken with it while the loss falls a hundredfold per step;
         otherwise it is evaluated afresh, and if even a fresh step fails the steps are
@@ -454,18 +454,13 @@ class UFKNNEstimator(Estimator):
             y = y + step
             iterations = 1
             self._solves += 1
-            # Testing the prediction costs a residual; a Newton step after a failed test
-            # evaluates the Jacobian there anyway. Test while it has paid off at least
-            # one time in four of late (a rate that a lone miss does not end), and now
-            # and then.
-            if self._pay_rate >= 0.25 or self._solves % 16 == 0:
+            if self._prediction_pays or self._solves % 16 == 0:
                 residual = problem.residual(y, target)
                 loss = residual @ residual
                 step = dgetrs(*self._factors, residual)[0]
-                paid = bool(loss <= self.loss_threshold and (
+                self._prediction_pays = bool(loss <= self.loss_threshold and (
                     np.abs(step) <= self.tolerances).all())
-                self._pay_rate += 0.2 * (paid - self._pay_rate)
-                if paid:
+                if self._prediction_pays:
                     # The predictor extrapolates the history: give it the step-refined point.
                     return self._converged(y, target, residual, iterations, warm, y - step)
         chord = fresh = False
