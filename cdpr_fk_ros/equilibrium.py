@@ -149,19 +149,25 @@ def straight_stiffness(arms, units, lengths, stiffness, tensions, moments=None):
     weights[:m] = np.where(tensions > 0.0, stiffness, 0.0) - c
     weights[m:].reshape(m, 3)[:] = c[:, None]
     hess = (rows.T * weights) @ rows
-    pv = (units.T * tensions) @ arms
-    turn = hess[3:, 3:]
-    turn += 0.5 * (pv + pv.T)
-    turn.flat[::4] -= pv.trace()
-    return hess
+    return _add_arm_turn(hess, (units.T * tensions) @ arms)
 
 
 @functools.lru_cache(maxsize=16)
 def _stiffness_rows(m):
-    """The (4m, 6) rows of :func:`straight_stiffness` with D_i's identity blocks set."""
+    """The (4m, 6) rows of :func:`straight_stiffness`: g_i's (left to fill), then each D_i
+    with its identity block set (:func:`_platform_rows`)."""
     rows = np.zeros((4 * m, 6))
-    rows[m:, :3] = np.tile(_I3, (m, 1))
+    rows[m:] = _platform_rows(m).reshape(3 * m, 6)
     return rows
+
+
+def _add_arm_turn(hess, turn):
+    """Add the arms' own turn, (p + p^T) / 2 - tr(p) I with p = sum_i c_i (R b_i)^T (3, 3),
+    to the rotation block of ``hess`` (6, 6); return ``hess``."""
+    block = hess[3:, 3:]
+    block += 0.5 * (turn + turn.T)
+    block.flat[::4] -= turn.trace()
+    return hess
 
 
 class CatenaryState:
@@ -384,11 +390,7 @@ def platform_stiffness(arms, pulls, cable_stiffness):
     rows = _platform_rows(m).copy()                     # D_i, shape (m, 3, 6)
     rows[:, :, 3:] = (arms @ _NEG_SKEW).reshape(m, 3, 3)
     hess = (rows.transpose(0, 2, 1) @ (cable_stiffness @ rows)).sum(axis=0)
-    cv = pulls.T @ arms
-    turn = hess[3:, 3:]
-    turn += 0.5 * (cv + cv.T)
-    turn.flat[::4] -= cv.trace()
-    return hess
+    return _add_arm_turn(hess, pulls.T @ arms)
 
 
 @functools.lru_cache(maxsize=16)

@@ -15,7 +15,7 @@ fused array operations.
 import numpy as np
 
 from .catenary import cable_stiffness, inverse_kinematics, length_rate, span
-from .equilibrium import CatenaryState, platform_stiffness, straight_stiffness
+from .equilibrium import platform_stiffness, straight_stiffness
 from .kinematics import (actuated_lengths, balanced_wrench, rotation_and_derivatives,
                          rotation_matrix)
 
@@ -124,17 +124,12 @@ class GeometricoStaticResidual:
         :func:`cdpr_fk_ros.equilibrium.stiffness_matrix`; tensions from the elastic law).
 
         The cables' geometry at y is the last residual's when that was evaluated at y's
-        pose (a solver's last step), so the per-message check does not compute it again.
+        pose (a solver's last step), so the per-message check does not compute it again;
+        otherwise a residual at y computes it.
         """
-        key = y[:6].tobytes()
-        if self._geometry is not None and self._geometry[0] == key:
-            _, arms, u, lengths, moments = self._geometry
-        else:
-            arms = self._b @ rotation_matrix(y[3], y[4], y[5]).T
-            d = arms + (y[:3] - self._a)
-            lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
-            u = d / lengths[:, None]
-            moments = None
+        if self._geometry is None or self._geometry[0] != y[:6].tobytes():
+            self.residual(y, self.target(x))
+        _, arms, u, lengths, moments = self._geometry
         actuated = x[:self.m]
         k = self._ea / actuated
         tensions = np.maximum(k * (lengths - actuated), 0.0)
@@ -481,13 +476,11 @@ class CatenaryResidual:
 
         The geometry and the flexibility are the last residual's when it was evaluated at
         this y and these lengths (a solver's last step), so the per-message check does
-        not compute the catenaries again.
+        not compute the catenaries again; otherwise a residual at y computes them.
         """
         m = self.m
-        key = y.tobytes() + x[:m].tobytes()
-        if self._geometry is None or self._geometry[0] != key:
-            return CatenaryState(self.robot, y[:3], rotation_matrix(y[3], y[4], y[5]), x[:m],
-                                 forces=(y[6:6 + m], y[6 + m:])).hessian()
+        if self._geometry is None or self._geometry[0] != y.tobytes() + x[:m].tobytes():
+            self.residual(y, self.target(x))
         _, arms, d, rho, flex = self._geometry
         h = y[6:6 + m]
         unit = d[:, :2] / rho[:, None]
