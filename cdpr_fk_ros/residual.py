@@ -70,10 +70,11 @@ class GeometricoStaticResidual:
 
     def set_taut(self, taut):
         """Hold the cables where ``taut`` (bool, shape (m,)) is False slack: t_i = 0."""
-        key = np.asarray(taut, dtype=bool).tobytes()
+        taut = np.asarray(taut, dtype=bool)
+        key = taut.tobytes()
         if key != self._taut_key:
             self._taut_key = key
-            self._slack = np.flatnonzero(~np.asarray(taut, dtype=bool))
+            self._slack = np.flatnonzero(~taut)
 
     def tensions(self, y, x):
         """Platform-end and exit-end tensions of a solution y, N: both y[6:] here (one

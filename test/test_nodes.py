@@ -52,14 +52,20 @@ class Probe:
         self.poses[stamp_ns(msg.header.stamp)] = (msg, msg_to_pose(msg))
 
 
+def spiral_sim(context, params_file, waypoints, subscribers):
+    """A winch_sim playing the spiral at 100 Hz once ``subscribers`` listen."""
+    return WinchSim(context=context, parameter_overrides=overrides(
+        params_file, spiral__waypoints=waypoints, rate=100.0,
+        wait_for_subscribers=subscribers))
+
+
 def test_sim_to_fk_node_answers_every_waypoint_with_ground_truth(domain_id):
     robot, _ = load_robot_file(PAPER_YAML)
     waypoints = 30
     with ros_context(domain_id) as (context, executor):
         fk = FKNode(context=context,
                     parameter_overrides=overrides(PAPER_YAML, base_frame='world'))
-        sim = WinchSim(context=context, parameter_overrides=overrides(
-            PAPER_YAML, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=1))
+        sim = spiral_sim(context, PAPER_YAML, waypoints, 1)
         probe_node = rclpy_node(context, 'probe')
         probe = Probe(probe_node)
         truth = {}
@@ -158,8 +164,7 @@ def test_sim_to_fk_node_lm_node_and_comparison_writes_the_comparison(domain_id, 
         lm = LMNode(context=context, parameter_overrides=overrides(PAPER_YAML))
         comparison = Comparison(context=context, parameter_overrides=overrides(
             PAPER_YAML, report_dir=str(tmp_path / 'report')))
-        sim = WinchSim(context=context, parameter_overrides=overrides(
-            PAPER_YAML, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=3))
+        sim = spiral_sim(context, PAPER_YAML, waypoints, 3)
         errors = []
         probe = rclpy_node(context, 'probe')
         probe.create_subscription(Float64MultiArray, 'comparison/errors',
@@ -353,8 +358,7 @@ def test_sim_to_fk_node_on_a_sagging_robot(domain_id):
     path = ground_truth_path(robot, spiral(waypoints=waypoints), default_tensions(robot))
     with ros_context(domain_id) as (context, executor):
         fk = FKNode(context=context, parameter_overrides=overrides(robot_yaml))
-        sim = WinchSim(context=context, parameter_overrides=overrides(
-            robot_yaml, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=1))
+        sim = spiral_sim(context, robot_yaml, waypoints, 1)
         probe_node = rclpy_node(context, 'probe')
         probe = Probe(probe_node)
         truth = {}
@@ -441,8 +445,7 @@ def test_pose_with_covariance_and_stamped_tensions_come_with_every_pose(domain_i
     with ros_context(domain_id) as (context, executor):
         fk = FKNode(context=context,
                     parameter_overrides=overrides(PAPER_YAML, base_frame='world'))
-        sim = WinchSim(context=context, parameter_overrides=overrides(
-            PAPER_YAML, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=1))
+        sim = spiral_sim(context, PAPER_YAML, waypoints, 1)
         probe_node = rclpy_node(context, 'probe')
         probe, covariances, stddevs = Probe(probe_node), {}, {}
         probe_node.create_subscription(

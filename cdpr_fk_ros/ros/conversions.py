@@ -22,8 +22,10 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 
-# CDR encapsulation header of plain little-endian data; offsets align from after it.
+# CDR encapsulation header of plain little-endian data (its kind, then two option bytes);
+# offsets align from after it.
 _CDR_LE = b'\x00\x01'
+_CDR_LE_HEADER = _CDR_LE + b'\x00\x00'
 _HEADER = struct.Struct('<iII')        # stamp.sec, stamp.nanosec, frame_id length
 _COUNT = struct.Struct('<I')
 _WRENCH = struct.Struct('<6d')
@@ -80,7 +82,7 @@ class PoseStampedWriter:
     def serialize(self, stamp, pose):
         """builtin_interfaces/Time and [x, y, z, roll, pitch, yaw] (m, rad) -> bytes."""
         x, y, z, roll, pitch, yaw = (float(v) for v in pose[:6])
-        return b''.join((_CDR_LE + b'\x00\x00', _STAMP.pack(stamp.sec, stamp.nanosec),
+        return b''.join((_CDR_LE_HEADER, _STAMP.pack(stamp.sec, stamp.nanosec),
                          self._frame,
                          _POSE.pack(x, y, z, *euler_to_quaternion(roll, pitch, yaw))))
 
