@@ -439,12 +439,15 @@ class UFKNNEstimator(Estimator):
             past = self._candidates[min(self._order, count) - 1]
             if self.learned is not None:
                 # The learned map is a candidate too, taken when it has predicted better
-                # of late than the best extrapolation (a sparse or jumpy path).
-                learned = self.learned
-                self._learned_candidate = np.concatenate([
-                    learned.forward(learned.normalize(x))[1], target])
-                if self._learned_score < self._scores[min(self._order, count) - 1]:
-                    past = self._learned_candidate
+                # of late than the best extrapolation (a sparse or jumpy path); it is
+                # evaluated then, and on the solves that score the candidates.
+                better = self._learned_score < self._scores[min(self._order, count) - 1]
+                if better or (self._solves + 1) % 4 == 0:
+                    learned = self.learned
+                    self._learned_candidate = np.concatenate([
+                        learned.forward(learned.normalize(x))[1], target])
+                    if better:
+                        past = self._learned_candidate
             n = len(y)
             # y_goal - y = (Y_c - y) - J^-1 (T - T_c); the output layer alone moves y there
             # exactly (y is linear in V), so no tangent kernel is needed for this step.
