@@ -6,8 +6,9 @@
 
 Each target runs in its own process (``python -m``, default parameters plus the paper's
 robot file) on a ROS domain id of its own; this process publishes ``wrench`` and
-``joint_states`` (rclpy's sensor-data QoS) along a spiral at ``rate`` Hz and records when
-each stamp's pose comes back (``pose``, or ``lm/pose``). Reported: share of messages
+``joint_states`` (rclpy's sensor-data QoS) along a spiral at ``rate`` Hz, each stamped with
+its sample time (start + i / rate, as ``winch_sim`` stamps), and records when each stamp's
+pose comes back (``pose``, or ``lm/pose``). Reported: share of messages
 answered, latency publish -> pose received (p50, p99, max, of the answered ones), the
 target process's CPU time (user + system, from /proc) per message sent, and for the memory
 run the node's resident memory after warm-up and at the end. The overload run feeds fk_node
@@ -31,6 +32,7 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.time import Time
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 
@@ -108,6 +110,7 @@ def run_target(name, rate, duration, domain_id, params_file):
         received.clear()
         sent = {}
         period = 1.0 / rate
+        origin = node.get_clock().now().nanoseconds
         start = time.perf_counter()
         for i in range(count):
             target_time = start + i * period
@@ -116,7 +119,10 @@ def run_target(name, rate, duration, domain_id, params_file):
                 if left <= 0:
                     break
                 time.sleep(left if left > 2e-4 else 0)
-            stamp = node.get_clock().now().to_msg()
+            # Stamped with its sample time, as winch_sim does: the waypoints are evenly
+            # spaced, and a stamp that said when this process got round to publishing
+            # would tell the estimator's predictor of gaps the data do not have.
+            stamp = Time(nanoseconds=origin + round(i * 1e9 / rate)).to_msg()
             sent[stamp_ns(stamp)] = time.perf_counter()
             publish(i, stamp)
         time.sleep(1.0)
