@@ -25,17 +25,52 @@ the straight elastic cable, x = (H / T) L0 (1 + T / EA), z = (V / T) L0 (1 + T /
 H -> 0 (a vertical cable) x -> 0 and z -> the hanging elastic rod.
 """
 
+import math
+
 import numpy as np
 
 #: |w g| below which asinh(w g) / (w g) is its series 1 - (w g)^2 / 6 (exact to 1e-17).
 _SERIES = 1e-5
+_NAN_SPAN = (math.nan,) * 7
 
 
-def _asinhc(e):
-    """asinh(e) / e, with its limit 1 at e = 0."""
-    small = np.abs(e) < _SERIES
-    safe = np.where(small, 1.0, e)
-    return np.where(small, 1.0 - e * e / 6.0, np.arcsinh(safe) / safe)
+def cable_span(h, v, length, weight, stiffness):
+    """:func:`span` of one cable, in Python floats.
+
+    The per-message residual and stiffness work cable by cable with this: a robot has a
+    few cables, and on arrays that small each numpy call costs more than the arithmetic
+    (four cables: 3.8 us here against 21 us for the same formulas as array operations).
+
+    Returns
+    -------
+    tuple of float
+        (x, z, F_xH, F_xV = F_zH, F_zV, T_B, T_A): the span (m), the flexibility
+        d(x, z)/d(H, V) (m/N) and the tensions (N); NaN where the formulas have no value
+        (H = V = 0, a non-finite input).
+    """
+    va = v + weight * length
+    try:
+        tb = math.hypot(h, v)
+        ta = math.hypot(h, va)
+        # (T_A - T_B) / w, exact and free of cancellation.
+        rise = length * (v + va) / (ta + tb)
+        if v * va >= 0.0:
+            # The lowest point is not between the ends: (H / w)(asinh(V_A / H) -
+            # asinh(V / H)) = H g asinhc(w g), g > 0 finite.
+            g = length * (v + va) / (va * tb + v * ta)
+            e = weight * g
+            along = g * (math.asinh(e) / e if abs(e) >= _SERIES else 1.0 - e * e / 6.0)
+            # k = (V_A / T_A - V / T_B) / w = H^2 g / (T_A T_B).
+            k = h * h * g / (ta * tb)
+        else:
+            safe = h if h > 0.0 else 1e-300
+            along = (math.asinh(va / safe) - math.asinh(v / safe)) / weight
+            k = (va / ta - v / tb) / weight
+        elastic = length / stiffness
+        return (h * (elastic + along), 0.5 * (v + va) * elastic + rise, elastic + along - k,
+                -h * rise / (ta * tb), elastic + k, tb, ta)
+    except (ZeroDivisionError, OverflowError, ValueError):
+        return _NAN_SPAN
 
 
 def span(horizontal, vertical, lengths, weight, stiffness):
@@ -61,45 +96,24 @@ def span(horizontal, vertical, lengths, weight, stiffness):
     tension_b, tension_a : ndarray, shape (m,)
         Tension at B (platform) and at A (exit point), N.
     """
-    h, v, length = horizontal, vertical, lengths
-    va = v + weight * length
-    tb = np.hypot(h, v)
-    ta = np.hypot(h, va)
-    # (T_A - T_B) / w, exact and free of cancellation.
-    rise = length * (v + va) / (ta + tb)
-    same_sign = v * va >= 0.0
-    if same_sign.all():
-        # The usual case (the lowest point is not between the ends), on a per-message
-        # path: (H / w)(asinh(V_A / H) - asinh(V / H)) = H g asinhc(w g), g > 0 finite.
-        g = length * (v + va) / (va * tb + v * ta)
-        along = g * _asinhc(weight * g)
-        run = h * along
-        # k = (V_A / T_A - V / T_B) / w = H^2 g / (T_A T_B).
-        k = h * h * g / (ta * tb)
-    else:
-        with np.errstate(divide='ignore', invalid='ignore'):
-            g = length * (v + va) / np.where(same_sign, va * tb + v * ta, 1.0)
-            h_safe = np.where(h > 0.0, h, 1e-300)
-            direct = (np.arcsinh(va / h_safe) - np.arcsinh(v / h_safe)) / weight
-            k = np.where(same_sign, h * h * g / (ta * tb), (va / ta - v / tb) / weight)
-        along = np.where(same_sign, g * _asinhc(weight * g), direct)
-        run = h * along
-    elastic = length / stiffness
-    x = h * elastic + run
-    z = 0.5 * (v + va) * elastic + rise
-    cross = -h * rise / (ta * tb)
-    flexibility = np.empty(h.shape + (2, 2))
-    flexibility[..., 0, 0] = elastic + along - k
-    flexibility[..., 0, 1] = flexibility[..., 1, 0] = cross
-    flexibility[..., 1, 1] = elastic + k
+    weight, stiffness = float(weight), float(stiffness)
+    values = np.array([cable_span(h, v, length, weight, stiffness) for h, v, length in zip(
+        np.asarray(horizontal, dtype=float).tolist(), np.asarray(vertical, dtype=float).tolist(),
+        np.asarray(lengths, dtype=float).tolist())]).reshape(-1, 7).T
+    x, z, f00, f01, f11, tb, ta = values
+    flexibility = np.empty((len(x), 2, 2))
+    flexibility[:, 0, 0] = f00
+    flexibility[:, 0, 1] = flexibility[:, 1, 0] = f01
+    flexibility[:, 1, 1] = f11
     return x, z, flexibility, tb, ta
 
 
 def length_rate(horizontal, vertical, lengths, weight, stiffness):
     """d(x, z)/dL0 at fixed forces: the stretched unit tangent at A, (H, V_A) / T_A
-    (1 + T_A / EA). Arrays of any matching shape; returns the pair."""
+    (1 + T_A / EA). Python floats (one cable) or arrays of any matching shape; returns the
+    pair."""
     va = vertical + weight * lengths
-    ta = np.hypot(horizontal, va)
+    ta = (horizontal * horizontal + va * va) ** 0.5
     stretch = (1.0 + ta / stiffness) / ta
     return horizontal * stretch, va * stretch
 
@@ -237,36 +251,3 @@ def cable_energy(horizontal, vertical, lengths, weight, stiffness):
     height = (v[:, None] * s + 0.5 * weight * s * s) / stiffness + s * (v[:, None] + vs) / (
         np.hypot(h[:, None], vs) + np.hypot(h, v)[:, None])
     return strain + weight * length * (height @ _WEIGHTS)
-
-
-def cable_stiffness(unit, horizontal, rho, flexibility):
-    """Each cable's stiffness dc/dB at fixed L0, ndarray shape (m, 3, 3), N/m.
-
-    c = H e - V z_hat is the pull (e the horizontal unit vector from A towards B), and
-    (H, V) follow B through the span: d(H, V) = F^-1 P dB with F the flexibility and
-    P = d(rho, z_BA)/dB = [[e, 0], [0, 0, -1]]; so dc/dB = P^T F^-1 P + (H / rho)
-    (I - e e^T) in the horizontal plane.
-
-    Parameters
-    ----------
-    unit : ndarray, shape (m, 2)
-        e.
-    horizontal, rho : ndarray, shape (m,)
-        H (N) and the horizontal distance (m).
-    flexibility : ndarray, shape (m, 2, 2)
-        From :func:`span`.
-    """
-    # With F^-1 = [[a, b], [b, c]] (F is symmetric): P^T F^-1 P = [[a e e^T, -b e],
-    # [-b e^T, c]], written out (a per-message path).
-    m = len(horizontal)
-    f00, f01, f11 = flexibility[:, 0, 0], flexibility[:, 0, 1], flexibility[:, 1, 1]
-    det = f00 * f11 - f01 * f01
-    turn = horizontal / rho
-    stiffness = np.empty((m, 3, 3))
-    stiffness[:, :2, :2] = (f11 / det - turn)[:, None, None] * (
-        unit[:, :, None] * unit[:, None, :])
-    stiffness[:, 0, 0] += turn
-    stiffness[:, 1, 1] += turn
-    stiffness[:, 2, :2] = stiffness[:, :2, 2] = (f01 / det)[:, None] * unit
-    stiffness[:, 2, 2] = f00 / det
-    return stiffness

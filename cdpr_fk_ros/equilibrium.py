@@ -12,8 +12,9 @@ slack cable (l_i <= l_hat_i) stores nothing and pulls with 0 N. For sagging cabl
 (:func:`cdpr_fk_ros.catenary.cable_energy`). Either way the gradient of U is the unbalanced
 wrench, [sum c_i; sum (R b_i) x c_i] - [f; tau] with c_i each cable's pull (W t for straight
 cables, Eq. 4), so equilibria are its stationary points, and an equilibrium is **stable**
-when the Hessian of U, the stiffness matrix, is positive definite (:func:`platform_stiffness`,
-the one formula for both models).
+when the Hessian of U, the stiffness matrix, is positive definite (:func:`straight_stiffness`,
+:func:`catenary_stiffness`: sum_i D_i^T K_i D_i plus the arms' own turn, with each cable's
+stiffness K_i).
 
 Derivatives are taken in the local chart xi = [dp; theta] at a pose: the platform moved by
 dp and turned by the rotation vector theta about P, in the base frame (R -> exp([theta]x) R).
@@ -31,7 +32,7 @@ import math
 
 import numpy as np
 
-from .catenary import cable_energy, cable_stiffness, solve_forces, span
+from .catenary import cable_energy, solve_forces, span
 from .kinematics import rotation_matrix
 
 _I3 = np.eye(3)
@@ -112,11 +113,12 @@ class CableState:
 def straight_stiffness(arms, units, lengths, stiffness, tensions, moments=None):
     """Hessian of the straight elastic cables' energy in the chart [dp; theta], (6, 6).
 
-    :func:`platform_stiffness` with each taut cable's pull t u and stiffness
-    K = a u u^T + c I, a = E0 A0 / l_hat - c, c = t / l (its stretch and its turn; a slack
-    cable, t = 0, has neither), summed in closed form: with g = [u; v x u] and v = R b,
-    D^T (a u u^T) D = a g g^T and D^T D = [[I, -[v]x], [[v]x, |v|^2 I - v v^T]], plus the
-    arms' own turn (p v^T + v p^T) / 2 - (p . v) I, p = sum t u v^T. The per-message
+    sum_i D_i^T K_i D_i plus the arms' own turn (as :func:`catenary_stiffness`), with each
+    taut cable's pull t u and stiffness K = a u u^T + c I, a = E0 A0 / l_hat - c, c = t / l
+    (its stretch and its turn; a slack cable, t = 0, has neither), summed in closed form:
+    with g = [u; v x u] and v = R b, D^T (a u u^T) D = a g g^T and D^T D =
+    [[I, -[v]x], [[v]x, |v|^2 I - v v^T]], plus the arms' own turn (p v^T + v p^T) / 2 -
+    (p . v) I, p = sum t u v^T. The per-message
     stability check calls this: a few fused array operations.
 
     Parameters
@@ -222,12 +224,14 @@ class CatenaryState:
         return np.concatenate([pulls.sum(axis=0), (self.arms.T @ pulls).ravel() @ _CROSS])
 
     def hessian(self):
-        """Hessian of the energy in the chart [dp; theta] (:func:`platform_stiffness`)."""
+        """Hessian of the energy in the chart [dp; theta] (:func:`catenary_stiffness`)."""
         robot = self._robot
         _, _, flex, _, _ = span(self.horizontal, self.vertical, self._actuated,
                                 robot.cable_weight, robot.axial_stiffness)
-        return platform_stiffness(self.arms, self._pulls, cable_stiffness(
-            self._unit, self.horizontal, self._rho, flex))
+        return catenary_stiffness(list(zip(
+            *self.arms.T.tolist(), *self._unit.T.tolist(), self._rho.tolist(),
+            self.horizontal.tolist(), self.vertical.tolist(), flex[:, 0, 0].tolist(),
+            flex[:, 0, 1].tolist(), flex[:, 1, 1].tolist())))
 
 
 def cable_state(robot, position, rotation, actuated, guess=None):
@@ -362,40 +366,71 @@ def relax(robot, actuated, wrench, pose, max_iterations=60):
             iterations + steps)
 
 
-def platform_stiffness(arms, pulls, cable_stiffness):
-    """Hessian of the cables' energy in the chart [dp; theta], from each cable's pull.
+def catenary_stiffness(cables):
+    """Hessian of sagging cables' energy in the chart [dp; theta], (6, 6).
 
-    The one formula for every cable model: cable i, attached at B_i = p + R b_i, pulls the
-    platform with -c_i and has the stiffness K_i = dc_i / dB_i at fixed unstrained length
-    (c_i = t_i u_i and K_i = (E0 A0 / l_hat) u u^T + (t / l)(I - u u^T) for a straight
-    elastic cable). With D_i = [I, -[R b_i]x], the Hessian is
-    sum_i D_i^T K_i D_i plus, in the rotation block, (c v^T + v c^T) / 2 - (c . v) I with
-    v = R b_i (the arm's own turn).
+    Cable i, attached at B_i = p + R b_i, pulls the platform with -c_i, c_i = H e - V z_hat
+    (e the horizontal unit vector from A_i towards B_i), and (H, V) follow B_i through the
+    span: d(H, V) = F^-1 P dB with F the flexibility and P = d(rho, z_BA)/dB =
+    [[e, 0], [0, 0, -1]]. So its stiffness at fixed L0 is K = dc/dB = P^T F^-1 P +
+    (H / rho)(I - e e^T) in the horizontal plane; with F^-1 = [[a, -b], [-b, c]],
+    a = F_zV / det, b = F_xV / det, c = F_xH / det and t = H / rho,
+
+        K = (a - t - b) E E^T + (c - t - b) Z Z^T + b (E + Z)(E + Z)^T + t I,
+
+    E = [e; 0], Z = z_hat. With D = [I, -[R b]x] and g_w = D^T w = [w; R b x w], the
+    Hessian is sum_i D^T K D, a weighted sum of g g^T over the rows g_E, g_E + g_Z and the
+    three rows of D (weights a - t - b, b, t, t and c - b), plus, in the rotation block,
+    the arms' own turn (p + p^T) / 2 - tr(p) I, p = sum_i c_i (R b_i)^T. The rows are
+    built cable by cable in Python floats (a per-message path).
 
     Parameters
     ----------
-    arms : ndarray, shape (m, 3)
-        R b_i, m.
-    pulls : ndarray, shape (m, 3)
-        c_i, N.
-    cable_stiffness : ndarray, shape (m, 3, 3)
-        K_i, N/m, symmetric.
+    cables : sequence of tuple
+        Per cable (R b_x, R b_y, R b_z, e_x, e_y, rho, H, V, F_xH, F_xV, F_zV), as floats:
+        the arm (m), e, the horizontal distance from A to B (m), the forces (N) and the
+        flexibility of :func:`cdpr_fk_ros.catenary.cable_span` (m/N).
 
     Returns
     -------
     ndarray, shape (6, 6)
         N/m, N and N m / rad blocks.
     """
-    m = len(arms)
-    rows = _platform_rows(m).copy()                     # D_i, shape (m, 3, 6)
-    rows[:, :, 3:] = (arms @ _NEG_SKEW).reshape(m, 3, 3)
-    hess = (rows.transpose(0, 2, 1) @ (cable_stiffness @ rows)).sum(axis=0)
-    return _add_arm_turn(hess, pulls.T @ arms)
+    rows, weights = [], []
+    p00 = p01 = p02 = p10 = p11 = p12 = p20 = p21 = p22 = 0.0
+    for ax, ay, az, ex, ey, rho, h, v, f00, f01, f11 in cables:
+        det = f00 * f11 - f01 * f01
+        a, b, c, t = f11 / det, f01 / det, f00 / det, h / rho
+        moment = ax * ey - ay * ex
+        rows += (ex, ey, 0.0, -az * ey, az * ex, moment,
+                 ex, ey, 1.0, ay - az * ey, az * ex - ax, moment,
+                 1.0, 0.0, 0.0, 0.0, az, -ay,
+                 0.0, 1.0, 0.0, -az, 0.0, ax,
+                 0.0, 0.0, 1.0, ay, -ax, 0.0)
+        weights += (a - t - b, b, t, t, c - b)
+        cx, cy, cz = h * ex, h * ey, -v
+        p00 += cx * ax
+        p01 += cx * ay
+        p02 += cx * az
+        p10 += cy * ax
+        p11 += cy * ay
+        p12 += cy * az
+        p20 += cz * ax
+        p21 += cz * ay
+        p22 += cz * az
+    rows = np.array(rows).reshape(-1, 6)
+    hess = (rows.T * np.array(weights)) @ rows
+    trace = p00 + p11 + p22
+    hess[3:, 3:] += np.array((
+        p00 - trace, 0.5 * (p01 + p10), 0.5 * (p02 + p20),
+        0.5 * (p01 + p10), p11 - trace, 0.5 * (p12 + p21),
+        0.5 * (p02 + p20), 0.5 * (p12 + p21), p22 - trace)).reshape(3, 3)
+    return hess
 
 
 @functools.lru_cache(maxsize=16)
 def _platform_rows(m):
-    """D_i = [I, -[R b_i]x] of :func:`platform_stiffness` with the identity blocks set."""
+    """D_i = [I, -[R b_i]x] of :func:`straight_stiffness` with the identity blocks set."""
     rows = np.zeros((m, 3, 6))
     rows[:, :, :3] = _I3
     return rows

@@ -17,18 +17,24 @@ import numpy as np
 from scipy.optimize import nnls
 
 
-def rotation_matrix(roll, pitch, yaw):
-    """R = Rz(yaw) Ry(pitch) Rx(roll), ndarray shape (3, 3); angles in rad (NaN if not finite)."""
+def rotation_elements(roll, pitch, yaw):
+    """The nine elements of R = Rz(yaw) Ry(pitch) Rx(roll), row by row, as Python floats
+    (NaN if an angle is not finite): for code that works cable by cable."""
     try:
         cr, sr = math.cos(roll), math.sin(roll)
         cp, sp = math.cos(pitch), math.sin(pitch)
         cy, sy = math.cos(yaw), math.sin(yaw)
     except ValueError:          # an infinite angle: a solver step that diverged
-        return np.full((3, 3), np.nan)
+        return (math.nan,) * 9
+    return (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
+            sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
+            -sp, cp * sr, cp * cr)
+
+
+def rotation_matrix(roll, pitch, yaw):
+    """R = Rz(yaw) Ry(pitch) Rx(roll), ndarray shape (3, 3); angles in rad (NaN if not finite)."""
     # One flat tuple: half the cost of nested lists on a per-message path.
-    return np.array((cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
-                     sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
-                     -sp, cp * sr, cp * cr)).reshape(3, 3)
+    return np.array(rotation_elements(roll, pitch, yaw)).reshape(3, 3)
 
 
 def rotation_and_derivatives(roll, pitch, yaw):

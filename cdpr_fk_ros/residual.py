@@ -12,12 +12,14 @@ is the per-message hot path: one call computes the residual and the Jacobian wit
 fused array operations.
 """
 
+import math
+
 import numpy as np
 
-from .catenary import cable_stiffness, inverse_kinematics, length_rate, span
-from .equilibrium import platform_stiffness, straight_stiffness
+from .catenary import cable_span, inverse_kinematics, length_rate
+from .equilibrium import catenary_stiffness, straight_stiffness
 from .kinematics import (actuated_lengths, balanced_wrench, rotation_and_derivatives,
-                         rotation_matrix)
+                         rotation_elements, rotation_matrix)
 
 DEFAULT_MU = 50.0
 
@@ -276,7 +278,13 @@ class CatenaryResidual:
         self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
         self._target_scale = np.concatenate([np.ones(m), -self._wscale])
         self._diag = np.arange(m)
-        self._geometry = None       # (y and L0 bytes, R b_i, B_i - A_i, rho_i, flexibility)
+        # The per-message residual, stiffness and length rates work cable by cable in
+        # Python floats (:func:`cdpr_fk_ros.catenary.cable_span`): the robot as floats.
+        self._cable_points = list(zip(self._b.tolist(), self._a.tolist()))
+        self._statics_scale = self._wscale.tolist()
+        # The last residual's y and L0 (bytes), and per cable (R b_i, e_i, rho_i, H_i, V_i,
+        # flexibility) and its tensions, for the check at the same point.
+        self._geometry = None
 
     #: A slack catenary cable (one that piles up or hangs free) is not modelled.
     models_slack = False
@@ -289,8 +297,12 @@ class CatenaryResidual:
         return x * self._target_scale
 
     def tensions(self, y, x):
-        """Platform-end and exit-end tensions of a solution y for the measurement x, N."""
+        """Platform-end and exit-end tensions of a solution y for the measurement x, N
+        (the last residual's, when it was evaluated at y and these lengths)."""
         m = self.m
+        geometry = self._geometry
+        if geometry is not None and geometry[0] == y.tobytes() + x[:m].tobytes():
+            return np.array(geometry[2]), np.array(geometry[3])
         h, v = y[6:6 + m], y[6 + m:]
         return np.hypot(h, v), np.hypot(h, v + self._w * x[:m])
 
@@ -335,31 +347,46 @@ class CatenaryResidual:
         rotation = rotation_matrix(pose[3], pose[4], pose[5])
         return pose[:3] + self._b @ rotation.T - self._a
 
-    def _spans(self, y, target):
-        m = self.m
-        return span(y[6:6 + m], y[6 + m:], target[:m], self._w, self._ea)
-
     def residual(self, y, target):
-        """r(y), ndarray shape (2m + 6,); see :meth:`evaluate`."""
+        """r(y), ndarray shape (2m + 6,); see :meth:`evaluate`.
+
+        Cable by cable in Python floats (a per-message path); it keeps each cable's state
+        for :meth:`stiffness` and :meth:`tensions` at the same y.
+        """
         m = self.m
-        h, v = y[6:6 + m], y[6 + m:]
-        rotation = rotation_matrix(y[3], y[4], y[5])
-        arms = self._b @ rotation.T
-        d = arms + (y[:3] - self._a)
-        rho = np.hypot(d[:, 0], d[:, 1])
-        x, z, flex, _, _ = self._spans(y, target)
-        self._geometry = (y.tobytes() + target[:m].tobytes(), arms, d, rho, flex)
-        pulls = np.empty((m, 3))
-        pulls[:, :2] = d[:, :2] * (h / rho)[:, None]
-        pulls[:, 2] = -v
-        out = np.empty(2 * m + 6)
-        out[:m] = (rho - x) / self._r
-        out[m:2 * m] = (-d[:, 2] - z) / self._r
-        out[2 * m:2 * m + 3] = pulls.sum(axis=0)
-        out[2 * m + 3:] = (arms.T @ pulls).ravel() @ _CROSS       # sum (R b_i) x c_i
-        out[2 * m:] *= self._wscale
-        out[2 * m:] += target[m:]
-        return out
+        values = y.tolist()
+        px, py, pz = values[:3]
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_elements(*values[3:6])
+        weight, ea, inv_r = self._w, self._ea, 1.0 / self._r
+        runs, rises, cables, platform_end, exit_end = [], [], [], [], []
+        fx = fy = fz = mx = my = mz = 0.0
+        for ((bx, by, bz), (ax, ay, az)), h, v, length in zip(
+                self._cable_points, values[6:6 + m], values[6 + m:], target[:m].tolist()):
+            x, z, f00, f01, f11, tb, ta = cable_span(h, v, length, weight, ea)
+            arm_x = r00 * bx + r01 * by + r02 * bz
+            arm_y = r10 * bx + r11 * by + r12 * bz
+            arm_z = r20 * bx + r21 * by + r22 * bz
+            dx, dy = px + arm_x - ax, py + arm_y - ay
+            rho = math.hypot(dx, dy)
+            ex, ey = (dx / rho, dy / rho) if rho > 0.0 else (math.nan, math.nan)
+            cx, cy = h * ex, h * ey
+            # The pull c = [H e; -V] and its moment (R b) x c.
+            fx += cx
+            fy += cy
+            fz -= v
+            mx -= arm_y * v + arm_z * cy
+            my += arm_z * cx + arm_x * v
+            mz += arm_x * cy - arm_y * cx
+            runs.append((rho - x) * inv_r)
+            rises.append((az - pz - arm_z - z) * inv_r)
+            cables.append((arm_x, arm_y, arm_z, ex, ey, rho, h, v, f00, f01, f11))
+            platform_end.append(tb)
+            exit_end.append(ta)
+        self._geometry = (y.tobytes() + target[:m].tobytes(), cables, platform_end, exit_end)
+        s0, s1, s2, s3, s4, s5 = self._statics_scale
+        t0, t1, t2, t3, t4, t5 = target[m:].tolist()
+        return np.array(runs + rises + [fx * s0 + t0, fy * s1 + t1, fz * s2 + t2,
+                                        mx * s3 + t3, my * s4 + t4, mz * s5 + t5])
 
     def evaluate(self, y, target):
         """Residual and Jacobian at y.
@@ -378,18 +405,16 @@ class CatenaryResidual:
             dr/dy; the returned array is reused by the next call (copy it to keep it).
         """
         m = self.m
-        h, v = y[6:6 + m], y[6 + m:]
+        residual = self.residual(y, target)
+        # Its cables' state, per cable: R b_i, e_i, rho_i, H_i, V_i and the flexibility.
+        cables = np.array(self._geometry[1])
+        arms, unit, rho, h, v = (cables[:, :3], cables[:, 3:5], cables[:, 5], cables[:, 6],
+                                 cables[:, 7])
+        flex = cables[:, 8:]                            # F_xH, F_xV = F_zH, F_zV
         rd = rotation_and_derivatives(y[3], y[4], y[5])
-        cd = self._b @ rd.transpose(0, 2, 1)            # (4, m, 3): R b_i, dR/dphi_k b_i
-        arms = cd[0]
-        d = arms + (y[:3] - self._a)
         dd = self._dd
-        dd[:, :, 3:] = cd[1:].transpose(1, 2, 0)        # (m, 3, 6): d(d_i)/ds
-        rho = np.hypot(d[:, 0], d[:, 1])
-        unit = d[:, :2] / rho[:, None]                  # horizontal, from A towards B
-        x, z, flex, _, _ = self._spans(y, target)
-        self._geometry = (y.tobytes() + target[:m].tobytes(), arms, d, rho, flex)
-        drho = np.einsum('ij,ijk->ik', unit, dd[:, :2])            # (m, 6)
+        dd[:, :, 3:] = (self._b @ rd[1:].transpose(0, 2, 1)).transpose(1, 2, 0)
+        drho = np.einsum('ij,ijk->ik', unit, dd[:, :2])            # (m, 6): d(d_i)/ds
         # d(unit)/ds = (I - unit unit^T) d(d_xy)/ds / rho
         dunit = (dd[:, :2] - unit[:, :, None] * drho[:, None, :]) / rho[:, None, None]
         pulls = np.empty((m, 3))
@@ -398,21 +423,13 @@ class CatenaryResidual:
         dpulls = np.zeros((m, 3, 6))
         dpulls[:, :2] = h[:, None, None] * dunit
         r_inv = 1.0 / self._r
-        residual = np.empty(2 * m + 6)
-        residual[:m] = (rho - x) * r_inv
-        residual[m:2 * m] = (-d[:, 2] - z) * r_inv
-        residual[2 * m:2 * m + 3] = pulls.sum(axis=0)
-        residual[2 * m + 3:] = (arms.T @ pulls).ravel() @ _CROSS
-        residual[2 * m:] *= self._wscale
-        residual[2 * m:] += target[m:]
         jac = self._jac
         diag, hs, vs = self._diag, 6 + self._diag, 6 + m + self._diag
         jac[:m, :6] = drho * r_inv
         jac[m:2 * m, :6] = -dd[:, 2] * r_inv
-        jac[diag, hs] = -flex[:, 0, 0] * r_inv
-        jac[diag, vs] = -flex[:, 0, 1] * r_inv
-        jac[m + diag, hs] = -flex[:, 1, 0] * r_inv
-        jac[m + diag, vs] = -flex[:, 1, 1] * r_inv
+        jac[diag, hs] = -flex[:, 0] * r_inv
+        jac[diag, vs] = jac[m + diag, hs] = -flex[:, 1] * r_inv
+        jac[m + diag, vs] = -flex[:, 2] * r_inv
         # Statics: forces sum c_i, moments sum (R b_i) x c_i.
         darms = np.zeros((m, 3, 6))
         darms[:, :, 3:] = dd[:, :, 3:]
@@ -444,14 +461,20 @@ class CatenaryResidual:
         """
         m = self.m
         if new.ndim == old.ndim == y.ndim == 1:          # one measurement: per message
-            rate_x, rate_z = length_rate(y[6:6 + m], y[6 + m:], old[:m], self._w, self._ea)
-            diff = new - old
-            change = diff[:m] / -self._r
-            out = np.empty(2 * m + 6)
-            out[:m] = rate_x * change
-            out[m:2 * m] = rate_z * change
-            out[2 * m:] = diff[m:]
-            return out
+            diff = (new - old).tolist()
+            values = y.tolist()
+            weight, ea, scale = self._w, self._ea, -self._r
+            runs, rises = [], []
+            for h, v, length, change in zip(values[6:6 + m], values[6 + m:],
+                                            old[:m].tolist(), diff):
+                try:
+                    rate_x, rate_z = length_rate(h, v, length, weight, ea)
+                except ZeroDivisionError:       # H = V_A = 0: no tangent
+                    rate_x = rate_z = math.nan
+                change /= scale
+                runs.append(rate_x * change)
+                rises.append(rate_z * change)
+            return np.array(runs + rises + diff[m:])
         new2, old2, y2 = np.atleast_2d(new, old, y)
         rate_x, rate_z = length_rate(y2[:, 6:6 + m], y2[:, 6 + m:], old2[:, :m], self._w,
                                      self._ea)
@@ -482,13 +505,7 @@ class CatenaryResidual:
         m = self.m
         if self._geometry is None or self._geometry[0] != y.tobytes() + x[:m].tobytes():
             self.residual(y, self.target(x))
-        _, arms, d, rho, flex = self._geometry
-        h = y[6:6 + m]
-        unit = d[:, :2] / rho[:, None]
-        pulls = np.empty((m, 3))
-        pulls[:, :2] = unit * h[:, None]
-        pulls[:, 2] = -y[6 + m:]
-        return platform_stiffness(arms, pulls, cable_stiffness(unit, h, rho, flex))
+        return catenary_stiffness(self._geometry[1])
 
 
 def make_residual(robot, mu=DEFAULT_MU):
