@@ -44,7 +44,6 @@ _CROSS[7, 0] = _CROSS[2, 1] = _CROSS[3, 2] = -1.0
 _SKEW = np.zeros((3, 9))
 _SKEW[2, 1] = _SKEW[0, 5] = _SKEW[1, 6] = -1.0
 _SKEW[1, 2] = _SKEW[2, 3] = _SKEW[0, 7] = 1.0
-_NEG_SKEW = -_SKEW
 
 
 def rotation_vector_matrix(theta):
@@ -106,69 +105,71 @@ class CableState:
     def hessian(self):
         """Hessian of the elastic energy in the chart [dp; theta], shape (6, 6)
         (:func:`straight_stiffness`)."""
-        return straight_stiffness(self.arms, self.units, self.lengths, self.stiffness,
-                                  self.tensions)
+        return straight_stiffness(list(zip(
+            *self.arms.T.tolist(), *self.units.T.tolist(), self.lengths.tolist(),
+            self.stiffness.tolist(), self.tensions.tolist())))
 
 
-def straight_stiffness(arms, units, lengths, stiffness, tensions, moments=None):
+def straight_stiffness(cables):
     """Hessian of the straight elastic cables' energy in the chart [dp; theta], (6, 6).
 
     sum_i D_i^T K_i D_i plus the arms' own turn (as :func:`catenary_stiffness`), with each
     taut cable's pull t u and stiffness K = a u u^T + c I, a = E0 A0 / l_hat - c, c = t / l
-    (its stretch and its turn; a slack cable, t = 0, has neither), summed in closed form:
-    with g = [u; v x u] and v = R b, D^T (a u u^T) D = a g g^T and D^T D =
-    [[I, -[v]x], [[v]x, |v|^2 I - v v^T]], plus the arms' own turn (p v^T + v p^T) / 2 -
-    (p . v) I, p = sum t u v^T. The per-message
-    stability check calls this: a few fused array operations.
+    (its stretch and its turn; a slack cable, t = 0, has neither): a weighted sum of g g^T
+    over the rows g = [u; R b x u] (weight a) and the three rows of D = [I, -[R b]x]
+    (weight c), plus (p + p^T) / 2 - tr(p) I in the rotation block, p = sum_i t_i u_i
+    (R b_i)^T. The rows are built cable by cable in Python floats (a per-message path).
 
     Parameters
     ----------
-    arms, units : ndarray, shape (m, 3)
-        R b_i (m) and u_i.
-    lengths : ndarray, shape (m,)
-        |A_i B_i|, m.
-    stiffness : ndarray, shape (m,)
-        E0 A0 / l_hat_i, N/m.
-    tensions : ndarray, shape (m,)
-        Elastic tensions, N, 0 for a slack cable.
-    moments : ndarray, shape (m, 3), optional
-        R b_i x u_i, m, when already known.
+    cables : sequence of tuple
+        Per cable (R b_x, R b_y, R b_z, u_x, u_y, u_z, l, E0 A0 / l_hat, t), as floats:
+        the arm (m), the unit vector from A to B, the distance |A B| (m), the axial
+        stiffness (N/m) and the elastic tension (N, 0 for a slack cable).
 
     Returns
     -------
     ndarray, shape (6, 6)
         N/m, N and N m / rad blocks.
     """
-    m = len(tensions)
-    c = tensions / lengths
-    # Rows g_i = [u_i, v_i x u_i], weighted a_i, and the rows of each D_i, weighted c_i.
-    rows = _stiffness_rows(m).copy()
-    rows[:m, :3] = units
-    rows[:m, 3:] = (arms[:, :, None] * units[:, None, :]).reshape(m, 9) @ _CROSS \
-        if moments is None else moments
-    rows[m:, 3:] = (arms @ _NEG_SKEW).reshape(3 * m, 3)
-    weights = np.empty(4 * m)
-    weights[:m] = np.where(tensions > 0.0, stiffness, 0.0) - c
-    weights[m:].reshape(m, 3)[:] = c[:, None]
-    hess = (rows.T * weights) @ rows
-    return _add_arm_turn(hess, (units.T * tensions) @ arms)
+    rows, weights = [], []
+    turn = [0.0] * 9
+    for ax, ay, az, ux, uy, uz, length, k, t in cables:
+        c = t / length
+        rows += (ux, uy, uz, ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux,
+                 1.0, 0.0, 0.0, 0.0, az, -ay,
+                 0.0, 1.0, 0.0, -az, 0.0, ax,
+                 0.0, 0.0, 1.0, ay, -ax, 0.0)
+        weights += ((k if t > 0.0 else 0.0) - c, c, c, c)
+        _add_pull(turn, t * ux, t * uy, t * uz, ax, ay, az)
+    return _hessian(rows, weights, turn)
 
 
-@functools.lru_cache(maxsize=16)
-def _stiffness_rows(m):
-    """The (4m, 6) rows of :func:`straight_stiffness`: g_i's (left to fill), then each D_i
-    with its identity block set (:func:`_platform_rows`)."""
-    rows = np.zeros((4 * m, 6))
-    rows[m:] = _platform_rows(m).reshape(3 * m, 6)
-    return rows
+def _add_pull(turn, cx, cy, cz, ax, ay, az):
+    """turn += c (R b)^T, row by row (a list of 9 floats)."""
+    turn[0] += cx * ax
+    turn[1] += cx * ay
+    turn[2] += cx * az
+    turn[3] += cy * ax
+    turn[4] += cy * ay
+    turn[5] += cy * az
+    turn[6] += cz * ax
+    turn[7] += cz * ay
+    turn[8] += cz * az
 
 
-def _add_arm_turn(hess, turn):
-    """Add the arms' own turn, (p + p^T) / 2 - tr(p) I with p = sum_i c_i (R b_i)^T (3, 3),
-    to the rotation block of ``hess`` (6, 6); return ``hess``."""
-    block = hess[3:, 3:]
-    block += 0.5 * (turn + turn.T)
-    block.flat[::4] -= turn.trace()
+def _hessian(rows, weights, turn):
+    """sum_k weights_k g_k g_k^T over the rows g_k (a flat list of 6 floats each), plus the
+    arms' own turn (p + p^T) / 2 - tr(p) I in the rotation block, p = ``turn`` (9 floats,
+    row by row)."""
+    rows = np.array(rows).reshape(-1, 6)
+    hess = (rows.T * np.array(weights)) @ rows
+    p00, p01, p02, p10, p11, p12, p20, p21, p22 = turn
+    trace = p00 + p11 + p22
+    hess[3:, 3:] += np.array((
+        p00 - trace, 0.5 * (p01 + p10), 0.5 * (p02 + p20),
+        0.5 * (p01 + p10), p11 - trace, 0.5 * (p12 + p21),
+        0.5 * (p02 + p20), 0.5 * (p12 + p21), p22 - trace)).reshape(3, 3)
     return hess
 
 
@@ -397,7 +398,7 @@ def catenary_stiffness(cables):
         N/m, N and N m / rad blocks.
     """
     rows, weights = [], []
-    p00 = p01 = p02 = p10 = p11 = p12 = p20 = p21 = p22 = 0.0
+    turn = [0.0] * 9
     for ax, ay, az, ex, ey, rho, h, v, f00, f01, f11 in cables:
         det = f00 * f11 - f01 * f01
         a, b, c, t = f11 / det, f01 / det, f00 / det, h / rho
@@ -408,29 +409,5 @@ def catenary_stiffness(cables):
                  0.0, 1.0, 0.0, -az, 0.0, ax,
                  0.0, 0.0, 1.0, ay, -ax, 0.0)
         weights += (a - t - b, b, t, t, c - b)
-        cx, cy, cz = h * ex, h * ey, -v
-        p00 += cx * ax
-        p01 += cx * ay
-        p02 += cx * az
-        p10 += cy * ax
-        p11 += cy * ay
-        p12 += cy * az
-        p20 += cz * ax
-        p21 += cz * ay
-        p22 += cz * az
-    rows = np.array(rows).reshape(-1, 6)
-    hess = (rows.T * np.array(weights)) @ rows
-    trace = p00 + p11 + p22
-    hess[3:, 3:] += np.array((
-        p00 - trace, 0.5 * (p01 + p10), 0.5 * (p02 + p20),
-        0.5 * (p01 + p10), p11 - trace, 0.5 * (p12 + p21),
-        0.5 * (p02 + p20), 0.5 * (p12 + p21), p22 - trace)).reshape(3, 3)
-    return hess
-
-
-@functools.lru_cache(maxsize=16)
-def _platform_rows(m):
-    """D_i = [I, -[R b_i]x] of :func:`straight_stiffness` with the identity blocks set."""
-    rows = np.zeros((m, 3, 6))
-    rows[:, :, :3] = _I3
-    return rows
+        _add_pull(turn, h * ex, h * ey, -v, ax, ay, az)
+    return _hessian(rows, weights, turn)

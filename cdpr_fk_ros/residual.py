@@ -65,7 +65,12 @@ class GeometricoStaticResidual:
                                              -self._wscale])
         self._slack = np.zeros(0, dtype=int)
         self._taut_key = np.ones(self.m, dtype=bool).tobytes()
-        self._geometry = None   # (pose bytes, R b_i, u_i, l_i, R b_i x u_i): last residual's
+        # The per-message residual and stiffness work cable by cable in Python floats
+        # (see CatenaryResidual): the robot as floats.
+        self._cable_points = list(zip(self._b.tolist(), self._a.tolist()))
+        self._statics_scale = self._wscale.tolist()
+        # The last residual's pose (bytes) and per cable (R b_i, u_i, l_i), for the check.
+        self._geometry = None
 
     #: The active set may hold cables slack.
     models_slack = True
@@ -132,11 +137,11 @@ class GeometricoStaticResidual:
         """
         if self._geometry is None or self._geometry[0] != y[:6].tobytes():
             self.residual(y, self.target(x))
-        _, arms, u, lengths, moments = self._geometry
-        actuated = x[:self.m]
-        k = self._ea / actuated
-        tensions = np.maximum(k * (lengths - actuated), 0.0)
-        return straight_stiffness(arms, u, lengths, k, tensions, moments)
+        ea, cables = self._ea, []
+        for cable, actuated in zip(self._geometry[1], x[:self.m].tolist()):
+            k = ea / actuated
+            cables.append(cable + (k, max(k * (cable[6] - actuated), 0.0)))
+        return straight_stiffness(cables)
 
     def target(self, x):
         """Constant part of the residual for one measurement.
@@ -155,24 +160,42 @@ class GeometricoStaticResidual:
         return x * self._target_scale
 
     def residual(self, y, target):
-        """r(y), ndarray shape (m + 6,); see :meth:`evaluate`."""
-        t = y[6:]
-        arms = self._b @ rotation_matrix(y[3], y[4], y[5]).T
-        d = arms + (y[:3] - self._a)
-        lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
-        u = d / lengths[:, None]
-        cu = (arms[:, :, None] * u[:, None, :]).reshape(self.m, 9) @ _CROSS
-        self._geometry = (y[:6].tobytes(), arms, u, lengths, cu)
+        """r(y), ndarray shape (m + 6,); see :meth:`evaluate`.
+
+        Cable by cable in Python floats (a per-message path); it keeps each cable's
+        geometry for :meth:`stiffness` at the same pose.
+        """
         m = self.m
-        model = np.empty(m + 6)
-        model[:m] = lengths / ((1.0 + t / self._ea) * -self._r)
-        model[m:m + 3] = t @ u
-        model[m + 3:] = t @ cu
-        model[m:] *= self._wscale
-        model += target
-        if self._slack.size:
-            model[self._slack] = t[self._slack] * self._sw
-        return model
+        values = y.tolist()
+        px, py, pz = values[:3]
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_elements(*values[3:6])
+        ea, scale = self._ea, -self._r
+        rows, cables = [], []
+        fx = fy = fz = mx = my = mz = 0.0
+        for ((bx, by, bz), (ax, ay, az)), t, goal in zip(self._cable_points, values[6:],
+                                                         target[:m].tolist()):
+            arm_x = r00 * bx + r01 * by + r02 * bz
+            arm_y = r10 * bx + r11 * by + r12 * bz
+            arm_z = r20 * bx + r21 * by + r22 * bz
+            dx, dy, dz = px + arm_x - ax, py + arm_y - ay, pz + arm_z - az
+            length = math.sqrt(dx * dx + dy * dy + dz * dz)
+            ux, uy, uz = (dx / length, dy / length, dz / length) if length > 0.0 else \
+                (math.nan,) * 3
+            fx += t * ux
+            fy += t * uy
+            fz += t * uz
+            mx += t * (arm_y * uz - arm_z * uy)
+            my += t * (arm_z * ux - arm_x * uz)
+            mz += t * (arm_x * uy - arm_y * ux)
+            rows.append(length / ((1.0 + t / ea) * scale) + goal)
+            cables.append((arm_x, arm_y, arm_z, ux, uy, uz, length))
+        self._geometry = (y[:6].tobytes(), cables)
+        for i in self._slack.tolist():
+            rows[i] = values[6 + i] * self._sw
+        s0, s1, s2, s3, s4, s5 = self._statics_scale
+        t0, t1, t2, t3, t4, t5 = target[m:].tolist()
+        return np.array(rows + [fx * s0 + t0, fy * s1 + t1, fz * s2 + t2,
+                                mx * s3 + t3, my * s4 + t4, mz * s5 + t5])
 
     @staticmethod
     def _skew(v):
@@ -195,30 +218,22 @@ class GeometricoStaticResidual:
             dr/dy; the returned array is reused by the next call (copy it to keep it).
         """
         m = self.m
-        p, t = y[:3], y[6:]
+        t = y[6:]
+        residual = self.residual(y, target)
+        # Its cables' geometry, per cable: R b_i, u_i and l_i.
+        cables = np.array(self._geometry[1])
+        arms, u, lengths = cables[:, :3], cables[:, 3:6], cables[:, 6]
         rd = rotation_and_derivatives(y[3], y[4], y[5])
-        cd = self._b @ rd.transpose(0, 2, 1)            # (4, m, 3): R b_i and dR/dphi_k b_i
-        arms = cd[0]
-        d = p + arms - self._a
-        lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
-        u = d / lengths[:, None]
         dd = self._dd
-        dd[:, :, 3:] = cd[1:].transpose(1, 2, 0)        # (m, 3, 6): d(d_i)/ds
+        dd[:, :, 3:] = (self._b @ rd[1:].transpose(0, 2, 1)).transpose(1, 2, 0)  # d(d_i)/ds
         dl = (u[:, None, :] @ dd)[:, 0, :]              # (m, 6): d(l_i)/ds
         du = (dd - u[:, :, None] * dl[:, None, :]) / lengths[:, None, None]
         skews = self._skew(np.concatenate([arms, u]))   # [R b_i]x and [u_i]x
         cu = (skews[:m] @ u[:, :, None])[:, :, 0]       # (R b_i) x u_i
-        self._geometry = (y[:6].tobytes(), arms, u, lengths, cu)
         dmoment = skews[:m] @ du                        # d((R b_i) x u_i)/ds ...
         dmoment[:, :, 3:] -= skews[m:] @ dd[:, :, 3:]   # ... + d(R b_i)/ds x u_i
         stretch = 1.0 / (1.0 + t / self._ea)
         inv_r = 1.0 / self._r
-        residual = np.empty(m + 6)
-        residual[:m] = lengths * (stretch * -inv_r)
-        residual[m:m + 3] = t @ u
-        residual[m + 3:] = t @ cu
-        residual[m:] *= self._wscale
-        residual += target
         jac = self._jac
         jac[:m, :6] = dl * (-stretch * inv_r)[:, None]
         jac[self._diag_t] = lengths * stretch ** 2 * (inv_r / self._ea)
@@ -229,7 +244,6 @@ class GeometricoStaticResidual:
         jac[m:] *= self._wscale[:, None]
         if self._slack.size:
             slack = self._slack
-            residual[slack] = t[slack] * self._sw
             jac[slack] = 0.0
             jac[slack, 6 + slack] = self._sw
         return residual, jac
