@@ -324,16 +324,14 @@ def test_diagnostics_name_slack_cables_and_warn_of_several_equilibria(domain_id,
         fk = FKNode(context=context, parameter_overrides=overrides(
             PAPER_YAML, wrench_source='gravity',
             robot__attachment_points=robot.attachment_points.ravel().tolist()))
-        statuses = []
-        fk.diagnostics_pub.publish = lambda msg: statuses.append(msg.status[0])
 
         def send(seconds, lengths):
             msg = JointState(name=list(robot.cable_names), position=[float(v) for v in lengths])
             msg.header.stamp = Time(sec=seconds)
             fk._on_joint_state(serialize_message(msg))
             fk._solve_pending()
-            fk._publish_diagnostics()
-            return statuses[-1], {kv.key: kv.value for kv in statuses[-1].values}
+            status = fk.diagnostic_status()
+            return status, {kv.key: kv.value for kv in status.values}
 
         status, values = send(1, TOP_HEAVY_LENGTHS)
         assert fk.last_result.converged and fk.last_result.solutions == 2
@@ -344,7 +342,6 @@ def test_diagnostics_name_slack_cables_and_warn_of_several_equilibria(domain_id,
         # The paper's robot with a slack cable: its name is reported, and one equilibrium.
         fk = FKNode(context=context, parameter_overrides=overrides(
             PAPER_YAML, wrench_source='gravity'))
-        fk.diagnostics_pub.publish = lambda msg: statuses.append(msg.status[0])
         path = sample_gravity_path(paper_robot, 1, slack=1, rng=np.random.default_rng(4))
         status, values = send(1, path.lengths[0])
         name = paper_robot.cable_names[int(np.flatnonzero(path.tensions[0] == 0)[0])]
@@ -425,13 +422,11 @@ def test_behind_the_node_answers_the_freshest_and_counts_the_stale(domain_id, ma
         burst = [arrive(i) for i in range(5, 35)]
         assert spin_until(executor, lambda: not fk.pending and len(probe.poses) == 5 + answered
                           and len(infos) == 5 + answered, timeout=20)
-        statuses = []
-        fk.diagnostics_pub.publish = lambda msg: statuses.append(msg.status[0])
-        fk._publish_diagnostics()
+        status = fk.diagnostic_status()
     fresh = burst[len(burst) - answered:]
     assert sorted(probe.poses)[5:] == fresh                   # the newest, in order
     assert fk.counts['skipped stale'] == 30 - answered
-    assert {kv.key: kv.value for kv in statuses[0].values}['skipped stale'] == str(30 - answered)
+    assert {kv.key: kv.value for kv in status.values}['skipped stale'] == str(30 - answered)
     assert infos[fresh[0]]['skipped_stale'] == 30 - answered
     for k, stamp in enumerate(fresh):
         # The warm start bridges the skip: right, and no cold start.

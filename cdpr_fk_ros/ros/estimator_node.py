@@ -447,6 +447,16 @@ class EstimatorNode(Node):
     # -- diagnostics ------------------------------------------------------------------
 
     def _publish_diagnostics(self):
+        # Like every output, built only when somebody subscribes: it costs 1-2 ms (the
+        # covariance), which would hold up the messages arriving meanwhile.
+        if not self.diagnostics_pub.handle.get_subscription_count():
+            return
+        msg = DiagnosticArray(status=[self.diagnostic_status()])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_pub.publish(msg)
+
+    def diagnostic_status(self):
+        """The node's DiagnosticStatus now: level, message and values (README, Nodes)."""
         status = DiagnosticStatus(name=f'{self.get_name()}: forward kinematics',
                                   hardware_id=','.join(self.robot.cable_names))
         result = self.last_result
@@ -517,6 +527,4 @@ class EstimatorNode(Node):
                 'tension stddev (N)': ', '.join(f'{v:.4g}' for v in sd[6:]),
             })
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.diagnostics_pub.publish(msg)
+        return status
