@@ -284,7 +284,9 @@ class Estimator:
         self._span = (np.linalg.norm(a[:, None] - a[None], axis=2)
                       - np.linalg.norm(b[:, None] - b[None], axis=2)) / (1.0 + MAX_STRAIN)
         self._widest = float(self._span.max())
-        self._exit_z = robot.exit_points[:, 2]
+        # b_i and a_iz, for the check that each B_i is below its A_i (floats, per message).
+        self._heights = list(zip(robot.attachment_points.tolist(),
+                                 robot.exit_points[:, 2].tolist()))
         self.last = None
         self.taut = np.ones(robot.m, dtype=bool)
         self.stamp = None
@@ -329,7 +331,7 @@ class Estimator:
         lengths = x[:self.robot.m]
         # Cables all at least half the widest span long reach across every pair of exit
         # points: the pairs need checking only when one is shorter.
-        if 2.0 * lengths.min() < self._widest and \
+        if 2.0 * min(x[:self.robot.m].tolist()) < self._widest and \
                 (gap := self._span - (lengths[:, None] + lengths[None])).max() > 0.0:
             i, j = np.unravel_index(np.argmax(gap), gap.shape)
             return SolveResult.failed(self.robot.m, (
@@ -375,7 +377,8 @@ class Estimator:
 
     def _solved(self, y, loss):
         """The solver's own test: loss at most the threshold, every unknown finite."""
-        return bool(loss <= self.loss_threshold) and bool(np.isfinite(y).all())
+        # The sum of a few values is finite exactly when each is (a per-message test).
+        return bool(loss <= self.loss_threshold) and math.isfinite(np.add.reduce(y))
 
     def _solve_active(self, y0, taut, target, x, warm):
         """Solve from y0 with the active set ``taut``, changing it until it is consistent.
@@ -454,17 +457,19 @@ class Estimator:
         roll, pitch = float(y[3]), float(y[4])
         cp = math.cos(pitch)
         # Height of B_i above A_i: z + (R b_i)_z - a_iz, with R's last row.
-        heights = robot.attachment_points @ np.array(
-            (-math.sin(pitch), cp * math.sin(roll), cp * math.cos(roll))) - self._exit_z
-        if heights.max() >= -y[2]:
+        r20, r21, r22 = -math.sin(pitch), cp * math.sin(roll), cp * math.cos(roll)
+        if max(bx * r20 + by * r21 + bz * r22 - az for (bx, by, bz), az in self._heights) \
+                >= -y[2]:
             result.refuse('the platform is above an exit point (not a suspended pose)')
             return
-        # The limits hold at both ends of a cable (they differ by a sagging cable's weight).
-        ends = result.tensions if result.exit_tensions is result.tensions else \
-            np.concatenate([result.tensions, result.exit_tensions])
+        # The limits hold at both ends of a cable (they differ by a sagging cable's weight),
+        # checked as Python floats (a per-message path).
+        ends = result.tensions.tolist()
+        if result.exit_tensions is not result.tensions:
+            ends += result.exit_tensions.tolist()
         if not result.taut.all():
-            ends = ends[np.tile(result.taut, len(ends) // len(result.taut))]
-        if ends.size and (ends.max() > robot.max_tension or ends.min() < robot.min_tension):
+            ends = [t for t, taut in zip(ends, result.taut.tolist() * 2) if taut]
+        if ends and (max(ends) > robot.max_tension or min(ends) < robot.min_tension):
             high = result.taut & (np.maximum(result.tensions, result.exit_tensions)
                                   > robot.max_tension)
             low = result.taut & (np.minimum(result.tensions, result.exit_tensions)

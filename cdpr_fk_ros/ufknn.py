@@ -29,6 +29,7 @@ The network's own output for a new input, before any update there, is returned a
 import math
 
 import numpy as np
+from scipy.linalg.blas import dger
 from scipy.linalg.lapack import dgesv, dgetrf, dgetrs, dpotrf, dpotrs
 from scipy.special import expit
 
@@ -176,8 +177,13 @@ class Network:
         self._weights_and_bias -= gh[:, None] * xn
 
     def shift_output(self, hidden, dy):
-        """Move y by exactly dy with the smallest change of V alone (W, B unchanged)."""
-        self.output += (dy / self.scale)[:, None] * (hidden / (hidden @ hidden))
+        """Move y by exactly dy with the smallest change of V alone (W, B unchanged).
+
+        V += (dy / scale) sigma^T / |sigma|^2, one BLAS rank-1 update (in place on V^T,
+        which is Fortran-ordered; per message).
+        """
+        self.output.T[...] = dger(1.0 / (hidden @ hidden), hidden, dy / self.scale,
+                                  a=self.output.T, overwrite_a=True)
 
     def tangent_kernel(self, xn, hidden):
         """K = dy/dtheta dy/dtheta^T at one input, ndarray shape (n_out, n_out).
@@ -461,8 +467,8 @@ class UFKNNEstimator(Estimator):
                 residual = problem.residual(y, target)
                 loss = residual @ residual
                 step = dgetrs(*self._factors, residual)[0]
-                self._prediction_pays = bool(loss <= self.loss_threshold and (
-                    np.abs(step) <= self.tolerances).all())
+                self._prediction_pays = bool(loss <= self.loss_threshold) and \
+                    self._within_tolerances(step)
                 if self._prediction_pays:
                     # The predictor extrapolates the history: give it the step-refined point.
                     return self._converged(y, target, residual, iterations, warm, y - step)
@@ -477,7 +483,7 @@ class UFKNNEstimator(Estimator):
                 chord = fresh = True
             if damping == 0.0 and self._factors is not None:
                 step = dgetrs(*self._factors, residual)[0]          # y - y* to first order
-                if loss <= self.loss_threshold and (np.abs(step) <= self.tolerances).all():
+                if loss <= self.loss_threshold and self._within_tolerances(step):
                     break
             else:
                 damping = max(damping, 1e-6)
@@ -513,6 +519,10 @@ class UFKNNEstimator(Estimator):
             else:
                 chord = False
         return self._converged(y, target, residual, iterations, warm, y - step)
+
+    def _within_tolerances(self, step):
+        """|step| within the tolerances in m, rad and N, component by component."""
+        return bool(np.maximum.reduce(np.abs(step) / self.tolerances) <= 1.0)
 
     def _converged(self, y, target, residual, iterations, warm, refined):
         """Report y; remember ``refined`` (y less its last Newton step) for the predictor."""
