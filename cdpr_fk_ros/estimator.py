@@ -331,7 +331,7 @@ class Estimator:
         lengths = x[:self.robot.m]
         # Cables all at least half the widest span long reach across every pair of exit
         # points: the pairs need checking only when one is shorter.
-        if 2.0 * min(x[:self.robot.m].tolist()) < self._widest and \
+        if 2.0 * min(lengths.tolist()) < self._widest and \
                 (gap := self._span - (lengths[:, None] + lengths[None])).max() > 0.0:
             i, j = np.unravel_index(np.argmax(gap), gap.shape)
             return SolveResult.failed(self.robot.m, (
@@ -377,7 +377,8 @@ class Estimator:
 
     def _solved(self, y, loss):
         """The solver's own test: loss at most the threshold, every unknown finite."""
-        # The sum of a few values is finite exactly when each is (a per-message test).
+        # Their sum is finite when each is, and NaN or infinite when one is not (a sum that
+        # overflowed 1e308 would be refused too: no robot's unknowns come near that).
         return bool(loss <= self.loss_threshold) and math.isfinite(np.add.reduce(y))
 
     def _solve_active(self, y0, taut, target, x, warm):

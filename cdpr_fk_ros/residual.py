@@ -7,9 +7,13 @@ Both solvers (Levenberg-Marquardt and UFKNN) minimize L_hat(y) = |r(y)|^2 with
 y = [s; t] (6 + m unknowns) and m + 6 residuals: a square system whose root is the
 geometrico-static solution. A cable that the estimator's active set holds slack has its
 length row replaced by sqrt(mu) t_i / (m_E g): it carries no tension, whatever its length
-(the estimator checks that its ends are then no farther apart than its length). This module
-is the per-message hot path: one call computes the residual and the Jacobian with a few
-fused array operations.
+(the estimator checks that its ends are then no farther apart than its length).
+
+This module is the per-message hot path. A residual is computed cable by cable in Python
+floats: a robot has a few cables, and on arrays of 4-8 values each numpy call costs more
+than its arithmetic. It keeps each cable's state, which the stability check at the same
+point reuses (:meth:`stiffness`) and from which the Jacobian (needed on a few messages
+only) is built with array operations.
 """
 
 import math

@@ -71,6 +71,23 @@ def test_a_vertical_cable_spans_no_horizontal_distance():
         assert z[0] == pytest.approx(3.0 * (1 + (20.0 + 0.98 * 1.5) / EA), rel=1e-12)
 
 
+def test_degenerate_or_non_finite_cables_give_nan_not_an_exception(paper_robot):
+    # No force at all on a cable of no length, and non-finite inputs: the span has no
+    # value, which the solvers see as a non-finite residual.
+    for h, v, length in ((0.0, 0.0, 0.0), (np.nan, 20.0, 3.0), (np.inf, 20.0, 3.0),
+                         (30.0, -np.inf, 3.0)):
+        x, z, flex, tb, ta = span(np.array([h]), np.array([v]), np.array([length]), 0.98, EA)
+        assert not np.isfinite(np.concatenate([x, z, flex.ravel(), tb, ta])).all()
+    robot = dataclasses.replace(paper_robot, cable_model='catenary',
+                                cable_mass_per_length=0.1)
+    problem = CatenaryResidual(robot)
+    target = problem.target(np.concatenate([np.full(4, 2.0), [0.0, 0.0, -50.0, 0, 0, 0]]))
+    for bad in (np.nan, np.inf):
+        y = np.concatenate([[0.0, 0.0, 1.0, bad, 0.0, 0.0], np.full(4, 10.0), np.full(4, 5.0)])
+        assert not np.isfinite(problem.residual(y, target)).all()
+        assert not np.isfinite(problem.evaluate(y, target)[1]).all()
+
+
 def test_a_light_cable_tends_to_the_straight_elastic_cable_without_cancellation():
     h, v, length = np.array([30.0]), np.array([20.0]), np.array([3.0])
     tension = np.hypot(30.0, 20.0)
