@@ -27,13 +27,8 @@ from .kinematics import (actuated_lengths, balanced_wrench, rotation_and_derivat
 
 DEFAULT_MU = 50.0
 
-# Levi-Civita symbol arranged so that (v @ _SKEW).reshape(n, 3, 3) is [v]x for each row v.
-_EPS = np.zeros((3, 3, 3))
-_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
-_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
-_SKEW = _EPS.transpose(1, 0, 2).reshape(3, 9)
-# ... and (a[:, :, None] * b[:, None, :]).reshape(n, 9) @ _CROSS is the row-wise a x b.
-_CROSS = _EPS.transpose(1, 2, 0).reshape(9, 3)
+# d(B_i - A_i)/d(x, y, z): the position columns of the per-cable Jacobians.
+_POSITION_COLUMNS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
 
 class GeometricoStaticResidual:
@@ -59,10 +54,6 @@ class GeometricoStaticResidual:
         self._ea = robot.axial_stiffness
         self._sw = np.sqrt(self.mu) / robot.weight
         # Derivative of the cable vectors d_i with respect to s: the position part is I.
-        self._dd = np.zeros((self.m, 3, 6))
-        self._dd[:, :, :3] = np.eye(3)
-        self._jac = np.zeros((self.m + 6, self.n_unknowns))
-        self._diag_t = (np.arange(self.m), 6 + np.arange(self.m))
         # Per-row scale of the wrench residual: forces / (m_E g), moments / (r m_E g).
         self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
         self._target_scale = np.concatenate([np.full(self.m, 1.0 / self._r),
@@ -201,10 +192,6 @@ class GeometricoStaticResidual:
         return np.array(rows + [fx * s0 + t0, fy * s1 + t1, fz * s2 + t2,
                                 mx * s3 + t3, my * s4 + t4, mz * s5 + t5])
 
-    @staticmethod
-    def _skew(v):
-        return (v @ _SKEW).reshape(-1, 3, 3)
-
     def evaluate(self, y, target):
         """Residual and Jacobian at y.
 
@@ -219,38 +206,55 @@ class GeometricoStaticResidual:
         -------
         residual : ndarray, shape (m + 6,)
         jacobian : ndarray, shape (m + 6, 6 + m)
-            dr/dy; the returned array is reused by the next call (copy it to keep it).
+            dr/dy.
+
+        Cable by cable in Python floats, on the residual's geometry (a noisy measurement
+        needs a Jacobian on every message): per cable, d(B - A)/ds is the identity for the
+        position and dR/dphi_k b for the angles, dl/ds = u . dd and du/ds = (dd - u (u .
+        dd)) / l.
         """
         m = self.m
-        t = y[6:]
+        n = 6 + m
         residual = self.residual(y, target)
-        # Its cables' geometry, per cable: R b_i, u_i and l_i.
-        cables = np.array(self._geometry[1])
-        arms, u, lengths = cables[:, :3], cables[:, 3:6], cables[:, 6]
-        rd = rotation_and_derivatives(y[3], y[4], y[5])
-        dd = self._dd
-        dd[:, :, 3:] = (self._b @ rd[1:].transpose(0, 2, 1)).transpose(1, 2, 0)  # d(d_i)/ds
-        dl = (u[:, None, :] @ dd)[:, 0, :]              # (m, 6): d(l_i)/ds
-        du = (dd - u[:, :, None] * dl[:, None, :]) / lengths[:, None, None]
-        skews = self._skew(np.concatenate([arms, u]))   # [R b_i]x and [u_i]x
-        cu = (skews[:m] @ u[:, :, None])[:, :, 0]       # (R b_i) x u_i
-        dmoment = skews[:m] @ du                        # d((R b_i) x u_i)/ds ...
-        dmoment[:, :, 3:] -= skews[m:] @ dd[:, :, 3:]   # ... + d(R b_i)/ds x u_i
-        stretch = 1.0 / (1.0 + t / self._ea)
-        inv_r = 1.0 / self._r
-        jac = self._jac
-        jac[:m, :6] = dl * (-stretch * inv_r)[:, None]
-        jac[self._diag_t] = lengths * stretch ** 2 * (inv_r / self._ea)
-        jac[m:m + 3, :6] = (t @ du.reshape(m, 18)).reshape(3, 6)
-        jac[m + 3:, :6] = (t @ dmoment.reshape(m, 18)).reshape(3, 6)
-        jac[m:m + 3, 6:] = u.T
-        jac[m + 3:, 6:] = cu.T
-        jac[m:] *= self._wscale[:, None]
-        if self._slack.size:
-            slack = self._slack
-            jac[slack] = 0.0
-            jac[slack, 6 + slack] = self._sw
-        return residual, jac
+        turns = (self._b @ rotation_and_derivatives(y[3], y[4], y[5])[1:].transpose(0, 2, 1)
+                 ).transpose(1, 0, 2).tolist()          # per cable, dR/dphi_k b
+        ea, inv_r = self._ea, 1.0 / self._r
+        rows = []
+        statics = [[0.0] * n for _ in range(6)]
+        fx, fy, fz, mx, my, mz = statics
+        for i, ((ax, ay, az, ux, uy, uz, length), turn, t) in enumerate(
+                zip(self._geometry[1], turns, y[6:].tolist())):
+            stretch = 1.0 / (1.0 + t / ea)
+            row = [0.0] * n
+            scale = -stretch * inv_r
+            for j, (qx, qy, qz) in enumerate(_POSITION_COLUMNS + tuple(turn)):
+                dl = ux * qx + uy * qy + uz * qz
+                row[j] = dl * scale
+                # t du/ds, and its moment's change t (d(R b)/ds x u + (R b) x du/ds).
+                dux = t * (qx - ux * dl) / length
+                duy = t * (qy - uy * dl) / length
+                duz = t * (qz - uz * dl) / length
+                fx[j] += dux
+                fy[j] += duy
+                fz[j] += duz
+                mx[j] += ay * duz - az * duy
+                my[j] += az * dux - ax * duz
+                mz[j] += ax * duy - ay * dux
+                if j >= 3:
+                    mx[j] += t * (qy * uz - qz * uy)
+                    my[j] += t * (qz * ux - qx * uz)
+                    mz[j] += t * (qx * uy - qy * ux)
+            ti = 6 + i
+            row[ti] = length * stretch * stretch * (inv_r / ea)
+            rows.append(row)
+            fx[ti], fy[ti], fz[ti] = ux, uy, uz
+            mx[ti], my[ti], mz[ti] = ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux
+        for i in self._slack.tolist():
+            rows[i] = [0.0] * n
+            rows[i][6 + i] = self._sw
+        for row, scale in zip(statics, self._statics_scale):
+            row[:] = [value * scale for value in row]
+        return residual, np.array(rows + statics)
 
 
 class CatenaryResidual:
@@ -290,9 +294,6 @@ class CatenaryResidual:
         self._ea = robot.axial_stiffness
         self._w = robot.cable_weight
         self._sw = np.sqrt(self.mu) / robot.weight
-        self._dd = np.zeros((m, 3, 6))
-        self._dd[:, :, :3] = np.eye(3)
-        self._jac = np.zeros((2 * m + 6, self.n_unknowns))
         self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
         self._target_scale = np.concatenate([np.ones(m), -self._wscale])
         self._diag = np.arange(m)
@@ -420,56 +421,55 @@ class CatenaryResidual:
         -------
         residual : ndarray, shape (2m + 6,)
         jacobian : ndarray, shape (2m + 6, 6 + 2m)
-            dr/dy; the returned array is reused by the next call (copy it to keep it).
+            dr/dy.
+
+        Cable by cable in Python floats, on the residual's cable states (a noisy
+        measurement needs a Jacobian on every message). Per cable, d(B - A)/ds is the
+        identity for the position and dR/dphi_k b for the angles; rho and e follow from its
+        horizontal part, the height of A above B from its vertical one, and the pull
+        c = [H e; -V] and its moment (R b) x c from both.
         """
         m = self.m
+        n = 6 + 2 * m
         residual = self.residual(y, target)
-        # Its cables' state, per cable: R b_i, e_i, rho_i, H_i, V_i and the flexibility.
-        cables = np.array(self._geometry[1])
-        arms, unit, rho, h, v = (cables[:, :3], cables[:, 3:5], cables[:, 5], cables[:, 6],
-                                 cables[:, 7])
-        flex = cables[:, 8:]                            # F_xH, F_xV = F_zH, F_zV
-        rd = rotation_and_derivatives(y[3], y[4], y[5])
-        dd = self._dd
-        dd[:, :, 3:] = (self._b @ rd[1:].transpose(0, 2, 1)).transpose(1, 2, 0)
-        drho = np.einsum('ij,ijk->ik', unit, dd[:, :2])            # (m, 6): d(d_i)/ds
-        # d(unit)/ds = (I - unit unit^T) d(d_xy)/ds / rho
-        dunit = (dd[:, :2] - unit[:, :, None] * drho[:, None, :]) / rho[:, None, None]
-        pulls = np.empty((m, 3))
-        pulls[:, :2] = unit * h[:, None]
-        pulls[:, 2] = -v
-        dpulls = np.zeros((m, 3, 6))
-        dpulls[:, :2] = h[:, None, None] * dunit
-        r_inv = 1.0 / self._r
-        jac = self._jac
-        diag, hs, vs = self._diag, 6 + self._diag, 6 + m + self._diag
-        jac[:m, :6] = drho * r_inv
-        jac[m:2 * m, :6] = -dd[:, 2] * r_inv
-        jac[diag, hs] = -flex[:, 0] * r_inv
-        jac[diag, vs] = jac[m + diag, hs] = -flex[:, 1] * r_inv
-        jac[m + diag, vs] = -flex[:, 2] * r_inv
-        # Statics: forces sum c_i, moments sum (R b_i) x c_i.
-        darms = np.zeros((m, 3, 6))
-        darms[:, :, 3:] = dd[:, :, 3:]
-        jac[2 * m:2 * m + 3, :6] = dpulls.sum(axis=0)
-        # d/ds sum (R b_i) x c_i = sum d(R b_i)/ds x c_i + (R b_i) x dc_i/ds, contracted
-        # with the Levi-Civita symbol over the outer products summed over the cables.
-        outer = (np.tensordot(darms, pulls, axes=(0, 0)).transpose(0, 2, 1).reshape(9, 6)
-                 + np.tensordot(arms, dpulls, axes=(0, 0)).reshape(9, 6))
-        jac[2 * m + 3:, :6] = (outer.T @ _CROSS).T
-        jac[2 * m:2 * m + 2, 6:6 + m] = unit.T
-        jac[2 * m + 2, 6:6 + m] = 0.0
-        jac[2 * m:2 * m + 2, 6 + m:] = 0.0
-        jac[2 * m + 2, 6 + m:] = -1.0
-        # (R b) x [e; 0] and -(R b) x z_hat, written out.
-        jac[2 * m + 3, 6:6 + m] = -arms[:, 2] * unit[:, 1]
-        jac[2 * m + 4, 6:6 + m] = arms[:, 2] * unit[:, 0]
-        jac[2 * m + 5, 6:6 + m] = arms[:, 0] * unit[:, 1] - arms[:, 1] * unit[:, 0]
-        jac[2 * m + 3, 6 + m:] = -arms[:, 1]
-        jac[2 * m + 4, 6 + m:] = arms[:, 0]
-        jac[2 * m + 5, 6 + m:] = 0.0
-        jac[2 * m:] *= self._wscale[:, None]
-        return residual, jac
+        turns = (self._b @ rotation_and_derivatives(y[3], y[4], y[5])[1:].transpose(0, 2, 1)
+                 ).transpose(1, 0, 2).tolist()          # per cable, dR/dphi_k b
+        inv_r = 1.0 / self._r
+        runs, rises = [], []
+        statics = [[0.0] * n for _ in range(6)]
+        fx, fy, fz, mx, my, mz = statics
+        for i, ((ax, ay, az, ex, ey, rho, h, v, f00, f01, f11), turn) in enumerate(
+                zip(self._geometry[1], turns)):
+            run, rise = [0.0] * n, [0.0] * n
+            cz = -v
+            for j, (qx, qy, qz) in enumerate(_POSITION_COLUMNS + tuple(turn)):
+                drho = ex * qx + ey * qy
+                run[j] = drho * inv_r
+                rise[j] = -qz * inv_r
+                # dc/ds = H de/ds, de/ds = (I - e e^T) dd_xy / rho; its moment's change
+                # d(R b)/ds x c + (R b) x dc/ds (the first only for the angles).
+                dcx = h * (qx - ex * drho) / rho
+                dcy = h * (qy - ey * drho) / rho
+                fx[j] += dcx
+                fy[j] += dcy
+                mx[j] -= az * dcy
+                my[j] += az * dcx
+                mz[j] += ax * dcy - ay * dcx
+                if j >= 3:
+                    mx[j] += qy * cz - qz * h * ey
+                    my[j] += qz * h * ex - qx * cz
+                    mz[j] += h * (qx * ey - qy * ex)
+            hi, vi = 6 + i, 6 + m + i
+            run[hi], run[vi], rise[hi], rise[vi] = (-f00 * inv_r, -f01 * inv_r, -f01 * inv_r,
+                                                    -f11 * inv_r)
+            runs.append(run)
+            rises.append(rise)
+            # dc/dH = [e; 0] and dc/dV = -z_hat, with their moments (R b) x dc.
+            fx[hi], fy[hi], mx[hi], my[hi], mz[hi] = ex, ey, -az * ey, az * ex, ax * ey - ay * ex
+            fz[vi], mx[vi], my[vi] = -1.0, -ay, ax
+        for row, scale in zip(statics, self._statics_scale):
+            row[:] = [value * scale for value in row]
+        return residual, np.array(runs + rises + statics)
 
     def measurement_change(self, new, old, y):
         """First-order change of the residual at y when the target goes from old to new.
