@@ -110,6 +110,19 @@ class CableState:
             self.stiffness.tolist(), self.tensions.tolist())))
 
 
+def _guarded(stiffness):
+    """A stiffness form that returns NaN (6, 6) where it has no value (a division by
+    zero: a cable of no length, an exactly vertical catenary) instead of raising."""
+    @functools.wraps(stiffness)
+    def guarded(cables):
+        try:
+            return stiffness(cables)
+        except ZeroDivisionError:
+            return np.full((6, 6), math.nan)
+    return guarded
+
+
+@_guarded
 def straight_stiffness(cables):
     """Hessian of the straight elastic cables' energy in the chart [dp; theta], (6, 6).
 
@@ -367,6 +380,7 @@ def relax(robot, actuated, wrench, pose, max_iterations=60):
             iterations + steps)
 
 
+@_guarded
 def catenary_stiffness(cables):
     """Hessian of sagging cables' energy in the chart [dp; theta], (6, 6).
 

@@ -132,6 +132,8 @@ class GeometricoStaticResidual:
         """
         if self._geometry is None or self._geometry[0] != y[:6].tobytes():
             self.residual(y, self.target(x))
+            if self._geometry is None:              # a residual with no value
+                return np.full((6, 6), math.nan)
         ea, cables = self._ea, []
         for cable, actuated in zip(self._geometry[1], x[:self.m].tolist()):
             k = ea / actuated
@@ -158,8 +160,16 @@ class GeometricoStaticResidual:
         """r(y), ndarray shape (m + 6,); see :meth:`evaluate`.
 
         Cable by cable in Python floats (a per-message path); it keeps each cable's
-        geometry for :meth:`stiffness` at the same pose.
+        geometry for :meth:`stiffness` at the same pose. NaN where it has no value (a cable
+        of no length, t = -E0 A0).
         """
+        try:
+            return self._residual(y, target)
+        except ZeroDivisionError:
+            self._geometry = None
+            return np.full(self.m + 6, math.nan)
+
+    def _residual(self, y, target):
         m = self.m
         values = y.tolist()
         px, py, pz = values[:3]
@@ -213,9 +223,15 @@ class GeometricoStaticResidual:
         position and dR/dphi_k b for the angles, dl/ds = u . dd and du/ds = (dd - u (u .
         dd)) / l.
         """
+        residual = self.residual(y, target)
+        try:
+            return residual, self._jacobian(y)
+        except (ZeroDivisionError, TypeError):      # no geometry (NaN residual), l = 0
+            return residual, np.full((self.m + 6, self.n_unknowns), math.nan)
+
+    def _jacobian(self, y):
         m = self.m
         n = 6 + m
-        residual = self.residual(y, target)
         turns = (self._b @ rotation_and_derivatives(y[3], y[4], y[5])[1:].transpose(0, 2, 1)
                  ).transpose(1, 0, 2).tolist()          # per cable, dR/dphi_k b
         ea, inv_r = self._ea, 1.0 / self._r
@@ -254,7 +270,7 @@ class GeometricoStaticResidual:
             rows[i][6 + i] = self._sw
         for row, scale in zip(statics, self._statics_scale):
             row[:] = [value * scale for value in row]
-        return residual, np.array(rows + statics)
+        return np.array(rows + statics)
 
 
 class CatenaryResidual:
@@ -429,9 +445,15 @@ class CatenaryResidual:
         horizontal part, the height of A above B from its vertical one, and the pull
         c = [H e; -V] and its moment (R b) x c from both.
         """
+        residual = self.residual(y, target)
+        try:
+            return residual, self._jacobian(y)
+        except ZeroDivisionError:                   # rho = 0: a cable exactly vertical
+            return residual, np.full((2 * self.m + 6, self.n_unknowns), math.nan)
+
+    def _jacobian(self, y):
         m = self.m
         n = 6 + 2 * m
-        residual = self.residual(y, target)
         turns = (self._b @ rotation_and_derivatives(y[3], y[4], y[5])[1:].transpose(0, 2, 1)
                  ).transpose(1, 0, 2).tolist()          # per cable, dR/dphi_k b
         inv_r = 1.0 / self._r
@@ -469,7 +491,7 @@ class CatenaryResidual:
             fz[vi], mx[vi], my[vi] = -1.0, -ay, ax
         for row, scale in zip(statics, self._statics_scale):
             row[:] = [value * scale for value in row]
-        return residual, np.array(runs + rises + statics)
+        return np.array(runs + rises + statics)
 
     def measurement_change(self, new, old, y):
         """First-order change of the residual at y when the target goes from old to new.

@@ -11,7 +11,7 @@ from cdpr_fk_ros.equilibrium import CatenaryState, rotation_vector_matrix
 from cdpr_fk_ros.kinematics import rotation_matrix
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
-from cdpr_fk_ros.residual import CatenaryResidual
+from cdpr_fk_ros.residual import CatenaryResidual, GeometricoStaticResidual
 from cdpr_fk_ros.robot import RobotDescriptionError, robot_from_parameters
 
 from conftest import random_robot_parameters
@@ -86,6 +86,17 @@ def test_degenerate_or_non_finite_cables_give_nan_not_an_exception(paper_robot):
         y = np.concatenate([[0.0, 0.0, 1.0, bad, 0.0, 0.0], np.full(4, 10.0), np.full(4, 5.0)])
         assert not np.isfinite(problem.residual(y, target)).all()
         assert not np.isfinite(problem.evaluate(y, target)[1]).all()
+    # B_1 right below A_1 (no horizontal direction), and, straight, B_1 on A_1 (no length).
+    a, b = robot.exit_points[0], robot.attachment_points[0]
+    x = np.concatenate([np.full(4, 2.0), [0.0, 0.0, -50.0, 0, 0, 0]])
+    below = np.concatenate([a - b - [0.0, 0.0, 1.0], [0.0, 0.0, 0.0], np.full(4, 10.0),
+                            np.full(4, 5.0)])
+    on = np.concatenate([a - b, [0.0, 0.0, 0.0], np.full(4, 20.0)])
+    for problem, y in ((problem, below), (GeometricoStaticResidual(paper_robot), on)):
+        target = problem.target(x)
+        assert not np.isfinite(problem.residual(y, target)).all()
+        assert not np.isfinite(problem.evaluate(y, target)[1]).all()
+        assert not np.isfinite(problem.stiffness(y, x)).all()
 
 
 def test_a_light_cable_tends_to_the_straight_elastic_cable_without_cancellation():
