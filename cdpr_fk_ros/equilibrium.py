@@ -149,13 +149,18 @@ def straight_stiffness(cables):
     turn = [0.0] * 9
     for ax, ay, az, ux, uy, uz, length, k, t in cables:
         c = t / length
-        rows += (ux, uy, uz, ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux,
-                 1.0, 0.0, 0.0, 0.0, az, -ay,
-                 0.0, 1.0, 0.0, -az, 0.0, ax,
-                 0.0, 0.0, 1.0, ay, -ax, 0.0)
+        rows += (ux, uy, uz, ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux)
+        rows += _d_rows(ax, ay, az)
         weights += ((k if t > 0.0 else 0.0) - c, c, c, c)
         _add_pull(turn, t * ux, t * uy, t * uz, ax, ay, az)
     return _hessian(rows, weights, turn)
+
+
+def _d_rows(ax, ay, az):
+    """The three rows of D = [I, -[R b]x] for the arm R b = (ax, ay, az), flat."""
+    return (1.0, 0.0, 0.0, 0.0, az, -ay,
+            0.0, 1.0, 0.0, -az, 0.0, ax,
+            0.0, 0.0, 1.0, ay, -ax, 0.0)
 
 
 def _add_pull(turn, cx, cy, cz, ax, ay, az):
@@ -418,10 +423,8 @@ def catenary_stiffness(cables):
         a, b, c, t = f11 / det, f01 / det, f00 / det, h / rho
         moment = ax * ey - ay * ex
         rows += (ex, ey, 0.0, -az * ey, az * ex, moment,
-                 ex, ey, 1.0, ay - az * ey, az * ex - ax, moment,
-                 1.0, 0.0, 0.0, 0.0, az, -ay,
-                 0.0, 1.0, 0.0, -az, 0.0, ax,
-                 0.0, 0.0, 1.0, ay, -ax, 0.0)
+                 ex, ey, 1.0, ay - az * ey, az * ex - ax, moment)
+        rows += _d_rows(ax, ay, az)
         weights += (a - t - b, b, t, t, c - b)
         _add_pull(turn, h * ex, h * ey, -v, ax, ay, az)
     return _hessian(rows, weights, turn)

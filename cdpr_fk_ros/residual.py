@@ -12,8 +12,9 @@ length row replaced by sqrt(mu) t_i / (m_E g): it carries no tension, whatever i
 This module is the per-message hot path. A residual is computed cable by cable in Python
 floats: a robot has a few cables, and on arrays of 4-8 values each numpy call costs more
 than its arithmetic. It keeps each cable's state, which the stability check at the same
-point reuses (:meth:`stiffness`) and from which the Jacobian (needed on a few messages
-only) is built with array operations.
+point (:meth:`stiffness`) and the Jacobian (:meth:`evaluate`, cable by cable too) reuse.
+Where the formulas have no value (a cable of no length, a catenary exactly vertical) the
+result is NaN, which the solvers refuse.
 """
 
 import math
@@ -29,6 +30,31 @@ DEFAULT_MU = 50.0
 
 # d(B_i - A_i)/d(x, y, z): the position columns of the per-cable Jacobians.
 _POSITION_COLUMNS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
+def _columns(attachment_points, y):
+    """Per cable, the six columns of d(B_i - A_i)/ds: the identity's for the position,
+    dR/dphi_k b_i for the angles (triples of floats)."""
+    turns = (attachment_points @ rotation_and_derivatives(y[3], y[4], y[5])[1:]
+             .transpose(0, 2, 1)).transpose(1, 0, 2).tolist()
+    return [_POSITION_COLUMNS + tuple(turn) for turn in turns]
+
+
+def _statics(sums, scale, target):
+    """The wrench rows, scale * [sum of forces; sum of moments] + target (6 floats)."""
+    return [value * k + goal for value, k, goal in zip(sums, scale, target.tolist())]
+
+
+def _jacobian_or_nan(problem, y, target):
+    """(residual, Jacobian) of a residual class: NaN in the Jacobian where it has no
+    value (no geometry, a division by zero)."""
+    residual = problem.residual(y, target)
+    if problem._geometry is not None:
+        try:
+            return residual, problem._jacobian(y)
+        except ZeroDivisionError:
+            pass
+    return residual, np.full((len(residual), problem.n_unknowns), math.nan)
 
 
 class GeometricoStaticResidual:
@@ -53,7 +79,6 @@ class GeometricoStaticResidual:
         self._r = robot.characteristic_length
         self._ea = robot.axial_stiffness
         self._sw = np.sqrt(self.mu) / robot.weight
-        # Derivative of the cable vectors d_i with respect to s: the position part is I.
         # Per-row scale of the wrench residual: forces / (m_E g), moments / (r m_E g).
         self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
         self._target_scale = np.concatenate([np.full(self.m, 1.0 / self._r),
@@ -197,10 +222,8 @@ class GeometricoStaticResidual:
         self._geometry = (y[:6].tobytes(), cables)
         for i in self._slack.tolist():
             rows[i] = values[6 + i] * self._sw
-        s0, s1, s2, s3, s4, s5 = self._statics_scale
-        t0, t1, t2, t3, t4, t5 = target[m:].tolist()
-        return np.array(rows + [fx * s0 + t0, fy * s1 + t1, fz * s2 + t2,
-                                mx * s3 + t3, my * s4 + t4, mz * s5 + t5])
+        return np.array(rows + _statics((fx, fy, fz, mx, my, mz), self._statics_scale,
+                                        target[m:]))
 
     def evaluate(self, y, target):
         """Residual and Jacobian at y.
@@ -223,27 +246,21 @@ class GeometricoStaticResidual:
         position and dR/dphi_k b for the angles, dl/ds = u . dd and du/ds = (dd - u (u .
         dd)) / l.
         """
-        residual = self.residual(y, target)
-        try:
-            return residual, self._jacobian(y)
-        except (ZeroDivisionError, TypeError):      # no geometry (NaN residual), l = 0
-            return residual, np.full((self.m + 6, self.n_unknowns), math.nan)
+        return _jacobian_or_nan(self, y, target)
 
     def _jacobian(self, y):
         m = self.m
         n = 6 + m
-        turns = (self._b @ rotation_and_derivatives(y[3], y[4], y[5])[1:].transpose(0, 2, 1)
-                 ).transpose(1, 0, 2).tolist()          # per cable, dR/dphi_k b
         ea, inv_r = self._ea, 1.0 / self._r
         rows = []
         statics = [[0.0] * n for _ in range(6)]
         fx, fy, fz, mx, my, mz = statics
-        for i, ((ax, ay, az, ux, uy, uz, length), turn, t) in enumerate(
-                zip(self._geometry[1], turns, y[6:].tolist())):
+        for i, ((ax, ay, az, ux, uy, uz, length), columns, t) in enumerate(
+                zip(self._geometry[1], _columns(self._b, y), y[6:].tolist())):
             stretch = 1.0 / (1.0 + t / ea)
             row = [0.0] * n
             scale = -stretch * inv_r
-            for j, (qx, qy, qz) in enumerate(_POSITION_COLUMNS + tuple(turn)):
+            for j, (qx, qy, qz) in enumerate(columns):
                 dl = ux * qx + uy * qy + uz * qz
                 row[j] = dl * scale
                 # t du/ds, and its moment's change t (d(R b)/ds x u + (R b) x du/ds).
@@ -268,9 +285,8 @@ class GeometricoStaticResidual:
         for i in self._slack.tolist():
             rows[i] = [0.0] * n
             rows[i][6 + i] = self._sw
-        for row, scale in zip(statics, self._statics_scale):
-            row[:] = [value * scale for value in row]
-        return np.array(rows + statics)
+        return np.array(rows + [[value * k for value in row]
+                                for row, k in zip(statics, self._statics_scale)])
 
 
 class CatenaryResidual:
@@ -418,10 +434,8 @@ class CatenaryResidual:
             platform_end.append(tb)
             exit_end.append(ta)
         self._geometry = (y.tobytes() + target[:m].tobytes(), cables, platform_end, exit_end)
-        s0, s1, s2, s3, s4, s5 = self._statics_scale
-        t0, t1, t2, t3, t4, t5 = target[m:].tolist()
-        return np.array(runs + rises + [fx * s0 + t0, fy * s1 + t1, fz * s2 + t2,
-                                        mx * s3 + t3, my * s4 + t4, mz * s5 + t5])
+        return np.array(runs + rises + _statics((fx, fy, fz, mx, my, mz),
+                                                self._statics_scale, target[m:]))
 
     def evaluate(self, y, target):
         """Residual and Jacobian at y.
@@ -445,26 +459,20 @@ class CatenaryResidual:
         horizontal part, the height of A above B from its vertical one, and the pull
         c = [H e; -V] and its moment (R b) x c from both.
         """
-        residual = self.residual(y, target)
-        try:
-            return residual, self._jacobian(y)
-        except ZeroDivisionError:                   # rho = 0: a cable exactly vertical
-            return residual, np.full((2 * self.m + 6, self.n_unknowns), math.nan)
+        return _jacobian_or_nan(self, y, target)
 
     def _jacobian(self, y):
         m = self.m
         n = 6 + 2 * m
-        turns = (self._b @ rotation_and_derivatives(y[3], y[4], y[5])[1:].transpose(0, 2, 1)
-                 ).transpose(1, 0, 2).tolist()          # per cable, dR/dphi_k b
         inv_r = 1.0 / self._r
         runs, rises = [], []
         statics = [[0.0] * n for _ in range(6)]
         fx, fy, fz, mx, my, mz = statics
-        for i, ((ax, ay, az, ex, ey, rho, h, v, f00, f01, f11), turn) in enumerate(
-                zip(self._geometry[1], turns)):
+        for i, ((ax, ay, az, ex, ey, rho, h, v, f00, f01, f11), columns) in enumerate(
+                zip(self._geometry[1], _columns(self._b, y))):
             run, rise = [0.0] * n, [0.0] * n
             cz = -v
-            for j, (qx, qy, qz) in enumerate(_POSITION_COLUMNS + tuple(turn)):
+            for j, (qx, qy, qz) in enumerate(columns):
                 drho = ex * qx + ey * qy
                 run[j] = drho * inv_r
                 rise[j] = -qz * inv_r
@@ -489,9 +497,8 @@ class CatenaryResidual:
             # dc/dH = [e; 0] and dc/dV = -z_hat, with their moments (R b) x dc.
             fx[hi], fy[hi], mx[hi], my[hi], mz[hi] = ex, ey, -az * ey, az * ex, ax * ey - ay * ex
             fz[vi], mx[vi], my[vi] = -1.0, -ay, ax
-        for row, scale in zip(statics, self._statics_scale):
-            row[:] = [value * scale for value in row]
-        return np.array(runs + rises + statics)
+        return np.array(runs + rises + [[value * k for value in row]
+                                        for row, k in zip(statics, self._statics_scale)])
 
     def measurement_change(self, new, old, y):
         """First-order change of the residual at y when the target goes from old to new.
