@@ -12,13 +12,20 @@ it converged), 2 for a malformed file or robot description.
 
 Each solved row also carries its uncertainty (columns ``sd_*``): first-order propagation
 of the noise that the robot file declares (``noise.*``; ``--wrench-known`` for a wrench
-that is gravity's, exact) through the solved equations. The noise that ``path`` draws
+that is gravity's, exact) through the solved equations.
+
+The wrench columns include the platform's weight as a force at P (the paper's w_e) unless
+``--wrench-excludes-weight``: then they are the external wrench other than the weight, and
+the model adds the weight at ``robot.center_of_mass``. A robot whose centre of mass is away
+from P needs that flag or ``--gravity`` (no external wrench beyond the weight; the columns
+are ignored). The noise that ``path`` draws
 (``--length-noise`` and the like) is the data's, and separate. With ground truth, the run
 prints the RMS of z = (estimate - truth) / sd per value: about 1 when the declared noise
 is the drawn one.
 """
 
 import argparse
+import dataclasses
 import sys
 import time
 
@@ -27,6 +34,7 @@ import numpy as np
 from .csvio import (CsvFormatError, POSE_COLUMNS, read_path_csv, tension_columns,
                     write_results_csv)
 from .estimator import SolveResult
+from .kinematics import check_weight_convention, wrench_input
 from .methods import METHODS, make_estimator
 from .robot import noise_from_parameters, RobotDescriptionError, load_robot_file
 from .uncertainty import solution_covariance
@@ -79,6 +87,25 @@ def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False,
     return results
 
 
+def wrench_rows(robot, rows, gravity=False, includes_weight=True):
+    """The rows with the model's wrench input (:func:`cdpr_fk_ros.kinematics.wrench_input`):
+    gravity's alone with ``gravity`` (the columns ignored), else the columns as they are
+    (``includes_weight``) or plus the weight's force.
+
+    Raises
+    ------
+    ValueError
+        For columns that include the weight at P on a robot whose centre of mass is not.
+    """
+    if gravity:
+        return [dataclasses.replace(row, wrench=robot.gravity_wrench()) for row in rows]
+    check_weight_convention(robot, includes_weight)
+    if includes_weight:
+        return rows
+    return [row if row.error else dataclasses.replace(
+        row, wrench=wrench_input(robot, row.wrench, False)) for row in rows]
+
+
 def truth_errors(rows, results):
     """Absolute errors against ground truth, ndarray shape (rows, 4), the largest of each:
     position (m), orientation (rad), platform-end and exit-end tension (N)."""
@@ -105,6 +132,14 @@ def main(argv=None):
                         help='seed the first row from its ground-truth columns')
     parser.add_argument('--wrench-known', action='store_true',
                         help='the wrench is gravity alone, exact: no wrench noise')
+    parser.add_argument('--gravity', action='store_true',
+                        help='no external wrench beyond the weight, which acts at '
+                             'robot.center_of_mass: the wrench columns are ignored and the '
+                             'weight is exact (as --wrench-known)')
+    parser.add_argument('--wrench-excludes-weight', action='store_true',
+                        help='the wrench columns are the external wrench other than the '
+                             "platform's weight (needed with a centre of mass away from P "
+                             'unless --gravity); default: they include the weight at P')
     parser.add_argument('--cold', action='store_true',
                         help='solve every row from a cold start (no warm start)')
     parser.add_argument('--weights-in', help='ufknn: load learned weights (.npz) first')
@@ -120,6 +155,7 @@ def main(argv=None):
         noise = noise_from_parameters(params, robot)
         estimator = make_estimator(args.method, robot, params)
         rows = read_path_csv(args.path, robot.m)
+        rows = wrench_rows(robot, rows, args.gravity, not args.wrench_excludes_weight)
     except (RobotDescriptionError, CsvFormatError, ValueError) as error:
         return fail(error)
     if (args.weights_in or args.weights_out) and not hasattr(estimator, 'save'):
@@ -132,7 +168,8 @@ def main(argv=None):
 
     results = run_path(estimator, rows, args.init_from_truth,
                        warn=lambda message: print(f'warning: {message}', file=sys.stderr),
-                       cold=args.cold, covariance=noise.covariance(args.wrench_known))
+                       cold=args.cold,
+                       covariance=noise.covariance(args.wrench_known or args.gravity))
     write_results_csv(args.out, robot.m, results)
     if args.weights_out and estimator.trained:
         estimator.save(args.weights_out)

@@ -3,10 +3,13 @@
 The platform's potential energy, for the measured (unstrained) lengths l_hat_a, is
 
     U(s) = sum_i  E0 A0 (l_i(s) - l_hat_i)^2 / (2 l_hat_i)   over taut cables (l_i > l_hat_i)
-           - f . p  (- tau . theta),
+           - f . p  (- tau . theta)  + m_E g (R c)_z,
 
 the elastic energy of the straight elastic cables (Eq. 2: t_i = E0 A0 (l_i / l_hat_i - 1))
-plus the potential of the external wrench [f; tau] treated as a dead load acting at P. A
+plus the potential of the wrench input [f; tau] treated as a dead load acting at P (the
+weight's force included), plus that of the weight's offset from P when the centre of mass
+c is away from P (a true potential: its moment turns with the platform, and its Hessian
+is part of the stiffness). A
 slack cable (l_i <= l_hat_i) stores nothing and pulls with 0 N. For sagging cables
 (:class:`CatenaryState`) each cable's term is its strain energy and its weight's potential
 (:func:`cdpr_fk_ros.catenary.cable_energy`). Either way the gradient of U is the unbalanced
@@ -33,7 +36,7 @@ import math
 import numpy as np
 
 from .catenary import cable_energy, solve_forces, span
-from .kinematics import rotation_matrix
+from .kinematics import platform_weight, rotation_matrix
 
 _I3 = np.eye(3)
 # (a[:, :, None] * b[:, None, :]).reshape(n, 9) @ _CROSS is the row-wise cross product a x b.
@@ -83,6 +86,7 @@ class CableState:
     """
 
     def __init__(self, robot, position, rotation, actuated):
+        self._weight = _WeightState(robot, rotation)
         self.arms = robot.attachment_points @ rotation.T
         d = position + self.arms - robot.exit_points
         self.lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
@@ -93,37 +97,41 @@ class CableState:
         self.tensions = np.maximum(self.stiffness * self.stretch, 0.0)
 
     def energy(self):
-        """sum_i E0 A0 (l_i - l_hat_i)^2 / (2 l_hat_i) over taut cables, J."""
-        return 0.5 * float(self.stiffness @ (np.where(self.taut, self.stretch, 0.0) ** 2))
+        """sum_i E0 A0 (l_i - l_hat_i)^2 / (2 l_hat_i) over taut cables, J, plus the
+        weight's potential beyond its force's at P (:class:`_WeightState`)."""
+        return 0.5 * float(self.stiffness @ (np.where(self.taut, self.stretch, 0.0) ** 2)) \
+            + self._weight.energy()
 
     def cable_wrench(self):
-        """sum_i t_i [u_i; R b_i x u_i], shape (6,), N and N m: the gradient of the energy."""
+        """sum_i t_i [u_i; R b_i x u_i], shape (6,), N and N m, plus the weight's moment
+        about P as a pull: the gradient of the energy."""
         m = len(self.tensions)
         moments = (self.arms[:, :, None] * self.units[:, None, :]).reshape(m, 9) @ _CROSS
-        return np.concatenate([self.tensions @ self.units, self.tensions @ moments])
+        return self._weight.add(
+            np.concatenate([self.tensions @ self.units, self.tensions @ moments]))
 
     def hessian(self):
-        """Hessian of the elastic energy in the chart [dp; theta], shape (6, 6)
+        """Hessian of the energy in the chart [dp; theta], shape (6, 6)
         (:func:`straight_stiffness`)."""
         return straight_stiffness(list(zip(
             *self.arms.T.tolist(), *self.units.T.tolist(), self.lengths.tolist(),
-            self.stiffness.tolist(), self.tensions.tolist())))
+            self.stiffness.tolist(), self.tensions.tolist())), self._weight.load)
 
 
 def _guarded(stiffness):
     """A stiffness form that returns NaN (6, 6) where it has no value (a division by
     zero: a cable of no length, an exactly vertical catenary) instead of raising."""
     @functools.wraps(stiffness)
-    def guarded(cables):
+    def guarded(cables, load=None):
         try:
-            return stiffness(cables)
+            return stiffness(cables, load)
         except ZeroDivisionError:
             return np.full((6, 6), math.nan)
     return guarded
 
 
 @_guarded
-def straight_stiffness(cables):
+def straight_stiffness(cables, load=None):
     """Hessian of the straight elastic cables' energy in the chart [dp; theta], (6, 6).
 
     sum_i D_i^T K_i D_i plus the arms' own turn (as :func:`catenary_stiffness`), with each
@@ -139,6 +147,10 @@ def straight_stiffness(cables):
         Per cable (R b_x, R b_y, R b_z, u_x, u_y, u_z, l, E0 A0 / l_hat, t), as floats:
         the arm (m), the unit vector from A to B, the distance |A B| (m), the axial
         stiffness (N/m) and the elastic tension (N, 0 for a slack cable).
+    load : tuple of 6 floats, optional
+        A constant force that turns with the platform (its weight at a centre of mass away
+        from P), as (pull, arm): minus the force (N) and R c (m). It adds its arm's turn
+        (the rotation block's term above, with p = pull (R c)^T) and nothing else.
 
     Returns
     -------
@@ -147,6 +159,8 @@ def straight_stiffness(cables):
     """
     rows, weights = [], []
     turn = [0.0] * 9
+    if load is not None:
+        _add_pull(turn, *load)
     for ax, ay, az, ux, uy, uz, length, k, t in cables:
         c = t / length
         rows += (ux, uy, uz, ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux)
@@ -211,6 +225,7 @@ class CatenaryState:
 
     def __init__(self, robot, position, rotation, actuated, guess=None, forces=None):
         self._robot, self._actuated = robot, actuated
+        self._weight = _WeightState(robot, rotation)
         self.arms = robot.attachment_points @ rotation.T
         self._b = position + self.arms
         d = self._b - robot.exit_points
@@ -235,12 +250,14 @@ class CatenaryState:
         w = robot.cable_weight
         return float(np.sum(cable_energy(self.horizontal, self.vertical, self._actuated, w,
                                          robot.axial_stiffness)
-                            + w * self._actuated * self._b[:, 2]))
+                            + w * self._actuated * self._b[:, 2])) + self._weight.energy()
 
     def cable_wrench(self):
-        """sum_i [c_i; R b_i x c_i], shape (6,): the gradient of the energy."""
+        """sum_i [c_i; R b_i x c_i], shape (6,), plus the weight's moment about P as a
+        pull: the gradient of the energy."""
         pulls = self._pulls
-        return np.concatenate([pulls.sum(axis=0), (self.arms.T @ pulls).ravel() @ _CROSS])
+        return self._weight.add(
+            np.concatenate([pulls.sum(axis=0), (self.arms.T @ pulls).ravel() @ _CROSS]))
 
     def hessian(self):
         """Hessian of the energy in the chart [dp; theta] (:func:`catenary_stiffness`)."""
@@ -250,7 +267,29 @@ class CatenaryState:
         return catenary_stiffness(list(zip(
             *self.arms.T.tolist(), *self._unit.T.tolist(), self._rho.tolist(),
             self.horizontal.tolist(), self.vertical.tolist(), flex[:, 0, 0].tolist(),
-            flex[:, 0, 1].tolist(), flex[:, 1, 1].tolist())))
+            flex[:, 0, 1].tolist(), flex[:, 1, 1].tolist())), self._weight.load)
+
+
+class _WeightState:
+    """The platform's weight at a centre of mass away from P, at one rotation, for the
+    cable states (:class:`cdpr_fk_ros.kinematics.PlatformWeight`); nothing with c at P."""
+
+    def __init__(self, robot, rotation):
+        self._weight = platform_weight(robot)
+        self._arm = None if self._weight is None else \
+            self._weight.arm(rotation.ravel().tolist())
+        #: (pull, arm) for the stiffness forms, or None.
+        self.load = None if self._weight is None else self._weight.load(self._arm)
+
+    def energy(self):
+        """m_E g (R c)_z, J (0 with c at P)."""
+        return 0.0 if self._weight is None else self._weight.energy(self._arm)
+
+    def add(self, wrench):
+        """``wrench`` (6,) plus the weight's pull's moment about P."""
+        if self._weight is None:
+            return wrench
+        return np.array(self._weight.add_moment(wrench.tolist(), self._arm))
 
 
 def cable_state(robot, position, rotation, actuated, guess=None):
@@ -269,7 +308,8 @@ def _scales(characteristic_length):
 
 
 def potential_energy(robot, pose, actuated, wrench):
-    """U(s) = elastic energy of the taut cables - f . p, J (the rule that ranks equilibria).
+    """U(s) = elastic energy of the taut cables - f . p + m_E g (R c)_z, J (the rule that
+    ranks equilibria; the last term is the weight's offset from P, 0 with c at P).
 
     Parameters
     ----------
@@ -279,7 +319,8 @@ def potential_energy(robot, pose, actuated, wrench):
     actuated : array_like, shape (m,)
         Unstrained cable lengths l_hat_a, m.
     wrench : array_like, shape (6,)
-        External wrench [f; tau] at P, base frame, N and N m (tau does not enter).
+        Wrench input [f; tau] at P, base frame, N and N m (tau does not enter), the
+        weight's force included.
     """
     pose = np.asarray(pose, dtype=float)
     state = cable_state(robot, pose[:3], rotation_matrix(*pose[3:6]),
@@ -386,7 +427,7 @@ def relax(robot, actuated, wrench, pose, max_iterations=60):
 
 
 @_guarded
-def catenary_stiffness(cables):
+def catenary_stiffness(cables, load=None):
     """Hessian of sagging cables' energy in the chart [dp; theta], (6, 6).
 
     Cable i, attached at B_i = p + R b_i, pulls the platform with -c_i, c_i = H e - V z_hat
@@ -410,6 +451,8 @@ def catenary_stiffness(cables):
         Per cable (R b_x, R b_y, R b_z, e_x, e_y, rho, H, V, F_xH, F_xV, F_zV), as floats:
         the arm (m), e, the horizontal distance from A to B (m), the forces (N) and the
         flexibility of :func:`cdpr_fk_ros.catenary.cable_span` (m/N).
+    load : tuple of 6 floats, optional
+        As :func:`straight_stiffness`'s.
 
     Returns
     -------
@@ -418,6 +461,8 @@ def catenary_stiffness(cables):
     """
     rows, weights = [], []
     turn = [0.0] * 9
+    if load is not None:
+        _add_pull(turn, *load)
     for ax, ay, az, ex, ey, rho, h, v, f00, f01, f11 in cables:
         det = f00 * f11 - f01 * f01
         a, b, c, t = f11 / det, f01 / det, f00 / det, h / rho

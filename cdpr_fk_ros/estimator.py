@@ -21,7 +21,8 @@ import numpy as np
 from scipy.linalg.lapack import dpotrf
 
 from .equilibrium import euler_angles, potential_energy, relax, scale_stiffness
-from .kinematics import elongated_lengths, homogenized_wrench, rotation_matrix, wrench_matrix
+from .kinematics import (applied_wrench, elongated_lengths, homogenized_wrench,
+                         rotation_matrix, wrench_matrix)
 from .residual import DEFAULT_MU, make_residual
 from .robot import MAX_STRAIN
 
@@ -232,7 +233,6 @@ def seed_guesses(robot, lengths, wrench):
     """
     a, b = robot.exit_points, robot.attachment_points
     lengths = np.asarray(lengths, dtype=float)
-    w_h = homogenized_wrench(robot, wrench)
     for roll, pitch, yaw in SEED_ORIENTATIONS:
         rot = rotation_matrix(roll, pitch, yaw)
         arms = b @ rot.T
@@ -249,6 +249,7 @@ def seed_guesses(robot, lengths, wrench):
         if not np.all(np.isfinite(p)):
             continue
         pose = np.concatenate([p, [roll, pitch, yaw]])
+        w_h = homogenized_wrench(robot, applied_wrench(robot, pose, wrench))
         tensions = np.linalg.lstsq(wrench_matrix(robot, pose), w_h, rcond=None)[0]
         floor = 0.05 * robot.weight / robot.m
         tensions = np.where(np.isfinite(tensions), np.maximum(tensions, floor), floor)
@@ -310,7 +311,10 @@ class Estimator:
         lengths : array_like, shape (m,)
             Actuated cable lengths l_hat, m, in ``robot.cable_names`` order.
         wrench : array_like, shape (6,)
-            External wrench [f; tau] on the platform at P, base frame, N and N m.
+            Wrench input [f; tau] on the platform at P, base frame, N and N m: the external
+            wrench with the platform's weight as a force at P (the paper's w_e). With a
+            centre of mass away from P the model adds the weight's moment about P, which
+            turns with the platform (:func:`cdpr_fk_ros.kinematics.weight_moment`).
         stamp : float, optional
             Time of the measurement, s. A warm start's predictor extrapolates at the true
             times, so skipped measurements are a gap, not one step; without stamps the

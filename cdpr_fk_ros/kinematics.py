@@ -9,6 +9,10 @@ Conventions, used throughout the package:
   platform along -u_i with tension t_i >= 0 (N).
 * The external wrench w_e = [f; tau] (N, N m) acts on the platform at P, in F_b. Statics
   (Eq. 4) read W(s) t = [f; tau / r]; gravity alone is f = (0, 0, -m_E g), tau = 0.
+* The wrench input includes the platform's weight as a force at P (the paper's w_e). When
+  the centre of mass c is away from P, the weight's moment about P, (R c) x (0, 0, -m_E g),
+  turns with the platform: the model adds it at the pose (:func:`weight_moment`), so the
+  cables balance [f; tau + (R c) x (0, 0, -m_E g)]. With c = 0 it is zero.
 """
 
 import math
@@ -114,10 +118,136 @@ def homogenized_wrench(robot, wrench):
     return np.concatenate([wrench[:3], wrench[3:] / robot.characteristic_length])
 
 
+def weight_arm(center, rotation):
+    """R c: the centre of mass relative to P in the base frame, m, as three floats.
+
+    ``center`` is c (three floats, platform frame, m), ``rotation`` R's nine elements row
+    by row (:func:`rotation_elements`).
+    """
+    cx, cy, cz = center
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation
+    return (r00 * cx + r01 * cy + r02 * cz, r10 * cx + r11 * cy + r12 * cz,
+            r20 * cx + r21 * cy + r22 * cz)
+
+
+class PlatformWeight:
+    """The platform's weight when its centre of mass c is away from P, for code that works
+    in Python floats (the residuals, the cable states).
+
+    Its moment about P, (R c) x (0, 0, -m_E g), turns with the platform and is part of the
+    statics (the wrench input carries the weight's force at P). As a pull (minus its force
+    on the platform) it is (0, 0, m_E g) at the arm R c: the stiffness takes it like a
+    cable's, and its potential beyond the force's at P is m_E g (R c)_z.
+    """
+
+    def __init__(self, robot):
+        self.center = robot.center_of_mass.tolist()
+        self.weight = robot.weight
+
+    def arm(self, rotation):
+        """R c, three floats, for R's nine elements row by row."""
+        return weight_arm(self.center, rotation)
+
+    def add_moment(self, sums, arm):
+        """sums (6 floats: the cables' pulls, forces then moments) plus the weight's pull's
+        moment (R c) x (0, 0, m_E g)."""
+        fx, fy, fz, mx, my, mz = sums
+        return fx, fy, fz, mx + self.weight * arm[1], my - self.weight * arm[0], mz
+
+    def add_jacobian(self, statics, y):
+        """Add d/d(roll, pitch, yaw) of that moment to the six rows ``statics`` (lists of
+        floats, columns y: the angles are columns 3-5)."""
+        turns = rotation_and_derivatives(y[3], y[4], y[5])[1:] @ np.array(self.center)
+        for j, (dx, dy, _) in enumerate(turns.tolist(), start=3):
+            statics[3][j] += self.weight * dy
+            statics[4][j] -= self.weight * dx
+
+    def load(self, arm):
+        """(pull, arm), six floats, as the stiffness forms take a load
+        (:func:`cdpr_fk_ros.equilibrium.straight_stiffness`)."""
+        return (0.0, 0.0, self.weight) + tuple(arm)
+
+    def energy(self, arm):
+        """m_E g (R c)_z, J: the weight's potential beyond that of its force at P."""
+        return self.weight * arm[2]
+
+
+def platform_weight(robot):
+    """A :class:`PlatformWeight` when the centre of mass is away from P, else None: with c at
+    P there is nothing to add, and the results are those of a weight at P to the last bit."""
+    return PlatformWeight(robot) if robot.offset_mass else None
+
+
+def weight_moment(robot, pose):
+    """(R c) x (0, 0, -m_E g): the platform weight's moment about P, base frame, shape (3,),
+    N m; zeros when the centre of mass is at P. The model adds it to the wrench input."""
+    if not robot.offset_mass:
+        return np.zeros(3)
+    angles = np.asarray(pose, dtype=float)[3:6]
+    gx, gy, _ = weight_arm(robot.center_of_mass.tolist(), rotation_elements(*angles))
+    return np.array([-robot.weight * gy, robot.weight * gx, 0.0])
+
+
+def wrench_input(robot, wrench, includes_weight=True):
+    """The model's wrench input from a measured or logged wrench, shape (6,), N and N m.
+
+    Parameters
+    ----------
+    robot : Robot
+    wrench : array_like, shape (6,)
+        At P, base frame. With ``includes_weight`` (the paper's w_e) it includes the
+        platform's weight as a force at P, and is taken as it is: that convention holds
+        only with the centre of mass at P. Otherwise it is the external wrench other than
+        the weight (a payload or contact force, often zero), and the weight's force is
+        added (the model adds its moment at the pose).
+
+    Raises
+    ------
+    ValueError
+        With ``includes_weight`` and a centre of mass away from P: a wrench input cannot
+        carry the weight's moment about P, which turns with the unknown pose.
+    """
+    wrench = np.asarray(wrench, dtype=float)
+    if includes_weight:
+        check_weight_convention(robot, True)
+        return wrench
+    return wrench + robot.gravity_wrench()
+
+
+def check_weight_convention(robot, includes_weight):
+    """Refuse a wrench that includes the weight at P when the centre of mass is not at P.
+
+    Raises
+    ------
+    ValueError
+        Naming robot.center_of_mass and what to use instead.
+    """
+    if includes_weight and robot.offset_mass:
+        raise ValueError(
+            f'robot.center_of_mass is {robot.center_of_mass.tolist()} m, away from P: a '
+            'wrench that includes the weight at P cannot carry its moment about P, which '
+            'turns with the platform. Give the external wrench without the weight '
+            '(wrench_includes_weight false, bench --wrench-excludes-weight) or gravity '
+            'alone (wrench_source gravity, bench --gravity)')
+
+
+def applied_wrench(robot, pose, wrench):
+    """The wrench the cables balance at a pose: the input plus the weight's moment about P
+    (:func:`weight_moment`), [f; tau], shape (6,), N and N m."""
+    wrench = np.asarray(wrench, dtype=float)
+    if not robot.offset_mass:
+        return wrench
+    return np.concatenate([wrench[:3], wrench[3:] + weight_moment(robot, pose)])
+
+
 def balanced_wrench(robot, pose, tensions):
-    """External wrench [f; tau] (N, N m) in equilibrium with tensions t at pose s, shape (6,)."""
+    """The wrench input [f; tau] (N, N m) in equilibrium with tensions t at pose s, shape (6,).
+
+    W(s) t less the weight's moment about P (:func:`weight_moment`), which the model adds.
+    """
     w = wrench_matrix(robot, pose) @ np.asarray(tensions, dtype=float)
-    return np.concatenate([w[:3], w[3:] * robot.characteristic_length])
+    return np.concatenate([w[:3], w[3:] * robot.characteristic_length
+                           - weight_moment(robot, pose)])
 
 
 def statics_tensions(robot, pose, wrench):
@@ -132,11 +262,12 @@ def statics_tensions(robot, pose, wrench):
     pose : array_like, shape (6,)
         m and rad.
     wrench : array_like, shape (6,)
-        External wrench [f; tau], N and N m.
+        Wrench input [f; tau], N and N m (the model adds the weight's moment about P).
 
     Returns
     -------
     ndarray, shape (m,)
         N.
     """
-    return nnls(wrench_matrix(robot, pose), homogenized_wrench(robot, wrench))[0]
+    return nnls(wrench_matrix(robot, pose),
+                homogenized_wrench(robot, applied_wrench(robot, pose, wrench)))[0]

@@ -23,7 +23,8 @@ from scipy.optimize import root
 
 from .csvio import write_path_csv
 from .equilibrium import stability_margin
-from .kinematics import actuated_lengths, elongated_lengths, homogenized_wrench, wrench_matrix
+from .kinematics import (actuated_lengths, applied_wrench, check_weight_convention,
+                         elongated_lengths, homogenized_wrench, wrench_matrix)
 from .residual import make_residual
 from .robot import RobotDescriptionError, load_robot_file
 
@@ -186,11 +187,11 @@ def gravity_equilibrium(robot, pose, taut):
     if not 1 <= n <= 6:
         raise ValueError(f'gravity_equilibrium needs 1 to 6 taut cables, got {n}')
     free = list(_FREED[:6 - n])
-    goal = homogenized_wrench(robot, robot.gravity_wrench())
 
     def unbalanced(z):
         s = pose.copy()
         s[free] = z[:len(free)]
+        goal = homogenized_wrench(robot, applied_wrench(robot, s, robot.gravity_wrench()))
         return (wrench_matrix(robot, s)[:, taut] @ z[len(free):] - goal) / robot.weight
 
     z0 = np.concatenate([pose[free], np.full(n, robot.weight / n)])
@@ -363,6 +364,10 @@ def main(argv=None):
     group.add_argument('--slack', type=int, default=0, metavar='K',
                        help='cables slack in each pose (2-8 cm longer than their span)')
     group.add_argument('--rng-seed', type=int, default=0, help='seed of the samples')
+    parser.add_argument('--wrench-excludes-weight', action='store_true',
+                        help="write the external wrench other than the platform's weight "
+                             '(needed with a centre of mass away from P); default: the '
+                             'wrench includes the weight at P')
     args = parser.parse_args(argv)
     try:
         robot, _ = load_robot_file(args.params)
@@ -373,6 +378,9 @@ def main(argv=None):
                                        np.random.default_rng(args.rng_seed))
         else:
             path = path_from_arguments(robot, args)
+        check_weight_convention(robot, not args.wrench_excludes_weight)
+        if args.wrench_excludes_weight:
+            path.wrenches = path.wrenches - robot.gravity_wrench()
     except (RobotDescriptionError, ValueError) as error:
         print(f'error: {error}', file=sys.stderr)
         return 2

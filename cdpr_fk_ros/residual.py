@@ -23,8 +23,9 @@ import numpy as np
 
 from .catenary import cable_span, inverse_kinematics, length_rate
 from .equilibrium import catenary_stiffness, straight_stiffness
-from .kinematics import (actuated_lengths, balanced_wrench, rotation_and_derivatives,
-                         rotation_elements, rotation_matrix)
+from .kinematics import (actuated_lengths, balanced_wrench, platform_weight,
+                         rotation_and_derivatives, rotation_elements, rotation_matrix,
+                         weight_moment)
 
 DEFAULT_MU = 50.0
 
@@ -89,7 +90,9 @@ class GeometricoStaticResidual:
         # (see CatenaryResidual): the robot as floats.
         self._cable_points = list(zip(self._b.tolist(), self._a.tolist()))
         self._statics_scale = self._wscale.tolist()
-        # The last residual's pose (bytes) and per cable (R b_i, u_i, l_i), for the check.
+        self._weight = platform_weight(robot)
+        # The last residual's pose (bytes), per cable (R b_i, u_i, l_i) and the weight's
+        # load (or None), for the check.
         self._geometry = None
 
     #: The active set may hold cables slack.
@@ -125,7 +128,7 @@ class GeometricoStaticResidual:
         lengths : ndarray, shape (m,)
             Unstrained lengths (Eqs. 3 and 7), m.
         wrench : ndarray, shape (6,)
-            The external wrench [f; tau] (N, N m) those tensions balance at the pose.
+            The wrench input [f; tau] (N, N m) those tensions balance at the pose.
         exit_tensions : ndarray, shape (m,)
             N (the tensions here).
         """
@@ -163,7 +166,7 @@ class GeometricoStaticResidual:
         for cable, actuated in zip(self._geometry[1], x[:self.m].tolist()):
             k = ea / actuated
             cables.append(cable + (k, max(k * (cable[6] - actuated), 0.0)))
-        return straight_stiffness(cables)
+        return straight_stiffness(cables, self._geometry[2])
 
     def target(self, x):
         """Constant part of the residual for one measurement.
@@ -219,11 +222,14 @@ class GeometricoStaticResidual:
             mz += t * (arm_x * uy - arm_y * ux)
             rows.append(length / ((1.0 + t / ea) * scale) + goal)
             cables.append((arm_x, arm_y, arm_z, ux, uy, uz, length))
-        self._geometry = (y[:6].tobytes(), cables)
+        sums, load = (fx, fy, fz, mx, my, mz), None
+        if self._weight is not None:
+            arm = self._weight.arm((r00, r01, r02, r10, r11, r12, r20, r21, r22))
+            sums, load = self._weight.add_moment(sums, arm), self._weight.load(arm)
+        self._geometry = (y[:6].tobytes(), cables, load)
         for i in self._slack.tolist():
             rows[i] = values[6 + i] * self._sw
-        return np.array(rows + _statics((fx, fy, fz, mx, my, mz), self._statics_scale,
-                                        target[m:]))
+        return np.array(rows + _statics(sums, self._statics_scale, target[m:]))
 
     def evaluate(self, y, target):
         """Residual and Jacobian at y.
@@ -285,6 +291,8 @@ class GeometricoStaticResidual:
         for i in self._slack.tolist():
             rows[i] = [0.0] * n
             rows[i][6 + i] = self._sw
+        if self._weight is not None:
+            self._weight.add_jacobian(statics, y)
         return np.array(rows + [[value * k for value in row]
                                 for row, k in zip(statics, self._statics_scale)])
 
@@ -333,8 +341,10 @@ class CatenaryResidual:
         # Python floats (:func:`cdpr_fk_ros.catenary.cable_span`): the robot as floats.
         self._cable_points = list(zip(self._b.tolist(), self._a.tolist()))
         self._statics_scale = self._wscale.tolist()
+        self._weight = platform_weight(robot)
         # The last residual's y and L0 (bytes), and per cable (R b_i, e_i, rho_i, H_i, V_i,
-        # flexibility) and its tensions, for the check at the same point.
+        # flexibility) and its tensions, and the weight's load (or None), for the check at
+        # the same point.
         self._geometry = None
 
     #: A slack catenary cable (one that piles up or hangs free) is not modelled.
@@ -380,7 +390,8 @@ class CatenaryResidual:
         lengths : ndarray, shape (m,)
             L0, m.
         wrench : ndarray, shape (6,)
-            [sum c_i; sum (R b_i) x c_i], N and N m: the external wrench they balance.
+            [sum c_i; sum (R b_i) x c_i] less the weight's moment about P, N and N m: the
+            wrench input they balance.
         exit_tensions : ndarray, shape (m,)
             N.
         """
@@ -391,7 +402,8 @@ class CatenaryResidual:
         rho = np.hypot(d[:, 0], d[:, 1])
         lengths, h, v = inverse_kinematics(rho, -d[:, 2], tensions, self._w, self._ea)
         pulls = np.column_stack([d[:, :2] * (h / rho)[:, None], -v])
-        wrench = np.concatenate([pulls.sum(axis=0), np.cross(arms, pulls).sum(axis=0)])
+        wrench = np.concatenate([pulls.sum(axis=0), np.cross(arms, pulls).sum(axis=0)
+                                 - weight_moment(self.robot, pose)])
         return lengths, wrench, np.hypot(h, v + self._w * lengths)
 
     def _vectors(self, pose):
@@ -433,9 +445,13 @@ class CatenaryResidual:
             cables.append((arm_x, arm_y, arm_z, ex, ey, rho, h, v, f00, f01, f11))
             platform_end.append(tb)
             exit_end.append(ta)
-        self._geometry = (y.tobytes() + target[:m].tobytes(), cables, platform_end, exit_end)
-        return np.array(runs + rises + _statics((fx, fy, fz, mx, my, mz),
-                                                self._statics_scale, target[m:]))
+        sums, load = (fx, fy, fz, mx, my, mz), None
+        if self._weight is not None:
+            arm = self._weight.arm((r00, r01, r02, r10, r11, r12, r20, r21, r22))
+            sums, load = self._weight.add_moment(sums, arm), self._weight.load(arm)
+        self._geometry = (y.tobytes() + target[:m].tobytes(), cables, platform_end, exit_end,
+                          load)
+        return np.array(runs + rises + _statics(sums, self._statics_scale, target[m:]))
 
     def evaluate(self, y, target):
         """Residual and Jacobian at y.
@@ -497,6 +513,8 @@ class CatenaryResidual:
             # dc/dH = [e; 0] and dc/dV = -z_hat, with their moments (R b) x dc.
             fx[hi], fy[hi], mx[hi], my[hi], mz[hi] = ex, ey, -az * ey, az * ex, ax * ey - ay * ex
             fz[vi], mx[vi], my[vi] = -1.0, -ay, ax
+        if self._weight is not None:
+            self._weight.add_jacobian(statics, y)
         return np.array(runs + rises + [[value * k for value in row]
                                         for row, k in zip(statics, self._statics_scale)])
 
@@ -552,7 +570,7 @@ class CatenaryResidual:
         m = self.m
         if self._geometry is None or self._geometry[0] != y.tobytes() + x[:m].tobytes():
             self.residual(y, self.target(x))
-        return catenary_stiffness(self._geometry[1])
+        return catenary_stiffness(self._geometry[1], self._geometry[4])
 
 
 def make_residual(robot, mu=DEFAULT_MU):

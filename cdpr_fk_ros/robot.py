@@ -9,6 +9,7 @@ The description lives in a ROS 2 parameters YAML file, so the same file serves
         robot.exit_points: [x1, y1, z1, x2, ...]        # a_i in the base frame, m
         robot.attachment_points: [x1, y1, z1, ...]      # b_i in the platform frame, m
         robot.platform_mass: 5.6                        # kg
+        robot.center_of_mass: [0.0, 0.0, -0.12]         # c, platform frame, m; default P
         robot.gravity: 9.81                             # m/s^2
         robot.characteristic_length: 0.396              # m; 0 or absent: sqrt(mean |b_i|^2)
         robot.cable_young_modulus: 70.0e9               # Pa
@@ -40,6 +41,8 @@ ROBOT_KEYS = {
                                 '(3 m values)'),
     'robot.attachment_points': (True, 'attachment points b_i, platform frame, m (3 m values)'),
     'robot.platform_mass': (True, 'platform mass m_E, kg'),
+    'robot.center_of_mass': (False, "the platform's centre of mass c, platform frame, m: x, y, "
+                                    'z (default [0, 0, 0], P); its weight m_E g acts there'),
     'robot.gravity': (False, 'gravity g, m/s^2 (default 9.81)'),
     'robot.characteristic_length': (False, 'r of Eq. 5, m; 0: sqrt(mean |b_i|^2)'),
     'robot.cable_young_modulus': (True, 'cable Young modulus E0, Pa'),
@@ -99,6 +102,10 @@ class Robot:
         E0, Pa.
     cable_diameter : float
         d0, m; the cross-section is A0 = pi d0^2 / 4.
+    center_of_mass : ndarray, shape (3,)
+        c, the platform's centre of mass in the platform frame, m ([0, 0, 0]: at P). The
+        weight m_E g acts there: its moment about P, (R c) x (0, 0, -m_E g), turns with the
+        platform (:func:`cdpr_fk_ros.kinematics.weight_moment`).
     min_tension, max_tension : float
         Plausible tensions of a taut cable, N: a solution outside them is refused. A slack
         cable carries 0 N whatever min_tension says.
@@ -121,6 +128,7 @@ class Robot:
     max_tension: float = math.inf
     cable_model: str = 'elastic'
     cable_mass_per_length: float = 0.0
+    center_of_mass: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
 
     @property
     def m(self):
@@ -144,12 +152,21 @@ class Robot:
         return self.cable_mass_per_length * self.gravity
 
     @property
+    def offset_mass(self):
+        """True when the centre of mass is away from P (the weight has a moment about P)."""
+        return bool(np.any(self.center_of_mass != 0.0))
+
+    @property
     def weight(self):
         """m_E g, N: the force unit of the homogenized loss (Eq. 10)."""
         return self.platform_mass * self.gravity
 
     def gravity_wrench(self):
-        """Wrench of gravity alone at the platform origin, ndarray shape (6,), N and N m."""
+        """Gravity's wrench input: the weight's force at P, ndarray shape (6,), N and N m.
+
+        Its moment about P from a centre of mass away from P turns with the platform: the
+        model adds it at the pose (:func:`cdpr_fk_ros.kinematics.weight_moment`).
+        """
         return np.array([0.0, 0.0, -self.weight, 0.0, 0.0, 0.0])
 
 
@@ -157,11 +174,14 @@ def robot_fingerprint(robot):
     """The robot and cable model a learned network was trained for, as a string.
 
     Names, geometry, mass, gravity, r, cable and model; the tension limits are left out
-    (they refuse solutions, they do not change the map).
+    (they refuse solutions, they do not change the map). The centre of mass enters only
+    when it is away from P, so that files without one keep their weights files.
     """
     def numbers(values):
         return [float(f'{v:.12g}') for v in np.ravel(values)]
+    extra = {'center_of_mass': numbers(robot.center_of_mass)} if robot.offset_mass else {}
     return json.dumps({
+        **extra,
         'cable_names': list(robot.cable_names),
         'exit_points': numbers(robot.exit_points),
         'attachment_points': numbers(robot.attachment_points),
@@ -184,16 +204,16 @@ def _positive(params, key, default=None):
     return value
 
 
-def _points(params, key, m):
-    value = params.get(key)
+def _points(params, key, m, default=None):
+    value = params.get(key, default)
     if value is None:
         raise RobotDescriptionError(f'{key} is required')
     if not isinstance(value, (list, tuple)) or any(
             isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
         raise RobotDescriptionError(f'{key} must be a flat list of numbers, got {value!r}')
     if len(value) != 3 * m:
-        raise RobotDescriptionError(
-            f'{key} must have 3 * m = {3 * m} entries (m = {m} cables), got {len(value)}')
+        expected = f'3 * m = {3 * m} entries (m = {m} cables)' if m > 1 else '3 entries'
+        raise RobotDescriptionError(f'{key} must have {expected}, got {len(value)}')
     points = np.asarray(value, dtype=float).reshape(m, 3)
     if not np.all(np.isfinite(points)):
         raise RobotDescriptionError(f'{key} must be finite, got {value!r}')
@@ -237,6 +257,7 @@ def robot_from_parameters(params):
         raise RobotDescriptionError(f'robot.cable_names has duplicates: {names!r}')
     exit_points = _points(params, 'robot.exit_points', m)
     attachment_points = _points(params, 'robot.attachment_points', m)
+    center_of_mass = _points(params, 'robot.center_of_mass', 1, [0.0, 0.0, 0.0])[0]
     mass = _positive(params, 'robot.platform_mass')
     gravity = _positive(params, 'robot.gravity', DEFAULT_GRAVITY)
     r = params.get('robot.characteristic_length', 0.0)
@@ -252,6 +273,7 @@ def robot_from_parameters(params):
         cable_names=tuple(names),
         exit_points=exit_points,
         attachment_points=attachment_points,
+        center_of_mass=center_of_mass,
         platform_mass=mass,
         gravity=gravity,
         characteristic_length=r,
