@@ -82,9 +82,9 @@ def span(horizontal, vertical, lengths, weight, stiffness):
         H (> 0) and V of the cable's force on the platform at B, N.
     lengths : ndarray, shape (m,)
         Unstrained lengths L0, m, > 0.
-    weight : float
+    weight : float or ndarray, shape (m,)
         w, weight per length, N/m, > 0.
-    stiffness : float
+    stiffness : float or ndarray, shape (m,)
         EA = E0 A0, N.
 
     Returns
@@ -96,10 +96,12 @@ def span(horizontal, vertical, lengths, weight, stiffness):
     tension_b, tension_a : ndarray, shape (m,)
         Tension at B (platform) and at A (exit point), N.
     """
-    weight, stiffness = float(weight), float(stiffness)
-    values = np.array([cable_span(h, v, length, weight, stiffness) for h, v, length in zip(
+    lengths = np.asarray(lengths, dtype=float)
+    weights, stiffnesses = (np.broadcast_to(np.asarray(value, dtype=float), lengths.shape)
+                            for value in (weight, stiffness))
+    values = np.array([cable_span(h, v, length, w, ea) for h, v, length, w, ea in zip(
         np.asarray(horizontal, dtype=float).tolist(), np.asarray(vertical, dtype=float).tolist(),
-        np.asarray(lengths, dtype=float).tolist())]).reshape(-1, 7).T
+        lengths.tolist(), weights.tolist(), stiffnesses.tolist())]).reshape(-1, 7).T
     x, z, f00, f01, f11, tb, ta = values
     flexibility = np.empty((len(x), 2, 2))
     flexibility[:, 0, 0] = f00
@@ -131,8 +133,8 @@ def solve_forces(x, z, lengths, weight, stiffness, horizontal=None, vertical=Non
         Horizontal span (> 0) and height of A above B, m.
     lengths : ndarray, shape (m,)
         L0, m.
-    weight, stiffness : float
-        w (N/m) and EA (N).
+    weight, stiffness : float or ndarray, shape (m,)
+        w (N/m) and EA (N), one value or one per cable.
     horizontal, vertical : ndarray, shape (m,), optional
         Initial guess, N.
 
@@ -191,8 +193,8 @@ def inverse_kinematics(x, z, tensions, weight, stiffness, iterations=50):
         Horizontal span (> 0) and height of A above B, m.
     tensions : ndarray, shape (m,)
         T_B, N, > 0.
-    weight, stiffness : float
-        w (N/m) and EA (N).
+    weight, stiffness : float or ndarray, shape (m,)
+        w (N/m) and EA (N), one value or one per cable.
 
     Returns
     -------
@@ -247,7 +249,9 @@ def cable_energy(horizontal, vertical, lengths, weight, stiffness):
     va = v + weight * length
     strain = (h * h * length + length * (va * va + va * v + v * v) / 3.0) / (2.0 * stiffness)
     s = length[:, None] * _NODES
-    vs = v[:, None] + weight * s
-    height = (v[:, None] * s + 0.5 * weight * s * s) / stiffness + s * (v[:, None] + vs) / (
+    # One value or one per cable, against the quadrature nodes.
+    w_s, ea_s = (np.asarray(value, dtype=float).reshape(-1, 1) for value in (weight, stiffness))
+    vs = v[:, None] + w_s * s
+    height = (v[:, None] * s + 0.5 * w_s * s * s) / ea_s + s * (v[:, None] + vs) / (
         np.hypot(h[:, None], vs) + np.hypot(h, v)[:, None])
     return strain + weight * length * (height @ _WEIGHTS)

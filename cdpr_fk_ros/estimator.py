@@ -288,6 +288,9 @@ class Estimator:
         # b_i and a_iz, for the check that each B_i is below its A_i (floats, per message).
         self._heights = list(zip(robot.attachment_points.tolist(),
                                  robot.exit_points[:, 2].tolist()))
+        # Each cable's tension limits, at its platform end then its exit end (floats).
+        self._tension_limits = (robot.per_cable(robot.max_tension) * 2,
+                                robot.per_cable(robot.min_tension) * 2)
         self.last = None
         self.taut = np.ones(robot.m, dtype=bool)
         self.stamp = None
@@ -472,15 +475,15 @@ class Estimator:
         ends = result.tensions.tolist()
         if result.exit_tensions is not result.tensions:
             ends += result.exit_tensions.tolist()
-        if not result.taut.all():
-            ends = [t for t, taut in zip(ends, result.taut.tolist() * 2) if taut]
-        if ends and (max(ends) > robot.max_tension or min(ends) < robot.min_tension):
-            high = result.taut & (np.maximum(result.tensions, result.exit_tensions)
-                                  > robot.max_tension)
-            low = result.taut & (np.minimum(result.tensions, result.exit_tensions)
-                                 < robot.min_tension)
+        taut = result.taut.tolist() * 2
+        if any(t > top or t < bottom for t, top, bottom, held in zip(
+                ends, *self._tension_limits, taut) if held):
+            top, bottom = (np.broadcast_to(robot.max_tension, robot.m),
+                           np.broadcast_to(robot.min_tension, robot.m))
+            high = result.taut & (np.maximum(result.tensions, result.exit_tensions) > top)
+            low = result.taut & (np.minimum(result.tensions, result.exit_tensions) < bottom)
             i = int(np.argmax(high | low))
-            key, bound = ('max', robot.max_tension) if high[i] else ('min', robot.min_tension)
+            key, bound = ('max', top[i]) if high[i] else ('min', bottom[i])
             result.refuse(f'implausible tension: {robot.cable_names[i]} at '
                           f'{result.tensions[i]:.6g} N, robot.{key}_tension = {bound:.6g} N')
             return

@@ -187,11 +187,14 @@ def gravity_equilibrium(robot, pose, taut):
     if not 1 <= n <= 6:
         raise ValueError(f'gravity_equilibrium needs 1 to 6 taut cables, got {n}')
     free = list(_FREED[:6 - n])
+    fixed_goal = homogenized_wrench(robot, robot.gravity_wrench())
 
     def unbalanced(z):
         s = pose.copy()
         s[free] = z[:len(free)]
-        goal = homogenized_wrench(robot, applied_wrench(robot, s, robot.gravity_wrench()))
+        # The weight's moment about P turns with the platform (a centre of mass away from P).
+        goal = homogenized_wrench(robot, applied_wrench(robot, s, robot.gravity_wrench())) \
+            if robot.offset_mass else fixed_goal
         return (wrench_matrix(robot, s)[:, taut] @ z[len(free):] - goal) / robot.weight
 
     z0 = np.concatenate([pose[free], np.full(n, robot.weight / n)])
@@ -215,7 +218,7 @@ def _gravity_sample(robot, pose, taut, extra):
     if not success or np.abs(pose[3:5]).max() > 1.0 or \
             not 0.0 < pose[2] < robot.exit_points[:, 2].min():
         return None, None, None
-    if (t[taut] <= 0).any() or (t[taut] < robot.min_tension).any() or \
+    if (t[taut] <= 0).any() or (t < robot.min_tension)[taut].any() or \
             (t > robot.max_tension).any():
         return None, None, None
     actuated = actuated_lengths(robot, pose, t)

@@ -278,7 +278,8 @@ def sag_cost(out_dir, robot, path):
 
     return ['## What ignoring sag costs', '',
             f'The straight elastic model (massless cables, LM) on the measurements of this '
-            f'robot, whose cables weigh {robot.cable_mass_per_length:g} kg/m; errors against '
+            f'robot, whose cables weigh {np.asarray(robot.cable_mass_per_length).tolist()} '
+            f'kg/m; errors against '
             f'the catenary ground truth ({int(solved.sum())}/{len(path)} waypoints solved).',
             '', '| error | max | median |', '|---|---|---|',
             f'| position (mm) | {worst(position) * 1e3:.3g} | '

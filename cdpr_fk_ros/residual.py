@@ -78,7 +78,8 @@ class GeometricoStaticResidual:
         self._a = robot.exit_points
         self._b = robot.attachment_points
         self._r = robot.characteristic_length
-        self._ea = robot.axial_stiffness
+        # E0 A0 cable by cable, floats (one value or one per cable in the robot file).
+        self._eas = robot.per_cable(robot.axial_stiffness)
         self._sw = np.sqrt(self.mu) / robot.weight
         # Per-row scale of the wrench residual: forces / (m_E g), moments / (r m_E g).
         self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
@@ -162,8 +163,8 @@ class GeometricoStaticResidual:
             self.residual(y, self.target(x))
             if self._geometry is None:              # a residual with no value
                 return np.full((6, 6), math.nan)
-        ea, cables = self._ea, []
-        for cable, actuated in zip(self._geometry[1], x[:self.m].tolist()):
+        cables = []
+        for cable, actuated, ea in zip(self._geometry[1], x[:self.m].tolist(), self._eas):
             k = ea / actuated
             cables.append(cable + (k, max(k * (cable[6] - actuated), 0.0)))
         return straight_stiffness(cables, self._geometry[2])
@@ -202,11 +203,11 @@ class GeometricoStaticResidual:
         values = y.tolist()
         px, py, pz = values[:3]
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_elements(*values[3:6])
-        ea, scale = self._ea, -self._r
+        scale = -self._r
         rows, cables = [], []
         fx = fy = fz = mx = my = mz = 0.0
-        for ((bx, by, bz), (ax, ay, az)), t, goal in zip(self._cable_points, values[6:],
-                                                         target[:m].tolist()):
+        for ((bx, by, bz), (ax, ay, az)), t, goal, ea in zip(
+                self._cable_points, values[6:], target[:m].tolist(), self._eas):
             arm_x = r00 * bx + r01 * by + r02 * bz
             arm_y = r10 * bx + r11 * by + r12 * bz
             arm_z = r20 * bx + r21 * by + r22 * bz
@@ -257,12 +258,12 @@ class GeometricoStaticResidual:
     def _jacobian(self, y):
         m = self.m
         n = 6 + m
-        ea, inv_r = self._ea, 1.0 / self._r
+        inv_r = 1.0 / self._r
         rows = []
         statics = [[0.0] * n for _ in range(6)]
         fx, fy, fz, mx, my, mz = statics
-        for i, ((ax, ay, az, ux, uy, uz, length), columns, t) in enumerate(
-                zip(self._geometry[1], _columns(self._b, y), y[6:].tolist())):
+        for i, ((ax, ay, az, ux, uy, uz, length), columns, t, ea) in enumerate(
+                zip(self._geometry[1], _columns(self._b, y), y[6:].tolist(), self._eas)):
             stretch = 1.0 / (1.0 + t / ea)
             row = [0.0] * n
             scale = -stretch * inv_r
@@ -333,6 +334,9 @@ class CatenaryResidual:
         self._r = robot.characteristic_length
         self._ea = robot.axial_stiffness
         self._w = robot.cable_weight
+        # w and E0 A0 cable by cable, floats.
+        self._cable_constants = list(zip(robot.per_cable(robot.cable_weight),
+                                         robot.per_cable(robot.axial_stiffness)))
         self._sw = np.sqrt(self.mu) / robot.weight
         self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
         self._target_scale = np.concatenate([np.ones(m), -self._wscale])
@@ -420,11 +424,12 @@ class CatenaryResidual:
         values = y.tolist()
         px, py, pz = values[:3]
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_elements(*values[3:6])
-        weight, ea, inv_r = self._w, self._ea, 1.0 / self._r
+        inv_r = 1.0 / self._r
         runs, rises, cables, platform_end, exit_end = [], [], [], [], []
         fx = fy = fz = mx = my = mz = 0.0
-        for ((bx, by, bz), (ax, ay, az)), h, v, length in zip(
-                self._cable_points, values[6:6 + m], values[6 + m:], target[:m].tolist()):
+        for ((bx, by, bz), (ax, ay, az)), h, v, length, (weight, ea) in zip(
+                self._cable_points, values[6:6 + m], values[6 + m:], target[:m].tolist(),
+                self._cable_constants):
             x, z, f00, f01, f11, tb, ta = cable_span(h, v, length, weight, ea)
             arm_x = r00 * bx + r01 * by + r02 * bz
             arm_y = r10 * bx + r11 * by + r12 * bz
@@ -528,10 +533,11 @@ class CatenaryResidual:
         if new.ndim == old.ndim == y.ndim == 1:          # one measurement: per message
             diff = (new - old).tolist()
             values = y.tolist()
-            weight, ea, scale = self._w, self._ea, -self._r
+            scale = -self._r
             runs, rises = [], []
-            for h, v, length, change in zip(values[6:6 + m], values[6 + m:],
-                                            old[:m].tolist(), diff):
+            for h, v, length, change, (weight, ea) in zip(
+                    values[6:6 + m], values[6 + m:], old[:m].tolist(), diff,
+                    self._cable_constants):
                 try:
                     rate_x, rate_z = length_rate(h, v, length, weight, ea)
                 except ZeroDivisionError:       # H = V_A = 0: no tangent

@@ -45,15 +45,17 @@ ROBOT_KEYS = {
                                     'z (default [0, 0, 0], P); its weight m_E g acts there'),
     'robot.gravity': (False, 'gravity g, m/s^2 (default 9.81)'),
     'robot.characteristic_length': (False, 'r of Eq. 5, m; 0: sqrt(mean |b_i|^2)'),
-    'robot.cable_young_modulus': (True, 'cable Young modulus E0, Pa'),
-    'robot.cable_diameter': (True, 'cable diameter d0, m'),
+    'robot.cable_young_modulus': (True, 'cable Young modulus E0, Pa: one value, or one per '
+                                        'cable'),
+    'robot.cable_diameter': (True, 'cable diameter d0, m: one value, or one per cable'),
     'robot.cable_model': (False, 'elastic (straight elastic cables, the default) or catenary '
                                  "(Irvine's elastic catenary: cables that sag)"),
     'robot.cable_mass_per_length': (False, 'cable mass per length, kg/m, > 0; required for '
-                                           'catenary'),
-    'robot.min_tension': (False, 'least plausible tension of a taut cable, N (default 0)'),
+                                           'catenary; one value, or one per cable'),
+    'robot.min_tension': (False, 'least plausible tension of a taut cable, N (default 0); '
+                                 'one value, or one per cable'),
     'robot.max_tension': (False, 'largest plausible tension, N (default: 5 % strain, '
-                                 'E0 A0 / 20)'),
+                                 'E0 A0 / 20); one value, or one per cable'),
 }
 DEFAULT_GRAVITY = 9.81
 CABLE_MODELS = ('elastic', 'catenary')
@@ -98,21 +100,24 @@ class Robot:
         g, m/s^2.
     characteristic_length : float
         r of Eq. (5), m: divides moments in the wrench matrix and lengths in the loss.
-    cable_young_modulus : float
-        E0, Pa.
-    cable_diameter : float
+    cable_young_modulus : float or ndarray, shape (m,)
+        E0, Pa: one value for every cable, or one per cable (robots mix cables). So are
+        ``cable_diameter``, ``cable_mass_per_length``, ``min_tension`` and
+        ``max_tension``, and the values derived from them (:meth:`per_cable` gives m
+        floats of any of them).
+    cable_diameter : float or ndarray, shape (m,)
         d0, m; the cross-section is A0 = pi d0^2 / 4.
     center_of_mass : ndarray, shape (3,)
         c, the platform's centre of mass in the platform frame, m ([0, 0, 0]: at P). The
         weight m_E g acts there: its moment about P, (R c) x (0, 0, -m_E g), turns with the
         platform (:func:`cdpr_fk_ros.kinematics.weight_moment`).
-    min_tension, max_tension : float
+    min_tension, max_tension : float or ndarray, shape (m,)
         Plausible tensions of a taut cable, N: a solution outside them is refused. A slack
         cable carries 0 N whatever min_tension says.
     cable_model : {'elastic', 'catenary'}
         Straight elastic cables (Eq. 2), or Irvine's elastic catenary
         (:mod:`cdpr_fk_ros.catenary`).
-    cable_mass_per_length : float
+    cable_mass_per_length : float or ndarray, shape (m,)
         kg/m; 0 for ``elastic``.
     """
 
@@ -122,12 +127,12 @@ class Robot:
     platform_mass: float
     gravity: float
     characteristic_length: float
-    cable_young_modulus: float
-    cable_diameter: float
-    min_tension: float = 0.0
-    max_tension: float = math.inf
+    cable_young_modulus: object
+    cable_diameter: object
+    min_tension: object = 0.0
+    max_tension: object = math.inf
     cable_model: str = 'elastic'
-    cable_mass_per_length: float = 0.0
+    cable_mass_per_length: object = 0.0
     center_of_mass: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
 
     @property
@@ -135,9 +140,14 @@ class Robot:
         """Number of cables."""
         return len(self.cable_names)
 
+    def per_cable(self, value):
+        """A cable property (one value or one per cable) as a list of m floats."""
+        return np.broadcast_to(np.asarray(value, dtype=float), (self.m,)).tolist()
+
     @property
     def axial_stiffness(self):
-        """E0 A0, N: tension that would double a cable's length (Eq. 2)."""
+        """E0 A0, N: tension that would double a cable's length (Eq. 2); a float, or one
+        per cable."""
         return self.cable_young_modulus * math.pi * self.cable_diameter ** 2 / 4.0
 
     def straight(self):
@@ -148,7 +158,8 @@ class Robot:
 
     @property
     def cable_weight(self):
-        """w, the cables' weight per length, N/m (0 for elastic cables)."""
+        """w, the cables' weight per length, N/m (0 for elastic cables); a float, or one
+        per cable."""
         return self.cable_mass_per_length * self.gravity
 
     @property
@@ -202,6 +213,32 @@ def _positive(params, key, default=None):
     if not math.isfinite(value) or value <= 0.0:
         raise RobotDescriptionError(f'{key} must be finite and > 0, got {value!r}')
     return value
+
+
+def _cable_values(params, key, m, default=None, low=0.0, strict=True):
+    """A cable property: one number for every cable (a float) or m numbers (ndarray (m,)),
+    each finite and > low (>= low unless ``strict``).
+
+    Raises
+    ------
+    RobotDescriptionError
+        Naming the key and the value.
+    """
+    value = params.get(key, default)
+    if value is None:
+        raise RobotDescriptionError(f'{key} is required')
+    values = value if isinstance(value, (list, tuple)) else [value]
+    bound = f'> {low:g}' if strict else f'>= {low:g}'
+    if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in values):
+        raise RobotDescriptionError(f'{key} must be a number or {m} numbers, got {value!r}')
+    if len(values) not in (1, m):
+        raise RobotDescriptionError(
+            f'{key} must have 1 or m = {m} values, got {len(values)}: {value!r}')
+    if not all(math.isfinite(v) and (v > low if strict else v >= low) for v in values):
+        raise RobotDescriptionError(f'{key} must be finite and {bound}, got {value!r}')
+    if isinstance(value, (list, tuple)) and len(values) == m and m > 1:
+        return np.array(values, dtype=float)
+    return float(values[0])
 
 
 def _points(params, key, m, default=None):
@@ -277,8 +314,8 @@ def robot_from_parameters(params):
         platform_mass=mass,
         gravity=gravity,
         characteristic_length=r,
-        cable_young_modulus=_positive(params, 'robot.cable_young_modulus'),
-        cable_diameter=_positive(params, 'robot.cable_diameter'),
+        cable_young_modulus=_cable_values(params, 'robot.cable_young_modulus', m),
+        cable_diameter=_cable_values(params, 'robot.cable_diameter', m),
     )
     # The solvers divide by these: they must be usable floating-point numbers.
     derived = {
@@ -289,38 +326,45 @@ def robot_from_parameters(params):
     }
     for what, value in derived.items():
         try:
-            number = value()
+            with np.errstate(over='ignore', divide='ignore', invalid='ignore'):
+                numbers = np.ravel(value()).tolist()
         except (OverflowError, ZeroDivisionError):
-            number = math.inf
-        if not (math.isfinite(number) and 1e-100 < number < 1e100):
-            raise RobotDescriptionError(f'{what}{number!r}, out of range (1e-100, 1e100)')
-    min_tension = params.get('robot.min_tension', 0.0)
-    if isinstance(min_tension, bool) or not isinstance(min_tension, (int, float)) or not (
-            math.isfinite(min_tension) and min_tension >= 0.0):
-        raise RobotDescriptionError(
-            f'robot.min_tension must be a finite number >= 0 N, got {min_tension!r}')
+            numbers = [math.inf]
+        for number in numbers:
+            if not (math.isfinite(number) and 1e-100 < number < 1e100):
+                raise RobotDescriptionError(f'{what}{number!r}, out of range (1e-100, 1e100)')
+    min_tension = _cable_values(params, 'robot.min_tension', m, 0.0, strict=False)
     default_max = MAX_STRAIN * robot.axial_stiffness
-    max_tension = _positive(params, 'robot.max_tension', default_max)
-    if max_tension <= min_tension:
+    if isinstance(default_max, np.ndarray):
+        default_max = default_max.tolist()
+    max_tension = _cable_values(params, 'robot.max_tension', m, default_max)
+    if np.any(np.asarray(max_tension) <= np.asarray(min_tension)):
         raise RobotDescriptionError(
-            f'robot.max_tension must be > robot.min_tension = {float(min_tension)!r} N, got '
-            f'{max_tension!r}')
+            f'robot.max_tension must be > robot.min_tension = {_listed(min_tension)} N, got '
+            f'{_listed(max_tension)}')
     model = params.get('robot.cable_model', 'elastic')
     if model not in CABLE_MODELS:
         raise RobotDescriptionError(
             f'robot.cable_model must be one of {", ".join(CABLE_MODELS)}, got {model!r}')
     mass = 0.0
     if model == 'catenary':
-        mass = _positive(params, 'robot.cable_mass_per_length')
-        if not 1e-100 < mass * gravity < 1e100:
-            raise RobotDescriptionError(f'robot.cable_mass_per_length gives w = '
-                                        f'{mass * gravity!r} N/m, out of range (1e-100, 1e100)')
+        mass = _cable_values(params, 'robot.cable_mass_per_length', m)
+        if not np.all((1e-100 < np.multiply(mass, gravity)) & (np.multiply(mass, gravity)
+                                                               < 1e100)):
+            raise RobotDescriptionError(
+                f'robot.cable_mass_per_length gives w = {_listed(np.multiply(mass, gravity))} '
+                'N/m, out of range (1e-100, 1e100)')
     elif 'robot.cable_mass_per_length' in params:
         raise RobotDescriptionError('robot.cable_mass_per_length is only for robot.cable_model '
                                     "catenary; the elastic model's cables are massless")
-    robot = dataclasses.replace(robot, min_tension=float(min_tension), max_tension=max_tension,
+    robot = dataclasses.replace(robot, min_tension=min_tension, max_tension=max_tension,
                                 cable_model=model, cable_mass_per_length=mass)
     return robot
+
+
+def _listed(value):
+    """A cable property for a message: one number, or the list of them."""
+    return repr(np.asarray(value).tolist())
 
 
 #: The measurement noise model: key -> (default, description). One standard deviation.

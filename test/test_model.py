@@ -130,7 +130,7 @@ def test_robot_file_loads_with_ros_style_floats(tmp_path):
     ('robot.exit_points', [float('nan')] * 12, 'robot.exit_points must be finite'),
     ('robot.gravity', -9.81, 'robot.gravity must be finite and > 0, got -9.81'),
     ('robot.cable_modle', 'catenary', 'unknown key robot.cable_modle'),
-    ('robot.min_tension', -1.0, 'robot.min_tension must be a finite number >= 0 N, got -1.0'),
+    ('robot.min_tension', -1.0, 'robot.min_tension must be finite and >= 0, got -1.0'),
     ('robot.max_tension', 0.0, 'robot.max_tension must be finite and > 0, got 0.0'),
     ('robot.min_tension', 1e12, 'robot.max_tension must be > robot.min_tension'),
 ])

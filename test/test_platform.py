@@ -227,3 +227,72 @@ def test_the_wrench_convention_refuses_the_weight_at_p_with_an_offset_mass(tmp_p
     for k, column in enumerate(('x', 'y', 'z', 'roll', 'pitch', 'yaw')):
         np.testing.assert_allclose(b[column], path.poses[:, k], atol=1e-6)
         np.testing.assert_allclose(c[column], b[column], atol=1e-9)
+
+
+def mixed_cable_robot(model):
+    """Four cables of three kinds: E0, d0, the mass per length and the limits per cable."""
+    extra = {'robot.cable_young_modulus': [70e9, 70e9, 30e9, 120e9],
+             'robot.cable_diameter': [0.005, 0.004, 0.006, 0.003],
+             'robot.min_tension': [0.5, 0.5, 1.0, 0.2],
+             'robot.max_tension': [400.0, 300.0, 500.0, 200.0]}
+    if model == 'catenary':
+        extra.update({'robot.cable_model': 'catenary',
+                      'robot.cable_mass_per_length': [0.1, 0.05, 0.2, 0.02]})
+    return com_robot(4, 31, (0.0, 0.0, 0.0), **extra)
+
+
+def test_cable_properties_take_one_value_or_one_per_cable():
+    params, _ = random_robot_parameters(4, 1)
+    one = robot_from_parameters(params)
+    assert isinstance(one.cable_young_modulus, float) and isinstance(one.axial_stiffness, float)
+    robot, _ = mixed_cable_robot('catenary')
+    assert robot.axial_stiffness.shape == (4,) and robot.cable_weight.shape == (4,)
+    assert robot.per_cable(one.cable_diameter) == [one.cable_diameter] * 4
+    for key, value, message in (
+            ('robot.cable_diameter', [0.005, 0.004], 'must have 1 or m = 4 values, got 2'),
+            ('robot.cable_young_modulus', [70e9, 0.0, 70e9, 70e9], 'must be finite and > 0'),
+            ('robot.min_tension', [1.0, -1.0, 1.0, 1.0], 'must be finite and >= 0'),
+            ('robot.max_tension', [1.0, 100.0, 100.0, 100.0],
+             r'must be > robot.min_tension = \[2.0, 0.0, 0.0, 0.0\]')):
+        bad = {**params, key: value}
+        if key == 'robot.max_tension':
+            bad['robot.min_tension'] = [2.0, 0.0, 0.0, 0.0]
+        pattern = message if key == 'robot.max_tension' else f'{key} {message}'
+        with pytest.raises(RobotDescriptionError, match=pattern):
+            robot_from_parameters(bad)
+
+
+@pytest.mark.parametrize('model', ['elastic', 'catenary'])
+def test_mixed_cables_round_trip_and_keep_their_own_limits(model):
+    robot, height = mixed_cable_robot(model)
+    problem = make_residual(robot)
+    rng = np.random.default_rng(2)
+    forces = rng.uniform(5, 20, 4) if model == 'elastic' else np.concatenate(
+        [rng.uniform(5, 20, 4), rng.uniform(-2, 30, 4)])
+    y = np.concatenate([[0.1, -0.1, height - 1.5, 0.05, -0.04, 0.1], forces])
+    x = np.concatenate([rng.uniform(1.5, 2.5, 4), robot.gravity_wrench()])
+    target = problem.target(x)
+    _, jac = problem.evaluate(y, target)
+    np.testing.assert_allclose(jac, finite_difference_jacobian(problem, y, target),
+                               atol=1e-7 * np.abs(jac).max())
+    poses = np.array([[0.1 * np.cos(a), 0.1 * np.sin(a), height - 1.5, 0.02, -0.03, 0.1]
+                      for a in np.linspace(0, 2, 6)])
+    tensions = np.array([1.4, 1.0, 1.6, 1.2]) * robot.weight / 4
+    path = ground_truth_path(robot, poses, tensions)
+    # Each cable stretches by its own stiffness: the same tension, other lengths.
+    uniform = ground_truth_path(dataclasses.replace(
+        robot, cable_young_modulus=70e9, cable_diameter=0.005,
+        cable_mass_per_length=0.1 if model == 'catenary' else 0.0), poses, tensions)
+    assert np.abs(path.lengths - uniform.lengths).max() > 1e-5
+    for method in ('lm', 'ufknn'):
+        estimator = make_estimator(method, robot)
+        for i in range(len(path)):
+            result = estimator.solve(path.lengths[i], path.wrenches[i])
+            assert result.converged, result.message
+            assert np.abs(result.pose - path.poses[i]).max() < 1e-6
+            assert np.abs(result.tensions - path.tensions[i]).max() < 1e-4
+    # The limits are each cable's: the fourth cable's 200 N refuses what the others allow.
+    low = dataclasses.replace(robot, max_tension=np.array([400.0, 300.0, 500.0,
+                                                           0.9 * tensions[3]]))
+    result = make_estimator('lm', low).solve(path.lengths[0], path.wrenches[0])
+    assert not result.converged or np.abs(result.pose - path.poses[0]).max() > 1e-3
