@@ -11,14 +11,15 @@ Input (header row, comma separated; extra columns are ignored):
 Output, one row per input row, in order:
 ``x,y,z,roll,pitch,yaw,t_1..t_m,te_1..te_m,solve_time_s,iterations,loss,converged,slack,
 stability_margin,solutions,sd_x,sd_y,sd_z,sd_roll,sd_pitch,sd_yaw,sd_t_1..sd_t_m,
-p_x,p_y,p_z,p_roll,p_pitch,p_yaw,p_t_1..p_t_m``:
+p_x,p_y,p_z,p_roll,p_pitch,p_yaw,p_t_1..p_t_m,swivel_1..swivel_m``:
 ``slack`` lists the slack cables' 1-based indices joined by ``;`` (empty if none),
 ``stability_margin`` is in N/m (NaN when not computed) and
 ``solutions`` counts the distinct stable, plausible equilibria found (see
 :class:`~cdpr_fk_ros.estimator.SolveResult`); ``sd_*`` are one standard deviation of each
 value, in its unit, from the declared noise (:mod:`cdpr_fk_ros.uncertainty`), NaN for a
 row not solved; ``p_*`` are what the UFKNN network itself output for the row before any
-update there (NaN for lm).
+update there (NaN for lm); ``swivel_1..swivel_m`` are the swivel pulleys' angles, rad
+(:func:`cdpr_fk_ros.pulley.swivel_angles`; NaN without pulleys or for a row not solved).
 """
 
 import csv
@@ -55,7 +56,12 @@ def output_columns(m):
     return list(POSE_COLUMNS) + tension_columns(m) + exit_tension_columns(m) + [
         'solve_time_s', 'iterations', 'loss', 'converged', 'slack', 'stability_margin',
         'solutions'] + [f'sd_{name}' for name in list(POSE_COLUMNS) + tension_columns(m)] + [
-        f'p_{name}' for name in list(POSE_COLUMNS) + tension_columns(m)]
+        f'p_{name}' for name in list(POSE_COLUMNS) + tension_columns(m)] + swivel_columns(m)
+
+
+def swivel_columns(m):
+    """``swivel_1..swivel_m``."""
+    return [f'swivel_{i + 1}' for i in range(m)]
 
 
 @dataclass
@@ -176,7 +182,9 @@ def write_results_csv(filename, m, results):
                 repr(float(v)) for v in (np.full(6 + m, np.nan) if result.covariance is None
                                          else np.sqrt(np.diag(result.covariance)))] + [
                 repr(float(v)) for v in (np.full(6 + m, np.nan) if result.predicted is None
-                                         else result.predicted)])
+                                         else result.predicted)] + [
+                repr(float(v)) for v in (np.full(m, np.nan) if result.swivel_angles is None
+                                         else result.swivel_angles)])
 
 
 def read_results_csv(filename):

@@ -37,6 +37,7 @@ import numpy as np
 
 from .catenary import cable_energy, solve_forces, span
 from .kinematics import platform_weight, rotation_matrix
+from .pulley import pulley_cables
 
 _I3 = np.eye(3)
 # (a[:, :, None] * b[:, None, :]).reshape(n, 9) @ _CROSS is the row-wise cross product a x b.
@@ -88,9 +89,15 @@ class CableState:
     def __init__(self, robot, position, rotation, actuated):
         self._weight = _WeightState(robot, rotation)
         self.arms = robot.attachment_points @ rotation.T
-        d = position + self.arms - robot.exit_points
-        self.lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
-        self.units = d / self.lengths[:, None]
+        self._pulleys = None
+        if robot.has_pulleys:
+            self._pulleys = pulley_cables(robot, position + self.arms)
+            self.lengths = np.array([cable[0] for cable in self._pulleys])
+            self.units = np.array([cable[1:4] for cable in self._pulleys])
+        else:
+            d = position + self.arms - robot.exit_points
+            self.lengths = np.sqrt(np.einsum('ij,ij->i', d, d))
+            self.units = d / self.lengths[:, None]
         self.stiffness = robot.axial_stiffness / actuated
         self.stretch = self.lengths - actuated
         self.taut = self.stretch > 0.0
@@ -113,9 +120,13 @@ class CableState:
     def hessian(self):
         """Hessian of the energy in the chart [dp; theta], shape (6, 6)
         (:func:`straight_stiffness`)."""
-        return straight_stiffness(list(zip(
-            *self.arms.T.tolist(), *self.units.T.tolist(), self.lengths.tolist(),
-            self.stiffness.tolist(), self.tensions.tolist())), self._weight.load)
+        stiffness = np.broadcast_to(self.stiffness, self.lengths.shape).tolist()
+        turns = [()] * len(self.lengths) if self._pulleys is None else \
+            [cable[4:12] for cable in self._pulleys]
+        return straight_stiffness([
+            (*arm, *unit, length, *turn, k, t) for arm, unit, length, turn, k, t in zip(
+                self.arms.tolist(), self.units.tolist(), self.lengths.tolist(), turns,
+                stiffness, self.tensions.tolist())], self._weight.load)
 
 
 def _guarded(stiffness):
@@ -146,7 +157,9 @@ def straight_stiffness(cables, load=None):
     cables : sequence of tuple
         Per cable (R b_x, R b_y, R b_z, u_x, u_y, u_z, l, E0 A0 / l_hat, t), as floats:
         the arm (m), the unit vector from A to B, the distance |A B| (m), the axial
-        stiffness (N/m) and the elastic tension (N, 0 for a slack cable).
+        stiffness (N/m) and the elastic tension (N, 0 for a slack cable). A cable over a
+        swivel pulley has (w, e, span, rate) of :func:`cdpr_fk_ros.pulley.pulley_span`
+        after l (its length over the arc): K = a u u^T + t (w w^T / span + e e^T rate).
     load : tuple of 6 floats, optional
         A constant force that turns with the platform (its weight at a centre of mass away
         from P), as (pull, arm): minus the force (N) and R c (m). It adds its arm's turn
@@ -161,11 +174,21 @@ def straight_stiffness(cables, load=None):
     turn = [0.0] * 9
     if load is not None:
         _add_pull(turn, *load)
-    for ax, ay, az, ux, uy, uz, length, k, t in cables:
-        c = t / length
+    for cable in cables:
+        ax, ay, az, ux, uy, uz, length = cable[:7]
+        k, t = cable[-2:]
         rows += (ux, uy, uz, ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux)
-        rows += _d_rows(ax, ay, az)
-        weights += ((k if t > 0.0 else 0.0) - c, c, c, c)
+        if len(cable) > 9:
+            # Over a swivel pulley u turns at its own rates in and with the pulley's plane
+            # (:mod:`cdpr_fk_ros.pulley`): rows g_w and g_e, weights t / span and t rate.
+            wx, wy, wz, ex, ey, ez, span, rate = cable[7:15]
+            rows += (wx, wy, wz, ay * wz - az * wy, az * wx - ax * wz, ax * wy - ay * wx,
+                     ex, ey, ez, ay * ez - az * ey, az * ex - ax * ez, ax * ey - ay * ex)
+            weights += (k if t > 0.0 else 0.0, t / span, t * rate)
+        else:
+            c = t / length
+            rows += _d_rows(ax, ay, az)
+            weights += ((k if t > 0.0 else 0.0) - c, c, c, c)
         _add_pull(turn, t * ux, t * uy, t * uz, ax, ay, az)
     return _hessian(rows, weights, turn)
 

@@ -21,8 +21,9 @@ import numpy as np
 from scipy.linalg.lapack import dpotrf
 
 from .equilibrium import euler_angles, potential_energy, relax, scale_stiffness
-from .kinematics import (applied_wrench, elongated_lengths, homogenized_wrench,
-                         rotation_matrix, wrench_matrix)
+from .kinematics import (applied_wrench, attachment_positions, elongated_lengths,
+                         homogenized_wrench, rotation_matrix, wrench_matrix)
+from .pulley import swivel_angles
 from .residual import DEFAULT_MU, make_residual
 from .robot import MAX_STRAIN
 
@@ -102,6 +103,10 @@ class SolveResult:
     predicted : ndarray, shape (6 + m,), or None
         UFKNN: ``prediction`` as [pose; tensions at the platform], when the caller asked
         (the bench's ``p_*`` columns).
+    swivel_angles : ndarray, shape (m,), or None
+        Each swivel pulley's angle gamma_i at the solution, rad
+        (:func:`cdpr_fk_ros.pulley.swivel_angles`); None for a robot without pulleys or a
+        solve that did not converge.
     """
 
     pose: np.ndarray
@@ -122,6 +127,7 @@ class SolveResult:
     covariance: object = None
     covariance_time: float = 0.0
     predicted: object = None
+    swivel_angles: object = None
 
     def __post_init__(self):
         if self.exit_tensions is None:
@@ -379,6 +385,9 @@ class Estimator:
         if result.converged:
             self.last = result.solution
             self.taut = result.taut
+            if self.robot.has_pulleys:
+                result.swivel_angles = swivel_angles(self.robot, attachment_positions(
+                    self.robot, result.pose))
         result.solve_time = time.perf_counter() - start
         return result
 

@@ -20,6 +20,8 @@ import math
 import numpy as np
 from scipy.optimize import nnls
 
+from .pulley import pulley_cables
+
 
 def rotation_elements(roll, pitch, yaw):
     """The nine elements of R = Rz(yaw) Ry(pitch) Rx(roll), row by row, as Python floats
@@ -79,8 +81,30 @@ def cable_vectors(robot, pose):
 
 
 def elongated_lengths(robot, pose):
-    """Elongated (loaded) cable lengths l_i (Eq. 7), ndarray shape (m,), m."""
+    """Elongated (loaded) cable lengths l_i (Eq. 7), ndarray shape (m,), m: from the exit
+    point to B_i, over the pulley's arc with swivel pulleys (:mod:`cdpr_fk_ros.pulley`)."""
+    if robot.has_pulleys:
+        return np.array([cable[0] for cable in _pulley_cables(robot, pose)])
     return np.linalg.norm(cable_vectors(robot, pose), axis=1)
+
+
+def cable_units(robot, pose):
+    """u_i, each cable's unit vector towards B_i where it reaches the platform, shape
+    (m, 3): from A_i, or from the tangent point T_i of a swivel pulley."""
+    if robot.has_pulleys:
+        return np.array([cable[1:4] for cable in _pulley_cables(robot, pose)])
+    vectors = cable_vectors(robot, pose)
+    return vectors / np.linalg.norm(vectors, axis=1)[:, None]
+
+
+def attachment_positions(robot, pose):
+    """B_i = p + R b_i, the attachment points in the base frame, shape (m, 3), m."""
+    pose = np.asarray(pose, dtype=float)
+    return pose[:3] + robot.attachment_points @ rotation_matrix(*pose[3:6]).T
+
+
+def _pulley_cables(robot, pose):
+    return pulley_cables(robot, attachment_positions(robot, pose))
 
 
 def actuated_lengths(robot, pose, tensions):
@@ -101,13 +125,17 @@ def actuated_lengths(robot, pose, tensions):
 def wrench_matrix(robot, pose):
     """Normalized wrench matrix W(s) (Eq. 5), ndarray shape (6, m).
 
-    Column i is [u_i; (R b_i) x u_i / r]; W(s) t is the wrench the cables balance.
+    Column i is [u_i; (R b_i) x u_i / r]; W(s) t is the wrench the cables balance (u_i
+    from the tangent point of a swivel pulley, :func:`cable_units`).
     """
     pose = np.asarray(pose, dtype=float)
     rotation = rotation_matrix(*pose[3:6])
     arms = robot.attachment_points @ rotation.T
-    vectors = pose[:3] + arms - robot.exit_points
-    units = vectors / np.linalg.norm(vectors, axis=1)[:, None]
+    if robot.has_pulleys:
+        units = cable_units(robot, pose)
+    else:
+        vectors = pose[:3] + arms - robot.exit_points
+        units = vectors / np.linalg.norm(vectors, axis=1)[:, None]
     moments = np.cross(arms, units) / robot.characteristic_length
     return np.vstack([units.T, moments.T])
 

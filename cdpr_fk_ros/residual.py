@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from .catenary import cable_span, inverse_kinematics, length_rate
+from .pulley import pulley_span
 from .equilibrium import catenary_stiffness, straight_stiffness
 from .kinematics import (actuated_lengths, balanced_wrench, platform_weight,
                          rotation_and_derivatives, rotation_elements, rotation_matrix,
@@ -80,6 +81,9 @@ class GeometricoStaticResidual:
         self._r = robot.characteristic_length
         # E0 A0 cable by cable, floats (one value or one per cable in the robot file).
         self._eas = robot.per_cable(robot.axial_stiffness)
+        # Per cable, (swivel axis, pulley radius), or None for a fixed exit point.
+        self._pulleys = list(zip(robot.pulley_axes.tolist(), robot.per_cable(
+            robot.pulley_radius))) if robot.has_pulleys else [None] * robot.m
         self._sw = np.sqrt(self.mu) / robot.weight
         # Per-row scale of the wrench residual: forces / (m_E g), moments / (r m_E g).
         self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
@@ -206,15 +210,24 @@ class GeometricoStaticResidual:
         scale = -self._r
         rows, cables = [], []
         fx = fy = fz = mx = my = mz = 0.0
-        for ((bx, by, bz), (ax, ay, az)), t, goal, ea in zip(
-                self._cable_points, values[6:], target[:m].tolist(), self._eas):
+        for ((bx, by, bz), (ax, ay, az)), t, goal, ea, pulley in zip(
+                self._cable_points, values[6:], target[:m].tolist(), self._eas,
+                self._pulleys):
             arm_x = r00 * bx + r01 * by + r02 * bz
             arm_y = r10 * bx + r11 * by + r12 * bz
             arm_z = r20 * bx + r21 * by + r22 * bz
             dx, dy, dz = px + arm_x - ax, py + arm_y - ay, pz + arm_z - az
-            length = math.sqrt(dx * dx + dy * dy + dz * dz)
-            ux, uy, uz = (dx / length, dy / length, dz / length) if length > 0.0 else \
-                (math.nan,) * 3
+            if pulley is None:
+                length = math.sqrt(dx * dx + dy * dy + dz * dz)
+                ux, uy, uz = (dx / length, dy / length, dz / length) if length > 0.0 else \
+                    (math.nan,) * 3
+                cable = (arm_x, arm_y, arm_z, ux, uy, uz, length)
+            else:
+                # Over a swivel pulley: the length includes the arc, u leaves the tangent
+                # point, and the turn rates of u follow (:func:`pulley_span`).
+                span = pulley_span(dx, dy, dz, *pulley)
+                length, ux, uy, uz = span[:4]
+                cable = (arm_x, arm_y, arm_z, ux, uy, uz, length) + span[4:12]
             fx += t * ux
             fy += t * uy
             fz += t * uz
@@ -222,7 +235,7 @@ class GeometricoStaticResidual:
             my += t * (arm_z * ux - arm_x * uz)
             mz += t * (arm_x * uy - arm_y * ux)
             rows.append(length / ((1.0 + t / ea) * scale) + goal)
-            cables.append((arm_x, arm_y, arm_z, ux, uy, uz, length))
+            cables.append(cable)
         sums, load = (fx, fy, fz, mx, my, mz), None
         if self._weight is not None:
             arm = self._weight.arm((r00, r01, r02, r10, r11, r12, r20, r21, r22))
@@ -262,8 +275,10 @@ class GeometricoStaticResidual:
         rows = []
         statics = [[0.0] * n for _ in range(6)]
         fx, fy, fz, mx, my, mz = statics
-        for i, ((ax, ay, az, ux, uy, uz, length), columns, t, ea) in enumerate(
+        for i, (cable, columns, t, ea) in enumerate(
                 zip(self._geometry[1], _columns(self._b, y), y[6:].tolist(), self._eas)):
+            ax, ay, az, ux, uy, uz, length = cable[:7]
+            turns = cable[7:]
             stretch = 1.0 / (1.0 + t / ea)
             row = [0.0] * n
             scale = -stretch * inv_r
@@ -271,9 +286,16 @@ class GeometricoStaticResidual:
                 dl = ux * qx + uy * qy + uz * qz
                 row[j] = dl * scale
                 # t du/ds, and its moment's change t (d(R b)/ds x u + (R b) x du/ds).
-                dux = t * (qx - ux * dl) / length
-                duy = t * (qy - uy * dl) / length
-                duz = t * (qz - uz * dl) / length
+                if turns:
+                    # Over a pulley u turns in its plane (w) and with the plane (e).
+                    wx, wy, wz, ex, ey, ez, span, rate = turns
+                    dw = t * (wx * qx + wy * qy + wz * qz) / span
+                    de = t * (ex * qx + ey * qy + ez * qz) * rate
+                    dux, duy, duz = dw * wx + de * ex, dw * wy + de * ey, dw * wz + de * ez
+                else:
+                    dux = t * (qx - ux * dl) / length
+                    duy = t * (qy - uy * dl) / length
+                    duz = t * (qz - uz * dl) / length
                 fx[j] += dux
                 fy[j] += duy
                 fz[j] += duz

@@ -48,6 +48,11 @@ ROBOT_KEYS = {
     'robot.cable_young_modulus': (True, 'cable Young modulus E0, Pa: one value, or one per '
                                         'cable'),
     'robot.cable_diameter': (True, 'cable diameter d0, m: one value, or one per cable'),
+    'robot.pulley_radius': (False, 'swivel pulley radius r_i, m: one value or one per cable; '
+                                   '0 (the default) keeps a fixed exit point'),
+    'robot.pulley_axes': (False, 'swivel axes a_i, base frame, unit: x, y, z per cable (3 m '
+                                 'values; default 0, 0, 1 each), the direction in which the '
+                                 'cable travels along the axis as it arrives from its winch'),
     'robot.cable_model': (False, 'elastic (straight elastic cables, the default) or catenary '
                                  "(Irvine's elastic catenary: cables that sag)"),
     'robot.cable_mass_per_length': (False, 'cable mass per length, kg/m, > 0; required for '
@@ -111,6 +116,11 @@ class Robot:
         c, the platform's centre of mass in the platform frame, m ([0, 0, 0]: at P). The
         weight m_E g acts there: its moment about P, (R c) x (0, 0, -m_E g), turns with the
         platform (:func:`cdpr_fk_ros.kinematics.weight_moment`).
+    pulley_radius : float or ndarray, shape (m,)
+        r_i of each cable's swivel pulley, m; 0: a fixed exit point (the default).
+        ``exit_points`` are then the points D_i where the cables meet their pulleys.
+    pulley_axes : ndarray, shape (m, 3)
+        a_i, unit swivel axes, base frame (default [0, 0, 1]).
     min_tension, max_tension : float or ndarray, shape (m,)
         Plausible tensions of a taut cable, N: a solution outside them is refused. A slack
         cable carries 0 N whatever min_tension says.
@@ -134,6 +144,17 @@ class Robot:
     cable_model: str = 'elastic'
     cable_mass_per_length: object = 0.0
     center_of_mass: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    pulley_radius: object = 0.0
+    pulley_axes: np.ndarray = None
+
+    def __post_init__(self):
+        if self.pulley_axes is None:
+            object.__setattr__(self, 'pulley_axes', np.tile([0.0, 0.0, 1.0], (self.m, 1)))
+
+    @property
+    def has_pulleys(self):
+        """True when a cable leaves over a swivel pulley (:mod:`cdpr_fk_ros.pulley`)."""
+        return bool(np.any(np.asarray(self.pulley_radius) > 0.0))
 
     @property
     def m(self):
@@ -191,6 +212,9 @@ def robot_fingerprint(robot):
     def numbers(values):
         return [float(f'{v:.12g}') for v in np.ravel(values)]
     extra = {'center_of_mass': numbers(robot.center_of_mass)} if robot.offset_mass else {}
+    if robot.has_pulleys:
+        extra.update(pulley_radius=numbers(robot.pulley_radius),
+                     pulley_axes=numbers(robot.pulley_axes))
     return json.dumps({
         **extra,
         'cable_names': list(robot.cable_names),
@@ -239,6 +263,17 @@ def _cable_values(params, key, m, default=None, low=0.0, strict=True):
     if isinstance(value, (list, tuple)) and len(values) == m and m > 1:
         return np.array(values, dtype=float)
     return float(values[0])
+
+
+def _axes(params, key, m):
+    """Unit vectors, one per cable (3 m values); default [0, 0, 1] each."""
+    axes = _points(params, key, m, [0.0, 0.0, 1.0] * m)
+    norms = np.linalg.norm(axes, axis=1)
+    if not np.all(np.abs(norms - 1.0) < 1e-6):
+        i = int(np.argmax(np.abs(norms - 1.0)))
+        raise RobotDescriptionError(
+            f'{key} must be unit vectors: cable {i + 1} has norm {norms[i]:.6g}')
+    return axes / norms[:, None]
 
 
 def _points(params, key, m, default=None):
@@ -316,6 +351,8 @@ def robot_from_parameters(params):
         characteristic_length=r,
         cable_young_modulus=_cable_values(params, 'robot.cable_young_modulus', m),
         cable_diameter=_cable_values(params, 'robot.cable_diameter', m),
+        pulley_radius=_cable_values(params, 'robot.pulley_radius', m, 0.0, strict=False),
+        pulley_axes=_axes(params, 'robot.pulley_axes', m),
     )
     # The solvers divide by these: they must be usable floating-point numbers.
     derived = {
@@ -354,6 +391,10 @@ def robot_from_parameters(params):
             raise RobotDescriptionError(
                 f'robot.cable_mass_per_length gives w = {_listed(np.multiply(mass, gravity))} '
                 'N/m, out of range (1e-100, 1e100)')
+        if robot.has_pulleys:
+            raise RobotDescriptionError(
+                'robot.pulley_radius > 0 with robot.cable_model catenary: a catenary over a '
+                'swivel pulley is not modelled yet; use pulley_radius 0 or the elastic model')
     elif 'robot.cable_mass_per_length' in params:
         raise RobotDescriptionError('robot.cable_mass_per_length is only for robot.cable_model '
                                     "catenary; the elastic model's cables are massless")

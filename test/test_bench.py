@@ -28,7 +28,11 @@ def test_path_then_bench_reproduces_ground_truth_for_each_method(tmp_path):
         assert done.returncode == 0, done.stderr
         assert '30/30 rows converged' in done.stdout
         result = read_results_csv(out)
-        assert list(result)[-27:] == [
+        columns = list(result)
+        assert columns[-4:] == ['swivel_1', 'swivel_2', 'swivel_3', 'swivel_4']
+        assert np.isnan(result['swivel_1']).all()            # the paper robot has no pulleys
+        start = columns.index('solve_time_s')
+        assert columns[start:start + 27] == [
             'solve_time_s', 'iterations', 'loss', 'converged', 'slack', 'stability_margin',
             'solutions', 'sd_x', 'sd_y', 'sd_z', 'sd_roll', 'sd_pitch', 'sd_yaw', 'sd_t_1',
             'sd_t_2', 'sd_t_3', 'sd_t_4', 'p_x', 'p_y', 'p_z', 'p_roll', 'p_pitch', 'p_yaw',
