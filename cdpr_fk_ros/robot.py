@@ -26,6 +26,7 @@ nodes, which read the same keys as ROS parameters) goes through the same validat
 
 import dataclasses
 from dataclasses import dataclass
+import functools
 import json
 import math
 import re
@@ -151,7 +152,7 @@ class Robot:
         if self.pulley_axes is None:
             object.__setattr__(self, 'pulley_axes', np.tile([0.0, 0.0, 1.0], (self.m, 1)))
 
-    @property
+    @functools.cached_property
     def has_pulleys(self):
         """True when a cable leaves over a swivel pulley (:mod:`cdpr_fk_ros.pulley`)."""
         return bool(np.any(np.asarray(self.pulley_radius) > 0.0))
@@ -183,7 +184,7 @@ class Robot:
         per cable."""
         return self.cable_mass_per_length * self.gravity
 
-    @property
+    @functools.cached_property
     def offset_mass(self):
         """True when the centre of mass is away from P (the weight has a moment about P)."""
         return bool(np.any(self.center_of_mass != 0.0))
