@@ -13,6 +13,7 @@ and the equilibrium is stable (:mod:`cdpr_fk_ros.equilibrium`). Otherwise ``mess
 which check failed.
 """
 
+import dataclasses
 from dataclasses import dataclass
 import math
 import time
@@ -25,7 +26,7 @@ from .kinematics import (applied_wrench, attachment_positions, elongated_lengths
                          homogenized_wrench, rotation_matrix, wrench_matrix)
 from .pulley import swivel_angles
 from .residual import DEFAULT_MU, make_residual
-from .robot import MAX_STRAIN
+from .robot import center_of_mass_value, MAX_STRAIN, platform_mass_value
 
 #: A slack cable whose ends are farther apart than its length by more than this (m) must
 #: be taut: the active set takes it back.
@@ -300,6 +301,29 @@ class Estimator:
         self.last = None
         self.taut = np.ones(robot.m, dtype=bool)
         self.stamp = None
+
+    def set_platform(self, mass=None, center_of_mass=None):
+        """Change the platform's mass (kg) and centre of mass (platform frame, m, shape
+        (3,)), for example when it picks up a payload; the warm start is kept.
+
+        Raises
+        ------
+        RobotDescriptionError
+            Naming robot.platform_mass or robot.center_of_mass and the value.
+        """
+        params = {'robot.platform_mass': self.robot.platform_mass if mass is None else mass,
+                  'robot.center_of_mass': (self.robot.center_of_mass if center_of_mass is None
+                                           else np.asarray(center_of_mass)).tolist()}
+        robot = dataclasses.replace(
+            self.robot, platform_mass=platform_mass_value(params),
+            center_of_mass=center_of_mass_value(params))
+        self.robot = robot
+        self.problem = make_residual(robot, self.problem.mu)
+        self.max_wrench = plausible_max_wrench(robot)
+        self._platform_changed()
+
+    def _platform_changed(self):
+        """Hook: a subclass drops what it built for the previous platform."""
 
     def reset(self):
         """Forget the warm start: the next solve is a cold start."""

@@ -293,6 +293,16 @@ def _points(params, key, m, default=None):
     return points
 
 
+def platform_mass_value(params):
+    """robot.platform_mass of flat parameters, validated, kg."""
+    return _positive(params, 'robot.platform_mass')
+
+
+def center_of_mass_value(params):
+    """robot.center_of_mass of flat parameters, validated, ndarray (3,), m (default P)."""
+    return _points(params, 'robot.center_of_mass', 1, [0.0, 0.0, 0.0])[0]
+
+
 def robot_from_parameters(params):
     """Build and validate a :class:`Robot` from flat ``robot.*`` parameters.
 
@@ -330,8 +340,8 @@ def robot_from_parameters(params):
         raise RobotDescriptionError(f'robot.cable_names has duplicates: {names!r}')
     exit_points = _points(params, 'robot.exit_points', m)
     attachment_points = _points(params, 'robot.attachment_points', m)
-    center_of_mass = _points(params, 'robot.center_of_mass', 1, [0.0, 0.0, 0.0])[0]
-    mass = _positive(params, 'robot.platform_mass')
+    center_of_mass = center_of_mass_value(params)
+    mass = platform_mass_value(params)
     gravity = _positive(params, 'robot.gravity', DEFAULT_GRAVITY)
     r = params.get('robot.characteristic_length', 0.0)
     if r is None or (isinstance(r, (int, float)) and not isinstance(r, bool) and r == 0):

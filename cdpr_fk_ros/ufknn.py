@@ -575,6 +575,10 @@ class UFKNNEstimator(Estimator):
         message = 'converged' if loss < self.loss_threshold else 'iteration budget exhausted'
         return self._finish(y, residual, iterations, message)
 
+    def _platform_changed(self):
+        """The recovery's LM estimator was built for the previous platform."""
+        self._lm = None
+
     def _cold_start(self, target, x, iterations):
         if self.learned is not None:
             # The learned map's own prediction, then the corrector: no seed search.

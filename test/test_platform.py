@@ -296,3 +296,30 @@ def test_mixed_cables_round_trip_and_keep_their_own_limits(model):
                                                            0.9 * tensions[3]]))
     result = make_estimator('lm', low).solve(path.lengths[0], path.wrenches[0])
     assert not result.converged or np.abs(result.pose - path.poses[0]).max() > 1e-3
+
+
+@pytest.mark.parametrize('method', ['lm', 'ufknn'])
+def test_a_payload_changes_mass_and_centre_of_mass_at_run_time_warm(method):
+    robot, height = com_robot(4, 51, (0.0, 0.0, -0.05))
+    poses = np.array([[0.1 * np.cos(a), 0.1 * np.sin(a), height - 1.5, 0.02, -0.03, 0.1]
+                      for a in np.linspace(0, 2, 8)])
+    tensions = np.full(4, 1.4 * robot.weight / 4)
+    heavy = dataclasses.replace(robot, platform_mass=robot.platform_mass + 1.5,
+                                center_of_mass=np.array([0.01, 0.0, -0.12]))
+    before = ground_truth_path(robot, poses[:4], tensions)
+    after = ground_truth_path(heavy, poses[4:], tensions * 1.3)
+    estimator = make_estimator(method, robot)
+    for i in range(4):
+        assert estimator.solve(before.lengths[i], before.wrenches[i]).converged
+    estimator.set_platform(heavy.platform_mass, heavy.center_of_mass)
+    for i in range(4):
+        result = estimator.solve(after.lengths[i], after.wrenches[i])
+        assert result.converged, result.message
+        assert not result.recovered                        # the warm start was kept
+        assert np.abs(result.pose - after.poses[i]).max() < 1e-6
+        assert np.abs(result.tensions - after.tensions[i]).max() < 1e-4
+    with pytest.raises(RobotDescriptionError, match='robot.platform_mass must be finite'):
+        estimator.set_platform(-1.0)
+    with pytest.raises(RobotDescriptionError, match='robot.center_of_mass must have 3'):
+        estimator.set_platform(center_of_mass=[0.0, 0.1])
+    assert estimator.robot.platform_mass == heavy.platform_mass
