@@ -9,8 +9,9 @@ A solution is reported as converged only when it is the robot's: the solver's lo
 below threshold, every taut cable pulls (t_i >= 0) and every slack cable's ends are no
 farther apart than its length (complementarity), each taut tension lies within
 [robot.min_tension, robot.max_tension], every attachment point hangs below its exit point,
-and the equilibrium is stable (:mod:`cdpr_fk_ros.equilibrium`). Otherwise ``message`` says
-which check failed.
+the equilibrium is stable (:mod:`cdpr_fk_ros.equilibrium`), and the pose is one the robot
+can take: in its workspace box, no two cables crossing, no cable through the platform's
+body (:mod:`cdpr_fk_ros.admissibility`). Otherwise ``message`` says which check failed.
 """
 
 from dataclasses import dataclass
@@ -20,6 +21,7 @@ import time
 import numpy as np
 from scipy.linalg.lapack import dpotrf
 
+from .admissibility import Admissibility
 from .equilibrium import euler_angles, potential_energy, relax, scale_stiffness
 from .kinematics import elongated_lengths, homogenized_wrench, rotation_matrix, wrench_matrix
 from .residual import DEFAULT_MU, make_residual
@@ -101,6 +103,9 @@ class SolveResult:
     predicted : ndarray, shape (6 + m,), or None
         UFKNN: ``prediction`` as [pose; tensions at the platform], when the caller asked
         (the bench's ``p_*`` columns).
+    inadmissible : Inadmissible, or None
+        A stable equilibrium that is not a pose the robot can take: which geometric check
+        failed, and the cables (:mod:`cdpr_fk_ros.admissibility`).
     """
 
     pose: np.ndarray
@@ -121,6 +126,7 @@ class SolveResult:
     covariance: object = None
     covariance_time: float = 0.0
     predicted: object = None
+    inadmissible: object = None
 
     def __post_init__(self):
         if self.exit_tensions is None:
@@ -287,6 +293,7 @@ class Estimator:
         # b_i and a_iz, for the check that each B_i is below its A_i (floats, per message).
         self._heights = list(zip(robot.attachment_points.tolist(),
                                  robot.exit_points[:, 2].tolist()))
+        self._admissibility = Admissibility(robot)
         self.last = None
         self.taut = np.ones(robot.m, dtype=bool)
         self.stamp = None
@@ -487,6 +494,10 @@ class Estimator:
         if dpotrf(result.scaled_stiffness)[1] != 0:
             result.refuse(f'unstable equilibrium: stability margin '
                           f'{result.stability_margin:.6g} N/m')
+            return
+        result.inadmissible = self._admissibility.check(result.solution, x[:robot.m])
+        if result.inadmissible is not None:
+            result.refuse(result.inadmissible.message)
 
     def _cold_start(self, target, x, iterations):
         """Find the stable equilibria from the seeds; report the lowest in energy.
@@ -514,7 +525,9 @@ class Estimator:
                 iterations += result.iterations
                 last = result
                 if not result.converged:
-                    if failure is None or result.loss < failure.loss:
+                    # A stable equilibrium refused as inadmissible says most of why.
+                    if failure is None or (result.inadmissible is None, result.loss) < \
+                            (failure.inadmissible is None, failure.loss):
                         failure = result
                     continue
                 known = self._known(found, result.pose, SAME_EQUILIBRIUM)

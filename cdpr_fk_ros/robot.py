@@ -17,6 +17,8 @@ The description lives in a ROS 2 parameters YAML file, so the same file serves
         robot.cable_mass_per_length: 0.1                # kg/m; catenary only
         robot.min_tension: 1.0                          # N; default 0
         robot.max_tension: 86.0                         # N; default 5 % strain, E0 A0 / 20
+        robot.workspace_min: [-2.0, -2.0, 0.0]          # m, base frame; absent: no bound
+        robot.workspace_max: [2.0, 2.0, 2.7]            # m, base frame; absent: no bound
 
 Arrays are flat (ROS parameters cannot nest lists): row i is x, y, z of cable i.
 Every entry point (:func:`load_robot_file` for tools, :func:`robot_from_parameters` for
@@ -51,6 +53,10 @@ ROBOT_KEYS = {
     'robot.min_tension': (False, 'least plausible tension of a taut cable, N (default 0)'),
     'robot.max_tension': (False, 'largest plausible tension, N (default: 5 % strain, '
                                  'E0 A0 / 20)'),
+    'robot.workspace_min': (False, 'lower corner of the workspace box that P must lie in, base '
+                                   'frame, m: x, y, z (default: no bound)'),
+    'robot.workspace_max': (False, 'upper corner of the workspace box, base frame, m: x, y, z '
+                                   '(default: no bound)'),
 }
 DEFAULT_GRAVITY = 9.81
 CABLE_MODELS = ('elastic', 'catenary')
@@ -107,6 +113,9 @@ class Robot:
         (:mod:`cdpr_fk_ros.catenary`).
     cable_mass_per_length : float
         kg/m; 0 for ``elastic``.
+    workspace_min, workspace_max : tuple of float, length 3
+        The box P must lie in, base frame, m (a solution outside is refused); infinite
+        where there is no bound.
     """
 
     cable_names: tuple
@@ -121,6 +130,8 @@ class Robot:
     max_tension: float = math.inf
     cable_model: str = 'elastic'
     cable_mass_per_length: float = 0.0
+    workspace_min: tuple = (-math.inf,) * 3
+    workspace_max: tuple = (math.inf,) * 3
 
     @property
     def m(self):
@@ -296,9 +307,29 @@ def robot_from_parameters(params):
     elif 'robot.cable_mass_per_length' in params:
         raise RobotDescriptionError('robot.cable_mass_per_length is only for robot.cable_model '
                                     "catenary; the elastic model's cables are massless")
+    low, high = _corner(params, 'robot.workspace_min', -math.inf), \
+        _corner(params, 'robot.workspace_max', math.inf)
+    for axis, lo, hi in zip('xyz', low, high):
+        if not lo < hi:
+            raise RobotDescriptionError(
+                f'robot.workspace_max {axis} must be > robot.workspace_min {axis} = {lo!r} m, '
+                f'got {hi!r}')
     robot = dataclasses.replace(robot, min_tension=float(min_tension), max_tension=max_tension,
-                                cable_model=model, cable_mass_per_length=mass)
+                                cable_model=model, cable_mass_per_length=mass,
+                                workspace_min=low, workspace_max=high)
     return robot
+
+
+def _corner(params, key, default):
+    """A corner of the workspace box: 3 numbers, not NaN (an infinite one: no bound)."""
+    value = params.get(key)
+    if value is None:
+        return (default,) * 3
+    if not isinstance(value, (list, tuple)) or len(value) != 3 or any(
+            isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(v)
+            for v in value):
+        raise RobotDescriptionError(f'{key} must be 3 numbers x, y, z (m), got {value!r}')
+    return tuple(float(v) for v in value)
 
 
 #: The measurement noise model: key -> (default, description). One standard deviation.

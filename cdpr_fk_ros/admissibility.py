@@ -1,0 +1,420 @@
+"""Geometric admissibility of a solution: the pose in the workspace, no two cables
+crossing, no cable through the platform's body.
+
+The geometrico-static equations balance forces; nothing in them keeps a cable from passing
+through another one or through the platform, so a root of them (even a stable one) can be
+a pose that the robot cannot take: upside down, with its cables crossed. :class:`Admissibility`
+checks a solution, in this order (cheapest first):
+
+* **Workspace.** P lies in the box ``robot.workspace_min <= p <= robot.workspace_max``
+  (base frame), when the robot has one.
+* **Crossing.** Two cables that share no end point keep their axes at least d0 =
+  ``robot.cable_diameter`` apart (the larger of their diameters: the robot has one), the
+  distance taken between the whole cables, segment to segment. Two exit points (or two
+  attachment points) closer than d0 are one shared point: such cables are not checked.
+* **Body.** No cable passes through the platform's body, the convex hull of the attachment
+  points b_i and P shrunk by ``BODY_SHRINK`` (1 mm): a cable may touch the hull only about
+  its own attachment point. A flat hull (attachment points and P in one plane) is a
+  polygon, shrunk in its plane, and a cable crossing its interior counts. A hull with no
+  interior (points on one line) has nothing to pass through.
+
+Straight cables (elastic, taut) are the segments from B_i = p + R b_i to A_i. A slack
+cable's shape is not modelled; it is checked along its chord. A sagging cable (the
+catenary, :mod:`cdpr_fk_ros.catenary`) is checked along its curve by branch and bound: a
+piece of the curve between unstrained arc lengths s0 and s1 lies within e = M (s1 - s0)^2 / 8
+of its chord (the interpolation bound for |d^2 X / ds^2| <= M), with
+
+    M = w / EA + (1 + T_max / EA) w H / T_min^2
+
+(the tension's turn w H / T^2 and its stretch's change; T_min, T_max the least and the
+largest tension along the cable). Pieces whose chords clear the check by e are cleared,
+pieces whose chords fail it by e are refused, and the others are halved; once e is below
+``CURVE_TOLERANCE`` (0.1 mm) for a pair of pieces their chords decide, so a sagging cable's
+clearance is decided to within that tolerance (a straight cable's exactly).
+
+The per-message code works in Python floats, cable by cable (on 4-8 values a numpy call
+costs more than the arithmetic), and most pairs and cables are cleared by one test each:
+a pair by a plane between them (through their exit points' bisector, fixed per robot), a
+cable by a face of the body at its attachment point that it leaves outward.
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from .catenary import cable_span
+from .kinematics import rotation_elements
+
+#: The body is the hull shrunk by this (m): a cable may touch the hull near its own
+#: attachment point, where it leaves the platform.
+BODY_SHRINK = 1e-3
+#: A sagging cable's pieces are halved until each lies within this of its chord (m); then
+#: the chords decide.
+CURVE_TOLERANCE = 1e-4
+# A flat hull is a slab this thin (m): numerically, a cable in its plane stays in it.
+_FLAT = 1e-9
+
+
+class Inadmissible(NamedTuple):
+    """Why a solution is not a pose the robot can take.
+
+    Attributes
+    ----------
+    check : {'workspace', 'crossing', 'body'}
+        The check that failed.
+    cables : tuple of str
+        The cables concerned (none for the workspace).
+    message : str
+        A sentence naming the check, the cables and the values.
+    """
+
+    check: str
+    cables: tuple
+    message: str
+
+
+def body_faces(points, shrink=BODY_SHRINK):
+    """Half-spaces n . x <= h of the convex hull of ``points``, each moved in by ``shrink``.
+
+    Parameters
+    ----------
+    points : ndarray, shape (k, 3)
+        The hull's points, m (platform frame: the attachment points and P).
+    shrink : float
+        m.
+
+    Returns
+    -------
+    list of tuple
+        (n_x, n_y, n_z, h) per face, n a unit outward normal (coplanar facets merged). A
+        flat hull has its plane twice (a slab of half-thickness 1e-9 m, not shrunk) and
+        its edges as faces normal to them, in the plane; a hull with no interior has none.
+    """
+    points = np.asarray(points, dtype=float)
+    centre = points.mean(axis=0)
+    _, values, axes = np.linalg.svd(points - centre)
+    size = max(float(values[0]), 1e-300)
+    rank = int((values > 1e-9 * size).sum()) if values[0] > 1e-12 else 0
+    if rank == 3:
+        equations = ConvexHull(points).equations
+        faces = [(nx, ny, nz, -offset - shrink) for nx, ny, nz, offset in equations]
+    elif rank == 2:
+        plane = axes[:2]
+        hull = ConvexHull((points - centre) @ plane.T)
+        normal = axes[2]
+        height = float(normal @ centre)
+        faces = [tuple(normal) + (height + _FLAT,), tuple(-normal) + (-height + _FLAT,)]
+        for ex, ey, offset in hull.equations:
+            n = ex * plane[0] + ey * plane[1]
+            faces.append(tuple(n) + (float(n @ centre) - offset - shrink,))
+    else:
+        return []
+    unique = []
+    for face in faces:
+        if not any(max(abs(a - b) for a, b in zip(face, other)) < 1e-9 for other in unique):
+            unique.append(tuple(float(v) for v in face))
+    return unique
+
+
+def clips(faces, q0, q1, inflate=0.0):
+    """Whether the segment q0-q1 meets {x : n . x <= h + inflate for every face}.
+
+    Cyrus-Beck clipping, in Python floats; ``faces`` as :func:`body_faces` returns them
+    (the segment in the same frame).
+    """
+    x0, y0, z0 = q0
+    dx, dy, dz = q1[0] - x0, q1[1] - y0, q1[2] - z0
+    low, high = 0.0, 1.0
+    for nx, ny, nz, h in faces:
+        room = h + inflate - (nx * x0 + ny * y0 + nz * z0)
+        rate = nx * dx + ny * dy + nz * dz
+        if rate > 0.0:
+            high = min(high, room / rate)
+        elif rate < 0.0:
+            low = max(low, room / rate)
+        elif room < 0.0:
+            return False
+        if low > high:
+            return False
+    return True
+
+
+def segment_distance(p0, p1, q0, q1):
+    """Shortest distance between the segments p0-p1 and q0-q1 (triples of floats), m.
+
+    The closest points' parameters, clamped to the segments (Ericson, Real-Time Collision
+    Detection, 5.1.9), in Python floats.
+    """
+    ux, uy, uz = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
+    vx, vy, vz = q1[0] - q0[0], q1[1] - q0[1], q1[2] - q0[2]
+    rx, ry, rz = p0[0] - q0[0], p0[1] - q0[1], p0[2] - q0[2]
+    a = ux * ux + uy * uy + uz * uz
+    e = vx * vx + vy * vy + vz * vz
+    f = vx * rx + vy * ry + vz * rz
+    if a <= 0.0 and e <= 0.0:
+        s = t = 0.0
+    elif a <= 0.0:
+        s, t = 0.0, min(max(f / e, 0.0), 1.0)
+    else:
+        c = ux * rx + uy * ry + uz * rz
+        if e <= 0.0:
+            s, t = min(max(-c / a, 0.0), 1.0), 0.0
+        else:
+            b = ux * vx + uy * vy + uz * vz
+            denominator = a * e - b * b
+            s = min(max((b * f - c * e) / denominator, 0.0), 1.0) if denominator > 0.0 \
+                else 0.0
+            t = (b * s + f) / e
+            if t < 0.0:
+                s, t = min(max(-c / a, 0.0), 1.0), 0.0
+            elif t > 1.0:
+                s, t = min(max((b - c) / a, 0.0), 1.0), 1.0
+    dx, dy, dz = rx + ux * s - vx * t, ry + uy * s - vy * t, rz + uz * s - vz * t
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
+class _Curve:
+    """A sagging cable as a function of its unstrained arc length s from B, base frame."""
+
+    def __init__(self, b, a, h, v, length, weight, stiffness):
+        self.b, self.a, self.length = b, a, length
+        self.h, self.v, self.weight, self.stiffness = h, v, weight, stiffness
+        rx, ry = b[0] - a[0], b[1] - a[1]
+        rho = math.hypot(rx, ry)
+        self.ex, self.ey = (rx / rho, ry / rho) if rho > 0.0 else (0.0, 0.0)
+        va = v + weight * length
+        tb, ta = math.hypot(h, v), math.hypot(h, va)
+        lowest = h if v < 0.0 < va else min(tb, ta)
+        bound = weight / stiffness + (1.0 + max(tb, ta) / stiffness) * weight * h / (
+            lowest * lowest) if lowest > 0.0 else math.inf
+        # A bound with no value (no tension anywhere: not a solution) leaves the chord.
+        self.bound = bound if math.isfinite(bound) else 0.0
+        #: The whole curve's distance from its chord at most, m.
+        self.sag = self.deviation(length)
+        # The end tangents (towards A): the curve turns monotonically between them.
+        self.tangents = ((-h * self.ex, -h * self.ey, v), (-h * self.ex, -h * self.ey, va))
+
+    def point(self, s):
+        """X(s), base frame: B + x(s) towards A horizontally, z(s) up."""
+        if s >= self.length:
+            return self.a
+        x, z = cable_span(self.h, self.v, s, self.weight, self.stiffness)[:2]
+        b = self.b
+        return (b[0] - x * self.ex, b[1] - x * self.ey, b[2] + z)
+
+    def pieces(self):
+        """The whole cable as one piece (s0, s1, X(s0), X(s1), e)."""
+        return (0.0, self.length, self.b, self.a, self.sag)
+
+    def deviation(self, span):
+        return self.bound * span * span / 8.0
+
+    def halves(self, piece):
+        s0, s1, p0, p1, e = piece
+        middle = 0.5 * (s0 + s1)
+        pm = self.point(middle)
+        e = self.deviation(0.5 * (s1 - s0))
+        return (s0, middle, p0, pm, e), (middle, s1, pm, p1, e)
+
+
+class Admissibility:
+    """The geometric checks of the module docstring, for one robot.
+
+    What depends only on the robot (pairs to check with their separating planes, the
+    body's faces and each cable's face at its attachment point) is computed here.
+
+    An attachment point inside the body (more than BODY_SHRINK inside the hull of the
+    others and P, or inside a flat hull's polygon) leaves its cable unchecked against the
+    body: that cable touches the body at every pose, and where it may pass is the robot
+    designer's to say.
+
+    Parameters
+    ----------
+    robot : Robot
+    """
+
+    def __init__(self, robot):
+        self.robot = robot
+        self._names = robot.cable_names
+        self._diameter = d = robot.cable_diameter
+        a, b = robot.exit_points, robot.attachment_points
+        self._exits, self._arms = a.tolist(), b.tolist()
+        self._box = tuple(zip('xyz', robot.workspace_min, robot.workspace_max))
+        self._has_box = any(math.isfinite(v) for v in robot.workspace_min + robot.workspace_max)
+        self._catenary = robot.cable_model == 'catenary'
+        self._weight, self._stiffness = robot.cable_weight, robot.axial_stiffness
+        # Pairs that share no end point, each with the unit normal n of a plane between
+        # their exit points and n . a_i, n . a_j: the pair is apart when
+        # max(n . A_i, n . B_i) + d0 <= min(n . A_j, n . B_j).
+        self._pairs = []
+        m = robot.m
+        for i in range(m):
+            for j in range(i + 1, m):
+                gap = a[j] - a[i]
+                if np.linalg.norm(gap) < d or np.linalg.norm(b[j] - b[i]) < d:
+                    continue
+                n = gap / np.linalg.norm(gap)
+                self._pairs.append((i, j, *n.tolist(), float(n @ a[i]), float(n @ a[j])))
+        self._faces = body_faces(np.vstack([b, np.zeros(3)]))
+        self._guards = [self._guard(i) for i in range(m)] if self._faces else [None] * m
+
+    def _guard(self, i):
+        """The face that cable i most likely leaves outward, of those b_i is not inside
+        (None when b_i is inside them all: see the class docstring)."""
+        robot = self.robot
+        b = robot.attachment_points[i]
+        outside = [k for k, (nx, ny, nz, h) in enumerate(self._faces)
+                   if nx * b[0] + ny * b[1] + nz * b[2] >= h]
+        if not outside:
+            return None
+        # A typical pose: level, P below the exit points' centre, cables at about 45 deg.
+        a = robot.exit_points
+        centre = a.mean(axis=0)
+        reach = float(np.linalg.norm(a[:, :2] - centre[:2], axis=1).mean())
+        direction = a[i] - (centre - [0.0, 0.0, reach]) - b
+        return max(outside, key=lambda k: float(np.dot(self._faces[k][:3], direction)))
+
+    def check(self, solution, lengths):
+        """The first check that a solution fails, or None when it is admissible.
+
+        Parameters
+        ----------
+        solution : ndarray, shape (6 + m,) or (6 + 2m,)
+            The solver's unknowns: [pose; tensions] (straight cables) or [pose; H; V]
+            (catenary; see :mod:`cdpr_fk_ros.residual`); pose [x, y, z, roll, pitch,
+            yaw], m and rad.
+        lengths : ndarray, shape (m,)
+            The unstrained lengths L0, m (the catenary's curves need them).
+
+        Returns
+        -------
+        Inadmissible or None
+        """
+        values = solution.tolist()
+        px, py, pz = values[:3]
+        if self._has_box:
+            for (axis, low, high), value in zip(self._box, (px, py, pz)):
+                if not low <= value <= high:
+                    side, key, bound = ('below', 'min', low) if value < low else \
+                        ('above', 'max', high)
+                    return Inadmissible('workspace', (), (
+                        f'outside the workspace: P {axis} = {value:.6g} m is {side} '
+                        f'robot.workspace_{key} {axis} = {bound:.6g} m'))
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_elements(*values[3:6])
+        points = [(px + r00 * bx + r01 * by + r02 * bz, py + r10 * bx + r11 * by + r12 * bz,
+                   pz + r20 * bx + r21 * by + r22 * bz) for bx, by, bz in self._arms]
+        curves = None
+        if self._catenary:
+            m = len(points)
+            curves = [_Curve(b, a, h, v, length, self._weight, self._stiffness)
+                      for b, a, h, v, length in zip(points, self._exits, values[6:6 + m],
+                                                    values[6 + m:], lengths.tolist())]
+        refusal = self._crossing(points, curves)
+        if refusal is None and self._faces:
+            refusal = self._body(points, curves, (px, py, pz),
+                                 (r00, r01, r02, r10, r11, r12, r20, r21, r22))
+        return refusal
+
+    def _crossing(self, points, curves):
+        d, exits = self._diameter, self._exits
+        for i, j, nx, ny, nz, ai, aj in self._pairs:
+            bi, bj = points[i], points[j]
+            reach = d
+            if curves is not None:
+                reach += curves[i].sag + curves[j].sag
+            if max(ai, nx * bi[0] + ny * bi[1] + nz * bi[2]) + reach <= \
+                    min(aj, nx * bj[0] + ny * bj[1] + nz * bj[2]):
+                continue
+            if curves is None:
+                distance = segment_distance(bi, exits[i], bj, exits[j])
+            else:
+                distance = _curves_distance(curves[i], curves[j], d)
+            if distance < d:
+                names = (self._names[i], self._names[j])
+                return Inadmissible('crossing', names, (
+                    f'cables cross: {names[0]} and {names[1]} are {distance:.3g} m apart, '
+                    f'closer than robot.cable_diameter = {d:.6g} m'))
+        return None
+
+    def _body(self, points, curves, position, rotation):
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation
+        faces = self._faces
+        # Each guard face's outward normal in the base frame (R n), once per message.
+        normals = {}
+        for k in set(self._guards) - {None}:
+            nx, ny, nz, _ = faces[k]
+            normals[k] = (r00 * nx + r01 * ny + r02 * nz, r10 * nx + r11 * ny + r12 * nz,
+                          r20 * nx + r21 * ny + r22 * nz)
+        px, py, pz = position
+
+        def platform(q):                # base frame -> platform frame: R^T (q - p)
+            x, y, z = q[0] - px, q[1] - py, q[2] - pz
+            return (r00 * x + r10 * y + r20 * z, r01 * x + r11 * y + r21 * z,
+                    r02 * x + r12 * y + r22 * z)
+
+        for i, (b, a, k) in enumerate(zip(points, self._exits, self._guards)):
+            if k is None:
+                continue
+            nx, ny, nz = normals[k]
+            # The cable leaves b_i through a face that b_i is not inside: if it moves
+            # outward there all along (both end tangents; a catenary turns monotonically
+            # between them), it never enters the body.
+            if curves is None:
+                directions = ((a[0] - b[0], a[1] - b[1], a[2] - b[2]),)
+            else:
+                directions = curves[i].tangents
+            if all(nx * tx + ny * ty + nz * tz >= 0.0 for tx, ty, tz in directions):
+                continue
+            if curves is None:
+                inside = clips(faces, self._arms[i], platform(a))
+            else:
+                inside = _curve_in_body(curves[i], faces, platform)
+            if inside:
+                return Inadmissible('body', (self._names[i],), (
+                    f'{self._names[i]} passes through the platform body (the hull of the '
+                    f'attachment points and P, {BODY_SHRINK * 1e3:g} mm in)'))
+        return None
+
+
+def _curves_distance(first, second, diameter):
+    """Distance between two sagging cables, decided against ``diameter`` (module docstring):
+    the least chord distance found when some piece pair is closer than it, else a value
+    >= it."""
+    stack = [(first.pieces(), second.pieces())]
+    least = math.inf
+    while stack:
+        p, q = stack.pop()
+        distance = segment_distance(p[2], p[3], q[2], q[3])
+        slack = p[4] + q[4]
+        if distance - slack >= diameter:
+            least = min(least, distance - slack)
+            continue
+        if distance + slack < diameter or slack <= CURVE_TOLERANCE:
+            if distance < diameter:
+                return distance
+            least = min(least, distance)
+            continue
+        if p[4] >= q[4]:
+            stack += [(half, q) for half in first.halves(p)]
+        else:
+            stack += [(p, half) for half in second.halves(q)]
+    return least
+
+
+def _curve_in_body(curve, faces, platform):
+    """Whether a sagging cable enters the body (module docstring), its pieces' chords in
+    the platform frame."""
+    stack = [curve.pieces()]
+    while stack:
+        piece = stack.pop()
+        q0, q1, e = platform(piece[2]), platform(piece[3]), piece[4]
+        if not clips(faces, q0, q1, e):
+            continue
+        if e <= CURVE_TOLERANCE or clips(faces, q0, q1, -e):
+            if clips(faces, q0, q1):
+                return True
+            continue
+        stack += curve.halves(piece)
+    return False
