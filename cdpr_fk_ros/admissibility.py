@@ -34,8 +34,10 @@ clearance is decided to within that tolerance (a straight cable's exactly).
 
 The per-message code works in Python floats, cable by cable (on 4-8 values a numpy call
 costs more than the arithmetic), and most pairs and cables are cleared by one test each:
-a pair by a plane between them (through their exit points' bisector, fixed per robot), a
-cable by a face of the body at its attachment point that it leaves outward.
+a pair by a plane between them (normal to the line between their exit points, fixed per
+robot; a sagging cable's sag counts only along the plane's vertical part, since the curve
+keeps to the vertical plane of its chord), a cable by a face of the body at its attachment
+point that it leaves outward.
 """
 
 import math
@@ -193,8 +195,6 @@ class _Curve:
         self.bound = bound if math.isfinite(bound) else 0.0
         #: The whole curve's distance from its chord at most, m.
         self.sag = self.deviation(length)
-        # The end tangents (towards A): the curve turns monotonically between them.
-        self.tangents = ((-h * self.ex, -h * self.ey, v), (-h * self.ex, -h * self.ey, va))
 
     def point(self, s):
         """X(s), base frame: B + x(s) towards A horizontally, z(s) up."""
@@ -217,6 +217,24 @@ class _Curve:
         pm = self.point(middle)
         e = self.deviation(0.5 * (s1 - s0))
         return (s0, middle, p0, pm, e), (middle, s1, pm, p1, e)
+
+
+class _Curves:
+    """The sagging cables of one solution, each :class:`_Curve` built when first asked
+    for (most messages need none); ``forces`` holds each cable's (H, V, V_A), N."""
+
+    def __init__(self, points, exits, horizontal, vertical, lengths, weight, stiffness):
+        self._cables = list(zip(points, exits, horizontal, vertical, lengths))
+        self._weight, self._stiffness = weight, stiffness
+        self._built = [None] * len(points)
+        self.forces = [(h, v, v + weight * length)
+                       for h, v, length in zip(horizontal, vertical, lengths)]
+
+    def __getitem__(self, i):
+        curve = self._built[i]
+        if curve is None:
+            curve = self._built[i] = _Curve(*self._cables[i], self._weight, self._stiffness)
+        return curve
 
 
 class Admissibility:
@@ -256,9 +274,15 @@ class Admissibility:
                 if np.linalg.norm(gap) < d or np.linalg.norm(b[j] - b[i]) < d:
                     continue
                 n = gap / np.linalg.norm(gap)
+                if abs(n[2]) < 1e-12:           # exit points at one height: n horizontal
+                    n[2] = 0.0
                 self._pairs.append((i, j, *n.tolist(), float(n @ a[i]), float(n @ a[j])))
         self._faces = body_faces(np.vstack([b, np.zeros(3)]))
-        self._guards = [self._guard(i) for i in range(m)] if self._faces else [None] * m
+        guards = [self._guard(i) for i in range(m)] if self._faces else [None] * m
+        # The guard faces' normals, once each; per cable, its guard's place among them.
+        used = sorted(set(guards) - {None})
+        self._guard_normals = [self._faces[k][:3] for k in used]
+        self._guards = [None if k is None else used.index(k) for k in guards]
 
     def _guard(self, i):
         """The face that cable i most likely leaves outward, of those b_i is not inside
@@ -308,11 +332,10 @@ class Admissibility:
         curves = None
         if self._catenary:
             m = len(points)
-            curves = [_Curve(b, a, h, v, length, self._weight, self._stiffness)
-                      for b, a, h, v, length in zip(points, self._exits, values[6:6 + m],
-                                                    values[6 + m:], lengths.tolist())]
+            curves = _Curves(points, self._exits, values[6:6 + m], values[6 + m:],
+                             lengths.tolist(), self._weight, self._stiffness)
         refusal = self._crossing(points, curves)
-        if refusal is None and self._faces:
+        if refusal is None and self._guard_normals:
             refusal = self._body(points, curves, (px, py, pz),
                                  (r00, r01, r02, r10, r11, r12, r20, r21, r22))
         return refusal
@@ -321,15 +344,25 @@ class Admissibility:
         d, exits = self._diameter, self._exits
         for i, j, nx, ny, nz, ai, aj in self._pairs:
             bi, bj = points[i], points[j]
-            reach = d
-            if curves is not None:
-                reach += curves[i].sag + curves[j].sag
-            if max(ai, nx * bi[0] + ny * bi[1] + nz * bi[2]) + reach <= \
-                    min(aj, nx * bj[0] + ny * bj[1] + nz * bj[2]):
+            far_i = nx * bi[0] + ny * bi[1] + nz * bi[2]
+            near_j = nx * bj[0] + ny * bj[1] + nz * bj[2]
+            if curves is None or nz == 0.0:
+                # A sagging cable keeps to the vertical plane of its chord, its horizontal
+                # place moving from B's to A's: along a horizontal n it is its chord.
+                if (far_i if far_i > ai else ai) + d <= (near_j if near_j < aj else aj):
+                    continue
+            elif _curve_extent(far_i, ai, nz, bi[2], exits[i][2], curves[i].sag, 1.0) + d <= \
+                    _curve_extent(near_j, aj, nz, bj[2], exits[j][2], curves[j].sag, -1.0):
                 continue
             if curves is None:
                 distance = segment_distance(bi, exits[i], bj, exits[j])
             else:
+                # Seen from above a sagging cable is the straight segment from B to A:
+                # projections d apart are curves d apart, whatever the sag.
+                ei, ej = exits[i], exits[j]
+                if segment_distance((bi[0], bi[1], 0.0), (ei[0], ei[1], 0.0),
+                                    (bj[0], bj[1], 0.0), (ej[0], ej[1], 0.0)) >= d:
+                    continue
                 distance = _curves_distance(curves[i], curves[j], d)
             if distance < d:
                 names = (self._names[i], self._names[j])
@@ -340,20 +373,9 @@ class Admissibility:
 
     def _body(self, points, curves, position, rotation):
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation
-        faces = self._faces
         # Each guard face's outward normal in the base frame (R n), once per message.
-        normals = {}
-        for k in set(self._guards) - {None}:
-            nx, ny, nz, _ = faces[k]
-            normals[k] = (r00 * nx + r01 * ny + r02 * nz, r10 * nx + r11 * ny + r12 * nz,
-                          r20 * nx + r21 * ny + r22 * nz)
-        px, py, pz = position
-
-        def platform(q):                # base frame -> platform frame: R^T (q - p)
-            x, y, z = q[0] - px, q[1] - py, q[2] - pz
-            return (r00 * x + r10 * y + r20 * z, r01 * x + r11 * y + r21 * z,
-                    r02 * x + r12 * y + r22 * z)
-
+        normals = [(r00 * nx + r01 * ny + r02 * nz, r10 * nx + r11 * ny + r12 * nz,
+                    r20 * nx + r21 * ny + r22 * nz) for nx, ny, nz in self._guard_normals]
         for i, (b, a, k) in enumerate(zip(points, self._exits, self._guards)):
             if k is None:
                 continue
@@ -362,20 +384,48 @@ class Admissibility:
             # outward there all along (both end tangents; a catenary turns monotonically
             # between them), it never enters the body.
             if curves is None:
-                directions = ((a[0] - b[0], a[1] - b[1], a[2] - b[2]),)
+                if nx * (a[0] - b[0]) + ny * (a[1] - b[1]) + nz * (a[2] - b[2]) >= 0.0:
+                    continue
+                inside = clips(self._faces, self._arms[i],
+                               _to_platform(a, position, rotation))
             else:
-                directions = curves[i].tangents
-            if all(nx * tx + ny * ty + nz * tz >= 0.0 for tx, ty, tz in directions):
-                continue
-            if curves is None:
-                inside = clips(faces, self._arms[i], platform(a))
-            else:
-                inside = _curve_in_body(curves[i], faces, platform)
+                # The end tangents towards A, times rho / H > 0: (B - A)_xy horizontally,
+                # V rho / H and V_A rho / H up.
+                h, v, va = curves.forces[i]
+                dx, dy = b[0] - a[0], b[1] - a[1]
+                across = -(nx * dx + ny * dy)
+                rise = nz * math.hypot(dx, dy) / h if h > 0.0 else math.inf * nz
+                if across + rise * v >= 0.0 and across + rise * va >= 0.0:
+                    continue
+                inside = _curve_in_body(curves[i], self._faces, position, rotation)
             if inside:
                 return Inadmissible('body', (self._names[i],), (
                     f'{self._names[i]} passes through the platform body (the hull of the '
                     f'attachment points and P, {BODY_SHRINK * 1e3:g} mm in)'))
         return None
+
+
+def _curve_extent(at_b, at_a, nz, zb, za, sag, side):
+    """The largest (side 1) or least (side -1) n . X over a sagging cable, bounded: n . B
+    and n . A given, nz the normal's vertical part, zb and za the ends' heights. The curve
+    lies in the vertical plane of its chord, its horizontal place moving from B's to A's,
+    its height between min(zb, za) - sag and max(zb, za): only n's vertical part sees the
+    sag."""
+    horizontal_b, horizontal_a = at_b - nz * zb, at_a - nz * za
+    top, bottom = (za, zb) if za > zb else (zb, za)
+    if side > 0.0:
+        return max(horizontal_b, horizontal_a) + (nz * top if nz >= 0.0
+                                                  else nz * (bottom - sag))
+    return min(horizontal_b, horizontal_a) + (nz * (bottom - sag) if nz >= 0.0
+                                              else nz * top)
+
+
+def _to_platform(q, position, rotation):
+    """A base-frame point in the platform frame: R^T (q - p) (floats)."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation
+    x, y, z = q[0] - position[0], q[1] - position[1], q[2] - position[2]
+    return (r00 * x + r10 * y + r20 * z, r01 * x + r11 * y + r21 * z,
+            r02 * x + r12 * y + r22 * z)
 
 
 def _curves_distance(first, second, diameter):
@@ -403,13 +453,15 @@ def _curves_distance(first, second, diameter):
     return least
 
 
-def _curve_in_body(curve, faces, platform):
+def _curve_in_body(curve, faces, position, rotation):
     """Whether a sagging cable enters the body (module docstring), its pieces' chords in
     the platform frame."""
     stack = [curve.pieces()]
     while stack:
         piece = stack.pop()
-        q0, q1, e = platform(piece[2]), platform(piece[3]), piece[4]
+        q0, q1 = _to_platform(piece[2], position, rotation), \
+            _to_platform(piece[3], position, rotation)
+        e = piece[4]
         if not clips(faces, q0, q1, e):
             continue
         if e <= CURVE_TOLERANCE or clips(faces, q0, q1, -e):
