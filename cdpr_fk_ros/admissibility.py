@@ -44,7 +44,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
+from scipy.spatial import ConvexHull
 
 from .catenary import cable_span
 from .kinematics import rotation_elements

@@ -11,7 +11,7 @@ from scipy.spatial import cKDTree
 
 from cdpr_fk_ros.admissibility import (Admissibility, BODY_SHRINK, body_faces,
                                        CURVE_TOLERANCE, segment_distance)
-from cdpr_fk_ros.catenary import cable_span, inverse_kinematics
+from cdpr_fk_ros.catenary import inverse_kinematics
 from cdpr_fk_ros.equilibrium import potential_energy, relax, stability_margin
 from cdpr_fk_ros.kinematics import rotation_matrix
 from cdpr_fk_ros.methods import make_estimator
