@@ -27,10 +27,11 @@ of its chord (the interpolation bound for |d^2 X / ds^2| <= M), with
     M = w / EA + (1 + T_max / EA) w H / T_min^2
 
 (the tension's turn w H / T^2 and its stretch's change; T_min, T_max the least and the
-largest tension along the cable). Pieces whose chords clear the check by e are cleared,
-pieces whose chords fail it by e are refused, and the others are halved; once e is below
-``CURVE_TOLERANCE`` (0.1 mm) for a pair of pieces their chords decide, so a sagging cable's
-clearance is decided to within that tolerance (a straight cable's exactly).
+largest tension along the cable). Pieces whose chords clear the check by e are cleared and
+the others are halved; once e is below ``CURVE_TOLERANCE`` (0.1 mm) for a pair of pieces
+their chords decide, so a sagging cable's clearance is decided (and a distance reported) to
+within that tolerance, a straight cable's exactly. The curve points are those of the
+residual's own kernel, :func:`cdpr_fk_ros.catenary.cable_span` at arc length s.
 
 The per-message code works in Python floats, cable by cable (on 4-8 values a numpy call
 costs more than the arithmetic), and most pairs and cables are cleared by one test each:
@@ -430,8 +431,8 @@ def _to_platform(q, position, rotation):
 
 def _curves_distance(first, second, diameter):
     """Distance between two sagging cables, decided against ``diameter`` (module docstring):
-    the least chord distance found when some piece pair is closer than it, else a value
-    >= it."""
+    when they are closer, the chord distance of two pieces that are (to CURVE_TOLERANCE,
+    the curves' distance there), else a value >= it."""
     stack = [(first.pieces(), second.pieces())]
     least = math.inf
     while stack:
@@ -441,7 +442,9 @@ def _curves_distance(first, second, diameter):
         if distance - slack >= diameter:
             least = min(least, distance - slack)
             continue
-        if distance + slack < diameter or slack <= CURVE_TOLERANCE:
+        # Pieces that are surely closer are refined too, so that the distance reported
+        # is the curves'.
+        if slack <= CURVE_TOLERANCE:
             if distance < diameter:
                 return distance
             least = min(least, distance)

@@ -21,12 +21,13 @@ from cdpr_fk_ros.robot import (load_robot_file, robot_from_parameters,
 from conftest import PAPER_YAML, random_robot_parameters
 
 GRAVITY_LENGTHS = np.full(4, 3.4)
+PAPER_CATENARY_YAML = PAPER_YAML.parent / 'paper_robot_catenary.yaml'
 
 
-def paper_parameters(attachment_z=0.10, **extra):
+def paper_parameters(attachment_z=0.10, path=PAPER_YAML, **extra):
     """The paper robot's parameters with its attachment points at another height (m, in
     the platform frame), and any other keys."""
-    params = {k: v for k, v in load_robot_file(PAPER_YAML)[1].items()
+    params = {k: v for k, v in load_robot_file(path)[1].items()
               if k.startswith('robot.')}
     b = np.array(params['robot.attachment_points'], dtype=float).reshape(4, 3)
     b[:, 2] = attachment_z
@@ -105,20 +106,21 @@ def test_the_upside_down_crossed_pose_of_the_issue_is_refused():
         assert Admissibility(robot).check(solution, GRAVITY_LENGTHS) is None
 
 
-@pytest.mark.parametrize('method', ['lm', 'ufknn'])
-def test_the_issue_cases_are_refused_by_the_cold_start(method):
+@pytest.mark.parametrize('method, path', [('lm', PAPER_YAML), ('ufknn', PAPER_YAML),
+                                          ('lm', PAPER_CATENARY_YAML)])
+def test_the_issue_cases_are_refused_by_the_cold_start(method, path):
     """No admissible equilibrium exists there: turning the square platform upside down
     reverses the cyclic order of its corners, so two cables cross (here they meet, by
     the mirror symmetry y -> -y), and upright it is an inverted pendulum, unstable."""
-    robot = robot_from_parameters(paper_parameters(-0.30))
+    robot = robot_from_parameters(paper_parameters(-0.30, path))
     result = make_estimator(method, robot).solve(GRAVITY_LENGTHS, robot.gravity_wrench())
     assert not result.converged
     assert result.inadmissible.check == 'crossing'
     assert 'cables cross: cable_' in result.message
     # Tied 1 m below P it hangs under the floor; with a workspace box that is refused.
     robot = robot_from_parameters(paper_parameters(
-        -1.0, **{'robot.workspace_min': [-2.12, -1.835, 0.0],
-                 'robot.workspace_max': [2.12, 1.835, 2.76]}))
+        -1.0, path, **{'robot.workspace_min': [-2.12, -1.835, 0.0],
+                       'robot.workspace_max': [2.12, 1.835, 2.76]}))
     result = make_estimator(method, robot).solve(GRAVITY_LENGTHS, robot.gravity_wrench())
     assert not result.converged
     assert result.inadmissible.check == 'workspace'
