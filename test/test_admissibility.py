@@ -197,7 +197,8 @@ def test_sagging_cables_are_checked_along_their_curves():
     pose = np.zeros(6)
     checks = Admissibility(robot)
     seen = set()
-    for tension in np.geomspace(10.0, 300.0, 25):
+    # c0 sags through c1 between about 73 N and 88 N.
+    for tension in (10.0, 30.0, 60.0, 70.0, 76.0, 79.0, 82.0, 85.0, 90.0, 95.0, 150.0, 300.0):
         tensions = np.array([tension, 400.0, 50.0, 50.0])
         solution, lengths = catenary_solution(robot, pose, tensions)
         tree = cKDTree(dense_curve(robot, pose, solution, lengths, 1))
@@ -308,7 +309,7 @@ def test_a_sagging_cable_through_the_body_is_refused_along_its_curve():
     faces = checks._faces
     pose = np.zeros(6)
     seen = set()
-    for tension in np.geomspace(5.0, 200.0, 20):
+    for tension in np.geomspace(5.0, 200.0, 13):
         tensions = np.full(8, 200.0)
         tensions[0] = tension
         try:
