@@ -92,14 +92,21 @@ def body_faces(points, shrink=BODY_SHRINK):
     -------
     list of tuple
         (n_x, n_y, n_z, h) per face, n a unit outward normal (coplanar facets merged). A
-        flat hull has its plane twice (a slab of half-thickness 1e-9 m, not shrunk) and
-        its edges as faces normal to them, in the plane; a hull with no interior has none.
+        flat hull has its plane twice (a slab as thick as its points, and 1e-9 m, not
+        shrunk) and its edges as faces normal to them, in the plane; a hull with no
+        interior has none.
+        A hull thinner than 2 ``shrink`` in one direction is flat (projected onto its
+        plane), in two it has no interior.
     """
     points = np.asarray(points, dtype=float)
     centre = points.mean(axis=0)
     _, values, axes = np.linalg.svd(points - centre)
     size = max(float(values[0]), 1e-300)
     rank = int((values > 1e-9 * size).sum()) if values[0] > 1e-12 else 0
+    # Thinner than twice the shrink along an axis, the shrunk hull would be empty there:
+    # the body is flat (a polygon), or has no interior.
+    while rank > 0 and np.ptp((points - centre) @ axes[rank - 1]) < 2.0 * shrink:
+        rank -= 1
     if rank == 3:
         equations = ConvexHull(points).equations
         faces = [(nx, ny, nz, -offset - shrink) for nx, ny, nz, offset in equations]
@@ -108,7 +115,9 @@ def body_faces(points, shrink=BODY_SHRINK):
         hull = ConvexHull((points - centre) @ plane.T)
         normal = axes[2]
         height = float(normal @ centre)
-        faces = [tuple(normal) + (height + _FLAT,), tuple(-normal) + (-height + _FLAT,)]
+        # The slab holds the points (a plate thinner than 2 shrink), and a cable in it.
+        half = float(np.abs((points - centre) @ normal).max()) + _FLAT
+        faces = [tuple(normal) + (height + half,), tuple(-normal) + (-height + half,)]
         for ex, ey, offset in hull.equations:
             n = ex * plane[0] + ey * plane[1]
             faces.append(tuple(n) + (float(n @ centre) - offset - shrink,))

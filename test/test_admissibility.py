@@ -262,6 +262,11 @@ def test_the_body_is_the_hull_shrunk_by_a_millimetre():
                        points.tolist())
     for point, expected in [(p, True) for p in inside] + [(p, False) for p in outside]:
         assert all(n @ point <= h for *n, h in faces) == expected, point
+    # A plate 0.5 mm thick is flat: its plane twice and its four edges.
+    plate = points.copy()
+    plate[:, 2] = [0.0, 0.0, 0.0, 0.0, 5e-4]
+    faces = body_faces(plate)
+    assert len(faces) == 6 and sum(abs(n[2]) > 0.99 for *n, _ in faces) == 2
     # On one line: no interior, nothing to pass through.
     assert body_faces(np.array([(0, 0, 0), (0.1, 0, 0), (0.3, 0, 0)])) == []
 
