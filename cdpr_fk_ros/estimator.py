@@ -9,8 +9,9 @@ A solution is reported as converged only when it is the robot's: the solver's lo
 below threshold, every taut cable pulls (t_i >= 0) and every slack cable's ends are no
 farther apart than its length (complementarity), each taut tension lies within
 [robot.min_tension, robot.max_tension], every attachment point hangs below its exit point,
-and the equilibrium is stable (:mod:`cdpr_fk_ros.equilibrium`). Otherwise ``message`` says
-which check failed.
+the equilibrium is stable (:mod:`cdpr_fk_ros.equilibrium`), and the pose is one the robot
+can take: in its workspace box, no two cables crossing, no cable through the platform's
+body (:mod:`cdpr_fk_ros.admissibility`). Otherwise ``message`` says which check failed.
 """
 
 import dataclasses
@@ -21,6 +22,7 @@ import time
 import numpy as np
 from scipy.linalg.lapack import dpotrf
 
+from .admissibility import Admissibility
 from .equilibrium import euler_angles, potential_energy, relax, scale_stiffness
 from .kinematics import (applied_wrench, attachment_positions, elongated_lengths,
                          homogenized_wrench, rotation_matrix, wrench_matrix)
@@ -108,6 +110,9 @@ class SolveResult:
         Each swivel pulley's angle gamma_i at the solution, rad
         (:func:`cdpr_fk_ros.pulley.swivel_angles`); None for a robot without pulleys or a
         solve that did not converge.
+    inadmissible : Inadmissible, or None
+        A stable equilibrium that is not a pose the robot can take: which geometric check
+        failed, and the cables (:mod:`cdpr_fk_ros.admissibility`).
     """
 
     pose: np.ndarray
@@ -129,6 +134,7 @@ class SolveResult:
     covariance_time: float = 0.0
     predicted: object = None
     swivel_angles: object = None
+    inadmissible: object = None
 
     def __post_init__(self):
         if self.exit_tensions is None:
@@ -298,6 +304,7 @@ class Estimator:
         # Each cable's tension limits, at its platform end then its exit end (floats).
         self._tension_limits = (robot.per_cable(robot.max_tension) * 2,
                                 robot.per_cable(robot.min_tension) * 2)
+        self._admissibility = Admissibility(robot)
         self.last = None
         self.taut = np.ones(robot.m, dtype=bool)
         self.stamp = None
@@ -527,6 +534,10 @@ class Estimator:
         if dpotrf(result.scaled_stiffness)[1] != 0:
             result.refuse(f'unstable equilibrium: stability margin '
                           f'{result.stability_margin:.6g} N/m')
+            return
+        result.inadmissible = self._admissibility.check(result.solution, x[:robot.m])
+        if result.inadmissible is not None:
+            result.refuse(result.inadmissible.message)
 
     def _cold_start(self, target, x, iterations):
         """Find the stable equilibria from the seeds; report the lowest in energy.
@@ -554,7 +565,9 @@ class Estimator:
                 iterations += result.iterations
                 last = result
                 if not result.converged:
-                    if failure is None or result.loss < failure.loss:
+                    # A stable equilibrium refused as inadmissible says most of why.
+                    if failure is None or (result.inadmissible is None, result.loss) < \
+                            (failure.inadmissible is None, failure.loss):
                         failure = result
                     continue
                 known = self._known(found, result.pose, SAME_EQUILIBRIUM)
