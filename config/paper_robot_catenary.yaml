@@ -39,7 +39,7 @@
     # solution outside them is refused (default: 0 N and 5 % strain, E0 A0 / 20).
     robot.min_tension: 1.0
     robot.max_tension: 86.0
-    # Irvine's elastic catenary (README: "Sagging cables"), kg/m.
+    # Irvine's elastic catenary (docs/method.md, "Sagging cables"), kg/m.
     robot.cable_model: catenary
     robot.cable_mass_per_length: 0.1
     # Penalty weight mu of the statics term of Eq. (10) (Table 1: 50); both solvers use it.

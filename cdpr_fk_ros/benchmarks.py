@@ -1,0 +1,312 @@
+"""The benchmarks, run and written to ``docs/benchmarks.md`` (never edited by hand).
+
+    python -m cdpr_fk_ros.benchmarks [--only load speed sag] [--repeats 3]
+        [--load-duration 20] [--load-robots config/paper_robot.yaml
+        config/large_frame_catenary.yaml] [--overload 3] [--overload-duration 10]
+        [--speed-waypoints 1000] [--sag-waypoints 1000]
+        [--sag-params config/paper_robot_catenary.yaml] [--note TEXT]
+        [--out docs/benchmarks.md]
+
+Run from the project root (the robot files are taken relative to it). Each benchmark is
+repeated ``--repeats`` times and compared with its baseline measured in the same
+repetition, so that a ratio is never taken across runs:
+
+- ``load``: the 1 kHz load benchmark (:mod:`cdpr_fk_ros.ros.load_bench`), ``fk_node``
+  against the bare ``echo_node`` (the floor rclpy itself sets), each in its own process,
+  on each robot of ``--load-robots``; then both at ``--overload`` times the rate. Each run
+  is checked against :data:`LOAD_THRESHOLDS`.
+- ``speed``: ``ufknn`` against ``lm`` (the baseline), interleaved waypoint by waypoint on
+  the paper's robot along a dense reference spiral, warm-started.
+- ``sag``: the catenary model against its straight twin (the baseline), interleaved, for
+  ``ufknn`` and ``lm`` (:func:`cdpr_fk_ros.sag_bench.compare`).
+
+Each section of the file records the date, the commit (and whether the tree had
+uncommitted changes), the machine and its load, and the command that wrote it; a cell
+gives the median of the repetitions with their range. With ``--only`` the other sections
+of an existing file are kept as they were. Timings are noisy on a shared machine: compare
+the figures of one section, never across sections or files.
+"""
+
+import argparse
+import datetime
+import os
+import pathlib
+import re
+import shlex
+import subprocess
+import sys
+
+import numpy as np
+
+from .methods import make_estimator
+from .path import default_tensions, ground_truth_path, spiral
+from .report import machine_description
+from .robot import load_robot_file
+from .sag_bench import compare
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DEFAULT_OUT = 'docs/benchmarks.md'
+HEADER = ('# Benchmarks\n\n'
+          'Written by `python -m cdpr_fk_ros.benchmarks` '
+          '(`cdpr_fk_ros/benchmarks.py`, which says what each benchmark does); never edit '
+          'it by hand. Each section states the commit, machine and command that produced '
+          'it. A cell is the median of the repetitions, with their range (lowest to '
+          'highest) in brackets; a ratio is taken within each repetition, against the '
+          'baseline measured beside it.')
+
+#: The load benchmark's thresholds at the nominal rate, fk_node against the echo node of
+#: the same repetition: name -> (text, test(fk_node row, echo row)). Shares in [0, 1],
+#: times in s.
+LOAD_THRESHOLDS = {
+    'share': ('>= echo - 0.1 point', lambda f, e: f['share'] >= e['share'] - 0.001),
+    'p50': ('<= 2 x echo', lambda f, e: f['p50'] <= 2.0 * e['p50']),
+    'p99': ('<= max(5 ms, 3 x echo)', lambda f, e: f['p99'] <= max(5e-3, 3.0 * e['p99'])),
+    'cpu_per_message': ('<= 2.5 x echo',
+                        lambda f, e: f['cpu_per_message'] <= 2.5 * e['cpu_per_message']),
+}
+#: Columns of the load table: key -> (label, scale to the unit shown).
+LOAD_MEASURES = {'share': ('share %', 100.0), 'p50': ('p50 ms', 1e3),
+                 'p99': ('p99 ms', 1e3), 'cpu_per_message': ('CPU ms/msg', 1e3)}
+
+
+def spread(values, form='.3g'):
+    """``median (min-max)`` of ``values``, each in the format ``form``; one value if equal."""
+    values = np.asarray(values, dtype=float)
+    low, mid, high = np.min(values), np.median(values), np.max(values)
+    if f'{low:{form}}' == f'{high:{form}}':
+        return f'{mid:{form}}'
+    return f'{mid:{form}} ({low:{form}} to {high:{form}})'
+
+
+def provenance(argv, note=''):
+    """Markdown lines: date, commit, machine and load, command."""
+    def git(*args):
+        try:
+            done = subprocess.run(['git', *args], cwd=ROOT, capture_output=True, text=True,
+                                  timeout=30)
+        except OSError:
+            return ''
+        return done.stdout.strip() if done.returncode == 0 else ''
+
+    commit = git('rev-parse', '--short=12', 'HEAD') or 'unknown (not a git checkout)'
+    if git('status', '--porcelain', '--untracked-files=no'):
+        commit += ' with uncommitted changes'
+    load = ', '.join(f'{v:.2f}' for v in os.getloadavg())
+    date = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
+    lines = [f'- Date: {date}; commit: {commit}',
+             f'- Machine: {machine_description()}; load average at start {load}',
+             f'- Command: `{shlex.join(["python", "-m", "cdpr_fk_ros.benchmarks", *argv])}`']
+    if note:
+        lines.append(f'- Note: {note}')
+    return lines
+
+
+def _load_pair(load_bench, params_file, rate, duration, domain):
+    rows = {}
+    for k, target in enumerate(('echo', 'fk_node')):
+        print(f'  {target} at {rate:g} Hz for {duration:g} s ({params_file})', flush=True)
+        rows[target] = load_bench.run_target(target, rate, duration, domain + k, params_file)
+    return rows
+
+
+def load_section(args):
+    """The load benchmark: markdown lines of its section."""
+    from .ros import load_bench            # ROS only for this benchmark
+
+    domain = 1 + os.getpid() % 50            # 1-58: clear of load_bench's and the tests'
+    lines = ['Each repetition runs `echo_node`, then `fk_node`, in a process of its own fed '
+             f'`joint_states` and `wrench` at {args.rate:g} Hz for {args.load_duration:g} s '
+             '(`cdpr_fk_ros/ros/load_bench.py`), then both at '
+             f'{args.overload:g} x the rate for {args.overload_duration:g} s (the overload '
+             'runs). Share: stamps answered with a pose; p50 and p99: latency publish -> '
+             'pose received; CPU: the target process\'s user + system time per message '
+             'sent. "Within" counts the repetitions that meet the threshold, fk_node against '
+             'the echo of the same repetition.', '',
+             '| robot, rate | measure | echo (baseline) | fk_node | fk_node / echo '
+             '| threshold | within |', '|---|---|---|---|---|---|---|']
+    verdicts = []
+    for params_file in args.load_robots:
+        nominal, overload = [], []
+        for repeat in range(args.repeats):
+            print(f'load, {params_file}, repetition {repeat + 1}', flush=True)
+            nominal.append(_load_pair(load_bench, params_file, args.rate, args.load_duration,
+                                      domain))
+            domain = 1 + (domain + 1) % 58
+            if args.overload > 0:
+                overload.append(_load_pair(load_bench, params_file, args.overload * args.rate,
+                                           args.overload_duration, domain))
+                domain = 1 + (domain + 1) % 58
+        robot = os.path.basename(params_file)
+        held = [all(test(r['fk_node'], r['echo']) for _, test in LOAD_THRESHOLDS.values())
+                for r in nominal]
+        lines += _load_rows(f'{robot}, {args.rate:g} Hz', nominal, True)
+        lines.append(f'| | all four thresholds | | | | | {sum(held)}/{len(held)} |')
+        if overload:
+            lines += _load_rows(f'{robot}, {args.overload * args.rate:g} Hz', overload, False)
+        verdicts.append(f'- {robot}: the four thresholds hold together in {sum(held)} of '
+                        f'{len(held)} repetitions.')
+    return lines + [''] + verdicts
+
+
+def _load_rows(title, runs, thresholds):
+    rows = []
+    for key, (label, scale) in LOAD_MEASURES.items():
+        echo = [r['echo'][key] * scale for r in runs]
+        fk = [r['fk_node'][key] * scale for r in runs]
+        if key == 'share':
+            relative = spread(np.subtract(fk, echo), '+.2f') + ' points'
+        else:
+            relative = spread(np.divide(fk, echo)) + ' x'
+        text, within = '', ''
+        if thresholds and key in LOAD_THRESHOLDS:
+            text, test = LOAD_THRESHOLDS[key]
+            within = f'{sum(test(r["fk_node"], r["echo"]) for r in runs)}/{len(runs)}'
+        form = '.2f' if key == 'share' else '.3g'
+        rows.append(f'| {title if key == "share" else ""} | {label} | {spread(echo, form)} '
+                    f'| {spread(fk, form)} | {relative} | {text} | {within} |')
+    return rows
+
+
+def speed_section(args):
+    """ufknn against lm, interleaved: markdown lines of its section."""
+    params_file = 'config/paper_robot.yaml'
+    robot, params = load_robot_file(params_file)
+    path = ground_truth_path(robot, spiral(waypoints=args.speed_waypoints),
+                             default_tensions(robot))
+    methods = ('lm', 'ufknn')
+    runs = []
+    for repeat in range(args.repeats):
+        print(f'speed, repetition {repeat + 1}', flush=True)
+        estimators = {method: make_estimator(method, robot, params) for method in methods}
+        results = {method: [] for method in methods}
+        for i in range(len(path)):
+            for method, estimator in estimators.items():
+                results[method].append(estimator.solve(path.lengths[i], path.wrenches[i]))
+        run = {}
+        for method, solved in results.items():
+            warm = solved[1:]                  # the first is the cold start
+            run[method] = {
+                'median': float(np.median([r.solve_time for r in warm])),
+                'iterations': float(np.median([r.iterations for r in warm])),
+                'converged': sum(bool(r.converged) for r in solved),
+                'position': max(float(np.linalg.norm(r.pose[:3] - path.poses[i, :3]))
+                                for i, r in enumerate(solved)),
+                'tension': max(float(np.abs(r.tensions - path.tensions[i]).max())
+                               for i, r in enumerate(solved)),
+            }
+        runs.append(run)
+    lines = [f'`{os.path.basename(params_file)}`, the reference spiral with '
+             f'{args.speed_waypoints} waypoints (the paper\'s tensions), both methods in one '
+             'process, interleaved waypoint by waypoint and warm-started; the first '
+             '(cold) solve is left out of the median. Errors are the largest against the '
+             'ground truth over the path and the repetitions.', '',
+             '| method | converged | median iterations | median solve ms | / lm '
+             '| max position error m | max tension error N |',
+             '|---|---|---|---|---|---|---|']
+    for method in methods:
+        rows = [run[method] for run in runs]
+        ratio = spread([run[method]['median'] / run['lm']['median'] for run in runs])
+        lines.append(
+            f'| {method}{" (baseline)" if method == "lm" else ""} | '
+            f'{min(r["converged"] for r in rows)}/{len(path)} | '
+            f'{spread([r["iterations"] for r in rows])} | '
+            f'{spread([r["median"] * 1e3 for r in rows])} | {ratio} | '
+            f'{max(r["position"] for r in rows):.3g} | {max(r["tension"] for r in rows):.3g} |')
+    return lines
+
+
+def sag_section(args):
+    """The catenary against its straight twin: markdown lines of its section."""
+    robot, params = load_robot_file(args.sag_params)
+    lines = [f'`{os.path.basename(args.sag_params)}` and its straight twin (the same robot '
+             'with massless straight cables), each from its own ground truth along the '
+             f'reference spiral with {args.sag_waypoints} waypoints, interleaved waypoint by '
+             'waypoint (`cdpr_fk_ros/sag_bench.py`); median warm solve.', '',
+             '| method | straight ms (baseline) | catenary ms | catenary / straight |',
+             '|---|---|---|---|']
+    for method in ('ufknn', 'lm'):
+        runs = []
+        for repeat in range(args.repeats):
+            print(f'sag, {method}, repetition {repeat + 1}', flush=True)
+            runs.append(compare(robot, params, method, args.sag_waypoints))
+        lines.append(f'| {method} | {spread([r["straight"] * 1e3 for r in runs])} | '
+                     f'{spread([r["catenary"] * 1e3 for r in runs])} | '
+                     f'{spread([r["catenary"] / r["straight"] for r in runs])} |')
+    return lines
+
+
+#: The benchmarks in the file's order: name -> (title, function(args) -> markdown lines).
+BENCHMARKS = {
+    'load': ('Load: fk_node at 1 kHz beside the echo node', load_section),
+    'speed': ('Speed: ufknn against lm', speed_section),
+    'sag': ('Sag: the catenary against the straight model', sag_section),
+}
+
+
+def _marker(name, end=False):
+    return f'<!-- {"end " if end else ""}benchmark: {name} -->'
+
+
+def existing_sections(text):
+    """name -> the text of each section of an existing file, markers included."""
+    found = {}
+    for name in BENCHMARKS:
+        match = re.search(re.escape(_marker(name)) + '.*?' + re.escape(_marker(name, True)),
+                          text, re.S)
+        if match:
+            found[name] = match.group(0)
+    return found
+
+
+def assemble(sections):
+    """The file's text from name -> section text (a missing one: not run yet)."""
+    parts = [HEADER]
+    for name, (title, _) in BENCHMARKS.items():
+        parts.append(sections.get(name) or '\n'.join(
+            [_marker(name), f'## {title}', '', 'Not run yet.', _marker(name, True)]))
+    return '\n\n'.join(parts) + '\n'
+
+
+def main(argv=None):
+    """Command line; see the module docstring."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.benchmarks',
+                                     description=__doc__.split('\n\n')[0])
+    parser.add_argument('--only', nargs='+', choices=list(BENCHMARKS),
+                        default=list(BENCHMARKS), help='benchmarks to run (default: all)')
+    parser.add_argument('--repeats', type=int, default=3, help='repetitions of each')
+    parser.add_argument('--out', default=DEFAULT_OUT, help='markdown file to (re)write')
+    parser.add_argument('--note', default='', help='a line for each section written')
+    group = parser.add_argument_group('load')
+    group.add_argument('--load-robots', nargs='+',
+                       default=['config/paper_robot.yaml', 'config/large_frame_catenary.yaml'],
+                       help='robot files, one table block each')
+    group.add_argument('--rate', type=float, default=1000.0, help='nominal rate, Hz')
+    group.add_argument('--load-duration', type=float, default=20.0, help='s per target')
+    group.add_argument('--overload', type=float, default=3.0,
+                       help='rate factor of the overload runs (0: none)')
+    group.add_argument('--overload-duration', type=float, default=10.0, help='s per target')
+    group = parser.add_argument_group('speed and sag')
+    group.add_argument('--speed-waypoints', type=int, default=1000)
+    group.add_argument('--sag-waypoints', type=int, default=1000)
+    group.add_argument('--sag-params', default='config/paper_robot_catenary.yaml',
+                       help='a catenary robot file')
+    args = parser.parse_args(argv)
+    if args.repeats < 1:
+        parser.error('--repeats must be at least 1')
+    out = pathlib.Path(args.out)
+    sections = existing_sections(out.read_text(encoding='utf-8')) if out.exists() else {}
+    for name in args.only:
+        title, function = BENCHMARKS[name]
+        head = provenance(argv, args.note)
+        body = function(args)
+        sections[name] = '\n'.join([_marker(name), f'## {title}', '', *head, '', *body,
+                                    _marker(name, True)])
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(assemble(sections), encoding='utf-8')    # each as soon as it is done
+        print(f'{name}: written to {out}', flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
