@@ -1,9 +1,9 @@
 """The benchmarks, run and written to ``docs/benchmarks.md`` (never edited by hand).
 
-    python -m cdpr_fk_ros.benchmarks [--only load speed sag] [--repeats 3]
+    python -m cdpr_fk_ros.benchmarks [--only load speed sag paper] [--repeats 3]
         [--load-duration 20] [--load-robots config/paper_robot.yaml
         config/large_frame_catenary.yaml] [--overload 3] [--overload-duration 10]
-        [--speed-waypoints 1000] [--sag-waypoints 1000]
+        [--speed-waypoints 1000] [--sag-waypoints 1000] [--paper-waypoints 50]
         [--sag-params config/paper_robot_catenary.yaml] [--note TEXT]
         [--out docs/benchmarks.md]
 
@@ -19,6 +19,8 @@ repetition, so that a ratio is never taken across runs:
   the paper's robot along a dense reference spiral, warm-started.
 - ``sag``: the catenary model against its straight twin (the baseline), interleaved, for
   ``ufknn`` and ``lm`` (:func:`cdpr_fk_ros.sag_bench.compare`).
+- ``paper``: the report's summary rows (accuracy, iterations, times) for ``lm``, ``ufknn``
+  and ``ufknn_paper`` on the paper's robot along the reference spiral (50 waypoints).
 
 Each section of the file records the date, the commit (and whether the tree had
 uncommitted changes), the machine and its load, and the command that wrote it; a cell
@@ -40,7 +42,7 @@ import numpy as np
 
 from .methods import make_estimator
 from .path import default_tensions, ground_truth_path, spiral
-from .report import machine_description
+from .report import machine_description, run_methods, summarize, waypoint_errors
 from .robot import load_robot_file
 from .sag_bench import compare
 
@@ -66,7 +68,8 @@ LOAD_THRESHOLDS = {
 }
 #: Columns of the load table: key -> (label, scale to the unit shown).
 LOAD_MEASURES = {'share': ('share %', 100.0), 'p50': ('p50 ms', 1e3),
-                 'p99': ('p99 ms', 1e3), 'cpu_per_message': ('CPU ms/msg', 1e3)}
+                 'p99': ('p99 ms', 1e3), 'cpu_per_message': ('CPU ms/msg', 1e3),
+                 'rate': ('driver sent, Hz', 1.0)}
 
 
 def spread(values, form='.3g'):
@@ -120,8 +123,10 @@ def load_section(args):
              f'{args.overload:g} x the rate for {args.overload_duration:g} s (the overload '
              'runs). Share: stamps answered with a pose; p50 and p99: latency publish -> '
              'pose received; CPU: the target process\'s user + system time per message '
-             'sent. "Within" counts the repetitions that meet the threshold, fk_node against '
-             'the echo of the same repetition.', '',
+             'sent; driver sent: the rate the driver achieved (below the nominal one, the '
+             'machine was too busy for the run to mean much). "Within" counts the '
+             'repetitions that meet the threshold, fk_node against the echo of the same '
+             'repetition.', '',
              '| robot, rate | measure | echo (baseline) | fk_node | fk_node / echo '
              '| threshold | within |', '|---|---|---|---|---|---|---|']
     verdicts = []
@@ -155,6 +160,8 @@ def _load_rows(title, runs, thresholds):
         fk = [r['fk_node'][key] * scale for r in runs]
         if key == 'share':
             relative = spread(np.subtract(fk, echo), '+.2f') + ' points'
+        elif key == 'rate':
+            relative = ''
         else:
             relative = spread(np.divide(fk, echo)) + ' x'
         text, within = '', ''
@@ -235,11 +242,46 @@ def sag_section(args):
     return lines
 
 
+def paper_section(args):
+    """The paper's comparison (the report's summary rows): markdown lines of its section."""
+    params_file = 'config/paper_robot.yaml'
+    robot, params = load_robot_file(params_file)
+    path = ground_truth_path(robot, spiral(waypoints=args.paper_waypoints),
+                             default_tensions(robot))
+    methods = ('lm', 'ufknn', 'ufknn_paper')
+    runs = []
+    for repeat in range(args.repeats):
+        print(f'paper, repetition {repeat + 1}', flush=True)
+        results = run_methods(robot, path, methods, params)
+        errors = {method: waypoint_errors(robot, path, r) for method, r in results.items()}
+        runs.append(summarize(errors, results))
+    lines = [f'`python -m cdpr_fk_ros.report --params {params_file} --waypoints '
+             f'{args.paper_waypoints}`\'s summary rows (`report.summarize`), the three methods '
+             'from the same cold start, interleaved waypoint by waypoint. A row without a '
+             'range was the same in every repetition.', '',
+             '| | ' + ' | '.join(methods) + ' |', '|---|' + '---|' * len(methods)]
+    for key in runs[0]:
+        cells = []
+        for method in methods:
+            values = [run[key].get(method, '') for run in runs]
+            try:
+                cells.append(spread([float(v) for v in values]))
+            except ValueError:
+                cells.append(values[0] if len(set(values)) == 1 else ', '.join(values))
+        lines.append(f'| {key} | ' + ' | '.join(cells) + ' |')
+    key = 'median time per waypoint (ms)'
+    lines.append('| median time / lm | ' + ' | '.join(
+        spread([float(run[key][method]) / float(run[key]['lm']) for run in runs])
+        for method in methods) + ' |')
+    return lines
+
+
 #: The benchmarks in the file's order: name -> (title, function(args) -> markdown lines).
 BENCHMARKS = {
     'load': ('Load: fk_node at 1 kHz beside the echo node', load_section),
     'speed': ('Speed: ufknn against lm', speed_section),
     'sag': ('Sag: the catenary against the straight model', sag_section),
+    'paper': ("The paper's comparison: accuracy and time", paper_section),
 }
 
 
@@ -286,9 +328,10 @@ def main(argv=None):
     group.add_argument('--overload', type=float, default=3.0,
                        help='rate factor of the overload runs (0: none)')
     group.add_argument('--overload-duration', type=float, default=10.0, help='s per target')
-    group = parser.add_argument_group('speed and sag')
+    group = parser.add_argument_group('speed, sag and paper')
     group.add_argument('--speed-waypoints', type=int, default=1000)
     group.add_argument('--sag-waypoints', type=int, default=1000)
+    group.add_argument('--paper-waypoints', type=int, default=50)
     group.add_argument('--sag-params', default='config/paper_robot_catenary.yaml',
                        help='a catenary robot file')
     args = parser.parse_args(argv)
