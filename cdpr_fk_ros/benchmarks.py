@@ -168,7 +168,7 @@ def _load_rows(title, runs, thresholds):
         if thresholds and key in LOAD_THRESHOLDS:
             text, test = LOAD_THRESHOLDS[key]
             within = f'{sum(test(r["fk_node"], r["echo"]) for r in runs)}/{len(runs)}'
-        form = '.2f' if key == 'share' else '.3g'
+        form = {'share': '.2f', 'rate': '.0f'}.get(key, '.3g')
         rows.append(f'| {title if key == "share" else ""} | {label} | {spread(echo, form)} '
                     f'| {spread(fk, form)} | {relative} | {text} | {within} |')
     return rows

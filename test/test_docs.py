@@ -39,14 +39,25 @@ def test_a_page_without_the_markers_of_its_block_is_refused_by_name():
         doc_tables.render('# no markers\n', 'robot.md')
 
 
-@pytest.mark.parametrize('table', [
-    contract.ESTIMATOR_PARAMETERS, contract.COMPARISON_PARAMETERS,
-    contract.SIMULATOR_PARAMETERS, ROBOT_KEYS, NOISE_KEYS, SETTINGS],
-    ids=['estimator', 'comparison', 'simulator', 'robot', 'noise', 'settings'])
-def test_every_parameter_of_the_contract_tables_appears_in_docs(table):
+#: Every node parameter table of the contract (a table added there is found too), the
+#: robot file's keys and the solver settings.
+PARAMETER_TABLES = {
+    **{name: table for name, table in vars(contract).items()
+       if isinstance(table, dict) and table
+       and all(isinstance(p, contract.Param) for p in table.values())},
+    'ROBOT_KEYS': ROBOT_KEYS, 'NOISE_KEYS': NOISE_KEYS, 'SETTINGS': SETTINGS}
+
+
+def test_the_contract_s_parameter_tables_are_all_found():
+    assert {'ESTIMATOR_PARAMETERS', 'COMPARISON_PARAMETERS',
+            'SIMULATOR_PARAMETERS'} <= set(PARAMETER_TABLES)
+
+
+@pytest.mark.parametrize('name', sorted(PARAMETER_TABLES))
+def test_every_parameter_of_the_contract_tables_appears_in_docs(name):
     text = docs_text()
-    missing = [name for name in table if f'`{name}`' not in text]
-    assert not missing, f'not in docs/: {missing}'
+    missing = [key for key in PARAMETER_TABLES[name] if f'`{key}`' not in text]
+    assert not missing, f'{name}: not in docs/: {missing}'
 
 
 def test_every_topic_and_message_field_of_the_contract_appears_in_the_nodes_page():
