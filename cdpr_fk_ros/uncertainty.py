@@ -1,7 +1,9 @@
-"""Uncertainty of a solution: first-order propagation through the solved equations.
+"""Uncertainty of a solution: propagation of the measurement noise through the solved
+equations, with the slack boundary accounted for.
 
-At a solution y of r(y, x) = 0 the implicit function theorem gives
-dy/dx = -(dr/dy)^-1 dr/dx, and the covariance of the reported [pose; tensions] is
+**Away from the slack boundary** (the usual case) the active set of taut cables does not
+change within the noise. At a solution y of r(y, x) = 0 the implicit function theorem
+gives dy/dx = -(dr/dy)^-1 dr/dx, and the covariance of the reported [pose; tensions] is
 
     Sigma = D (dy/dx) Sigma_x (dy/dx)^T D^T,
 
@@ -9,46 +11,214 @@ with Sigma_x the measurement's (:class:`cdpr_fk_ros.robot.NoiseModel`) and D the
 the solver's unknowns to the reported values (the identity for straight cables; for the
 catenary the tensions sqrt(H^2 + V^2)). dr/dy is the residual's Jacobian, dr/dx comes from
 the residual's measurement change (:mod:`cdpr_fk_ros.residual`), so the one function
-serves both cable models and both estimators. A slack cable's tension is exactly 0 and has
-no variance. The pose block is in m and rad over [x, y, z, roll, pitch, yaw] (Euler
-angles of the package's convention); tensions in N.
+serves both cable models and both estimators. A slack cable far from taut has tension
+exactly 0 and no variance.
+
+**Near the slack boundary** that linearization, conditional on the active set, is wrong:
+a cable that noise made slack would get sd 0 while its true tension may be as large as
+the noise allows, and the other cables' spread would be too small. A cable is near the
+boundary when its taut tension tau_i (its tension if held taut; for a slack cable the
+negative one that its length row gives, E0 A0 times its ends' shortfall over its length)
+lies within NEAR_BOUNDARY standard deviations of 0. Then the covariance is that of a
+*truncated Gaussian*:
+
+* the model holds every taut cable and every near-boundary slack cable taut; linearized
+  about the estimate, [pose; tensions] is Gaussian, with mean the estimate moved to the
+  near slack cables' taut tensions (one Newton step of the model's residual) and covariance
+  the model's (dy/dx) Sigma_x (dy/dx)^T;
+* a taut cable cannot push: each near-boundary cable's tension is truncated to >= 0, the
+  cables in order of nearness, each truncation closed-form and its moments passed on to
+  the others by their correlation (assumed-density filtering: one rank-1 update per
+  cable, exact for one cable);
+* the reported covariance is the second moment of that distribution about the estimate
+  (its covariance plus the outer product of its mean's offset).
+
+This is the distribution of the truth given the estimate when the near-boundary cables
+are taut (a tension >= 0, none preferred) and the far slack ones slack. A slack cable's sd
+is then the pull it may have if it is taut, not 0; a near-boundary cable that is in fact
+slack gets an sd that is conservative. The censored alternative (the estimator's own
+output, a tension max(0, tau) with its point mass at 0) puts the truth at 0 N with the
+probability that noise makes a cable slack: for a cable of 12 N with an sd of 20 N, its
+z-scores have an RMS of 3 and reach 300 (the truncated model's: 0.86 and 7).
+
+Cost, and when it is paid: only when the covariance is asked for, and beyond the
+linearization only when a cable is near the boundary: one more Jacobian, one solve with
+m + 6 right-hand sides and one rank-1 update of a (6 + m)^2 matrix per near cable (every
+near cable is treated; nothing is enumerated). The catenary keeps every cable taut (it
+models no slack cable): no boundary model there.
+
+The function works on a copy of the estimator's residual, so asking for a covariance never
+changes what the next solve does. The pose block is in m and rad over [x, y, z, roll,
+pitch, yaw] (Euler angles of the package's convention); tensions in N.
 """
 
+import copy
+import math
+
 import numpy as np
+from scipy.special import log_ndtr
+
+#: A cable is near the slack boundary when |tau_i| < NEAR_BOUNDARY sd(tau_i).
+NEAR_BOUNDARY = 4.0
+#: A tension is not determined by the measurements when its sd exceeds this share of
+#: max(tension, m_E g / m) (:func:`undetermined_tensions`).
+UNDETERMINED_RATIO = 0.5
 
 
-def solution_covariance(problem, result, x, measurement_covariance):
-    """Covariance of [pose; tensions] of a converged solution.
+def _measurement_jacobian(problem, x, y, target):
+    """dr/dx, shape (rows, m + 6): the residual is linear in the target, and the target in
+    x, so column by column."""
+    k = len(x)
+    moved = np.array([problem.target(x + e) for e in np.eye(k)])
+    return problem.measurement_change(moved, np.broadcast_to(target, moved.shape),
+                                      np.broadcast_to(y, (k, len(y)))).T
+
+
+def _propagation(problem, y, x, target):
+    """dy/dx, shape (n, m + 6), for the problem's active set, and its residual at y."""
+    residual, jac = problem.evaluate(y, target)
+    return -np.linalg.solve(jac, _measurement_jacobian(problem, x, y, target)), residual
+
+
+def solution_covariance(problem, result, x, measurement_covariance, boundary=True):
+    """Covariance of [pose; tensions] of a converged solution (see the module docstring).
 
     Parameters
     ----------
     problem : GeometricoStaticResidual or CatenaryResidual
-        The estimator's residual.
+        The estimator's residual; it is not changed (a copy is used).
     result : SolveResult
         Converged, with its ``solution`` and ``taut``.
     x : ndarray, shape (m + 6,)
         The measurement [lengths; f; tau] it solves.
     measurement_covariance : ndarray, shape (m + 6, m + 6)
+    boundary : bool
+        Account for the slack boundary; False: the linearization conditional on the
+        active set, always.
 
     Returns
     -------
     ndarray, shape (6 + m, 6 + m)
     """
     y = result.solution
+    problem = copy.copy(problem)
     problem.set_taut(result.taut)
     target = problem.target(x)
-    _, jac = problem.evaluate(y, target)
-    k = len(x)
-    # dr/dx, column by column: the residual is linear in the target, and the target in x.
-    moved = np.array([problem.target(x + e) for e in np.eye(k)])
-    dr_dx = problem.measurement_change(moved, np.broadcast_to(target, moved.shape),
-                                       np.broadcast_to(y, (k, len(y)))).T
-    dy_dx = -np.linalg.solve(jac, dr_dx)
-    d = problem.report_jacobian(y) @ dy_dx
-    covariance = d @ measurement_covariance @ d.T
+    dy_dx, _ = _propagation(problem, y, x, target)
+    covariance = None
+    if boundary and problem.models_slack:
+        covariance = _truncated_moment(problem, result, x, target, dy_dx,
+                                       measurement_covariance)
+    if covariance is None:
+        covariance = dy_dx @ measurement_covariance @ dy_dx.T
+    d = problem.report_jacobian(y)
+    covariance = d @ covariance @ d.T
     return 0.5 * (covariance + covariance.T)
+
+
+def taut_tensions(problem, result, x, target=None):
+    """Each cable's tension if it were taut, N, shape (m,), and its derivatives.
+
+    The tension of a taut cable; for a slack one, the (negative) tension its length row
+    gives at the solution's pose. Straight cables (a residual whose active set may hold
+    cables slack).
+
+    Returns
+    -------
+    tau : ndarray, shape (m,)
+    pose_rate : ndarray, shape (m, 6)
+        d tau / d pose at fixed lengths.
+    length_rate : ndarray, shape (m, m + 6)
+        d tau / dx at fixed pose.
+    """
+    m = problem.m
+    y = result.solution
+    problem = copy.copy(problem)
+    problem.set_taut(np.ones(m, dtype=bool))
+    target = problem.target(x) if target is None else target
+    residual, jac = problem.evaluate(y, target)
+    dr_dx = _measurement_jacobian(problem, x, y, target)
+    # Each length row depends on its own cable's tension only.
+    slope = jac[np.arange(m), 6 + np.arange(m)]
+    tau = np.where(result.taut, y[6:], y[6:] - residual[:m] / slope)
+    return tau, -jac[:m, :6] / slope[:, None], -dr_dx[:m] / slope[:, None]
+
+
+def _truncated_moment(problem, result, x, target, dy_dx, measurement_covariance):
+    """Second moment about the estimate of the truncated model (module docstring), of
+    the solver's unknowns; None when no cable is near the slack boundary."""
+    y = result.solution
+    tau, pose_rate, length_rate = taut_tensions(problem, result, x, target)
+    rate = pose_rate @ dy_dx[:6] + length_rate
+    spread = np.sqrt(np.maximum(np.einsum('ij,jk,ik->i', rate, measurement_covariance,
+                                          rate), 0.0))
+    near = np.abs(tau) < NEAR_BOUNDARY * spread
+    if not near.any():
+        return None
+    taut = np.asarray(result.taut, dtype=bool)
+    model = taut | near
+    mean = y.copy()
+    if not (model == taut).all():
+        problem.set_taut(model)
+        dy_dx, residual = _propagation(problem, y, x, target)
+        # One Newton step from the estimate, on the rows of the cables newly held taut.
+        step = np.zeros_like(residual)
+        step[:problem.m][model & ~taut] = residual[:problem.m][model & ~taut]
+        mean = mean - np.linalg.solve(problem.evaluate(y, target)[1], step)
+    covariance = dy_dx @ measurement_covariance @ dy_dx.T
+    order = np.flatnonzero(near)
+    order = order[np.argsort(tau[order] / spread[order])]
+    for i in order:
+        mean, covariance = _truncate(mean, covariance, 6 + i)
+    offset = mean - y
+    return covariance + np.outer(offset, offset)
+
+
+def _truncate(mean, covariance, j):
+    """Moment-matched Gaussian of N(mean, covariance) truncated to component j >= 0."""
+    variance = covariance[j, j]
+    if not variance > 0.0:
+        return mean, covariance
+    sd = math.sqrt(variance)
+    alpha = -mean[j] / sd
+    # Inverse Mills ratio phi(alpha) / (1 - Phi(alpha)), stable for any alpha.
+    ratio = math.exp(-0.5 * alpha * alpha - float(log_ndtr(-alpha))) / math.sqrt(2 * math.pi)
+    shift = sd * ratio
+    shrink = min(max(ratio * (ratio - alpha), 0.0), 1.0)
+    gain = covariance[:, j] / variance
+    return (mean + gain * shift,
+            covariance - shrink * variance * np.outer(gain, gain))
 
 
 def standard_deviations(covariance):
     """One standard deviation of each value, ndarray shape (n,), from a covariance (n, n)."""
     return np.sqrt(np.maximum(np.diag(covariance), 0.0))
+
+
+def undetermined_tensions(robot, tensions, stddevs, ratio=UNDETERMINED_RATIO):
+    """Cables whose tension the measurements do not determine.
+
+    A tension is undetermined when its standard deviation exceeds ``ratio`` times the
+    larger of the tension and the platform's weight share m_E g / m. It happens on a
+    redundant robot (m > 6) with stiff cables: the statics W(s) t = w_e fix only 6
+    combinations of the m tensions, the other m - 6 (W's null space) only the cables'
+    elasticity, t_i = E0 A0 (d_i / l_i - 1), so that a length error dl moves a tension by
+    E0 A0 dl / l_i (50 um on a 3 m steel cable of E0 A0 = 1.26 MN: 21 N). Likewise near a
+    singular W (cables that nearly meet in a line). The pose is then still well
+    determined; the tensions are not.
+
+    Parameters
+    ----------
+    robot : Robot
+    tensions : ndarray, shape (m,)
+        N.
+    stddevs : ndarray, shape (m,)
+        Their standard deviations, N.
+    ratio : float
+
+    Returns
+    -------
+    ndarray of bool, shape (m,)
+    """
+    share = robot.weight / robot.m
+    return np.asarray(stddevs) > ratio * np.maximum(np.asarray(tensions), share)
