@@ -14,8 +14,9 @@ Each solved row also carries its uncertainty (columns ``sd_*``): first-order pro
 of the noise that the robot file declares (``noise.*``; ``--wrench-known`` for a wrench
 that is gravity's, exact) through the solved equations. The noise that ``path`` draws
 (``--length-noise`` and the like) is the data's, and separate. With ground truth, the run
-prints the RMS of z = (estimate - truth) / sd per value: about 1 when the declared noise
-is the drawn one.
+prints the RMS of z = (estimate - truth) / sd per value over every converged row (slack
+cables included) and the largest |z|: an RMS about 1 when the declared noise is the drawn
+one.
 """
 
 import argparse
@@ -29,7 +30,7 @@ from .csvio import (CsvFormatError, POSE_COLUMNS, read_path_csv, tension_columns
 from .estimator import SolveResult
 from .methods import METHODS, make_estimator
 from .robot import noise_from_parameters, RobotDescriptionError, load_robot_file
-from .uncertainty import solution_covariance
+from .uncertainty import solution_covariance, standard_deviations
 
 
 def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False,
@@ -91,6 +92,20 @@ def truth_errors(rows, results):
         exit_error = np.abs(result.exit_tensions - row.exit_truth).max()
         errors.append([error[:3].max(), error[3:6].max(), error[6:].max(), exit_error])
     return np.array(errors).reshape(-1, 4)
+
+
+def z_scores(rows, results):
+    """z = (estimate - truth) / sd per value, ndarray shape (rows, 6 + m), over the
+    converged rows with ground truth, slack cables included: a value exact and claimed
+    exact (sd 0) has z = 0, a wrong one claimed exact z = inf."""
+    pairs = [(r, row) for r, row in zip(results, rows)
+             if r.converged and r.covariance is not None and row.truth is not None]
+    if not pairs:
+        return np.zeros((0, 0))
+    error = np.array([r.y - row.truth for r, row in pairs])
+    sd = np.array([standard_deviations(r.covariance) for r, _ in pairs])
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return np.where(error == 0.0, 0.0, error / sd)
 
 
 def main(argv=None):
@@ -155,14 +170,14 @@ def main(argv=None):
         print(f'rows converged to the truth (1e-6 m, 1e-6 rad, 1e-4 N at both ends): '
               f'{exact}/{len(rows)}; '
               f'converged but more than 1 mm off: {wrong}')
-        z = np.array([(r.y - row.truth) / np.sqrt(np.diag(r.covariance))
-                      for r, row in zip(results, rows) if r.converged and row.truth is not None
-                      and np.all(np.diag(r.covariance) > 0)])
+        z = z_scores(rows, results)
         if len(z):
             names = list(POSE_COLUMNS) + tension_columns(robot.m)
             rms = np.sqrt(np.mean(z ** 2, axis=0))
             print(f'z-score RMS, (estimate - truth) / sd over {len(z)} rows: ' + ', '.join(
                 f'{name} {value:.3f}' for name, value in zip(names, rms)))
+            print('z-score largest |z|: ' + ', '.join(
+                f'{name} {value:.3g}' for name, value in zip(names, np.abs(z).max(axis=0))))
     both = np.array([r.solve_time + r.covariance_time for r in results if r.converged])
     if len(both):
         print(f'solve + covariance: median {np.median(both) * 1e3:.3f} ms, p99 '

@@ -63,6 +63,10 @@ NEAR_BOUNDARY = 4.0
 #: A tension is not determined by the measurements when its sd exceeds this share of
 #: max(tension, m_E g / m) (:func:`undetermined_tensions`).
 UNDETERMINED_RATIO = 0.5
+#: Expectation propagation over the truncations: at most this many sweeps, ending when
+#: no variance changes by more than EP_TOLERANCE of itself in a sweep.
+EP_SWEEPS = 10
+EP_TOLERANCE = 1e-3
 
 
 def _measurement_jacobian(problem, x, y, target):
@@ -107,8 +111,13 @@ def solution_covariance(problem, result, x, measurement_covariance, boundary=Tru
     dy_dx, _ = _propagation(problem, y, x, target)
     covariance = None
     if boundary and problem.models_slack:
-        covariance = _truncated_moment(problem, result, x, target, dy_dx,
-                                       measurement_covariance)
+        try:
+            covariance = _truncated_moment(problem, result, x, target, dy_dx,
+                                           measurement_covariance)
+        except np.linalg.LinAlgError:       # the model's Jacobian is singular
+            covariance = None
+        if covariance is not None and not np.isfinite(covariance).all():
+            covariance = None
     if covariance is None:
         covariance = dy_dx @ measurement_covariance @ dy_dx.T
     d = problem.report_jacobian(y)
@@ -167,27 +176,52 @@ def _truncated_moment(problem, result, x, target, dy_dx, measurement_covariance)
         mean = mean - np.linalg.solve(problem.evaluate(y, target)[1], step)
     covariance = dy_dx @ measurement_covariance @ dy_dx.T
     order = np.flatnonzero(near)
-    order = order[np.argsort(tau[order] / spread[order])]
-    for i in order:
-        mean, covariance = _truncate(mean, covariance, 6 + i)
+    order = 6 + order[np.argsort(tau[order] / spread[order])]
+    mean, covariance = _truncated_gaussian(mean, covariance, order)
     offset = mean - y
     return covariance + np.outer(offset, offset)
 
 
-def _truncate(mean, covariance, j):
-    """Moment-matched Gaussian of N(mean, covariance) truncated to component j >= 0."""
-    variance = covariance[j, j]
-    if not variance > 0.0:
-        return mean, covariance
-    sd = math.sqrt(variance)
-    alpha = -mean[j] / sd
-    # Inverse Mills ratio phi(alpha) / (1 - Phi(alpha)), stable for any alpha.
-    ratio = math.exp(-0.5 * alpha * alpha - float(log_ndtr(-alpha))) / math.sqrt(2 * math.pi)
-    shift = sd * ratio
-    shrink = min(max(ratio * (ratio - alpha), 0.0), 1.0)
-    gain = covariance[:, j] / variance
-    return (mean + gain * shift,
-            covariance - shrink * variance * np.outer(gain, gain))
+def _truncated_gaussian(mean, covariance, components):
+    """Moment-matched Gaussian of N(mean, covariance) truncated to the ``components`` >= 0.
+
+    Expectation propagation: each truncation is a site, a Gaussian factor on its component
+    whose moments match the truncated cavity's (closed form); the first sweep is assumed-
+    density filtering, the next ones refine the sites for the truncations' correlation
+    (EP_SWEEPS, EP_TOLERANCE).
+    Every site is log-concave, so its precision is >= 0 and the covariance stays positive
+    semi-definite.
+    """
+    mean, covariance = mean.copy(), covariance.copy()
+    precision = np.zeros(len(components))      # the sites' natural parameters
+    shift = np.zeros(len(components))
+    for _ in range(EP_SWEEPS):
+        before = np.diag(covariance).copy()
+        for k, j in enumerate(components.tolist()):
+            variance = covariance[j, j]
+            if not variance > 0.0:
+                continue
+            # The cavity: the posterior without this site.
+            cavity_variance = 1.0 / (1.0 / variance - precision[k])
+            cavity_mean = cavity_variance * (mean[j] / variance - shift[k])
+            sd = math.sqrt(cavity_variance)
+            alpha = -cavity_mean / sd
+            # Inverse Mills ratio phi(alpha) / (1 - Phi(alpha)), stable for any alpha.
+            ratio = math.exp(-0.5 * alpha * alpha - float(log_ndtr(-alpha))) / \
+                math.sqrt(2.0 * math.pi)
+            new_mean = cavity_mean + sd * ratio
+            new_variance = cavity_variance * max(1.0 - ratio * (ratio - alpha), 1e-12)
+            new_precision = max(1.0 / new_variance - 1.0 / cavity_variance, 0.0)
+            new_shift = new_mean / new_variance - cavity_mean / cavity_variance
+            d_precision, d_shift = new_precision - precision[k], new_shift - shift[k]
+            column = covariance[:, j].copy()
+            denominator = 1.0 + d_precision * variance
+            mean += (d_shift - d_precision * mean[j]) / denominator * column
+            covariance -= d_precision / denominator * np.outer(column, column)
+            precision[k], shift[k] = new_precision, new_shift
+        if np.all(np.abs(np.diag(covariance) - before) <= EP_TOLERANCE * before):
+            break
+    return mean, covariance
 
 
 def standard_deviations(covariance):
