@@ -18,7 +18,8 @@ from std_srvs.srv import Trigger
 from cdpr_fk_ros.csvio import write_path_csv
 from cdpr_fk_ros.path import (default_tensions, GroundTruthPath, ground_truth_path,
                               sample_gravity_path, spiral)
-from cdpr_fk_ros.robot import load_robot_file, read_parameters_file, RobotDescriptionError
+from cdpr_fk_ros.robot import (load_robot_file, read_parameters_file, RobotDescriptionError,
+                               robot_from_parameters)
 from cdpr_fk_ros.ros.conversions import (JointStateReader, msg_to_pose, pose_to_msg, stamp_ns,
                                          wrench_to_msg)
 from cdpr_fk_ros.ros.fk_node import FKNode
@@ -27,7 +28,7 @@ from cdpr_fk_ros.ros.contract import COMPARISON_FIELDS, decode, SOLVE_INFO_FIELD
 from cdpr_fk_ros.ros.lm_node import LMNode
 from cdpr_fk_ros.ros.winch_sim import WinchSim
 
-from conftest import PAPER_YAML, ROOT
+from conftest import PAPER_YAML, random_robot_parameters, ROOT, write_robot_yaml
 from ros_helpers import overrides, ros_context, spin_until, waypoint_messages
 from test_equilibria import slack_switch_path, top_heavy_robot, TOP_HEAVY_LENGTHS
 
@@ -516,3 +517,31 @@ def test_reset_makes_a_cold_start_and_a_far_initial_pose_is_recovered_from(domai
         assert spin_until(executor, lambda: fk.counts['initial poses'] == 1, timeout=10)
         answer(7)
         assert all(answer(i)['cold_start'] == 0.0 for i in range(8, 11))
+
+
+def test_diagnostics_warn_of_tensions_the_measurements_do_not_determine(domain_id, tmp_path):
+    """Seven stiff cables (E0 A0 = 0.63 MN) and 50 um of length noise: the pose is known to
+    a tenth of a millimetre, the tensions not at all."""
+    params, height = random_robot_parameters(7, 1)
+    params.update({'robot.cable_young_modulus': 200e9, 'robot.cable_diameter': 0.002,
+                   'noise.length_stddev': 5e-5})
+    robot = robot_from_parameters(params)
+    pose = np.array([0.05, -0.03, height - 1.5, 0.0, 0.0, 0.0])
+    path = ground_truth_path(robot, pose[None], default_tensions(robot))
+    with ros_context(domain_id) as (context, _):
+        fk = FKNode(context=context, parameter_overrides=overrides(
+            write_robot_yaml(tmp_path / 'robot.yaml', params)))
+        fk._on_wrench(serialize_message(wrench_to_msg(path.wrenches[0], Time(sec=1),
+                                                      'cdpr_base')))
+        msg = JointState(name=list(robot.cable_names),
+                         position=[float(v) for v in path.lengths[0]])
+        msg.header.stamp = Time(sec=1)
+        fk._on_joint_state(serialize_message(msg))
+        fk._solve_pending()
+        status = fk.diagnostic_status()
+    values = {kv.key: kv.value for kv in status.values}
+    assert fk.last_result.converged
+    assert status.level == DiagnosticStatus.WARN, status.message
+    assert 'not determined by the measurements' in status.message
+    assert values['tensions not determined'] != 'none'
+    assert values['tensions not determined'] in status.message

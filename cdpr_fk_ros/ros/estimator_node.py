@@ -41,7 +41,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 from ..kinematics import cable_vectors, statics_tensions
 from ..methods import make_estimator
 from ..robot import noise_from_parameters
-from ..uncertainty import solution_covariance, standard_deviations
+from ..uncertainty import (solution_covariance, standard_deviations,
+                           undetermined_tensions)
 from . import contract
 from .conversions import (fill_pose, JointStateReader, msg_to_pose, PoseStampedWriter,
                           read_serialized_wrench, ros_pose_covariance, stamp_ns)
@@ -460,9 +461,11 @@ class EstimatorNode(Node):
         status = DiagnosticStatus(name=f'{self.get_name()}: forward kinematics',
                                   hardware_id=','.join(self.robot.cable_names))
         result = self.last_result
-        sd = None
+        sd, undetermined = None, ''
         if result is not None and result.converged:
             sd = standard_deviations(self.covariance(result))
+            undetermined = ', '.join(self.robot.cable_names[i] for i in np.flatnonzero(
+                undetermined_tensions(self.robot, result.tensions, sd[6:])))
         if result is None:
             status.level, status.message = DiagnosticStatus.WARN, 'no measurement solved yet'
         elif not result.converged:
@@ -484,6 +487,11 @@ class EstimatorNode(Node):
             status.message = (f'orientation standard deviation {sd[3:6].max():.3g} rad '
                               'exceeds diagnostics.max_orientation_stddev = '
                               f'{self.diagnostics_max_orientation_stddev:g} rad')
+        elif undetermined:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f'tensions not determined by the measurements: {undetermined} '
+                              '(sd more than half the tension; stiff cables on a redundant '
+                              'robot)')
         else:
             status.level, status.message = DiagnosticStatus.OK, 'solving'
         now = time.monotonic()
@@ -525,6 +533,7 @@ class EstimatorNode(Node):
                 'orientation stddev roll, pitch, yaw (mrad)':
                     ', '.join(f'{v * 1e3:.4g}' for v in sd[3:6]),
                 'tension stddev (N)': ', '.join(f'{v:.4g}' for v in sd[6:]),
+                'tensions not determined': undetermined or 'none',
             })
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         return status
