@@ -407,8 +407,10 @@ def calibration(out_dir, robot, path, results):
         estimate = np.array([method_results[k].y for k in solved])
         sd = np.array([np.sqrt(np.diag(method_results[k].covariance)) for k in solved])
         error = estimate - truth[solved]
+        # A value exact and claimed exact (a slack cable far from taut) has z = 0; a wrong
+        # one claimed exact, z = inf.
         with np.errstate(divide='ignore', invalid='ignore'):
-            z = np.where(sd > 0, error / sd, 0.0)
+            z = np.where(error == 0.0, 0.0, error / sd)
         rms = np.sqrt(np.mean(z ** 2, axis=0))
         lines.append(f'| {method} | ' + ' | '.join(f'{v:.3f}' for v in rms) +
                      f' | {np.mean(np.abs(z) <= 3):.4f} |')

@@ -520,8 +520,8 @@ def test_reset_makes_a_cold_start_and_a_far_initial_pose_is_recovered_from(domai
 
 
 def test_diagnostics_warn_of_tensions_the_measurements_do_not_determine(domain_id, tmp_path):
-    """Seven stiff cables (E0 A0 = 0.63 MN) and 50 um of length noise: the pose is known to
-    a tenth of a millimetre, the tensions not at all."""
+    """Seven stiff cables (E0 A0 = 0.63 MN) and 50 um of length noise: the null space of
+    the wrench matrix leaves the tensions to the cables' stretch, which the noise hides."""
     params, height = random_robot_parameters(7, 1)
     params.update({'robot.cable_young_modulus': 200e9, 'robot.cable_diameter': 0.002,
                    'noise.length_stddev': 5e-5})
