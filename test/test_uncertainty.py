@@ -66,6 +66,9 @@ def test_a_slack_cable_has_no_variance_and_a_known_wrench_none_either(paper_robo
         sensed = solution_covariance(estimator.problem, result, x, noise.covariance())
         slack = 6 + np.array(result.slack)
         assert np.all(known[slack] == 0) and np.all(sensed[slack] == 0)
+        # Far from the slack boundary (2-8 cm of slack): the conditional linearization.
+        np.testing.assert_array_equal(sensed, solution_covariance(
+            estimator.problem, result, x, noise.covariance(), boundary=False))
         assert np.all(np.diag(sensed) >= np.diag(known) - 1e-18)
         assert np.all(np.diag(known)[:6] > 0)
 
