@@ -28,8 +28,8 @@ lies within NEAR_BOUNDARY standard deviations of 0. Then the covariance is that 
   the model's (dy/dx) Sigma_x (dy/dx)^T;
 * a taut cable cannot push: each near-boundary cable's tension is truncated to >= 0, the
   cables in order of nearness, each truncation closed-form and its moments passed on to
-  the others by their correlation (assumed-density filtering: one rank-1 update per
-  cable, exact for one cable);
+  the others by their correlation (one rank-1 update per cable, exact for one cable), and
+  the truncations refined together by expectation propagation (:func:`_truncated_gaussian`);
 * the reported covariance is the second moment of that distribution about the estimate
   (its covariance plus the outer product of its mean's offset).
 
@@ -38,14 +38,17 @@ are taut (a tension >= 0, none preferred) and the far slack ones slack. A slack 
 is then the pull it may have if it is taut, not 0; a near-boundary cable that is in fact
 slack gets an sd that is conservative. The censored alternative (the estimator's own
 output, a tension max(0, tau) with its point mass at 0) puts the truth at 0 N with the
-probability that noise makes a cable slack: for a cable of 12 N with an sd of 20 N, its
-z-scores have an RMS of 3 and reach 300 (the truncated model's: 0.86 and 7).
+probability that noise makes a cable slack: for a cable of 12 N with an sd of 20 N (20000
+draws of one cable), its z-scores have an RMS of 1.6 and reach 56; the truncated model's,
+0.86 and 4.
 
 Cost, and when it is paid: only when the covariance is asked for, and beyond the
-linearization only when a cable is near the boundary: one more Jacobian, one solve with
-m + 6 right-hand sides and one rank-1 update of a (6 + m)^2 matrix per near cable (every
-near cable is treated; nothing is enumerated). The catenary keeps every cable taut (it
-models no slack cable): no boundary model there.
+linearization only when a cable is near the boundary: two more Jacobians, one solve with
+m + 6 right-hand sides, and per sweep of expectation propagation (at most EP_SWEEPS) one
+rank-1 update of a (6 + m)^2 matrix per near cable. Every near cable is treated, and no
+active set is enumerated, so the cost grows with m, not 2^m. Should the model's Jacobian
+be singular, the conditional linearization is reported. The catenary keeps every cable
+taut (it models no slack cable): no boundary model there.
 
 The function works on a copy of the estimator's residual, so asking for a covariance never
 changes what the next solve does. The pose block is in m and rad over [x, y, z, roll,
@@ -79,9 +82,10 @@ def _measurement_jacobian(problem, x, y, target):
 
 
 def _propagation(problem, y, x, target):
-    """dy/dx, shape (n, m + 6), for the problem's active set, and its residual at y."""
+    """dy/dx, shape (n, m + 6), for the problem's active set, and its residual and
+    Jacobian at y."""
     residual, jac = problem.evaluate(y, target)
-    return -np.linalg.solve(jac, _measurement_jacobian(problem, x, y, target)), residual
+    return -np.linalg.solve(jac, _measurement_jacobian(problem, x, y, target)), residual, jac
 
 
 def solution_covariance(problem, result, x, measurement_covariance, boundary=True):
@@ -108,7 +112,7 @@ def solution_covariance(problem, result, x, measurement_covariance, boundary=Tru
     problem = copy.copy(problem)
     problem.set_taut(result.taut)
     target = problem.target(x)
-    dy_dx, _ = _propagation(problem, y, x, target)
+    dy_dx = _propagation(problem, y, x, target)[0]
     covariance = None
     if boundary and problem.models_slack:
         try:
@@ -131,6 +135,17 @@ def taut_tensions(problem, result, x, target=None):
     The tension of a taut cable; for a slack one, the (negative) tension its length row
     gives at the solution's pose. Straight cables (a residual whose active set may hold
     cables slack).
+
+    Parameters
+    ----------
+    problem : GeometricoStaticResidual
+        Not changed (a copy is used).
+    result : SolveResult
+        Converged, with its ``solution`` and ``taut``.
+    x : ndarray, shape (m + 6,)
+        The measurement it solves.
+    target : ndarray, shape (m + 6,), optional
+        ``problem.target(x)``, when the caller has it.
 
     Returns
     -------
@@ -169,11 +184,11 @@ def _truncated_moment(problem, result, x, target, dy_dx, measurement_covariance)
     mean = y.copy()
     if not (model == taut).all():
         problem.set_taut(model)
-        dy_dx, residual = _propagation(problem, y, x, target)
+        dy_dx, residual, jac = _propagation(problem, y, x, target)
         # One Newton step from the estimate, on the rows of the cables newly held taut.
         step = np.zeros_like(residual)
         step[:problem.m][model & ~taut] = residual[:problem.m][model & ~taut]
-        mean = mean - np.linalg.solve(problem.evaluate(y, target)[1], step)
+        mean = mean - np.linalg.solve(jac, step)
     covariance = dy_dx @ measurement_covariance @ dy_dx.T
     order = np.flatnonzero(near)
     order = 6 + order[np.argsort(tau[order] / spread[order])]
@@ -188,9 +203,8 @@ def _truncated_gaussian(mean, covariance, components):
     Expectation propagation: each truncation is a site, a Gaussian factor on its component
     whose moments match the truncated cavity's (closed form); the first sweep is assumed-
     density filtering, the next ones refine the sites for the truncations' correlation
-    (EP_SWEEPS, EP_TOLERANCE).
-    Every site is log-concave, so its precision is >= 0 and the covariance stays positive
-    semi-definite.
+    (EP_SWEEPS, EP_TOLERANCE). Every site is log-concave, so its precision is >= 0 and
+    the covariance stays positive semi-definite.
     """
     mean, covariance = mean.copy(), covariance.copy()
     precision = np.zeros(len(components))      # the sites' natural parameters
