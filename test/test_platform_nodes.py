@@ -1,0 +1,56 @@
+"""A real platform over DDS: swivel pulleys and a centre of mass, winch_sim -> fk_node."""
+
+import numpy as np
+
+from cdpr_fk_ros.csvio import write_path_csv
+from cdpr_fk_ros.kinematics import attachment_positions
+from cdpr_fk_ros.path import gravity_path, spiral
+from cdpr_fk_ros.pulley import swivel_angles
+from cdpr_fk_ros.robot import load_robot_file, read_parameters_file
+from cdpr_fk_ros.ros.fk_node import FKNode
+from cdpr_fk_ros.ros.winch_sim import WinchSim
+
+from conftest import PAPER_YAML, write_robot_yaml
+from ros_helpers import overrides, ros_context, spin_until
+from test_nodes import Probe, rclpy_node
+
+
+def test_fk_node_answers_a_pulley_robots_gravity_path_exactly(domain_id, tmp_path):
+    # The paper's robot over 20-45 mm swivel pulleys (vertical axes, one leaning), its
+    # centre of mass 8 cm below P and off to the side.
+    params = read_parameters_file(PAPER_YAML)
+    params.update({'robot.pulley_radius': [0.02, 0.03, 0.045, 0.025],
+                   'robot.pulley_axes': [0.0, 0.0, 1.0] * 3 + [0.1, 0.0, 0.99498744],
+                   'robot.center_of_mass': [0.01, -0.005, -0.08]})
+    robot_yaml = write_robot_yaml(tmp_path / 'robot.yaml', params)
+    robot, _ = load_robot_file(robot_yaml)
+    path = gravity_path(robot, spiral(waypoints=20))
+    assert len(path) >= 15
+    path.wrenches = path.wrenches - robot.gravity_wrench()     # external: none
+    path_csv = tmp_path / 'path.csv'
+    write_path_csv(path_csv, robot, path)
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(
+            robot_yaml, wrench_source='gravity'))
+        swivels = {}
+        fk.on_solved = lambda stamp, lengths, wrench, result: swivels.__setitem__(
+            stamp, result.swivel_angles)
+        sim = WinchSim(context=context, parameter_overrides=overrides(
+            robot_yaml, path_file=str(path_csv), rate=100.0, wait_for_subscribers=1))
+        probe_node = rclpy_node(context, 'probe')
+        probe = Probe(probe_node, cable_names=robot.cable_names)
+        for node in (fk, probe_node):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
+                          fk.cable_tensions_pub.get_subscription_count() and
+                          sim.joint_pub.get_subscription_count(), timeout=20)
+        executor.add_node(sim)
+        assert spin_until(executor, lambda: len(probe.poses) >= len(path) and
+                          len(probe.tensions) >= len(path), timeout=60)
+        assert fk.counts['answered'] == len(path)
+    for k, stamp in enumerate(sorted(probe.poses)):
+        _, pose = probe.poses[stamp]
+        assert np.abs(pose - path.poses[k]).max() < 1e-6
+        assert np.abs(probe.tensions[stamp] - path.tensions[k]).max() < 1e-4
+        truth = swivel_angles(robot, attachment_positions(robot, path.poses[k]))
+        assert np.abs(swivels[stamp] - truth).max() < 1e-6
