@@ -36,6 +36,8 @@ import math
 import numpy as np
 
 from .catenary import cable_energy, solve_forces, span
+from .catenary_pulley import (pulley_cable_energy, pulley_catenary_span, pulley_constants,
+                              pulley_solve_forces)
 from .kinematics import platform_weight, rotation_matrix
 from .pulley import pulley_cables
 
@@ -254,8 +256,12 @@ class CatenaryState:
         d = self._b - robot.exit_points
         self._rho = np.hypot(d[:, 0], d[:, 1])
         self._unit = d[:, :2] / self._rho[:, None]
+        # Over swivel pulleys, per cable (:mod:`cdpr_fk_ros.catenary_pulley`).
+        self._pulleys = pulley_constants(robot)
         if forces is not None:
             (self.horizontal, self.vertical), self.valid = forces, True
+        elif self._pulleys is not None:
+            self._solve_over_pulleys(d, guess)
         else:
             start = (None, None) if guess is None else (guess.horizontal, guess.vertical)
             self.horizontal, self.vertical, self.valid = solve_forces(
@@ -265,12 +271,44 @@ class CatenaryState:
         self._pulls = np.column_stack([self._unit * self.horizontal[:, None],
                                        -self.vertical])
 
+    def _solve_over_pulleys(self, d, guess):
+        robot = self._robot
+        forces, valid = [], True
+        for i, (rho, z, length, w, ea, (radius, sigma)) in enumerate(zip(
+                self._rho.tolist(), (-d[:, 2]).tolist(), self._actuated.tolist(),
+                robot.per_cable(robot.cable_weight), robot.per_cable(robot.axial_stiffness),
+                self._pulleys)):
+            start = (None, None) if guess is None else (float(guess.horizontal[i]),
+                                                        float(guess.vertical[i]))
+            h, v, ok = pulley_solve_forces(rho, z, length, w, ea, radius, sigma, *start)
+            forces.append((h, v))
+            valid = valid and ok
+        self.horizontal, self.vertical = (np.array(column) for column in zip(*forces))
+        self.valid = valid
+
+    def _pulley_spans(self):
+        robot = self._robot
+        return [pulley_catenary_span(h, v, length, w, ea, radius, sigma)
+                for h, v, length, w, ea, (radius, sigma) in zip(
+                    self.horizontal.tolist(), self.vertical.tolist(), self._actuated.tolist(),
+                    robot.per_cable(robot.cable_weight), robot.per_cable(robot.axial_stiffness),
+                    self._pulleys)]
+
     def energy(self):
-        """Strain and weight energy of the cables (their weight's from z = 0), J."""
+        """Strain and weight energy of the cables (their weight's from z = 0), J; over a
+        pulley the arc's strain energy too (its weight neglected)."""
         if not self.valid:
             return math.inf
         robot = self._robot
         w = robot.cable_weight
+        if self._pulleys is not None:
+            return sum(pulley_cable_energy(h, v, length, wi, ea, radius, sigma)
+                       + wi * length * bz
+                       for h, v, length, wi, ea, (radius, sigma), bz in zip(
+                           self.horizontal.tolist(), self.vertical.tolist(),
+                           self._actuated.tolist(), robot.per_cable(w),
+                           robot.per_cable(robot.axial_stiffness), self._pulleys,
+                           self._b[:, 2].tolist())) + self._weight.energy()
         return float(np.sum(cable_energy(self.horizontal, self.vertical, self._actuated, w,
                                          robot.axial_stiffness)
                             + w * self._actuated * self._b[:, 2])) + self._weight.energy()
@@ -285,8 +323,15 @@ class CatenaryState:
     def hessian(self):
         """Hessian of the energy in the chart [dp; theta] (:func:`catenary_stiffness`)."""
         robot = self._robot
-        _, _, flex, _, _ = span(self.horizontal, self.vertical, self._actuated,
-                                robot.cable_weight, robot.axial_stiffness)
+        if self._pulleys is not None:
+            # The flexibility over a pulley, its off-diagonal terms averaged (they differ
+            # by ~ (w r / T)(T / EA), :mod:`cdpr_fk_ros.catenary_pulley`).
+            spans = np.array([span[2:6] for span in self._pulley_spans()]).reshape(-1, 4)
+            flex = np.stack([spans[:, 0], 0.5 * (spans[:, 1] + spans[:, 2]), spans[:, 3]],
+                            axis=1)[:, [0, 1, 1, 2]].reshape(-1, 2, 2)
+        else:
+            _, _, flex, _, _ = span(self.horizontal, self.vertical, self._actuated,
+                                    robot.cable_weight, robot.axial_stiffness)
         return catenary_stiffness(list(zip(
             *self.arms.T.tolist(), *self._unit.T.tolist(), self._rho.tolist(),
             self.horizontal.tolist(), self.vertical.tolist(), flex[:, 0, 0].tolist(),

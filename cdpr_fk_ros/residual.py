@@ -22,6 +22,8 @@ import math
 import numpy as np
 
 from .catenary import cable_span, inverse_kinematics, length_rate
+from .catenary_pulley import (pulley_catenary_span, pulley_constants,
+                              pulley_inverse_kinematics)
 from .pulley import pulley_span
 from .equilibrium import catenary_stiffness, straight_stiffness
 from .kinematics import (actuated_lengths, balanced_wrench, platform_weight,
@@ -368,8 +370,15 @@ class CatenaryResidual:
         self._cable_points = list(zip(self._b.tolist(), self._a.tolist()))
         self._statics_scale = self._wscale.tolist()
         self._weight = platform_weight(robot)
+        # Per cable, (r, sigma) of its vertical-axis swivel pulley, or None for a fixed exit
+        # point (:mod:`cdpr_fk_ros.catenary_pulley`); the indices of those with a pulley.
+        constants = pulley_constants(robot) or [(0.0, 1.0)] * m
+        self._pulleys = [None if radius == 0.0 else (radius, sigma)
+                         for radius, sigma in constants]
+        self._pulley_cables = [i for i, pulley in enumerate(self._pulleys) if pulley]
         # The last residual's y and L0 (bytes), and per cable (R b_i, e_i, rho_i, H_i, V_i,
-        # flexibility) and its tensions, and the weight's load (or None), for the check at
+        # flexibility) and its tensions, the weight's load (or None), and over pulleys
+        # {cable: F_zH} (the flexibility's F_xV is in the cable's tuple), for the check at
         # the same point.
         self._geometry = None
 
@@ -390,6 +399,9 @@ class CatenaryResidual:
         geometry = self._geometry
         if geometry is not None and geometry[0] == y.tobytes() + x[:m].tobytes():
             return np.array(geometry[2]), np.array(geometry[3])
+        if self._pulley_cables:                 # the exit end is at T: the catenaries'
+            self.residual(y, self.target(x))
+            return np.array(self._geometry[2]), np.array(self._geometry[3])
         h, v = y[6:6 + m], y[6 + m:]
         return np.hypot(h, v), np.hypot(h, v + self._w * x[:m])
 
@@ -427,10 +439,19 @@ class CatenaryResidual:
         d = arms + (pose[:3] - self._a)
         rho = np.hypot(d[:, 0], d[:, 1])
         lengths, h, v = inverse_kinematics(rho, -d[:, 2], tensions, self._w, self._ea)
+        exit_tensions = np.hypot(h, v + self._w * lengths)
+        for i in self._pulley_cables:
+            # Over a pulley: the span from B to D is the effective one, and the exit-end
+            # tension the one at T (which the arc carries to the winch).
+            weight, ea = self._cable_constants[i]
+            lengths[i], h[i], v[i] = pulley_inverse_kinematics(
+                rho[i], -d[i, 2], float(tensions[i]), weight, ea, *self._pulleys[i])
+            exit_tensions[i] = pulley_catenary_span(h[i], v[i], lengths[i], weight, ea,
+                                                    *self._pulleys[i])[7]
         pulls = np.column_stack([d[:, :2] * (h / rho)[:, None], -v])
         wrench = np.concatenate([pulls.sum(axis=0), np.cross(arms, pulls).sum(axis=0)
                                  - weight_moment(self.robot, pose)])
-        return lengths, wrench, np.hypot(h, v + self._w * lengths)
+        return lengths, wrench, exit_tensions
 
     def _vectors(self, pose):
         rotation = rotation_matrix(pose[3], pose[4], pose[5])
@@ -448,11 +469,18 @@ class CatenaryResidual:
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_elements(*values[3:6])
         inv_r = 1.0 / self._r
         runs, rises, cables, platform_end, exit_end = [], [], [], [], []
+        crossed = {}
         fx = fy = fz = mx = my = mz = 0.0
-        for ((bx, by, bz), (ax, ay, az)), h, v, length, (weight, ea) in zip(
-                self._cable_points, values[6:6 + m], values[6 + m:], target[:m].tolist(),
-                self._cable_constants):
-            x, z, f00, f01, f11, tb, ta = cable_span(h, v, length, weight, ea)
+        for i, (((bx, by, bz), (ax, ay, az)), h, v, length, (weight, ea), pulley) in enumerate(
+                zip(self._cable_points, values[6:6 + m], values[6 + m:], target[:m].tolist(),
+                    self._cable_constants, self._pulleys)):
+            if pulley is None:
+                x, z, f00, f01, f11, tb, ta = cable_span(h, v, length, weight, ea)
+            else:
+                # Over a swivel pulley: the effective span from B to D (arc and tangent
+                # point included) and its flexibility, whose F_zH is kept apart.
+                x, z, f00, f01, crossed[i], f11, tb, ta = pulley_catenary_span(
+                    h, v, length, weight, ea, *pulley)[:8]
             arm_x = r00 * bx + r01 * by + r02 * bz
             arm_y = r10 * bx + r11 * by + r12 * bz
             arm_z = r20 * bx + r21 * by + r22 * bz
@@ -477,7 +505,7 @@ class CatenaryResidual:
             arm = self._weight.arm((r00, r01, r02, r10, r11, r12, r20, r21, r22))
             sums, load = self._weight.add_moment(sums, arm), self._weight.load(arm)
         self._geometry = (y.tobytes() + target[:m].tobytes(), cables, platform_end, exit_end,
-                          load)
+                          load, crossed)
         return np.array(runs + rises + _statics(sums, self._statics_scale, target[m:]))
 
     def evaluate(self, y, target):
@@ -540,6 +568,8 @@ class CatenaryResidual:
             # dc/dH = [e; 0] and dc/dV = -z_hat, with their moments (R b) x dc.
             fx[hi], fy[hi], mx[hi], my[hi], mz[hi] = ex, ey, -az * ey, az * ex, ax * ey - ay * ex
             fz[vi], mx[vi], my[vi] = -1.0, -ay, ax
+        for i, crossed in self._geometry[5].items():    # over a pulley: F_zH, not F_xV
+            rises[i][6 + i] = -crossed * inv_r
         if self._weight is not None:
             self._weight.add_jacobian(statics, y)
         return np.array(runs + rises + [[value * k for value in row]
@@ -557,18 +587,27 @@ class CatenaryResidual:
             values = y.tolist()
             scale = -self._r
             runs, rises = [], []
-            for h, v, length, change, (weight, ea) in zip(
+            for h, v, length, change, (weight, ea), pulley in zip(
                     values[6:6 + m], values[6 + m:], old[:m].tolist(), diff,
-                    self._cable_constants):
-                try:
-                    rate_x, rate_z = length_rate(h, v, length, weight, ea)
-                except ZeroDivisionError:       # H = V_A = 0: no tangent
-                    rate_x = rate_z = math.nan
+                    self._cable_constants, self._pulleys):
+                if pulley is not None:          # d(x_eff, z_eff)/dL0 over the pulley
+                    rate_x, rate_z = pulley_catenary_span(h, v, length, weight, ea,
+                                                          *pulley)[8:10]
+                else:
+                    try:
+                        rate_x, rate_z = length_rate(h, v, length, weight, ea)
+                    except ZeroDivisionError:       # H = V_A = 0: no tangent
+                        rate_x = rate_z = math.nan
                 change /= scale
                 runs.append(rate_x * change)
                 rises.append(rate_z * change)
             return np.array(runs + rises + diff[m:])
         new2, old2, y2 = np.atleast_2d(new, old, y)
+        if self._pulley_cables:                 # row by row, as one measurement each
+            n = max(len(new2), len(old2), len(y2))
+            rows = [np.broadcast_to(a, (n, a.shape[1])) for a in (new2, old2, y2)]
+            out = np.array([self.measurement_change(*row) for row in zip(*rows)])
+            return out[0] if np.ndim(old) == 1 and np.ndim(y) == 1 else out
         rate_x, rate_z = length_rate(y2[:, 6:6 + m], y2[:, 6 + m:], old2[:, :m], self._w,
                                      self._ea)
         change = (new2 - old2)[:, :m] / -self._r
@@ -598,7 +637,14 @@ class CatenaryResidual:
         m = self.m
         if self._geometry is None or self._geometry[0] != y.tobytes() + x[:m].tobytes():
             self.residual(y, self.target(x))
-        return catenary_stiffness(self._geometry[1], self._geometry[4])
+        cables, crossed = self._geometry[1], self._geometry[5]
+        if crossed:
+            # Over a pulley the flexibility's F_xV and F_zH differ by ~ (w r / T)(T / EA)
+            # of them (the arc's neglected weight): the stiffness takes their mean.
+            cables = [cable if i not in crossed else
+                      cable[:9] + (0.5 * (cable[9] + crossed[i]), cable[10])
+                      for i, cable in enumerate(cables)]
+        return catenary_stiffness(cables, self._geometry[4])
 
 
 def make_residual(robot, mu=DEFAULT_MU):

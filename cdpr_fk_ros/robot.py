@@ -391,10 +391,16 @@ def robot_from_parameters(params):
             raise RobotDescriptionError(
                 f'robot.cable_mass_per_length gives w = {_listed(np.multiply(mass, gravity))} '
                 'N/m, out of range (1e-100, 1e100)')
-        if robot.has_pulleys:
-            raise RobotDescriptionError(
-                'robot.pulley_radius > 0 with robot.cable_model catenary: a catenary over a '
-                'swivel pulley is not modelled yet; use pulley_radius 0 or the elastic model')
+        # A catenary lies in the vertical plane through its ends: over a swivel pulley it
+        # is modelled for vertical axes only (:mod:`cdpr_fk_ros.catenary_pulley`).
+        for i, (radius, axis) in enumerate(zip(robot.per_cable(robot.pulley_radius),
+                                               robot.pulley_axes.tolist())):
+            if radius > 0.0 and abs(abs(axis[2]) - 1.0) > 1e-12:
+                raise RobotDescriptionError(
+                    f'robot.pulley_axes must be [0, 0, 1] or [0, 0, -1] for a catenary cable '
+                    f'over a pulley (robot.cable_model catenary, robot.pulley_radius > 0): '
+                    f'cable {i + 1} has {_listed(np.asarray(axis))}; a catenary over a '
+                    'tilted swivel axis is not modelled')
     elif 'robot.cable_mass_per_length' in params:
         raise RobotDescriptionError('robot.cable_mass_per_length is only for robot.cable_model '
                                     "catenary; the elastic model's cables are massless")

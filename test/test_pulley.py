@@ -94,8 +94,10 @@ def test_pulley_keys_are_validated():
             ('robot.pulley_axes', [0.0, 0.0, 1.0], 'must have 3 \\* m = 12 entries')):
         with pytest.raises(RobotDescriptionError, match=f'{key} {message}'):
             robot_from_parameters({**params, key: value})
-    with pytest.raises(RobotDescriptionError, match='catenary over a swivel pulley'):
+    # A catenary over a pulley needs a vertical axis (test/test_catenary_pulley.py).
+    with pytest.raises(RobotDescriptionError, match='robot.pulley_axes must be'):
         robot_from_parameters({**params, 'robot.pulley_radius': 0.02,
+                               'robot.pulley_axes': [0.0, 0.6, 0.8] * 4,
                                'robot.cable_model': 'catenary',
                                'robot.cable_mass_per_length': 0.1})
 
