@@ -6,6 +6,8 @@ ROS-free core (numpy and scipy only):
 - ``kinematics``: rotation, cable vectors, elastic cables, inverse kinematics, wrench
   matrix (Eqs. 1-7);
 - ``catenary``: Irvine's elastic catenary, a sagging cable (span, flexibility, inverses);
+- ``pulley``: swivel pulleys (the exit geometry); ``catenary_pulley``: the catenary leaving
+  a vertical-axis swivel pulley (its effective span, flexibility and inverses);
 - ``residual``: the homogenized loss of Eq. 10 as a residual, with its analytic Jacobian,
   for straight elastic cables and for catenaries (one interface, ``make_residual``);
 - ``equilibrium``: potential energy, stiffness and stability margin, the energy descent;

@@ -29,13 +29,18 @@ unstrained length from D to B, arc included,
 which fixes S for given (H, V, L0); it is solved per cable by Newton's method (dg/dS = 1 to
 within r w / T_A, so a few steps reach rounding), and the derivatives of S follow by the
 implicit function theorem. The flexibility d(x_eff, z_eff)/d(H, V) at fixed L0 is
-symmetric to first order in r w / T_A: the arc's own turn (r sin beta dbeta, r cos beta
-dbeta) and the span's change of length (dS = -r dbeta) cancel. Its remaining asymmetry,
-from the neglected weight of the arc, is returned (both off-diagonal terms).
+nearly symmetric: to first order the arc's own turn (r sin beta dbeta, -sigma r cos beta
+dbeta) and the span's change of length (dS = -r dbeta) cancel. What remains comes from the
+neglected weight of the arc together with its stretch: it is proportional to w / EA, 0 for
+an inextensible cable, 6e-11 of F_xV on config/large_frame_catenary_pulleys.yaml and
+1.5e-6 on a very soft, heavy cable (EA = 2 kN, w = 2 N/m, r = 50 mm). Both off-diagonal
+terms are returned: the residual's Jacobian uses each, the stiffness (which assumes a
+symmetric flexibility) their mean.
 
 The cable's potential energy (:func:`pulley_cable_energy`) is the span's strain and weight
-energy (:func:`cdpr_fk_ros.catenary.cable_energy` at S) plus the arc's strain energy
-T_A^2 (L0 - S) / (2 EA).
+energy (:func:`cdpr_fk_ros.catenary.cable_energy` at S), the arc's strain energy
+T_A^2 (L0 - S) / (2 EA), and the arc's cable counted at the height of T; its gradient is
+the cable's pull to the same order in w / EA.
 """
 
 import math
@@ -68,7 +73,7 @@ def pulley_catenary_span(h, v, length, weight, stiffness, radius, sigma):
     tuple of float
         (x_eff, z_eff, F_xH, F_xV, F_zH, F_zV, T_B, T_A, X_L, Z_L, S, beta): the span from
         B to D (horizontal, towards D, and height of D above B, m); its flexibility at fixed
-        L0 (m/N, F_xV and F_zH equal to first order); the tensions at B and at T (= on the
+        L0 (m/N; F_xV and F_zH differ by ~ w / EA of them); the tensions at B and at T (= on the
         arc and at the winch), N; d(x_eff, z_eff)/dL0 at fixed forces; the catenary's
         unstrained length S (m) and the wrap angle beta (rad). NaN where it has no value.
     """

@@ -235,7 +235,9 @@ class CatenaryState:
 
     The forces (H, V) come from the span by Newton's method (``guess``: a nearby state,
     whose forces start it), unless ``forces`` gives them (a solver's solution). When no
-    catenary spans a cable's ends ``valid`` is False and the energy infinite.
+    catenary spans a cable's ends ``valid`` is False and the energy infinite. Over swivel
+    pulleys (vertical axes) each cable spans from B_i to D_i over its pulley
+    (:mod:`cdpr_fk_ros.catenary_pulley`), its energy with the arc's strain.
 
     Attributes
     ----------
@@ -325,7 +327,7 @@ class CatenaryState:
         robot = self._robot
         if self._pulleys is not None:
             # The flexibility over a pulley, its off-diagonal terms averaged (they differ
-            # by ~ (w r / T)(T / EA), :mod:`cdpr_fk_ros.catenary_pulley`).
+            # by ~ w / EA of them, :mod:`cdpr_fk_ros.catenary_pulley`).
             spans = np.array([span[2:6] for span in self._pulley_spans()]).reshape(-1, 4)
             flex = np.stack([spans[:, 0], 0.5 * (spans[:, 1] + spans[:, 2]), spans[:, 3]],
                             axis=1)[:, [0, 1, 1, 2]].reshape(-1, 2, 2)
@@ -518,7 +520,10 @@ def catenary_stiffness(cables, load=None):
     cables : sequence of tuple
         Per cable (R b_x, R b_y, R b_z, e_x, e_y, rho, H, V, F_xH, F_xV, F_zV), as floats:
         the arm (m), e, the horizontal distance from A to B (m), the forces (N) and the
-        flexibility of :func:`cdpr_fk_ros.catenary.cable_span` (m/N).
+        flexibility of :func:`cdpr_fk_ros.catenary.cable_span` (m/N). Over a vertical-axis
+        swivel pulley, A is D (where the cable meets it) and the flexibility the effective
+        span's (:func:`cdpr_fk_ros.catenary_pulley.pulley_catenary_span`, F_xV and F_zH
+        averaged).
     load : tuple of 6 floats, optional
         As :func:`straight_stiffness`'s.
 

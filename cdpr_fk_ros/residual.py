@@ -335,7 +335,11 @@ class CatenaryResidual:
     rho_i the horizontal distance from B_i to A_i, z_BA,i the height of A_i above B_i, and
     c_i = H_i e_i' - V_i z_hat the cable's pull (minus its force on the platform; e_i' the
     horizontal unit vector from A_i towards B_i). The lengths enter through the catenary,
-    so the target keeps them as they are: [L0; sqrt(mu) w_e / (m_E g)].
+    so the target keeps them as they are: [L0; sqrt(mu) w_e / (m_E g)]. A cable over a
+    vertical-axis swivel pulley has A_i = D_i, where it meets the pulley, and the effective
+    span from B_i to D_i, arc and tangent point included, in place of (x_i, z_i)
+    (:func:`cdpr_fk_ros.catenary_pulley.pulley_catenary_span`); its L0 is the unstrained
+    length from D_i to B_i.
 
     Parameters
     ----------
@@ -639,8 +643,8 @@ class CatenaryResidual:
             self.residual(y, self.target(x))
         cables, crossed = self._geometry[1], self._geometry[5]
         if crossed:
-            # Over a pulley the flexibility's F_xV and F_zH differ by ~ (w r / T)(T / EA)
-            # of them (the arc's neglected weight): the stiffness takes their mean.
+            # Over a pulley the flexibility's F_xV and F_zH differ by ~ w / EA of them
+            # (the arc's neglected weight): the stiffness takes their mean.
             cables = [cable if i not in crossed else
                       cable[:9] + (0.5 * (cable[9] + crossed[i]), cable[10])
                       for i, cable in enumerate(cables)]

@@ -52,7 +52,8 @@ ROBOT_KEYS = {
                                    '0 (the default) keeps a fixed exit point'),
     'robot.pulley_axes': (False, 'swivel axes a_i, base frame, unit: x, y, z per cable (3 m '
                                  'values; default 0, 0, 1 each), the direction in which the '
-                                 'cable travels along the axis as it arrives from its winch'),
+                                 'cable travels along the axis as it arrives from its winch; '
+                                 '0, 0, 1 or 0, 0, -1 for a catenary cable over a pulley'),
     'robot.cable_model': (False, 'elastic (straight elastic cables, the default) or catenary '
                                  "(Irvine's elastic catenary: cables that sag)"),
     'robot.cable_mass_per_length': (False, 'cable mass per length, kg/m, > 0; required for '
@@ -120,7 +121,9 @@ class Robot:
         r_i of each cable's swivel pulley, m; 0: a fixed exit point (the default).
         ``exit_points`` are then the points D_i where the cables meet their pulleys.
     pulley_axes : ndarray, shape (m, 3)
-        a_i, unit swivel axes, base frame (default [0, 0, 1]).
+        a_i, unit swivel axes, base frame (default [0, 0, 1]). A catenary cable over a
+        pulley needs a vertical one, [0, 0, 1] or [0, 0, -1]
+        (:mod:`cdpr_fk_ros.catenary_pulley`).
     min_tension, max_tension : float or ndarray, shape (m,)
         Plausible tensions of a taut cable, N: a solution outside them is refused. A slack
         cable carries 0 N whatever min_tension says.
