@@ -36,6 +36,8 @@ import math
 import numpy as np
 
 from .catenary import cable_energy, solve_forces, span
+from .catenary_pulley import (pulley_cable_energy, pulley_catenary_span, pulley_constants,
+                              pulley_solve_forces)
 from .kinematics import platform_weight, rotation_matrix
 from .pulley import pulley_cables
 
@@ -233,7 +235,9 @@ class CatenaryState:
 
     The forces (H, V) come from the span by Newton's method (``guess``: a nearby state,
     whose forces start it), unless ``forces`` gives them (a solver's solution). When no
-    catenary spans a cable's ends ``valid`` is False and the energy infinite.
+    catenary spans a cable's ends ``valid`` is False and the energy infinite. Over swivel
+    pulleys (vertical axes) each cable spans from B_i to D_i over its pulley
+    (:mod:`cdpr_fk_ros.catenary_pulley`), its energy with the arc's strain.
 
     Attributes
     ----------
@@ -254,8 +258,12 @@ class CatenaryState:
         d = self._b - robot.exit_points
         self._rho = np.hypot(d[:, 0], d[:, 1])
         self._unit = d[:, :2] / self._rho[:, None]
+        # Over swivel pulleys, per cable (:mod:`cdpr_fk_ros.catenary_pulley`).
+        self._pulleys = pulley_constants(robot)
         if forces is not None:
             (self.horizontal, self.vertical), self.valid = forces, True
+        elif self._pulleys is not None:
+            self._solve_over_pulleys(d, guess)
         else:
             start = (None, None) if guess is None else (guess.horizontal, guess.vertical)
             self.horizontal, self.vertical, self.valid = solve_forces(
@@ -265,12 +273,44 @@ class CatenaryState:
         self._pulls = np.column_stack([self._unit * self.horizontal[:, None],
                                        -self.vertical])
 
+    def _solve_over_pulleys(self, d, guess):
+        robot = self._robot
+        forces, valid = [], True
+        for i, (rho, z, length, w, ea, (radius, sigma)) in enumerate(zip(
+                self._rho.tolist(), (-d[:, 2]).tolist(), self._actuated.tolist(),
+                robot.per_cable(robot.cable_weight), robot.per_cable(robot.axial_stiffness),
+                self._pulleys)):
+            start = (None, None) if guess is None else (float(guess.horizontal[i]),
+                                                        float(guess.vertical[i]))
+            h, v, ok = pulley_solve_forces(rho, z, length, w, ea, radius, sigma, *start)
+            forces.append((h, v))
+            valid = valid and ok
+        self.horizontal, self.vertical = (np.array(column) for column in zip(*forces))
+        self.valid = valid
+
+    def _pulley_spans(self):
+        robot = self._robot
+        return [pulley_catenary_span(h, v, length, w, ea, radius, sigma)
+                for h, v, length, w, ea, (radius, sigma) in zip(
+                    self.horizontal.tolist(), self.vertical.tolist(), self._actuated.tolist(),
+                    robot.per_cable(robot.cable_weight), robot.per_cable(robot.axial_stiffness),
+                    self._pulleys)]
+
     def energy(self):
-        """Strain and weight energy of the cables (their weight's from z = 0), J."""
+        """Strain and weight energy of the cables (their weight's from z = 0), J; over a
+        pulley the arc's strain energy too (its weight neglected)."""
         if not self.valid:
             return math.inf
         robot = self._robot
         w = robot.cable_weight
+        if self._pulleys is not None:
+            return sum(pulley_cable_energy(h, v, length, wi, ea, radius, sigma)
+                       + wi * length * bz
+                       for h, v, length, wi, ea, (radius, sigma), bz in zip(
+                           self.horizontal.tolist(), self.vertical.tolist(),
+                           self._actuated.tolist(), robot.per_cable(w),
+                           robot.per_cable(robot.axial_stiffness), self._pulleys,
+                           self._b[:, 2].tolist())) + self._weight.energy()
         return float(np.sum(cable_energy(self.horizontal, self.vertical, self._actuated, w,
                                          robot.axial_stiffness)
                             + w * self._actuated * self._b[:, 2])) + self._weight.energy()
@@ -285,8 +325,15 @@ class CatenaryState:
     def hessian(self):
         """Hessian of the energy in the chart [dp; theta] (:func:`catenary_stiffness`)."""
         robot = self._robot
-        _, _, flex, _, _ = span(self.horizontal, self.vertical, self._actuated,
-                                robot.cable_weight, robot.axial_stiffness)
+        if self._pulleys is not None:
+            # The flexibility over a pulley, its off-diagonal terms averaged (they differ
+            # by ~ w / EA of them, :mod:`cdpr_fk_ros.catenary_pulley`).
+            spans = np.array([span[2:6] for span in self._pulley_spans()]).reshape(-1, 4)
+            flex = np.stack([spans[:, 0], 0.5 * (spans[:, 1] + spans[:, 2]), spans[:, 3]],
+                            axis=1)[:, [0, 1, 1, 2]].reshape(-1, 2, 2)
+        else:
+            _, _, flex, _, _ = span(self.horizontal, self.vertical, self._actuated,
+                                    robot.cable_weight, robot.axial_stiffness)
         return catenary_stiffness(list(zip(
             *self.arms.T.tolist(), *self._unit.T.tolist(), self._rho.tolist(),
             self.horizontal.tolist(), self.vertical.tolist(), flex[:, 0, 0].tolist(),
@@ -473,7 +520,10 @@ def catenary_stiffness(cables, load=None):
     cables : sequence of tuple
         Per cable (R b_x, R b_y, R b_z, e_x, e_y, rho, H, V, F_xH, F_xV, F_zV), as floats:
         the arm (m), e, the horizontal distance from A to B (m), the forces (N) and the
-        flexibility of :func:`cdpr_fk_ros.catenary.cable_span` (m/N).
+        flexibility of :func:`cdpr_fk_ros.catenary.cable_span` (m/N). Over a vertical-axis
+        swivel pulley, A is D (where the cable meets it) and the flexibility the effective
+        span's (:func:`cdpr_fk_ros.catenary_pulley.pulley_catenary_span`, F_xV and F_zH
+        averaged).
     load : tuple of 6 floats, optional
         As :func:`straight_stiffness`'s.
 

@@ -55,7 +55,8 @@ ROBOT_KEYS = {
                                    '0 (the default) keeps a fixed exit point'),
     'robot.pulley_axes': (False, 'swivel axes a_i, base frame, unit: x, y, z per cable (3 m '
                                  'values; default 0, 0, 1 each), the direction in which the '
-                                 'cable travels along the axis as it arrives from its winch'),
+                                 'cable travels along the axis as it arrives from its winch; '
+                                 '0, 0, 1 or 0, 0, -1 for a catenary cable over a pulley'),
     'robot.cable_model': (False, 'elastic (straight elastic cables, the default) or catenary '
                                  "(Irvine's elastic catenary: cables that sag)"),
     'robot.cable_mass_per_length': (False, 'cable mass per length, kg/m, > 0; required for '
@@ -127,7 +128,9 @@ class Robot:
         r_i of each cable's swivel pulley, m; 0: a fixed exit point (the default).
         ``exit_points`` are then the points D_i where the cables meet their pulleys.
     pulley_axes : ndarray, shape (m, 3)
-        a_i, unit swivel axes, base frame (default [0, 0, 1]).
+        a_i, unit swivel axes, base frame (default [0, 0, 1]). A catenary cable over a
+        pulley needs a vertical one, [0, 0, 1] or [0, 0, -1]
+        (:mod:`cdpr_fk_ros.catenary_pulley`).
     min_tension, max_tension : float or ndarray, shape (m,)
         Plausible tensions of a taut cable, N: a solution outside them is refused. A slack
         cable carries 0 N whatever min_tension says.
@@ -413,10 +416,16 @@ def robot_from_parameters(params):
             raise RobotDescriptionError(
                 f'robot.cable_mass_per_length gives w = {_listed(np.multiply(mass, gravity))} '
                 'N/m, out of range (1e-100, 1e100)')
-        if robot.has_pulleys:
-            raise RobotDescriptionError(
-                'robot.pulley_radius > 0 with robot.cable_model catenary: a catenary over a '
-                'swivel pulley is not modelled yet; use pulley_radius 0 or the elastic model')
+        # A catenary lies in the vertical plane through its ends: over a swivel pulley it
+        # is modelled for vertical axes only (:mod:`cdpr_fk_ros.catenary_pulley`).
+        for i, (radius, axis) in enumerate(zip(robot.per_cable(robot.pulley_radius),
+                                               robot.pulley_axes.tolist())):
+            if radius > 0.0 and abs(abs(axis[2]) - 1.0) > 1e-12:
+                raise RobotDescriptionError(
+                    f'robot.pulley_axes must be [0, 0, 1] or [0, 0, -1] for a catenary cable '
+                    f'over a pulley (robot.cable_model catenary, robot.pulley_radius > 0): '
+                    f'cable {i + 1} has {_listed(np.asarray(axis))}; a catenary over a '
+                    'tilted swivel axis is not modelled')
     elif 'robot.cable_mass_per_length' in params:
         raise RobotDescriptionError('robot.cable_mass_per_length is only for robot.cable_model '
                                     "catenary; the elastic model's cables are massless")
