@@ -121,5 +121,9 @@ winch_sim:
     length_noise: 0.0
     # start once joint_states has this many subscribers (read-only)
     wait_for_subscribers: 0
+    # the published wrench (and path_file's wrench columns) include the platform's weight as a
+    #   force at P; false: the external wrench other than the weight (required with
+    #   robot.center_of_mass away from P) (read-only)
+    wrench_includes_weight: true
     # frame_id of every output: the base frame F_b (read-only)
     base_frame: "cdpr_base"

@@ -1,6 +1,7 @@
 """A real platform over DDS: swivel pulleys and a centre of mass, winch_sim -> fk_node."""
 
 import numpy as np
+import pytest
 
 from cdpr_fk_ros.csvio import write_path_csv
 from cdpr_fk_ros.kinematics import attachment_positions
@@ -36,7 +37,8 @@ def test_fk_node_answers_a_pulley_robots_gravity_path_exactly(domain_id, tmp_pat
         fk.on_solved = lambda stamp, lengths, wrench, result: swivels.__setitem__(
             stamp, result.swivel_angles)
         sim = WinchSim(context=context, parameter_overrides=overrides(
-            robot_yaml, path_file=str(path_csv), rate=100.0, wait_for_subscribers=1))
+            robot_yaml, path_file=str(path_csv), rate=100.0, wait_for_subscribers=1,
+            wrench_includes_weight=False))
         probe_node = rclpy_node(context, 'probe')
         probe = Probe(probe_node, cable_names=robot.cable_names)
         for node in (fk, probe_node):
@@ -54,3 +56,15 @@ def test_fk_node_answers_a_pulley_robots_gravity_path_exactly(domain_id, tmp_pat
         assert np.abs(probe.tensions[stamp] - path.tensions[k]).max() < 1e-4
         truth = swivel_angles(robot, attachment_positions(robot, path.poses[k]))
         assert np.abs(swivels[stamp] - truth).max() < 1e-6
+
+
+def test_winch_sim_refuses_a_wrench_with_the_weight_at_p_for_an_offset_mass(
+        domain_id, tmp_path):
+    params = read_parameters_file(PAPER_YAML)
+    params['robot.center_of_mass'] = [0.0, 0.0, -0.1]
+    robot_yaml = write_robot_yaml(tmp_path / 'robot.yaml', params)
+    with ros_context(domain_id) as (context, _):
+        with pytest.raises(ValueError, match='robot.center_of_mass is .* away from P'):
+            WinchSim(context=context, parameter_overrides=overrides(robot_yaml))
+        assert WinchSim(context=context, parameter_overrides=overrides(
+            robot_yaml, wrench_includes_weight=False)).includes_weight is False

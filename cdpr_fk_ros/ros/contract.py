@@ -232,6 +232,10 @@ SIMULATOR_PARAMETERS = {
                           high=1.0),
     'wait_for_subscribers': Param(0, 'start once joint_states has this many subscribers',
                                   low=0, high=1000),
+    'wrench_includes_weight': Param(True, "the published wrench (and path_file's wrench "
+                                    "columns) include the platform's weight as a force at P; "
+                                    'false: the external wrench other than the weight '
+                                    '(required with robot.center_of_mass away from P)'),
     'base_frame': ESTIMATOR_PARAMETERS['base_frame'],
 }
 

@@ -10,8 +10,10 @@ example one written by ``python -m cdpr_fk_ros.path --random N --slack 1``).
 Publishes, at ``rate`` Hz and with one stamp per waypoint (topics and QoS in
 :mod:`cdpr_fk_ros.ros.contract`): ``joint_states`` (sensor_msgs/JointState, name =
 robot.cable_names, position = actuated lengths, m), ``wrench`` (geometry_msgs/WrenchStamped,
-external wrench on the platform, base frame), and the ground truth laid out as an
-estimator's outputs: ``ground_truth/pose``, ``ground_truth/cable_tensions`` and
+the wrench on the platform at P, base frame: with the weight's force unless
+``wrench_includes_weight`` is false, as it must be for a centre of mass away from P), and
+the ground truth laid out as an estimator's outputs: ``ground_truth/pose``,
+``ground_truth/cable_tensions`` and
 ``ground_truth/cable_exit_tensions`` (JointState effort, N; for a catenary robot the sagging
 robot's, from its inverse kinematics); after the last waypoint of a path played once,
 ``path_complete`` (std_msgs/UInt32: number of waypoints).
@@ -27,6 +29,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import UInt32
 
 from ..csvio import read_path_csv
+from ..kinematics import check_weight_convention, wrench_input
 from ..path import GroundTruthPath, default_tensions, ground_truth_path, spiral
 from . import contract
 from .conversions import pose_to_msg, wrench_to_msg
@@ -42,6 +45,8 @@ class WinchSim(Node):
         p = contract.declare(self, contract.SIMULATOR_PARAMETERS)
         self.rate, self.loop, self.noise = p['rate'], p['loop'], p['length_noise']
         self.wait_for, self.base_frame = p['wait_for_subscribers'], p['base_frame']
+        self.includes_weight = p['wrench_includes_weight']
+        check_weight_convention(self.robot, self.includes_weight)
         path_file, tensions = p['path_file'], p['spiral.tensions']
         if path_file:
             self.path = self._read_path(path_file)
@@ -80,7 +85,8 @@ class WinchSim(Node):
                              f'{bad or "needs rows with every ground-truth column"}')
         truth = np.array([row.truth for row in rows])
         return GroundTruthPath(truth[:, :6], truth[:, 6:], np.array([r.lengths for r in rows]),
-                               np.array([r.wrench for r in rows]),
+                               np.array([wrench_input(self.robot, r.wrench,
+                                                      self.includes_weight) for r in rows]),
                                np.array([r.exit_truth for r in rows]))
 
     def _tick(self):
@@ -101,7 +107,10 @@ class WinchSim(Node):
                             position=[float(v) for v in lengths])
         joints.header.stamp = stamp
         joints.header.frame_id = self.base_frame
-        self.wrench_pub.publish(wrench_to_msg(self.path.wrenches[i], stamp, self.base_frame))
+        wrench = self.path.wrenches[i]
+        if not self.includes_weight:
+            wrench = wrench - self.robot.gravity_wrench()
+        self.wrench_pub.publish(wrench_to_msg(wrench, stamp, self.base_frame))
         self.joint_pub.publish(joints)
         self.pose_pub.publish(pose_to_msg(self.path.poses[i], stamp, self.base_frame))
         for pub, values in ((self.tensions_pub, self.path.tensions[i]),
