@@ -41,6 +41,19 @@ from .robot import robot_fingerprint
 PAPER_THRESHOLD = 1e-4
 PAPER_ALPHA = 1e-5
 DEFAULT_HIDDEN = 64
+#: A warm solve whose measurement changed by more than this many times the largest step
+#: of the predictor's history (per second, with stamps) starts a new segment.
+JUMP_FACTOR = 4.0
+#: A hidden unit is saturated when its activation is within this of 0 or 1 (|z| >= 3.9:
+#: its slope is below 8 % of the sigmoid's largest, so its weights barely learn).
+SATURATION = 0.02
+#: The warm network is re-anchored (see UFKNNEstimator._anchor) when more than this share
+#: of its hidden units is saturated at a solution ...
+SATURATED_SHARE = 0.25
+#: ... and, within a solve, when the corrector has taken this many updates.
+ANCHOR_ITERATIONS = 10
+#: Solves over which the diagnostics' iteration averages are taken (exponential means).
+RECENT_SOLVES, BASELINE_SOLVES = 50, 1000
 _ONE = np.ones(1)
 # Polynomial extrapolation one step ahead from the last n equally spaced samples, newest
 # first: y_next = sum_k (-1)^(k+1) C(n, k) y_k, exact for polynomials of degree n - 1.
@@ -281,6 +294,14 @@ class UFKNNEstimator(Estimator):
                                     axis=1).mean()
             self.net.weights /= np.concatenate([np.full(robot.m, max(1.0, spread)),
                                                 np.full(6, max(1.0, robot.weight))])
+        # The state a fresh start has: what reset() and re-anchoring return to.
+        self._fresh = {key: value.copy() for key, value in self.net.state().items()}
+        self._stash = None
+        self._saturated = 0.0
+        self._last_x = None
+        self.counters = dict.fromkeys(('solves', 'segments', 'anchors', 'learned_starts',
+                                       'learned_fallbacks'), 0)
+        self._iterations = [math.nan, math.nan]          # recent and baseline means
         self.trained = False
         # The map a trainer learned (cdpr_fk_ros.train): a Network of its own, apart from
         # the weights the warm solves move. A cold solve starts from its prediction.
@@ -296,6 +317,7 @@ class UFKNNEstimator(Estimator):
         self._history = np.zeros((len(_EXTRAPOLATION), n_out + n_in))
         self._times = np.zeros(len(_EXTRAPOLATION))       # their stamps, s (NaN: none)
         self._count = 0
+        self._new_segment = False
         # Predictor order (samples used) and how well each order did of late (log error).
         self._order = 1
         self._scores = np.zeros(len(_EXTRAPOLATION))
@@ -307,8 +329,49 @@ class UFKNNEstimator(Estimator):
     # -- warm start -------------------------------------------------------------------
 
     def reset(self):
+        """Forget the warm start and return to the state a fresh start has: the initial
+        weights (a learned map stays, for the next cold start), no predictor history."""
         super().reset()
+        self.net.load_state(self._fresh)
         self.trained = False
+        self._pending_seed = self._factors = self._candidates = self._last_x = None
+        self._count = self._solves = 0
+        self._order = 1
+        self._scores[:] = 0.0
+        self._learned_score = 0.0
+        self._prediction_pays = self._new_segment = False
+        self._saturated = 0.0
+
+    def solve(self, lengths, wrench, stamp=None):
+        result = super().solve(lengths, wrench, stamp)
+        if not result.input_error:
+            self.counters['solves'] += 1
+            for k, solves in enumerate((RECENT_SOLVES, BASELINE_SOLVES)):
+                mean = self._iterations[k]
+                self._iterations[k] = result.iterations if math.isnan(mean) else \
+                    mean + (result.iterations - mean) / min(solves, self.counters['solves'])
+        return result
+
+    solve.__doc__ = Estimator.solve.__doc__
+
+    def health(self):
+        """The warm network's health, for diagnostics.
+
+        Returns
+        -------
+        dict
+            ``saturated_share``: share of hidden units saturated (activation within
+            SATURATION of 0 or 1) at the last solution's input; ``iterations_recent`` and
+            ``iterations_baseline``: mean iterations per solve over about the last
+            RECENT_SOLVES and BASELINE_SOLVES solves (their ratio is the trend: above 1,
+            solves are getting harder); the counters: ``solves``, ``segments`` (jumps
+            treated as a new segment), ``anchors`` (re-anchorings of the warm network),
+            ``learned_starts`` (cold starts from the learned map) and
+            ``learned_fallbacks`` (of those, the ones that fell back to the seed search).
+        """
+        recent, baseline = self._iterations
+        return {'saturated_share': self._saturated, 'iterations_recent': recent,
+                'iterations_baseline': baseline, **self.counters}
 
     def seed(self, y):
         """Make the network output y for the next input (warm start from a known solution)."""
@@ -326,6 +389,11 @@ class UFKNNEstimator(Estimator):
             raise ValueError('nothing learned yet: solve at least one measurement first')
         extra = {}
         state = self.net.state()
+        if not self.paper and self._last_x is not None and self.last is not None and \
+                len(self.last) == self.problem.n_unknowns:
+            # Never the carried weights, which may have drifted: the fresh network,
+            # anchored at the last solution (the same output there, so a restart is warm).
+            state = dict(self._fresh, x_ref=self._last_x, offset=self.last)
         if self.learned is not None:
             state = self.learned.state()
             self.learned_workspace = workspace or self.learned_workspace
@@ -375,17 +443,43 @@ class UFKNNEstimator(Estimator):
             self._fit_output(x, y0 if pending is None else pending)
             self._pending_seed = None
         saved = self.net.copy_weights()
+        self._stash = None
         result = self._train(x, target, warm)
         result.prediction = self._prediction
         if not result.converged:
             # Never carry weights that failed into the next message.
-            self.net.restore_weights(saved)
+            if self._stash is not None:
+                self.net.load_state(self._stash)
+            else:
+                self.net.restore_weights(saved)
+        elif not self.paper:
+            self._last_x = x
         return result
+
+    def _anchor(self, x, y):
+        """Re-anchor the warm network: the fresh start's weights, fitted to output y at x.
+
+        The network only carries the warm start from one measurement to the next (the
+        predictor has its own history), so this loses nothing; it undoes the drift that
+        weight updates along a path accumulate, which pushes the hidden units into
+        saturation, where the updates no longer realize the corrector's steps.
+        Returns the normalized input and hidden activations at x.
+        """
+        net = self.net
+        if self._stash is None:
+            self._stash = {key: value.copy() for key, value in net.state().items()}
+        net.load_state(self._fresh)
+        net.x_ref[:] = x
+        net.offset[:] = y
+        self.counters['anchors'] += 1
+        xn = net.normalize(x)
+        return xn, net.forward(xn)[0]
 
     def _fit_output(self, x, y):
         """Set the network so that it outputs y at x: first weights, or a re-seed."""
         net = self.net
         if not self.paper:
+            net.load_state(self._fresh)
             net.x_ref[:] = x
             net.offset[:] = y
             net.output[:] = 0.0
@@ -431,6 +525,16 @@ class UFKNNEstimator(Estimator):
         kernel = None
         iterations = 0
         self._candidates = self._learned_candidate = None
+        self._new_segment = warm and self._count > 1 and self._jumped(target)
+        if self._new_segment:
+            # A jump (a re-home, a loop's return, a stream resumed elsewhere): the history
+            # belongs to another segment, and extrapolating across the jump would predict
+            # nonsense for the next few measurements. Only the newest sample is used now,
+            # and the history restarts at this solution (see _converged). The network
+            # starts the segment fresh too (a jump's large updates are what drift it).
+            self._count = 1
+            self.counters['segments'] += 1
+            xn, hidden = self._anchor(x, y)
         if warm and self._factors is not None and self.predictor and self._count:
             # Extrapolations of every order the history allows; the one that has predicted
             # best of late is used (high orders for smooth dense paths, low ones for noise).
@@ -492,6 +596,11 @@ class UFKNNEstimator(Estimator):
                 step = dgesv(lhs, jac.T @ residual)[2]
             if iterations >= self.max_iterations:
                 return self._finish(y, residual, iterations, 'iteration budget exhausted')
+            if iterations == ANCHOR_ITERATIONS and warm:
+                # Slow: the updates do not realize the steps (saturated units). Go on from
+                # a fresh fit at the same output.
+                xn, hidden = self._anchor(x, y)
+                kernel = None
             iterations += 1
             if not warm:
                 # From a seed, a full step may leap to another root of the equations (an
@@ -518,7 +627,29 @@ class UFKNNEstimator(Estimator):
                     return self._finish(y, residual, iterations, 'damping exhausted')
             else:
                 chord = False
+        if kernel is not None:
+            # The weights moved (not only the output layer): are the hidden units healthy?
+            self._saturated = np.count_nonzero(np.abs(hidden - 0.5) >= 0.5 - SATURATION) \
+                / len(hidden)
+            if self._saturated > SATURATED_SHARE and warm:
+                self._anchor(x, y)
         return self._converged(y, target, residual, iterations, warm, y - step)
+
+    def _jumped(self, target):
+        """Whether the target moved from the newest sample by more than JUMP_FACTOR times
+        the largest step between the samples of the history (homogenized, so comparable
+        across components); stamped gaps widen the allowance by their step count."""
+        count = self._count
+        targets = self._history[:count, self.problem.n_unknowns:]
+        steps = np.abs(np.diff(targets, axis=0)).max(axis=1)
+        change = np.abs(target - targets[0]).max()
+        times = self._times[:count]
+        if self.stamp is not None and np.isfinite(times).all():
+            spacing = np.abs(np.diff(times))
+            if spacing.min() > 0:
+                steps = steps / spacing
+                change = change / max(self.stamp - times[0], spacing.min())
+        return bool(change > JUMP_FACTOR * steps.max())
 
     def _within_tolerances(self, step):
         """|step| within the tolerances in m, rad and N, component by component."""
@@ -542,7 +673,7 @@ class UFKNNEstimator(Estimator):
                 error = (np.abs(self._learned_candidate[:n] - refined)
                          / self.tolerances).max()
                 self._learned_score += 0.3 * (math.log(error + 1e-30) - self._learned_score)
-        if not warm:
+        if not warm or self._new_segment:
             self._count = 0
         self._history[1:] = self._history[:-1]
         self._times[1:] = self._times[:-1]
@@ -585,6 +716,8 @@ class UFKNNEstimator(Estimator):
             taut = np.ones(self.robot.m, dtype=bool)
             result = self._solve_active(prediction, taut, target, x, warm=True)
             result.iterations += iterations
+            self.counters['learned_starts'] += 1
+            self.counters['learned_fallbacks'] += not result.converged
             if result.converged:
                 result.recovered, result.solutions = True, 1
                 result.message = 'cold start from the learned prediction'
