@@ -318,6 +318,7 @@ class UFKNNEstimator(Estimator):
         self._times = np.zeros(len(_EXTRAPOLATION))       # their stamps, s (NaN: none)
         self._count = 0
         self._new_segment = False
+        self._rates = []            # per step of the history, newest first (see _jumped)
         # Predictor order (samples used) and how well each order did of late (log error).
         self._order = 1
         self._scores = np.zeros(len(_EXTRAPOLATION))
@@ -638,18 +639,12 @@ class UFKNNEstimator(Estimator):
     def _jumped(self, target):
         """Whether the target moved from the newest sample by more than JUMP_FACTOR times
         the largest step between the samples of the history (homogenized, so comparable
-        across components); stamped gaps widen the allowance by their step count."""
-        count = self._count
-        targets = self._history[:count, self.problem.n_unknowns:]
-        steps = np.abs(np.diff(targets, axis=0)).max(axis=1)
-        change = np.abs(target - targets[0]).max()
-        times = self._times[:count]
-        if self.stamp is not None and np.isfinite(times).all():
-            spacing = np.abs(np.diff(times))
-            if spacing.min() > 0:
-                steps = steps / spacing
-                change = change / max(self.stamp - times[0], spacing.min())
-        return bool(change > JUMP_FACTOR * steps.max())
+        across components; with stamps, per second, so that a gap is not a jump)."""
+        change = target - self._history[0, self.problem.n_unknowns:]
+        change = math.sqrt(change @ change)
+        if self.stamp is not None and self.stamp > self._times[0]:    # NaN: no stamp
+            change /= self.stamp - self._times[0]
+        return change > JUMP_FACTOR * max(self._rates[:self._count - 1])
 
     def _within_tolerances(self, step):
         """|step| within the tolerances in m, rad and N, component by component."""
@@ -678,6 +673,13 @@ class UFKNNEstimator(Estimator):
         self._history[1:] = self._history[:-1]
         self._times[1:] = self._times[:-1]
         self._times[0] = math.nan if self.stamp is None else self.stamp
+        if self._count:
+            # The step from the newest sample, for _jumped (per second when both stamped).
+            step = target - self._history[1, len(y):]
+            step = math.sqrt(step @ step)
+            spacing = self._times[0] - self._times[1]
+            self._rates.insert(0, step / spacing if spacing > 0.0 else step)
+            del self._rates[len(self._history):]
         self._history[0, :len(y)] = refined
         self._history[0, len(y):] = target
         self._count = min(self._count + 1, len(self._history))

@@ -151,7 +151,7 @@ def test_a_warm_start_across_skipped_measurements_with_stamps_stays_quick(paper_
     path = ground_truth_path(paper_robot, spiral(waypoints=400),
                              default_tensions(paper_robot))
     skipped = list(range(0, 40)) + list(range(60, 70))
-    after = {}
+    after, segments = {}, {}
     for stamps in (True, False):
         estimator = make_estimator('ufknn', paper_robot)
         iterations = []
@@ -162,8 +162,13 @@ def test_a_warm_start_across_skipped_measurements_with_stamps_stays_quick(paper_
             assert np.abs(result.pose - path.poses[i]).max() < 1e-8
             iterations.append(result.iterations)
         after[stamps] = iterations[40:]
-    # Without stamps the history's gap is taken for one step and the predictor misleads.
-    assert max(after[True]) <= 8 and sum(after[True]) < sum(after[False]) / 2, after
+        segments[stamps] = estimator.health()['segments']
+    # With stamps the gap is a gap: the predictor extrapolates over its true length. Without
+    # them it is a jump, a new segment started from the newest sample alone: a few more
+    # iterations, but no extrapolation across it (which misled the predictor).
+    assert segments == {True: 0, False: 1}, segments
+    assert max(after[True]) <= 8 and max(after[False]) <= 8, after
+    assert sum(after[True]) < sum(after[False]), after
 
 
 @pytest.mark.parametrize('mode', ['ufknn', 'ufknn_paper'])
