@@ -457,8 +457,9 @@ class UFKNNEstimator(Estimator):
             self._last_x = x
         return result
 
-    def _anchor(self, x, y):
-        """Re-anchor the warm network: the fresh start's weights, fitted to output y at x.
+    def _anchor(self, x, y, learned=False):
+        """Re-anchor the warm network to output y at x: a fresh fit (:meth:`_fresh_fit`),
+        or with ``learned`` the learned map, when there is one, moved to y.
 
         The network only carries the warm start from one measurement to the next (the
         predictor has its own history), so this loses nothing; it undoes the drift that
@@ -469,21 +470,31 @@ class UFKNNEstimator(Estimator):
         net = self.net
         if self._stash is None:
             self._stash = {key: value.copy() for key, value in net.state().items()}
-        net.load_state(self._fresh)
-        net.x_ref[:] = x
-        net.offset[:] = y
         self.counters['anchors'] += 1
+        if learned and self.learned is not None:
+            net.load_state(self.learned.state())
+            xn = net.normalize(x)
+            hidden, output = net.forward(xn)
+            net.shift_output(hidden, y - output)
+            return xn, hidden
+        self._fresh_fit(x, y)
         xn = net.normalize(x)
         return xn, net.forward(xn)[0]
+
+    def _fresh_fit(self, x, y):
+        """The reference weights W, B (the learned map's features if there is one, else
+        the initial ones), with V = 0 and the offset y: the network outputs y at x."""
+        net = self.net
+        net.load_state(self._fresh if self.learned is None else self.learned.state())
+        net.x_ref[:] = x
+        net.offset[:] = y
+        net.output[:] = 0.0
 
     def _fit_output(self, x, y):
         """Set the network so that it outputs y at x: first weights, or a re-seed."""
         net = self.net
         if not self.paper:
-            net.load_state(self._fresh)
-            net.x_ref[:] = x
-            net.offset[:] = y
-            net.output[:] = 0.0
+            self._fresh_fit(x, y)
             self._factors = None
             self._count = 0
         else:
@@ -526,16 +537,16 @@ class UFKNNEstimator(Estimator):
         kernel = None
         iterations = 0
         self._candidates = self._learned_candidate = None
-        self._new_segment = warm and self._count > 1 and self._jumped(target)
+        # A jump (a re-home, a loop's return, a stream resumed elsewhere): the history
+        # belongs to another segment, and extrapolating across the jump would predict
+        # nonsense for the next few measurements. Only the newest sample is used now, and
+        # the history restarts at this solution (see _converged). With a learned map its
+        # candidate is the predictor's answer to a jump (when it has scored better).
+        self._new_segment = warm and self._count > 1 and self.learned is None and \
+            self._jumped(target)
         if self._new_segment:
-            # A jump (a re-home, a loop's return, a stream resumed elsewhere): the history
-            # belongs to another segment, and extrapolating across the jump would predict
-            # nonsense for the next few measurements. Only the newest sample is used now,
-            # and the history restarts at this solution (see _converged). The network
-            # starts the segment fresh too (a jump's large updates are what drift it).
             self._count = 1
             self.counters['segments'] += 1
-            xn, hidden = self._anchor(x, y)
         if warm and self._factors is not None and self.predictor and self._count:
             # Extrapolations of every order the history allows; the one that has predicted
             # best of late is used (high orders for smooth dense paths, low ones for noise).
@@ -597,10 +608,11 @@ class UFKNNEstimator(Estimator):
                 step = dgesv(lhs, jac.T @ residual)[2]
             if iterations >= self.max_iterations:
                 return self._finish(y, residual, iterations, 'iteration budget exhausted')
-            if iterations == ANCHOR_ITERATIONS and warm:
-                # Slow: the updates do not realize the steps (saturated units). Go on from
-                # a fresh fit at the same output.
-                xn, hidden = self._anchor(x, y)
+            if iterations == ANCHOR_ITERATIONS and warm and \
+                    self._saturation(hidden) > SATURATED_SHARE:
+                # Slow, and saturated units: the updates no longer realize the steps. Go on
+                # from the learned map or a fresh fit, at the same output.
+                xn, hidden = self._anchor(x, y, learned=True)
                 kernel = None
             iterations += 1
             if not warm:
@@ -630,8 +642,7 @@ class UFKNNEstimator(Estimator):
                 chord = False
         if kernel is not None:
             # The weights moved (not only the output layer): are the hidden units healthy?
-            self._saturated = np.count_nonzero(np.abs(hidden - 0.5) >= 0.5 - SATURATION) \
-                / len(hidden)
+            self._saturated = self._saturation(hidden)
             if self._saturated > SATURATED_SHARE and warm:
                 self._anchor(x, y)
         return self._converged(y, target, residual, iterations, warm, y - step)
@@ -645,6 +656,11 @@ class UFKNNEstimator(Estimator):
         if self.stamp is not None and self.stamp > self._times[0]:    # NaN: no stamp
             change /= self.stamp - self._times[0]
         return change > JUMP_FACTOR * max(self._rates[:self._count - 1])
+
+    @staticmethod
+    def _saturation(hidden):
+        """Share of the hidden activations within SATURATION of 0 or 1."""
+        return np.count_nonzero(np.abs(hidden - 0.5) >= 0.5 - SATURATION) / len(hidden)
 
     def _within_tolerances(self, step):
         """|step| within the tolerances in m, rad and N, component by component."""

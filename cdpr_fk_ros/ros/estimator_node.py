@@ -519,6 +519,10 @@ class EstimatorNode(Node):
                 'stability margin (N/m)': f'{result.stability_margin:.6g}',
                 'equilibria found (last cold start)': self.cold_start_solutions,
             })
+        if hasattr(self.estimator, 'health'):
+            values.update({f'network {key.replace("_", " ")}': f'{value:.3g}'
+                           if isinstance(value, float) else value
+                           for key, value in self.estimator.health().items()})
         if sd is not None:
             values.update({
                 'position stddev x, y, z (mm)': ', '.join(f'{v * 1e3:.4g}' for v in sd[:3]),
