@@ -454,13 +454,13 @@ class Estimator:
 
     def _check(self, result, x):
         """Refuse a solution that is not the robot's: see the module docstring."""
-        y, robot = result.y, self.robot
-        roll, pitch = float(y[3]), float(y[4])
+        robot = self.robot
+        _, _, z, roll, pitch, _ = result.pose.tolist()
         cp = math.cos(pitch)
         # Height of B_i above A_i: z + (R b_i)_z - a_iz, with R's last row.
         r20, r21, r22 = -math.sin(pitch), cp * math.sin(roll), cp * math.cos(roll)
         if max(bx * r20 + by * r21 + bz * r22 - az for (bx, by, bz), az in self._heights) \
-                >= -y[2]:
+                >= -z:
             result.refuse('the platform is above an exit point (not a suspended pose)')
             return
         # The limits hold at both ends of a cable (they differ by a sagging cable's weight),

@@ -49,12 +49,18 @@ def _jacobian_or_nan(problem, y, target):
     """(residual, Jacobian) of a residual class: NaN in the Jacobian where it has no
     value (no geometry, a division by zero)."""
     residual = problem.residual(y, target)
+    return residual, jacobian_after_residual(problem, y)
+
+
+def jacobian_after_residual(problem, y):
+    """dr/dy at y for a residual class whose last residual was evaluated at y (on its cable
+    states, not computed again): ``evaluate`` less the residual. NaN where it has no value."""
     if problem._geometry is not None:
         try:
-            return residual, problem._jacobian(y)
+            return problem._jacobian(y)
         except ZeroDivisionError:
             pass
-    return residual, np.full((len(residual), problem.n_unknowns), math.nan)
+    return np.full((problem.n_unknowns, problem.n_unknowns), math.nan)
 
 
 class GeometricoStaticResidual:

@@ -35,7 +35,7 @@ from scipy.special import expit
 
 from .estimator import Estimator, SolveResult
 from .lm import LMEstimator
-from .residual import DEFAULT_MU
+from .residual import DEFAULT_MU, jacobian_after_residual
 from .robot import robot_fingerprint
 
 PAPER_THRESHOLD = 1e-4
@@ -311,7 +311,6 @@ class UFKNNEstimator(Estimator):
         self._learned_score = 0.0                # log error of late, like _scores
         self._pending_seed = None
         self._factors = None
-        self._prediction_pays = False
         self._solves = 0
         # The last solutions and targets, newest first, for the predictor.
         self._history = np.zeros((len(_EXTRAPOLATION), n_out + n_in))
@@ -340,7 +339,7 @@ class UFKNNEstimator(Estimator):
         self._order = 1
         self._scores[:] = 0.0
         self._learned_score = 0.0
-        self._prediction_pays = self._new_segment = False
+        self._new_segment = False
         self._saturated = 0.0
 
     def solve(self, lengths, wrench, stamp=None):
@@ -522,7 +521,7 @@ class UFKNNEstimator(Estimator):
         y_goal = Y_c - J^-1 (T - T_c), with the previous measurement's Jacobian. It moves
         the output layer alone, which realizes the step exactly (y is linear in V). On a
         densely sampled path the prediction may already be within tolerance: that is
-        checked (with the previous Jacobian) while it keeps paying off, and now and then.
+        checked with the previous Jacobian (its residual is the corrector's first otherwise).
         Corrector: the Jacobian J = dr/dy is evaluated at the predicted point and Newton
         steps dy = -J^-1 r are taken with it while the loss falls a hundredfold per step;
         otherwise it is evaluated afresh, and if even a fresh step fails the steps are
@@ -536,6 +535,7 @@ class UFKNNEstimator(Estimator):
         self._prediction = y
         kernel = None
         iterations = 0
+        known = False                   # the residual at y is known: only the Jacobian
         self._candidates = self._learned_candidate = None
         # A jump (a re-home, a loop's return, a stream resumed elsewhere): the history
         # belongs to another segment, and extrapolating across the jump would predict
@@ -579,21 +579,25 @@ class UFKNNEstimator(Estimator):
             y = y + step
             iterations = 1
             self._solves += 1
-            if self._prediction_pays or self._solves % 16 == 0:
-                residual = problem.residual(y, target)
-                loss = residual @ residual
+            # Checked with the previous Jacobian; when it falls short, its residual is the
+            # corrector's first (only the Jacobian is added there).
+            residual = problem.residual(y, target)
+            loss = residual @ residual
+            if loss <= self.loss_threshold:
                 step = dgetrs(*self._factors, residual)[0]
-                self._prediction_pays = bool(loss <= self.loss_threshold) and \
-                    self._within_tolerances(step)
-                if self._prediction_pays:
+                if self._within_tolerances(step):
                     # The predictor extrapolates the history: give it the step-refined point.
                     return self._converged(y, target, residual, iterations, warm, y - step)
+            known = True
         chord = fresh = False
         damping = 0.0
         while True:
             if not chord:
-                residual, jac = problem.evaluate(y, target)
-                loss = residual @ residual
+                if known:
+                    jac, known = jacobian_after_residual(problem, y), False
+                else:
+                    residual, jac = problem.evaluate(y, target)
+                    loss = residual @ residual
                 lu, piv, info = dgetrf(jac)
                 self._factors = (lu, piv) if info == 0 else None
                 chord = fresh = True
