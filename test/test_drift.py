@@ -1,5 +1,7 @@
 """UFKNN over many loops of a path: no drift, a reset that is a fresh start, a healthy save."""
 
+import re
+
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
@@ -161,3 +163,14 @@ def test_fk_node_following_the_sim_in_a_loop_keeps_its_pace(domain_id):
     medians = [np.median(i) for i in iterations]
     assert np.median(medians[-5:]) <= 1.5 * np.median(medians[1:5]), medians
     assert health['saturated_share'] <= SATURATED_SHARE, health
+
+
+def test_the_loop_bench_reports_the_trend_and_the_health(capsys):
+    from cdpr_fk_ros.loop_bench import main
+    assert main(['--params', str(PAPER_YAML), '--passes', '6']) == 0
+    out = capsys.readouterr().out
+    assert re.search(r'iterations: passes 2-5 median [\d.]+, last 5 median [\d.]+, ratio', out)
+    assert 'rows within 1e-6 m, 1e-6 rad and 1e-4 N of the truth: 300/300' in out
+    assert 'segments 5' in out and 'saturated_share' in out
+    with pytest.raises(SystemExit):
+        main(['--params', str(PAPER_YAML), '--passes', '3'])
