@@ -31,8 +31,8 @@ def run_loops(estimator, path, passes):
     exact : ndarray of bool, shape (passes, len(path))
     """
     shape = (passes, len(path))
-    iterations, times, exact = np.zeros(shape, dtype=int), np.zeros(shape), np.zeros(shape,
-                                                                                      bool)
+    iterations, times = np.zeros(shape, dtype=int), np.zeros(shape)
+    exact = np.zeros(shape, dtype=bool)
     truth = np.hstack([path.poses, path.tensions])
     for n in range(passes):
         for k in range(len(path)):
