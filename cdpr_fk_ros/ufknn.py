@@ -658,7 +658,8 @@ class UFKNNEstimator(Estimator):
         change = target - self._history[0, self.problem.n_unknowns:]
         change = math.sqrt(change @ change)
         if self.stamp is not None and self.stamp > self._times[0]:    # NaN: no stamp
-            change /= self.stamp - self._times[0]
+            # A message stamped early (jitter) is allowed the last step's change.
+            change /= max(self.stamp - self._times[0], self._times[0] - self._times[1])
         return change > JUMP_FACTOR * max(self._rates[:self._count - 1])
 
     @staticmethod

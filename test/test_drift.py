@@ -174,3 +174,17 @@ def test_the_loop_bench_reports_the_trend_and_the_health(capsys):
     assert 'segments 5' in out and 'saturated_share' in out
     with pytest.raises(SystemExit):
         main(['--params', str(PAPER_YAML), '--passes', '3'])
+
+
+def test_a_gap_or_an_early_stamp_is_not_a_jump_but_a_return_to_the_start_is(paper_robot):
+    path = ground_truth_path(paper_robot, spiral(waypoints=400), default_tensions(paper_robot))
+    # 20 ms apart; waypoint 50 stamped 2 ms after 49; 40 waypoints skipped (a gap in time
+    # as well); then back to the start, 20 ms after the last.
+    played = [(i, 0.02 * i) for i in range(100)] + [(i, 0.02 * i) for i in range(140, 200)]
+    played[50] = (50, 0.02 * 49 + 0.002)
+    played += [(i, 0.02 * (200 + i)) for i in range(3)]
+    estimator = UFKNNEstimator(paper_robot)
+    for n, (i, stamp) in enumerate(played):
+        result = estimator.solve(path.lengths[i], path.wrenches[i], stamp)
+        assert exact(result, path, i), i
+        assert estimator.health()['segments'] == (n >= len(played) - 3), (n, i)
