@@ -153,13 +153,18 @@ def test_fk_node_following_the_sim_in_a_loop_keeps_its_pace(domain_id):
     iterations = [[] for _ in range(PASSES)]
     for stamp, info in infos.items():
         index = int(round((stamp - start) * rate / 1e9))
-        k = index % len(path)
         assert info['converged'] == 1.0, index
-        assert np.abs(poses[stamp] - path.poses[k]).max() <= 1e-6, index
-        assert np.abs(tensions[stamp] - path.tensions[k]).max() <= 1e-4, index
         iterations[index // len(path)].append(info['iterations'])
-    # Most waypoints are solved (a loaded machine may make the node skip a stale few).
-    assert len(infos) >= 0.8 * total, len(infos)
+    # Every output that arrived is the truth's.
+    for stamp in set(poses) | set(tensions):
+        k = int(round((stamp - start) * rate / 1e9)) % len(path)
+        if stamp in poses:
+            assert np.abs(poses[stamp] - path.poses[k]).max() <= 1e-6, stamp
+        if stamp in tensions:
+            assert np.abs(tensions[stamp] - path.tensions[k]).max() <= 1e-4, stamp
+    # Most waypoints are solved and their outputs received (on a loaded machine the node may
+    # skip a few stale measurements, the probe miss a few messages).
+    assert min(len(infos), len(poses), len(tensions)) >= 0.8 * total, (len(infos), len(poses))
     medians = [np.median(i) for i in iterations]
     assert np.median(medians[-5:]) <= 1.5 * np.median(medians[1:5]), medians
     assert health['saturated_share'] <= SATURATED_SHARE, health
