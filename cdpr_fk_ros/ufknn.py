@@ -361,7 +361,8 @@ class UFKNNEstimator(Estimator):
         -------
         dict
             ``saturated_share``: share of hidden units saturated (activation within
-            SATURATION of 0 or 1) at the last solution's input; ``iterations_recent`` and
+            SATURATION of 0 or 1) at the input of the last solution whose corrector moved
+            the weights (before any re-anchoring there); ``iterations_recent`` and
             ``iterations_baseline``: mean iterations per solve over about the last
             RECENT_SOLVES and BASELINE_SOLVES solves (their ratio is the trend: above 1,
             solves are getting harder); the counters: ``solves``, ``segments`` (jumps
