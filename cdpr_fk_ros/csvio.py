@@ -10,11 +10,14 @@ Input (header row, comma separated; extra columns are ignored):
 
 Output, one row per input row, in order:
 ``x,y,z,roll,pitch,yaw,t_1..t_m,te_1..te_m,solve_time_s,iterations,loss,converged,slack,
-stability_margin,solutions,sd_x,sd_y,sd_z,sd_roll,sd_pitch,sd_yaw,sd_t_1..sd_t_m,
+stability_margin,solutions,solutions_complete,energy_gap,branch_excess,sd_x,sd_y,sd_z,sd_roll,sd_pitch,sd_yaw,sd_t_1..sd_t_m,
 p_x,p_y,p_z,p_roll,p_pitch,p_yaw,p_t_1..p_t_m``:
 ``slack`` lists the slack cables' 1-based indices joined by ``;`` (empty if none),
 ``stability_margin`` is in N/m (NaN when not computed) and
-``solutions`` counts the distinct stable, plausible equilibria found (see
+``solutions`` counts the distinct stable, plausible equilibria found, ``solutions_complete``
+is 1 when that count is complete (0: a lower bound), ``energy_gap`` is the energy between
+the lowest two (J, NaN with fewer) and ``branch_excess`` how far the warm branch was above
+the lowest equilibrium at the last branch watch (J, NaN before one; see
 :class:`~cdpr_fk_ros.estimator.SolveResult`); ``sd_*`` are one standard deviation of each
 value, in its unit, from the declared noise (:mod:`cdpr_fk_ros.uncertainty`), NaN for a
 row not solved; ``p_*`` are what the UFKNN network itself output for the row before any
@@ -54,7 +57,8 @@ def output_columns(m):
     """Columns of the bench output."""
     return list(POSE_COLUMNS) + tension_columns(m) + exit_tension_columns(m) + [
         'solve_time_s', 'iterations', 'loss', 'converged', 'slack', 'stability_margin',
-        'solutions'] + [f'sd_{name}' for name in list(POSE_COLUMNS) + tension_columns(m)] + [
+        'solutions', 'solutions_complete', 'energy_gap', 'branch_excess'] + [
+        f'sd_{name}' for name in list(POSE_COLUMNS) + tension_columns(m)] + [
         f'p_{name}' for name in list(POSE_COLUMNS) + tension_columns(m)]
 
 
@@ -172,7 +176,9 @@ def write_results_csv(filename, m, results):
                 repr(float(result.solve_time)), int(result.iterations),
                 repr(float(result.loss)), int(bool(result.converged)),
                 ';'.join(str(i + 1) for i in result.slack),
-                repr(float(result.stability_margin)), int(result.solutions)] + [
+                repr(float(result.stability_margin)), int(result.solutions),
+                int(result.solutions_complete), repr(float(result.energy_gap)),
+                repr(float(result.branch_excess))] + [
                 repr(float(v)) for v in (np.full(6 + m, np.nan) if result.covariance is None
                                          else np.sqrt(np.diag(result.covariance)))] + [
                 repr(float(v)) for v in (np.full(6 + m, np.nan) if result.predicted is None

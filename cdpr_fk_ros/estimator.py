@@ -14,12 +14,14 @@ which check failed.
 """
 
 from dataclasses import dataclass
+import itertools
 import math
 import time
 
 import numpy as np
 from scipy.linalg.lapack import dpotrf
 
+from .branches import BranchWatch
 from .equilibrium import euler_angles, potential_energy, relax, scale_stiffness
 from .kinematics import elongated_lengths, homogenized_wrench, rotation_matrix, wrench_matrix
 from .residual import DEFAULT_MU, make_residual
@@ -28,9 +30,6 @@ from .robot import MAX_STRAIN
 #: A slack cable whose ends are farther apart than its length by more than this (m) must
 #: be taut: the active set takes it back.
 SLACK_TOLERANCE = 1e-9
-#: Cold start: stop once the lowest-energy equilibrium found has been reached from this
-#: many seeds (a basin that several seeds fall into is the one the robot is likely in).
-CONFIRMATIONS = 3
 #: Cold start: the orientations (roll, pitch, yaw) of the seeds, rad, in the order tried:
 #: level first, then a tilt each way and turns each way, before the larger ones, so that
 #: the first few seeds already reach the basins of the likely equilibria.
@@ -40,6 +39,38 @@ SEED_ORIENTATIONS = (
     + [(0.0, 0.0, 0.8), (0.0, 0.0, -0.8)]
     + [(0.6, 0.0, 0.0), (-0.6, 0.0, 0.0), (0.0, 0.6, 0.0), (0.0, -0.6, 0.0)]
     + [(0.0, 0.0, s * step) for step in (0.4, 1.6, 3.0) for s in (1.0, -1.0)])
+
+
+def _cube_turns():
+    """The 23 rotations of a cube other than the identity, as (roll, pitch, yaw), rad."""
+    turns = []
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((1.0, -1.0), repeat=3):
+            rotation = np.zeros((3, 3))
+            rotation[range(3), perm] = signs
+            if np.linalg.det(rotation) > 0.0 and not np.allclose(rotation, np.eye(3)):
+                turns.append(tuple(round(a, 12) for a in euler_angles(rotation)))
+    return turns
+
+
+#: Cold start, after SEED_ORIENTATIONS: the other rotations of a cube (half turns about
+#: each axis, quarter turns, third turns about the diagonals), so that the platform is
+#: seeded upside down and on each side too; a platform tied below its centre hangs so.
+WIDE_ORIENTATIONS = _cube_turns()
+#: Cold start: a seed is relaxed by this many steps at a time, at most RELAX_STEPS in all,
+#: and stops once within BASIN_TOLERANCE (m, and rad) of an equilibrium already found.
+RELAX_CHUNK = 5
+RELAX_STEPS = 60
+BASIN_TOLERANCE = 1e-3
+#: Cold start: stop once the lowest-energy equilibrium found has been reached from this
+#: many seeds, unless there is a sign of others: two found, a seed that failed, or the
+#: lowest tilted beyond WIDE_TILT (rad, the largest tilt of SEED_ORIENTATIONS), a
+#: landscape that reaches beyond the first seeds. Then every seed is tried.
+CONFIRMATIONS = 3
+WIDE_TILT = 0.6
+#: Cold start: the count is complete (``solutions_complete``) when every seed was tried and
+#: each equilibrium found was reached from at least this many seeds.
+COMPLETE_HITS = 2
 #: Cold start: two equilibria closer than this (m, and rad) are the same one.
 SAME_EQUILIBRIUM = 1e-5
 
@@ -86,7 +117,19 @@ class SolveResult:
     solutions : int
         Distinct stable, plausible equilibria a cold start found for this measurement (the
         lowest in potential energy is reported); 1 for a warm start, which follows
-        continuity; 0 when none was accepted.
+        continuity; 0 when none was accepted. A lower bound unless ``solutions_complete``.
+    solutions_complete : int
+        1 when a cold start's count is complete by the test of :meth:`Estimator._cold_start`
+        (every seed tried, each equilibrium reached from COMPLETE_HITS seeds or more), else 0
+        (always 0 for a warm start).
+    energy_gap : float
+        A cold start: potential energy of the second-lowest equilibrium found less the
+        lowest's, J (how far a branch jump is); NaN when fewer than two were found.
+    branch_excess : float
+        A warm start: how far the branch it follows was above the lowest equilibrium that
+        the last branch watch found, J, at the measurement that watch solved (0: it is the
+        lowest; > 0: another equilibrium is lower); NaN before any watch has finished
+        (:mod:`cdpr_fk_ros.branches`).
     solution : ndarray, or None
         The solver's own unknowns: [pose; tensions] for straight cables, [pose; H; V] for
         the catenary (see :mod:`cdpr_fk_ros.residual`).
@@ -117,6 +160,9 @@ class SolveResult:
     scaled_stiffness: object = None
     solutions: int = 0
     solution: object = None
+    solutions_complete: int = 0
+    energy_gap: float = math.nan
+    branch_excess: float = math.nan
     exit_tensions: object = None
     covariance: object = None
     covariance_time: float = 0.0
@@ -219,10 +265,12 @@ def plausible_max_wrench(robot, factor=1000.0):
     return factor * robot.weight * max(1.0, _span(robot))
 
 
-def seed_guesses(robot, lengths, wrench):
+def seed_guesses(robot, lengths, wrench, orientations=None):
     """Initial guesses y = [s; t] for a cold start, best first, made as they are asked for.
 
-    Orientation candidates (identity first, then tilts and turns); for each, the position
+    Orientation candidates (``orientations``, (roll, pitch, yaw) rad; by default
+    SEED_ORIENTATIONS then WIDE_ORIENTATIONS: identity first, then tilts and turns, then
+    the cube's turns); for each, the position
     that best fits the lengths as rigid cables (a few Gauss-Newton steps from under the
     exit points) and the least-squares tensions of the statics, clipped positive.
 
@@ -233,7 +281,9 @@ def seed_guesses(robot, lengths, wrench):
     a, b = robot.exit_points, robot.attachment_points
     lengths = np.asarray(lengths, dtype=float)
     w_h = homogenized_wrench(robot, wrench)
-    for roll, pitch, yaw in SEED_ORIENTATIONS:
+    if orientations is None:
+        orientations = SEED_ORIENTATIONS + WIDE_ORIENTATIONS
+    for roll, pitch, yaw in orientations:
         rot = rotation_matrix(roll, pitch, yaw)
         arms = b @ rot.T
         offsets = arms - a
@@ -253,6 +303,55 @@ def seed_guesses(robot, lengths, wrench):
         floor = 0.05 * robot.weight / robot.m
         tensions = np.where(np.isfinite(tensions), np.maximum(tensions, floor), floor)
         yield np.concatenate([pose, tensions])
+
+
+@dataclass
+class EquilibriumSearch:
+    """What a cold start's search found (:meth:`Estimator._equilibria`).
+
+    Attributes
+    ----------
+    found : list of [SolveResult, float, int]
+        Each distinct stable, plausible equilibrium, its potential energy (J) and the
+        seeds that reached it, lowest energy first.
+    tried, failures : int
+        Seeds tried, and those whose solve was not accepted.
+    complete : bool
+        See ``SolveResult.solutions_complete``.
+    energy_gap : float
+        Second-lowest energy less the lowest, J; NaN with fewer than two.
+    failure, last : SolveResult or None
+        The failed solve of least loss, and the last solve.
+    iterations : int
+        Relax steps and solver iterations.
+    """
+
+    found: list = None
+    tried: int = 0
+    failures: int = 0
+    complete: bool = False
+    energy_gap: float = math.nan
+    failure: object = None
+    last: object = None
+    iterations: int = 0
+
+    def __post_init__(self):
+        if self.found is None:
+            self.found = []
+
+
+def _tilt(pose):
+    """Angle between the platform's z axis and the base's, rad."""
+    return math.acos(max(-1.0, min(1.0, math.cos(pose[3]) * math.cos(pose[4]))))
+
+
+def drain(steps):
+    """Run a generator to its end; return its return value."""
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            return stop.value
 
 
 class Estimator:
@@ -290,6 +389,8 @@ class Estimator:
         self.last = None
         self.taut = np.ones(robot.m, dtype=bool)
         self.stamp = None
+        #: The branch watch (:mod:`cdpr_fk_ros.branches`); None: no watch.
+        self.watch = BranchWatch(robot, mu)
 
     def reset(self):
         """Forget the warm start: the next solve is a cold start."""
@@ -373,6 +474,8 @@ class Estimator:
             self.last = result.solution
             self.taut = result.taut
         result.solve_time = time.perf_counter() - start
+        if result.converged and self.watch is not None:
+            self.watch.after(result, x, self.stamp)
         return result
 
     def _solved(self, y, loss):
@@ -491,54 +594,91 @@ class Estimator:
     def _cold_start(self, target, x, iterations):
         """Find the stable equilibria from the seeds; report the lowest in energy.
 
-        Each seed of :func:`seed_guesses` (SEED_ORIENTATIONS, in order) is relaxed down the
-        potential energy to a local minimum (:func:`~cdpr_fk_ros.equilibrium.relax`, slack
-        cables included), which the estimator's own solver then solves exactly with the
-        active set found there. Distinct accepted solutions are kept; the search stops once
-        the lowest-energy one has been reached from CONFIRMATIONS seeds.
+        Each seed of :func:`seed_guesses` (SEED_ORIENTATIONS, then WIDE_ORIENTATIONS) is
+        relaxed down the potential energy towards a local minimum
+        (:func:`~cdpr_fk_ros.equilibrium.relax`, slack cables included, RELAX_CHUNK steps
+        at a time up to RELAX_STEPS), which the estimator's own solver then solves exactly
+        with the active set found there; a seed that comes within BASIN_TOLERANCE of an
+        equilibrium already found is counted as reaching it and stops. Distinct accepted
+        solutions are kept. The search stops once the lowest in energy has been reached
+        from CONFIRMATIONS seeds, unless another was found, a seed failed or the lowest is
+        tilted beyond WIDE_TILT: then every seed is tried. The lowest in energy is reported
+        with the count (``solutions``), the energy gap to the second lowest
+        (``energy_gap``), and ``solutions_complete`` = 1 when every seed was tried and each
+        equilibrium was reached from COMPLETE_HITS seeds or more: none was found by one seed
+        alone, the sign (Good-Turing's estimate of the seeds' unseen share) that no basin is
+        left to find. It is evidence from the seeds, not a proof; a search that stopped
+        early says 0, a lower bound.
+        """
+        robot = self.robot
+        m = robot.m
+        search = drain(self._equilibria(target, x))
+        iterations += search.iterations
+        found = search.found
+        if not found:
+            failure = search.failure or SolveResult(
+                np.full(6, np.nan), np.full(m, np.nan), math.inf, 0, False, message='no seed')
+            failure.refuse(f'no stable, plausible equilibrium from {search.tried} seeds: '
+                           f'{failure.message}')
+            best = failure
+        else:
+            best = found[0][0]
+            if best is not search.last:
+                # The estimator's state (UFKNN's network) holds the last solve: redo this one.
+                best = self._solve_active(best.solution, best.taut, target, x, warm=False)
+            best.solutions = len(found)
+            best.solutions_complete = int(search.complete)
+            best.energy_gap = search.energy_gap
+        best.iterations = iterations
+        best.recovered = True
+        return best
+
+    def _equilibria(self, target, x, orientations=None):
+        """The cold start's search, one piece of work per step (a generator).
+
+        Yields None after each relax chunk and each solve, so that a caller can spread the
+        search over time (:mod:`cdpr_fk_ros.branches`); returns an
+        :class:`EquilibriumSearch` (``drain`` runs it through).
         """
         robot = self.robot
         m = robot.m
         lengths, wrench = x[:m], x[m:]
-        found = []              # [result, energy, seeds that reached it]
-        failure = last = None
-        tried = 0
-        for guess in seed_guesses(robot, lengths, wrench):
-            tried += 1
-            pose, tensions, steps = relax(robot, lengths, wrench, guess[:6])
-            iterations += steps
-            known = self._known(found, pose, 10 * SAME_EQUILIBRIUM)
+        search = EquilibriumSearch()
+        found = search.found          # [result, energy, seeds that reached it], by energy
+        for guess in seed_guesses(robot, lengths, wrench, orientations):
+            search.tried += 1
+            pose, known = guess[:6], None
+            for _ in range(0, RELAX_STEPS, RELAX_CHUNK):
+                pose, tensions, steps = relax(robot, lengths, wrench, pose, RELAX_CHUNK)
+                search.iterations += steps
+                yield
+                known = self._known(found, pose, BASIN_TOLERANCE)
+                if known is not None or steps < RELAX_CHUNK:
+                    break
             if known is None:
                 result = self._solve_active(self.problem.unknowns(pose, tensions),
                                             tensions > 0.0, target, x, warm=False)
-                iterations += result.iterations
-                last = result
+                search.iterations += result.iterations
+                search.last = result
+                yield
                 if not result.converged:
-                    if failure is None or result.loss < failure.loss:
-                        failure = result
+                    search.failures += 1
+                    if search.failure is None or result.loss < search.failure.loss:
+                        search.failure = result
                     continue
                 known = self._known(found, result.pose, SAME_EQUILIBRIUM)
                 if known is None:
                     energy = potential_energy(robot, result.pose, lengths, wrench)
                     found.append(known := [result, energy, 0])
+                    found.sort(key=lambda entry: entry[1])
             known[2] += 1
-            if min(found, key=lambda entry: entry[1])[2] >= CONFIRMATIONS:
-                break
-        if not found:
-            failure = failure or SolveResult(np.full(6, np.nan), np.full(m, np.nan), math.inf,
-                                             0, False, message='no seed')
-            failure.refuse(f'no stable, plausible equilibrium from {tried} seeds: '
-                           f'{failure.message}')
-            best = failure
-        else:
-            best = min(found, key=lambda entry: entry[1])[0]
-            if best is not last:
-                # The estimator's state (UFKNN's network) holds the last solve: redo this one.
-                best = self._solve_active(best.solution, best.taut, target, x, warm=False)
-            best.solutions = len(found)
-        best.iterations = iterations
-        best.recovered = True
-        return best
+            if found[0][2] >= CONFIRMATIONS and not search.failures and len(found) == 1 \
+                    and _tilt(found[0][0].pose) <= WIDE_TILT:
+                return search
+        search.complete = bool(found) and min(entry[2] for entry in found) >= COMPLETE_HITS
+        if len(found) > 1:
+            search.energy_gap = float(found[1][1] - found[0][1])
+        return search
 
     @staticmethod
     def _known(found, pose, tolerance):

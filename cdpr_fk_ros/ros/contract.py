@@ -95,11 +95,15 @@ RECORDER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 #: ``solve_info``, one value each, in this order (the label of its one dimension):
 #: the JointState's stamp; wall time of the solve, s; solver iterations; loss L_hat;
 #: 1 if a pose was published; the stability margin, N/m (NaN when not computed); the stable
-#: equilibria found (a cold start's count; 1 for a warm start); 1 for a cold start;
-#: JointStates skipped as stale since the previous solve.
+#: equilibria found (a cold start's count; 1 for a warm start); 1 when that count is complete
+#: (else it is a lower bound); the energy gap between the lowest two, J (NaN: fewer found);
+#: how far the warm branch was above the lowest equilibrium at the last branch watch, J (0:
+#: the lowest; NaN: none yet); 1 for a cold start; JointStates skipped as stale since the
+#: previous solve. See ``SolveResult`` in :mod:`cdpr_fk_ros.estimator`.
 SOLVE_INFO_FIELDS = ('stamp_sec', 'stamp_nanosec', 'solve_time_s', 'iterations', 'loss',
-                     'converged', 'stability_margin', 'solutions', 'cold_start',
-                     'skipped_stale')
+                     'converged', 'stability_margin', 'solutions',
+                     'solutions_complete', 'energy_gap', 'branch_excess',
+                     'cold_start', 'skipped_stale')
 #: ``comparison/errors``: for each estimator, position (m, norm), orientation (rad, largest
 #: Euler angle), tension (N, largest) error against the ground truth, and its solve time.
 COMPARISON_FIELDS = tuple(f'{method}_{what}' for method in PREFIXES for what in (

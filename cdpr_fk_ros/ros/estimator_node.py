@@ -351,6 +351,7 @@ class EstimatorNode(Node):
             self.info_pub.publish(contract.encode(contract.SOLVE_INFO_FIELDS, (
                 stamp.sec, stamp.nanosec, result.solve_time, result.iterations, result.loss,
                 float(result.converged), result.stability_margin, float(result.solutions),
+                float(result.solutions_complete), result.energy_gap, result.branch_excess,
                 float(result.recovered), float(self.skipped))))
         self.skipped = 0
         if not result.converged:

@@ -1,0 +1,173 @@
+"""Branch watch: is the equilibrium that a warm start follows still the lowest in energy?
+
+A cold start reports the lowest-energy equilibrium it finds; a warm start then follows
+that branch by continuity, as the robot itself does. Along a path another stable
+equilibrium can come to lie lower (or the followed one can lose its margin and the robot
+jump), and continuity alone would never say so. The watch solves, now and then, the
+current measurement from a cold start as well (the cold start's own seed search,
+:meth:`cdpr_fk_ros.estimator.Estimator._equilibria`, on a Levenberg-Marquardt estimator of
+its own, so the warm estimator's state is untouched) and compares energies. The warm pose
+is kept whichever way it comes out, so that a controller does not jump; the verdict is
+``SolveResult.branch_excess``: how far the followed branch was above the lowest
+equilibrium found, J (0: it is the lowest).
+
+When: a watch starts every PERIOD warm solves, or at once when the stability margin
+(looked at every MARGIN_EVERY warm solves) has fallen below MARGIN_DROP times its value at
+the previous watch. Cost: the search runs a slice at a time (one relax chunk or one solve,
+a few milliseconds), at most one slice per warm solve, and only while the watch's time is
+at most SHARE of the warm solves' time: its amortized cost is at most 1 + SHARE times the
+solves' alone, whatever the robot. On a robot whose seed search is long the watches are
+then further apart than PERIOD. ``inline`` runs the slice at the end of each solve (the
+bench); a node sets it False and calls :meth:`BranchWatch.step` when it is idle.
+"""
+
+import math
+import time
+
+from .equilibrium import potential_energy
+
+#: Warm solves between the starts of two watches (1 s at 1 kHz).
+PERIOD = 1000
+#: The stability margin is looked at every MARGIN_EVERY warm solves; a watch starts when it
+#: is below MARGIN_DROP times the margin at the previous watch's start.
+MARGIN_EVERY = 50
+MARGIN_DROP = 0.5
+#: The watch's time is at most this share of the warm solves' time.
+SHARE = 0.05
+#: Energies that differ by less than this (J, relative to max(1, |U|)) are equal.
+ENERGY_TOLERANCE = 1e-9
+
+
+class BranchWatch:
+    """The branch watch of one estimator (see the module docstring).
+
+    Parameters
+    ----------
+    robot : Robot
+    mu : float
+        Penalty weight of Eq. (10) for the watch's own solver.
+    period, margin_every, margin_drop, share : optional
+        PERIOD, MARGIN_EVERY, MARGIN_DROP and SHARE.
+
+    Attributes
+    ----------
+    excess : float
+        Verdict of the last watch that finished, J (``SolveResult.branch_excess``).
+    lower_pose : ndarray, shape (6,), or None
+        The lower equilibrium that watch found, when ``excess`` > 0.
+    watched_stamp : float or None
+        The stamp (s) of the measurement it solved, when the solve had one.
+    watches : int
+        Watches finished.
+    solve_time, watch_time : float
+        Time in the warm solves seen and in the watch's slices, s.
+    inline : bool
+        Run a slice at the end of each solve.
+    """
+
+    def __init__(self, robot, mu, period=PERIOD, margin_every=MARGIN_EVERY,
+                 margin_drop=MARGIN_DROP, share=SHARE):
+        if not (isinstance(period, int) and period >= 1):
+            raise ValueError(f'period must be an int >= 1, got {period!r}')
+        if not (0.0 < share <= 1.0):
+            raise ValueError(f'share must be in (0, 1], got {share!r}')
+        self.robot, self.mu = robot, mu
+        self.period, self.margin_every = period, margin_every
+        self.margin_drop, self.share = margin_drop, share
+        self.inline = True
+        self._searcher = None
+        self.forget()
+        self.watches = 0
+        self.solve_time = self.watch_time = 0.0
+
+    def forget(self):
+        """Drop the watch under way and the verdict: the branch has changed (a cold start)."""
+        self._search = None
+        self._since = 0
+        self._margin = math.nan
+        self.excess = math.nan
+        self.lower_pose = None
+        self.watched_stamp = None
+
+    def after(self, result, x, stamp=None):
+        """After a solve: set ``result.branch_excess``, start a watch when due, and run a
+        slice when ``inline``.
+
+        Parameters
+        ----------
+        result : SolveResult
+            A converged solve; ``recovered`` for a cold start.
+        x : ndarray, shape (m + 6,)
+            Its input [lengths; wrench].
+        stamp : float, optional
+            Its stamp, s.
+        """
+        if result.recovered:
+            # A cold start reports the lowest equilibrium it found: a new branch.
+            self.forget()
+            self.excess = result.branch_excess = 0.0
+            return
+        self.solve_time += result.solve_time
+        self._since += 1
+        if self._search is None and (self._since >= self.period or (
+                self._since % self.margin_every == 0
+                and result.stability_margin < self.margin_drop * self._margin)):
+            self._start(result, x, stamp)
+        result.branch_excess = self.excess
+        if self.inline:
+            self.step()
+
+    def _start(self, result, x, stamp):
+        if self._searcher is None:
+            from .lm import LMEstimator
+            self._searcher = LMEstimator(self.robot, self.mu)
+            self._searcher.watch = None
+        m = self.robot.m
+        self._since = 0
+        self._margin = result.stability_margin
+        self._pose = result.pose.copy()
+        self._energy = potential_energy(self.robot, result.pose, x[:m], x[m:])
+        self._stamp = stamp
+        self._search = self._searcher._equilibria(self._searcher.problem.target(x), x)
+
+    @property
+    def running(self):
+        """True while a watch is under way."""
+        return self._search is not None
+
+    def step(self):
+        """Run one slice of the watch under way, if the time budget allows.
+
+        Returns
+        -------
+        bool
+            True when this slice finished the watch (``excess`` is then its verdict).
+        """
+        if self._search is None or self.watch_time > self.share * self.solve_time:
+            return False
+        start = time.perf_counter()
+        try:
+            next(self._search)
+            done = None
+        except StopIteration as stop:
+            done = stop.value
+        self.watch_time += time.perf_counter() - start
+        if done is None:
+            return False
+        self._search = None
+        self.watches += 1
+        self.watched_stamp = self._stamp
+        self.excess, self.lower_pose = self._verdict(done)
+        return True
+
+    def _verdict(self, search):
+        """(excess, lower pose) of a finished search against the watched warm branch."""
+        from .estimator import BASIN_TOLERANCE, Estimator
+        if not search.found:
+            return math.nan, None
+        lowest, energy = search.found[0][0], search.found[0][1]
+        excess = self._energy - energy
+        if excess <= ENERGY_TOLERANCE * max(1.0, abs(energy)) or \
+                Estimator._known(search.found[:1], self._pose, BASIN_TOLERANCE) is not None:
+            return 0.0, None
+        return float(excess), lowest.pose.copy()
