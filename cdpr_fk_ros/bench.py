@@ -15,7 +15,8 @@ of the noise that the robot file declares (``noise.*``; ``--wrench-known`` for a
 that is gravity's, exact) through the solved equations. The noise that ``path`` draws
 (``--length-noise`` and the like) is the data's, and separate. With ground truth, the run
 prints the RMS of z = (estimate - truth) / sd per value: about 1 when the declared noise
-is the drawn one.
+is the drawn one. The branch watch (:mod:`cdpr_fk_ros.branches`) runs inline; its cost is
+printed as the ratio of the warm solves' time with it to without it.
 """
 
 import argparse
@@ -163,6 +164,13 @@ def main(argv=None):
             rms = np.sqrt(np.mean(z ** 2, axis=0))
             print(f'z-score RMS, (estimate - truth) / sd over {len(z)} rows: ' + ', '.join(
                 f'{name} {value:.3f}' for name, value in zip(names, rms)))
+    watch = estimator.watch
+    if watch is not None and watch.solve_time > 0.0:
+        above = sum(bool(r.branch_excess > 0.0) for r in results)
+        print(f'branch watch: {watch.watches} watches; time {watch.watch_time:.3f} s, '
+              f'(warm solves + watch) / warm solves = '
+              f'{1.0 + watch.watch_time / watch.solve_time:.4f}; rows whose branch was above '
+              f'another equilibrium: {above}')
     both = np.array([r.solve_time + r.covariance_time for r in results if r.converged])
     if len(both):
         print(f'solve + covariance: median {np.median(both) * 1e3:.3f} ms, p99 '

@@ -13,11 +13,11 @@ equilibrium found, J (0: it is the lowest).
 
 When: a watch starts every PERIOD warm solves, or at once when the stability margin
 (looked at every MARGIN_EVERY warm solves) has fallen below MARGIN_DROP times its value at
-the previous watch. Cost: the search runs a slice at a time (one relax chunk or one solve,
-a few milliseconds), at most one slice per warm solve, and only while the watch's time is
-at most SHARE of the warm solves' time: its amortized cost is at most 1 + SHARE times the
-solves' alone, whatever the robot. On a robot whose seed search is long the watches are
-then further apart than PERIOD. ``inline`` runs the slice at the end of each solve (the
+the previous watch or cold start. Cost: the search runs a slice at a time (one relax chunk
+or one solve, a few milliseconds), at most one slice per warm solve, and only while the
+watch's time is at most SHARE of the warm solves' time: its amortized cost is at most
+1 + SHARE times the solves' alone (plus one slice), whatever the robot. On a robot whose
+seed search is long the watches are then further apart than PERIOD. ``inline`` runs the slice at the end of each solve (the
 bench); a node sets it False and calls :meth:`BranchWatch.step` when it is idle.
 """
 
@@ -29,7 +29,7 @@ from .equilibrium import potential_energy
 #: Warm solves between the starts of two watches (1 s at 1 kHz).
 PERIOD = 1000
 #: The stability margin is looked at every MARGIN_EVERY warm solves; a watch starts when it
-#: is below MARGIN_DROP times the margin at the previous watch's start.
+#: is below MARGIN_DROP times the margin at the previous watch's start (or cold start).
 MARGIN_EVERY = 50
 MARGIN_DROP = 0.5
 #: The watch's time is at most this share of the warm solves' time.
@@ -69,8 +69,8 @@ class BranchWatch:
                  margin_drop=MARGIN_DROP, share=SHARE):
         if not (isinstance(period, int) and period >= 1):
             raise ValueError(f'period must be an int >= 1, got {period!r}')
-        if not (0.0 < share <= 1.0):
-            raise ValueError(f'share must be in (0, 1], got {share!r}')
+        if not (0.0 < share < math.inf):
+            raise ValueError(f'share must be finite and > 0, got {share!r}')
         self.robot, self.mu = robot, mu
         self.period, self.margin_every = period, margin_every
         self.margin_drop, self.share = margin_drop, share
@@ -106,6 +106,7 @@ class BranchWatch:
             # A cold start reports the lowest equilibrium it found: a new branch.
             self.forget()
             self.excess = result.branch_excess = 0.0
+            self._margin = result.stability_margin
             return
         self.solve_time += result.solve_time
         self._since += 1

@@ -30,7 +30,8 @@ def test_path_then_bench_reproduces_ground_truth_for_each_method(tmp_path):
         result = read_results_csv(out)
         assert list(result)[-30:] == [
             'solve_time_s', 'iterations', 'loss', 'converged', 'slack', 'stability_margin',
-            'solutions', 'solutions_complete', 'energy_gap', 'branch_excess', 'sd_x', 'sd_y', 'sd_z', 'sd_roll', 'sd_pitch', 'sd_yaw', 'sd_t_1',
+            'solutions', 'solutions_complete', 'energy_gap', 'branch_excess', 'sd_x', 'sd_y',
+            'sd_z', 'sd_roll', 'sd_pitch', 'sd_yaw', 'sd_t_1',
             'sd_t_2', 'sd_t_3', 'sd_t_4', 'p_x', 'p_y', 'p_z', 'p_roll', 'p_pitch', 'p_yaw',
             'p_t_1', 'p_t_2', 'p_t_3', 'p_t_4']
         # The network's own output is there for ufknn only.

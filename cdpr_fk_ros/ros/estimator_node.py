@@ -110,6 +110,11 @@ class EstimatorNode(Node):
         self.last_result = None
         self.last_x = None
         self.cold_start_solutions = 0
+        self.cold_start_complete = 0
+        self.cold_start_gap = math.nan
+        if self.estimator.watch is not None:
+            # The branch watch's slices run when the queue is empty, not after each solve.
+            self.estimator.watch.inline = False
         self.solve_times = collections.deque(maxlen=1000)
         self.answered_times = collections.deque(maxlen=1000)
         self._last_marker = 0.0
@@ -334,6 +339,8 @@ class EstimatorNode(Node):
             self._solve(self.pending.pop(0))
         if self.pending:
             self._schedule()
+        elif self.estimator.watch is not None:
+            self.estimator.watch.step()
 
     def _solve(self, measurement):
         lengths, wrench = measurement.lengths, measurement.wrench
@@ -345,6 +352,8 @@ class EstimatorNode(Node):
         self.last_x = (lengths, wrench)
         if result.recovered:
             self.cold_start_solutions = result.solutions
+            self.cold_start_complete = result.solutions_complete
+            self.cold_start_gap = result.energy_gap
         self.solve_times.append(result.solve_time)
         stamp = measurement.header_stamp
         if self._subscribed[self.info_pub]():
@@ -471,10 +480,18 @@ class EstimatorNode(Node):
         elif self.counts['rejected']:
             status.level = DiagnosticStatus.WARN
             status.message = f'rejected {self.counts["rejected"]}: {self.last_rejection}'
+        elif result.branch_excess > 0.0:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f'the followed equilibrium was {result.branch_excess:.4g} J '
+                              'above another stable one at the last branch watch: keeping '
+                              'the warm pose')
         elif self.cold_start_solutions > 1:
             status.level = DiagnosticStatus.WARN
-            status.message = (f'{self.cold_start_solutions} stable equilibria fit the last '
-                              'cold start: following the lowest in potential energy')
+            status.message = (f'{"" if self.cold_start_complete else "at least "}'
+                              f'{self.cold_start_solutions} stable equilibria fit the last '
+                              'cold start (the next '
+                              f'{self.cold_start_gap:.4g} J higher): following the lowest in '
+                              'potential energy')
         elif sd[:3].max() > self.diagnostics_max_position_stddev:
             status.level = DiagnosticStatus.WARN
             status.message = (f'position standard deviation {sd[:3].max():.3g} m exceeds '
@@ -519,6 +536,11 @@ class EstimatorNode(Node):
                 or 'none',
                 'stability margin (N/m)': f'{result.stability_margin:.6g}',
                 'equilibria found (last cold start)': self.cold_start_solutions,
+                'equilibrium count complete (last cold start)': self.cold_start_complete,
+                'energy gap to the next equilibrium (J, last cold start)':
+                    f'{self.cold_start_gap:.6g}',
+                'branch watch: followed equilibrium above the lowest (J)':
+                    f'{result.branch_excess:.6g}',
             })
         if sd is not None:
             values.update({
