@@ -4,16 +4,26 @@ cold start, and the branch watch of warm starts."""
 import dataclasses
 import math
 
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticStatus
 import numpy as np
 import pytest
+from rclpy.node import Node
+from rclpy.serialization import serialize_message
 from scipy.spatial.transform import Rotation
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
 from cdpr_fk_ros.branches import BranchWatch
 from cdpr_fk_ros.equilibrium import potential_energy, relax
 from cdpr_fk_ros.estimator import COMPLETE_HITS, drain, SEED_ORIENTATIONS, WIDE_ORIENTATIONS
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import sample_gravity_path
+from cdpr_fk_ros.ros.contract import decode, SOLVE_INFO_FIELDS
+from cdpr_fk_ros.ros.fk_node import FKNode
 
+from conftest import PAPER_YAML
+from ros_helpers import overrides, ros_context, spin_until
 from test_equilibria import top_heavy_robot, TOP_HEAVY_LENGTHS
 
 
@@ -160,3 +170,47 @@ def test_the_watch_keeps_to_its_share_and_starts_when_the_margin_falls(paper_rob
         started.append(estimator.watch.running or estimator.watch.watches > 0)
         assert result.stability_margin < cold.stability_margin
     assert started.index(True) == 3                  # the 4th warm solve
+
+
+def test_the_node_warns_and_says_in_solve_info_that_the_branch_is_above(
+        domain_id, paper_robot):
+    robot = top_heavy_robot(paper_robot)
+    (low, low_energy), (high, high_energy) = two_branches(robot)
+    infos = []
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(
+            PAPER_YAML, wrench_source='gravity',
+            robot__attachment_points=robot.attachment_points.ravel().tolist()))
+        assert not fk.estimator.watch.inline        # the node runs slices when idle
+        fk.estimator.watch = BranchWatch(robot, fk.estimator.problem.mu, period=3,
+                                         share=1e9)
+        fk.estimator.watch.inline = False
+        probe = Node('probe', context=context)
+        probe.create_subscription(Float64MultiArray, 'solve_info',
+                                  lambda msg: infos.append(decode(msg, SOLVE_INFO_FIELDS)),
+                                  1000)
+        for node in (fk, probe):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: fk.info_pub.get_subscription_count(), timeout=20)
+        fk.estimator.seed(high)
+        msg = JointState(name=list(robot.cable_names),
+                         position=[float(v) for v in TOP_HEAVY_LENGTHS])
+        for k in range(1, 3001):
+            msg.header.stamp = Time(sec=k)
+            fk._on_joint_state(serialize_message(msg))
+            fk._solve_pending()
+            if fk.estimator.watch.watches and fk.last_result.branch_excess > 0:
+                break
+        result = fk.last_result
+        assert result.converged and np.abs(result.pose - high[:6]).max() < 1e-7
+        assert result.branch_excess == pytest.approx(high_energy - low_energy, abs=1e-6)
+        status = fk.diagnostic_status()
+        values = {kv.key: kv.value for kv in status.values}
+        assert status.level == DiagnosticStatus.WARN
+        assert 'above another stable one' in status.message
+        assert float(values['branch watch: followed equilibrium above the lowest (J)']) == \
+            pytest.approx(result.branch_excess, rel=1e-5)
+        assert spin_until(executor, lambda: infos and infos[-1]['stamp_sec'] == k, timeout=20)
+        assert infos[-1]['branch_excess'] == pytest.approx(result.branch_excess)
+        assert infos[-1]['solutions'] == 1 and infos[-1]['solutions_complete'] == 0
+        assert math.isnan(infos[0]['branch_excess'])
