@@ -17,8 +17,9 @@ the previous watch or cold start. Cost: the search runs a slice at a time (one r
 or one solve, a few milliseconds), at most one slice per warm solve, and only while the
 watch's time is at most SHARE of the warm solves' time: its amortized cost is at most
 1 + SHARE times the solves' alone (plus one slice), whatever the robot. On a robot whose
-seed search is long the watches are then further apart than PERIOD. ``inline`` runs the slice at the end of each solve (the
-bench); a node sets it False and calls :meth:`BranchWatch.step` when it is idle.
+seed search is long the watches are then further apart than PERIOD. ``inline`` runs the
+slice at the end of each solve (the bench); a node sets it False and calls
+:meth:`BranchWatch.step` when it is idle.
 """
 
 import math
