@@ -63,9 +63,9 @@ RELAX_CHUNK = 5
 RELAX_STEPS = 60
 BASIN_TOLERANCE = 1e-3
 #: Cold start: stop once the lowest-energy equilibrium found has been reached from this
-#: many seeds, unless there is a sign of others: two found, a seed that failed, or the
-#: lowest tilted beyond WIDE_TILT (rad, the largest tilt of SEED_ORIENTATIONS), a
-#: landscape that reaches beyond the first seeds. Then every seed is tried.
+#: many seeds, unless there is a sign of others: two found, or the lowest tilted beyond
+#: WIDE_TILT (rad, the largest tilt of SEED_ORIENTATIONS), a landscape that reaches beyond
+#: the first seeds. Then every seed is tried.
 CONFIRMATIONS = 3
 WIDE_TILT = 0.6
 #: Cold start: the count is complete (``solutions_complete``) when every seed was tried and
@@ -601,8 +601,8 @@ class Estimator:
         with the active set found there; a seed that comes within BASIN_TOLERANCE of an
         equilibrium already found is counted as reaching it and stops. Distinct accepted
         solutions are kept. The search stops once the lowest in energy has been reached
-        from CONFIRMATIONS seeds, unless another was found, a seed failed or the lowest is
-        tilted beyond WIDE_TILT: then every seed is tried. The lowest in energy is reported
+        from CONFIRMATIONS seeds, unless another was found or the lowest is tilted beyond
+        WIDE_TILT: then every seed is tried. The lowest in energy is reported
         with the count (``solutions``), the energy gap to the second lowest
         (``energy_gap``), and ``solutions_complete`` = 1 when every seed was tried and each
         equilibrium was reached from COMPLETE_HITS seeds or more: none was found by one seed
@@ -672,7 +672,7 @@ class Estimator:
                     found.append(known := [result, energy, 0])
                     found.sort(key=lambda entry: entry[1])
             known[2] += 1
-            if found[0][2] >= CONFIRMATIONS and not search.failures and len(found) == 1 \
+            if found[0][2] >= CONFIRMATIONS and len(found) == 1 \
                     and _tilt(found[0][0].pose) <= WIDE_TILT:
                 return search
         search.complete = bool(found) and min(entry[2] for entry in found) >= COMPLETE_HITS

@@ -57,9 +57,10 @@ def test_a_layout_is_decoded_by_its_label_not_by_position():
     assert contract.decode(msg, contract.SOLVE_INFO_FIELDS) == dict(
         zip(contract.SOLVE_INFO_FIELDS, map(float, values)))
     msg.layout.dim[0].label = 'stamp_sec,stamp_nanosec'
-    with pytest.raises(ValueError, match='label has 2 names for 10 values'):
+    with pytest.raises(ValueError, match=f'label has 2 names for '
+                       f'{len(contract.SOLVE_INFO_FIELDS)} values'):
         contract.decode(msg, contract.SOLVE_INFO_FIELDS)
-    with pytest.raises(ValueError, match='10 values expected'):
+    with pytest.raises(ValueError, match=f'{len(contract.SOLVE_INFO_FIELDS)} values expected'):
         contract.encode(contract.SOLVE_INFO_FIELDS, [1.0])
 
 
