@@ -11,7 +11,9 @@ already queued in rclpy's events executor): the oldest queued measurement is sol
 those more than ``max_age`` older than the newest JointState received are skipped as
 stale and counted. Caught up, every message is answered; behind, the node answers the
 freshest and drops the backlog, never falling further behind. The solve gets the stamps,
-so a warm start's predictor sees a skip as a gap.
+so a warm start's predictor sees a skip as a gap. When the queue is empty the estimator's
+branch watch (:mod:`cdpr_fk_ros.branches`) runs one slice of its search; diagnostics warn
+when it finds the followed equilibrium above another.
 
 A message that is rejected, or whose solve does not converge, publishes no pose: it is
 counted, logged (throttled) and shown in diagnostics, and ``solve_info`` carries converged
