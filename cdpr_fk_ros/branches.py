@@ -11,6 +11,11 @@ is kept whichever way it comes out, so that a controller does not jump; the verd
 ``SolveResult.branch_excess``: how far the followed branch was above the lowest
 equilibrium found, J (0: it is the lowest).
 
+Which search: one watch in FULL_EVERY runs the cold start's whole seed search, which finds
+new basins; the others are continuation, one solve from each equilibrium the previous watch
+found (a few milliseconds in all), so a lower branch that the robot could jump to is
+followed as closely as the warm one.
+
 When: a watch starts every PERIOD warm solves, or at once when the stability margin
 (looked at every MARGIN_EVERY warm solves) has fallen below MARGIN_DROP times its value at
 the previous watch or cold start. Cost: the search runs a slice at a time (one relax chunk
@@ -35,6 +40,9 @@ MARGIN_EVERY = 50
 MARGIN_DROP = 0.5
 #: The watch's time is at most this share of the warm solves' time.
 SHARE = 0.05
+#: One watch in FULL_EVERY runs the cold start's whole seed search; the others follow the
+#: equilibria that the last one found (continuation: one solve from each).
+FULL_EVERY = 10
 #: Energies that differ by less than this (J, relative to max(1, |U|)) are equal.
 ENERGY_TOLERANCE = 1e-9
 
@@ -47,8 +55,8 @@ class BranchWatch:
     robot : Robot
     mu : float
         Penalty weight of Eq. (10) for the watch's own solver.
-    period, margin_every, margin_drop, share : optional
-        PERIOD, MARGIN_EVERY, MARGIN_DROP and SHARE.
+    period, margin_every, margin_drop, share, full_every : optional
+        PERIOD, MARGIN_EVERY, MARGIN_DROP, SHARE and FULL_EVERY.
 
     Attributes
     ----------
@@ -67,7 +75,7 @@ class BranchWatch:
     """
 
     def __init__(self, robot, mu, period=PERIOD, margin_every=MARGIN_EVERY,
-                 margin_drop=MARGIN_DROP, share=SHARE):
+                 margin_drop=MARGIN_DROP, share=SHARE, full_every=FULL_EVERY):
         if not (isinstance(period, int) and period >= 1):
             raise ValueError(f'period must be an int >= 1, got {period!r}')
         if not (0.0 < share < math.inf):
@@ -75,6 +83,7 @@ class BranchWatch:
         self.robot, self.mu = robot, mu
         self.period, self.margin_every = period, margin_every
         self.margin_drop, self.share = margin_drop, share
+        self.full_every = full_every
         self.inline = True
         self._searcher = None
         self.forget()
@@ -86,6 +95,8 @@ class BranchWatch:
         self._search = None
         self._since = 0
         self._margin = math.nan
+        self._branches = []
+        self._followed = 0
         self.excess = math.nan
         self.lower_pose = None
         self.watched_stamp = None
@@ -130,7 +141,31 @@ class BranchWatch:
         self._pose = result.pose.copy()
         self._energy = potential_energy(self.robot, result.pose, x[:m], x[m:])
         self._stamp = stamp
-        self._search = self._searcher._equilibria(self._searcher.problem.target(x), x)
+        target = self._searcher.problem.target(x)
+        if self._branches and self._followed < self.full_every - 1:
+            self._followed += 1
+            self._search = self._follow(target, x)
+        else:
+            self._followed = 0
+            self._search = self._searcher._equilibria(target, x)
+
+    def _follow(self, target, x):
+        """Continuation: solve x from each equilibrium the last search found (a generator,
+        one solve per step); returns an EquilibriumSearch of those still there."""
+        from .estimator import EquilibriumSearch, SAME_EQUILIBRIUM
+        searcher, m = self._searcher, self.robot.m
+        search = EquilibriumSearch()
+        for solution, taut in self._branches:
+            result = searcher._solve_active(solution, taut, target, x, warm=True)
+            search.tried += 1
+            search.iterations += result.iterations
+            yield
+            if result.converged and \
+                    searcher._known(search.found, result.pose, SAME_EQUILIBRIUM) is None:
+                search.found.append([result, potential_energy(
+                    self.robot, result.pose, x[:m], x[m:]), 1])
+        search.found.sort(key=lambda entry: entry[1])
+        return search
 
     @property
     def running(self):
@@ -158,6 +193,8 @@ class BranchWatch:
             return False
         self._search = None
         self.watches += 1
+        self._branches = [(entry[0].solution.copy(), entry[0].taut.copy())
+                          for entry in done.found]
         self.watched_stamp = self._stamp
         self.excess, self.lower_pose = self._verdict(done)
         return True

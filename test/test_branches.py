@@ -140,6 +140,13 @@ def test_the_branch_watch_says_the_warm_branch_is_above_and_keeps_its_pose(
             assert np.abs(estimator.watch.lower_pose - low[:6]).max() < 1e-6
         else:
             assert estimator.watch.lower_pose is None
+        # The next watch follows the equilibria the first found: one solve from each.
+        for count in range(1, 20):
+            estimator.solve(TOP_HEAVY_LENGTHS, wrench)
+            if estimator.watch.watches == 2:
+                break
+        assert estimator.watch.watches == 2 and count <= 3 + 2 + 1
+        assert estimator.watch.excess == pytest.approx(excess, abs=1e-6)
 
 
 def test_the_watch_keeps_to_its_share_and_starts_when_the_margin_falls(paper_robot):
