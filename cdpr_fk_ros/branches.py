@@ -13,8 +13,8 @@ equilibrium found, J (0: it is the lowest).
 
 Which search: one watch in FULL_EVERY runs the cold start's whole seed search, which finds
 new basins; the others are continuation, one solve from each equilibrium the previous watch
-found (a few milliseconds in all), so a lower branch that the robot could jump to is
-followed as closely as the warm one.
+or the cold start found (a few milliseconds in all), so a lower branch that the robot could
+jump to is followed as closely as the warm one.
 
 When: a watch starts every PERIOD warm solves, or at once when the stability margin
 (looked at every MARGIN_EVERY warm solves) has fallen below MARGIN_DROP times its value at
@@ -101,7 +101,7 @@ class BranchWatch:
         self.lower_pose = None
         self.watched_stamp = None
 
-    def after(self, result, x, stamp=None):
+    def after(self, result, x, stamp=None, branches=()):
         """After a solve: set ``result.branch_excess``, start a watch when due, and run a
         slice when ``inline``.
 
@@ -113,12 +113,16 @@ class BranchWatch:
             Its input [lengths; wrench].
         stamp : float, optional
             Its stamp, s.
+        branches : list of (ndarray, ndarray of bool), optional
+            A cold start's: the solutions and active sets of the equilibria it found, for
+            the watches to follow.
         """
         if result.recovered:
             # A cold start reports the lowest equilibrium it found: a new branch.
             self.forget()
             self.excess = result.branch_excess = 0.0
             self._margin = result.stability_margin
+            self._branches = list(branches)
             return
         self.solve_time += result.solve_time
         self._since += 1

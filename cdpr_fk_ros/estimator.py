@@ -391,6 +391,9 @@ class Estimator:
         self.stamp = None
         #: The branch watch (:mod:`cdpr_fk_ros.branches`); None: no watch.
         self.watch = BranchWatch(robot, mu)
+        #: The equilibria the last cold start's search found, [(solution, taut)], lowest
+        #: energy first: the branches the watch follows.
+        self.found_equilibria = []
 
     def reset(self):
         """Forget the warm start: the next solve is a cold start."""
@@ -459,6 +462,7 @@ class Estimator:
         if result is None or not result.converged:
             iterations = result.iterations if result is not None else 0
             warm_failure = result.message if result is not None else ''
+            self.found_equilibria = []
             result = self._cold_start(target, x, iterations)
             if warm_failure and result.converged:
                 result.message = f'cold start after the warm start failed: {warm_failure}'
@@ -475,7 +479,7 @@ class Estimator:
             self.taut = result.taut
         result.solve_time = time.perf_counter() - start
         if result.converged and self.watch is not None:
-            self.watch.after(result, x, self.stamp)
+            self.watch.after(result, x, self.stamp, self.found_equilibria)
         return result
 
     def _solved(self, y, loss):
@@ -627,6 +631,8 @@ class Estimator:
                 # The estimator's state (UFKNN's network) holds the last solve: redo this one.
                 best = self._solve_active(best.solution, best.taut, target, x, warm=False)
             best.solutions = len(found)
+            self.found_equilibria = [(entry[0].solution.copy(), entry[0].taut.copy())
+                                     for entry in found]
             best.solutions_complete = int(search.complete)
             best.energy_gap = search.energy_gap
         best.iterations = iterations

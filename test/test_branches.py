@@ -221,3 +221,21 @@ def test_the_node_warns_and_says_in_solve_info_that_the_branch_is_above(
         assert infos[-1]['branch_excess'] == pytest.approx(result.branch_excess)
         assert infos[-1]['solutions'] == 1 and infos[-1]['solutions_complete'] == 0
         assert math.isnan(infos[0]['branch_excess'])
+
+
+def test_after_a_cold_start_the_watch_follows_the_equilibria_it_found(paper_robot):
+    robot = top_heavy_robot(paper_robot)
+    wrench = robot.gravity_wrench()
+    (low, low_energy), (high, high_energy) = two_branches(robot)
+    estimator = make_estimator('lm', robot)
+    estimator.watch = BranchWatch(robot, estimator.problem.mu, period=3, share=1e9)
+    cold = estimator.solve(TOP_HEAVY_LENGTHS, wrench)
+    assert cold.solutions == 2 and len(estimator.found_equilibria) == 2
+    estimator.seed(high)                  # as if the robot had been on the other branch
+    for count in range(1, 20):
+        result = estimator.solve(TOP_HEAVY_LENGTHS, wrench)
+        if estimator.watch.watches:
+            break
+    # Three warm solves, then one slice per branch and one to finish: no seed search.
+    assert count <= 3 + 2 + 1 and np.abs(result.pose - high[:6]).max() < 1e-7
+    assert estimator.watch.excess == pytest.approx(high_energy - low_energy, abs=1e-6)
