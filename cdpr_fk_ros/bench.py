@@ -22,7 +22,8 @@ are ignored). The noise that ``path`` draws
 (``--length-noise`` and the like) is the data's, and separate. With ground truth, the run
 prints the RMS of z = (estimate - truth) / sd per value over every converged row (slack
 cables included) and the largest |z|: an RMS about 1 when the declared noise is the drawn
-one.
+one. The branch watch (:mod:`cdpr_fk_ros.branches`) runs inline; its cost is printed as
+the ratio of the warm solves' time with it to without it.
 """
 
 import argparse
@@ -215,6 +216,13 @@ def main(argv=None):
                 f'{name} {value:.3f}' for name, value in zip(names, rms)))
             print('z-score largest |z|: ' + ', '.join(
                 f'{name} {value:.3g}' for name, value in zip(names, np.abs(z).max(axis=0))))
+    watch = estimator.watch
+    if watch is not None and watch.solve_time > 0.0:
+        above = sum(bool(r.branch_excess > 0.0) for r in results)
+        print(f'branch watch: {watch.watches} watches; time {watch.watch_time:.3f} s, '
+              f'(warm solves + watch) / warm solves = '
+              f'{1.0 + watch.watch_time / watch.solve_time:.4f}; rows whose branch was above '
+              f'another equilibrium: {above}')
     both = np.array([r.solve_time + r.covariance_time for r in results if r.converged])
     if len(both):
         print(f'solve + covariance: median {np.median(both) * 1e3:.3f} ms, p99 '
