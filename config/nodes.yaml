@@ -18,7 +18,8 @@ fk_node:
     stamp_tolerance: 0.0001
     # a wrench older than this is not used; a JointState waits at most this for its wrench, s
     wrench_timeout: 0.5
-    # a JointState more than this older than the newest one received is skipped as stale, not
+    # a JointState whose stamp is more than this older than the newest one received, or that
+    #   has waited more than this in the node (steady clock), is skipped as stale, not
     #   answered, s; 0: answer every one
     max_age: 0.01
     # keep-last depth of the input subscriptions (read-only)
@@ -65,7 +66,8 @@ lm_node:
     stamp_tolerance: 0.0001
     # a wrench older than this is not used; a JointState waits at most this for its wrench, s
     wrench_timeout: 0.5
-    # a JointState more than this older than the newest one received is skipped as stale, not
+    # a JointState whose stamp is more than this older than the newest one received, or that
+    #   has waited more than this in the node (steady clock), is skipped as stale, not
     #   answered, s; 0: answer every one
     max_age: 0.01
     # keep-last depth of the input subscriptions (read-only)

@@ -1,6 +1,7 @@
 """Real nodes, spun in the test process without launch: sim -> fk_node -> probe."""
 
 import re
+import time
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -179,7 +180,7 @@ def test_sim_to_fk_node_lm_node_and_comparison_writes_the_comparison(domain_id, 
             and sim.pose_pub.get_subscription_count() >= 1, timeout=20)
         executor.add_node(sim)
         assert spin_until(executor, lambda: len(errors) >= waypoints and
-                          len(lm_probe.poses) >= waypoints, timeout=60)
+                          len(lm_probe.poses) >= waypoints, timeout=60), (fk.counts, lm.counts)
         rows = comparison.write_report()
     for e in errors:
         assert e['ufknn_position_m'] < 1e-6 and e['lm_position_m'] < 1e-6
@@ -391,7 +392,9 @@ def _info_by_stamp(infos):
     return on_info
 
 
-@pytest.mark.parametrize('max_age,answered', [(0.01, 11), (0.0, 30)])
+# Stamps 0.1 s apart and max_age 1 s: the wait rule (a measurement that waited over max_age
+# is stale too) leaves the 11 fresh ones a second to be solved, which a loaded machine has.
+@pytest.mark.parametrize('max_age,answered', [(1.0, 11), (0.0, 30)])
 def test_behind_the_node_answers_the_freshest_and_counts_the_stale(domain_id, max_age,
                                                                    answered):
     path = ground_truth_path(ROBOT, spiral(waypoints=400), default_tensions(ROBOT))
@@ -408,7 +411,7 @@ def test_behind_the_node_answers_the_freshest_and_counts_the_stale(domain_id, ma
 
         def arrive(i):
             """What the executor does with one waypoint's messages: take them."""
-            stamp = Time(sec=50, nanosec=i * 1_000_000)
+            stamp = Time(sec=50 + i // 10, nanosec=(i % 10) * 100_000_000)
             wrench, joints = waypoint_messages(ROBOT, path, i, stamp)
             fk._on_wrench(serialize_message(wrench))
             fk._on_joint_state(serialize_message(joints))
@@ -420,8 +423,9 @@ def test_behind_the_node_answers_the_freshest_and_counts_the_stale(domain_id, ma
             assert spin_until(executor, lambda: stamp in probe.poses, timeout=10)
         # Behind: 30 waypoints are taken before the node's solve gets its turn.
         burst = [arrive(i) for i in range(5, 35)]
-        assert spin_until(executor, lambda: not fk.pending and len(probe.poses) == 5 + answered
-                          and len(infos) == 5 + answered, timeout=20)
+        assert spin_until(executor, lambda: not fk.scheduler.pending
+                          and len(probe.poses) == 5 + answered and len(infos) == 5 + answered,
+                          timeout=20)
         status = fk.diagnostic_status()
     fresh = burst[len(burst) - answered:]
     assert sorted(probe.poses)[5:] == fresh                   # the newest, in order
@@ -432,6 +436,56 @@ def test_behind_the_node_answers_the_freshest_and_counts_the_stale(domain_id, ma
         # The warm start bridges the skip: right, and no cold start.
         assert infos[stamp]['cold_start'] == 0.0
         assert np.abs(probe.poses[stamp][1] - path.poses[35 - answered + k]).max() < 1e-6
+
+
+def test_stamps_a_microsecond_apart_go_stale_by_their_wait_and_are_counted(domain_id):
+    """A driver stamping with a counter: the stamps never say a message is old, its wait does."""
+    path = ground_truth_path(ROBOT, spiral(waypoints=400), default_tensions(ROBOT))
+    max_age = 0.05
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(PAPER_YAML, max_age=max_age))
+        probe_node = rclpy_node(context, 'probe')
+        probe, infos = Probe(probe_node), {}
+        probe_node.create_subscription(Float64MultiArray, 'solve_info', _info_by_stamp(infos),
+                                       100)
+        for node in (fk, probe_node):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
+                          fk.info_pub.get_subscription_count(), timeout=20)
+
+        def arrive(i):
+            stamp = Time(sec=50, nanosec=i * 1000)
+            wrench, joints = waypoint_messages(ROBOT, path, i, stamp)
+            fk._on_wrench(serialize_message(wrench))
+            fk._on_joint_state(serialize_message(joints))
+            return stamp_ns(stamp)
+
+        for i in range(5):
+            stamp = arrive(i)
+            assert spin_until(executor, lambda: stamp in probe.poses, timeout=10)
+        # 30 taken, then not solved before they have waited max_age (the executor does not
+        # spin meanwhile); their stamps span 29 us, far under max_age.
+        burst = [arrive(i) for i in range(5, 35)]
+        deadline = fk.scheduler.pending[-1].arrival + max_age * 1e9
+        while time.monotonic_ns() <= deadline:
+            time.sleep(max_age / 10)
+        last = arrive(35)
+        assert spin_until(executor, lambda: last in probe.poses and last in infos
+                          and not fk.scheduler.pending, timeout=20)
+        status = fk.diagnostic_status()
+    assert not set(burst) & set(probe.poses)
+    assert fk.counts['skipped stale'] == fk.counts['skipped stale.waited'] == 30
+    assert infos[last]['skipped_stale'] == 30
+    # Every stamp after the first advanced by 1 us, under a tenth of the arrival interval.
+    assert fk.counts['stamp suspect'] == 35 and fk.counts['rejected'] == 0
+    values = {kv.key: kv.value for kv in status.values}
+    assert values['stamps advancing under a tenth of the arrival interval (arrival time used)'] \
+        == '35'
+    assert values['skipped stale: waited over max_age'] == '30'
+    assert status.level == DiagnosticStatus.WARN and 'arrival time' in status.message
+    # The predictor ran on the arrival clock: the warm start bridged the skip.
+    assert infos[last]['cold_start'] == 0.0
+    assert np.abs(probe.poses[last][1] - path.poses[35]).max() < 1e-6
 
 
 def test_pose_with_covariance_and_stamped_tensions_come_with_every_pose(domain_id):

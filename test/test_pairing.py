@@ -31,3 +31,21 @@ def test_waiting_is_bounded_and_expires_oldest_first():
     for stamp in range(10):
         pairing.add_wrench(stamp, stamp, 0)
     assert len(pairing._wrench_stamps) == 2 and pairing.latest() == (9, 9)
+
+
+def test_the_nearest_wrench_within_tolerance_is_paired():
+    pairing = WrenchPairing(depth=10)
+    for stamp in (1000, 1001, 1002, 1003):                  # stamps 1 apart, tolerance 100
+        pairing.add_wrench(stamp, f'w{stamp}', tolerance=100)
+    assert pairing.add_joint_state(1002, 'j', tolerance=100) == ('w1002', [])
+    assert pairing.add_joint_state(1090, 'k', tolerance=100) == ('w1003', [])
+    assert pairing.add_joint_state(999, 'l', tolerance=100) == ('w1000', [])
+
+
+def test_a_wrench_older_than_every_one_kept_still_completes_its_joint_state():
+    pairing = WrenchPairing(depth=2)
+    pairing.add_wrench(10, 'w10', 0)
+    pairing.add_wrench(11, 'w11', 0)
+    assert pairing.add_joint_state(5, 'j', 0) == (None, [])
+    assert pairing.add_wrench(5, 'w5', 0) == [(5, 'j', 'w5')]
+    assert pairing.latest() == (11, 'w11') and sorted(pairing._wrenches) == [10, 11]

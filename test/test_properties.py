@@ -102,7 +102,7 @@ def test_no_callback_raises_and_no_unflagged_or_nonfinite_pose_is_published(fk, 
             msg = JointState(name=names, position=positions)
             msg.header.stamp = stamp
             node._on_joint_state(serialize_message(msg))
-    while node.pending:
+    while node.scheduler.pending:
         node._solve_pending()
     node._expire()
     for msg, result in recorder.poses[before:]:
@@ -119,7 +119,7 @@ def test_no_callback_raises_and_no_unflagged_or_nonfinite_pose_is_published(fk, 
     # still waiting for its wrench: none is lost silently.
     counts = node.counts
     assert counts['received'] == counts['answered'] + counts['rejected'] + len(
-        node.pairing) + counts['skipped stale']
+        node.scheduler.pairing) + counts['skipped stale']
 
 
 robot_values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(),

@@ -45,6 +45,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from ..methods import METHODS, SETTINGS
 from ..path import PAPER_SPIRAL
 from ..robot import NOISE_KEYS, ROBOT_KEYS, robot_from_parameters
+from .scheduler import WRENCH_SOURCES
 
 # -- topics -------------------------------------------------------------------------------
 
@@ -174,8 +175,6 @@ class Param:
                              f'got {value!r}')
 
 
-WRENCH_SOURCES = ('stamped', 'latest', 'gravity')
-
 #: Parameters of every estimator node (fk_node, lm_node), besides the robot file's.
 ESTIMATOR_PARAMETERS = {
     'estimator.method': Param('ufknn', 'solver: ' + ', '.join(METHODS), choices=METHODS),
@@ -188,8 +187,10 @@ ESTIMATOR_PARAMETERS = {
     'wrench_timeout': Param(0.5, 'a wrench older than this is not used; a JointState waits '
                             'at most this for its wrench, s', read_only=False, low=0.0,
                             high=60.0),
-    'max_age': Param(0.01, 'a JointState more than this older than the newest one received '
-                     'is skipped as stale, not answered, s; 0: answer every one',
+    'max_age': Param(0.01, 'a JointState whose stamp is more than this older than the '
+                     'newest one received, or that has waited more than this in the node '
+                     '(steady clock), is skipped as stale, not answered, s; 0: answer every '
+                     'one',
                      read_only=False, low=0.0, high=60.0),
     'input_depth': Param(1000, 'keep-last depth of the input subscriptions', low=1,
                          high=10000),

@@ -4,14 +4,21 @@
 method and output prefix. Topics, QoS, parameters and layouts are in
 :mod:`cdpr_fk_ros.ros.contract`.
 
-Per JointState: check its stamp and names, pair it with its wrench (``wrench_source``),
-and queue it. The queue is solved after the executor has taken every message that had
-arrived (an executor task, queued again per solve, whose turn comes after the messages
-already queued in rclpy's events executor): the oldest queued measurement is solved, and
-those more than ``max_age`` older than the newest JointState received are skipped as
-stale and counted. Caught up, every message is answered; behind, the node answers the
-freshest and drops the backlog, never falling further behind. The solve gets the stamps,
-so a warm start's predictor sees a skip as a gap.
+Per JointState: read its stamp and names and hand it, with the steady clock at take, to
+the :class:`~cdpr_fk_ros.ros.scheduler.Scheduler`, which checks the stamp, pairs it with
+its wrench (``wrench_source``) and queues it. The queue is solved after the executor has
+taken every message that had arrived (an executor task, queued again per solve, whose turn
+comes after the messages already queued in rclpy's events executor): the oldest fresh
+measurement is solved, and the stale ones (stamp more than ``max_age`` older than the
+newest, or waited more than ``max_age`` in the node) are skipped and counted. Caught up,
+every message is answered; behind, the node answers the freshest and drops the backlog,
+never falling further behind. The solve gets the scheduler's predictor clock (the stamps,
+while they advance as time does), so a warm start's predictor sees a skip as a gap.
+
+The arrival time is the node's steady clock when the callback runs, right after rclpy
+takes the message: Jazzy's rclpy has the rmw's ``received_timestamp`` (message info) only
+for a callback taking two arguments, which its events executor does not support, and that
+timestamp is the system clock's, not the steady clock's.
 
 A message that is rejected, or whose solve does not converge, publishes no pose: it is
 counted, logged (throttled) and shown in diagnostics, and ``solve_info`` carries converged
@@ -45,22 +52,13 @@ from ..uncertainty import solution_covariance, standard_deviations
 from . import contract
 from .conversions import (fill_pose, JointStateReader, msg_to_pose, PoseStampedWriter,
                           read_serialized_wrench, ros_pose_covariance, stamp_ns)
-from .pairing import WrenchPairing
+from .scheduler import Scheduler
 
 _NUMBERS = re.compile(r'[-+]?[0-9][0-9.e+-]*|nan|inf')
-#: Parameters read on every message, kept as attributes and updated when they are set.
-_LIVE = ('wrench_source', 'stamp_tolerance', 'wrench_timeout', 'max_age',
-         'diagnostics.max_position_stddev', 'diagnostics.max_orientation_stddev')
-
-
-@dataclasses.dataclass
-class Measurement:
-    """A complete measurement waiting for its solve."""
-
-    stamp: int                   # ns
-    header_stamp: object         # builtin_interfaces/Time
-    lengths: np.ndarray          # m, robot order
-    wrench: np.ndarray           # N, N m
+#: Parameters read on every message, kept as attributes and updated when they are set:
+#: the scheduler's, and the node's own.
+_SCHEDULING = ('wrench_source', 'stamp_tolerance', 'wrench_timeout', 'max_age')
+_LIVE = ('diagnostics.max_position_stddev', 'diagnostics.max_orientation_stddev')
 
 
 class EstimatorNode(Node):
@@ -94,19 +92,15 @@ class EstimatorNode(Node):
         self.marker_period = params['marker_period']
         for key in _LIVE:
             setattr(self, key.replace('.', '_'), params[key])
+        depth = params['input_depth']
+        self.scheduler = Scheduler(depth, self.robot.gravity_wrench(),
+                                   warn=self._warn,
+                                   **{key: params[key] for key in _SCHEDULING})
+        self.counts = self.scheduler.counts      # the node counts its own kinds there too
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._load_weights()
 
-        depth = params['input_depth']
         self.reader = JointStateReader(self.robot.cable_names)
-        # JointStates waiting for their wrench: (header stamp, lengths, arrival time).
-        self.pairing = WrenchPairing(depth)
-        self.pending = []               # complete measurements not yet solved
-        self.last_stamp = None          # newest JointState stamp accepted, ns
-        self.newest_stamp = 0           # newest stamp of either input, ns
-        self.skipped = 0                # stale ones skipped since the last solve
-        self.counts = collections.Counter()
-        self.last_rejection = ''
         self.last_result = None
         self.last_x = None
         self.cold_start_solutions = 0
@@ -154,7 +148,7 @@ class EstimatorNode(Node):
 
         self.get_logger().info(
             f'{self.estimator.method} estimator for {self.robot.m} cables '
-            f'{list(self.robot.cable_names)}; wrench source {self.wrench_source}')
+            f'{list(self.robot.cable_names)}; wrench source {self.scheduler.wrench_source}')
 
     def _messages(self):
         """The output messages, built once and filled per solve (rclpy serializes on
@@ -180,7 +174,9 @@ class EstimatorNode(Node):
                 except ValueError as error:
                     return SetParametersResult(successful=False, reason=str(error))
         for parameter in parameters:
-            if parameter.name in _LIVE:
+            if parameter.name in _SCHEDULING:
+                setattr(self.scheduler, parameter.name, parameter.value)
+            elif parameter.name in _LIVE:
                 setattr(self, parameter.name.replace('.', '_'), parameter.value)
         return SetParametersResult(successful=True)
 
@@ -202,13 +198,6 @@ class EstimatorNode(Node):
 
     # -- inputs -----------------------------------------------------------------------
 
-    def _reject(self, kind, message):
-        """Count (by kind) and log a JointState that gets no pose."""
-        self.counts['rejected'] += 1
-        self.counts['rejected.' + kind] += 1
-        self.last_rejection = message
-        self._warn(message)
-
     def _warn(self, message):
         """Log a warning at most once a second for each kind of problem."""
         key = _NUMBERS.sub('#', message)
@@ -217,11 +206,6 @@ class EstimatorNode(Node):
             self._last_warning[key] = now
             self.get_logger().warning(message)
 
-    def _queue(self, stamp, header_stamp, lengths, wrench):
-        """Queue a complete measurement; its solve comes once the inputs are taken."""
-        self.pending.append(Measurement(stamp, header_stamp, lengths, wrench))
-        self._schedule()
-
     def _schedule(self):
         """Queue the solve as an executor task: it runs after the events already queued."""
         if not self._scheduled and self.executor is not None:
@@ -229,67 +213,22 @@ class EstimatorNode(Node):
             self.executor.create_task(self._solve_pending)
 
     def _on_wrench(self, data):
-        stamp, wrench = read_serialized_wrench(data)
-        if not all(map(math.isfinite, wrench.tolist())):
-            self.counts['wrench rejected'] += 1
-            self.last_rejection = f'wrench rejected: not finite {wrench.tolist()}'
-            self._warn(self.last_rejection)
-            return
-        self.newest_stamp = max(self.newest_stamp, stamp)
-        for joint_stamp, (header_stamp, lengths, _), match in self.pairing.add_wrench(
-                stamp, wrench, self.stamp_tolerance * 1e9):
-            self._queue(joint_stamp, header_stamp, lengths, match)
+        if self.scheduler.wrench(*read_serialized_wrench(data)):
+            self._schedule()
 
     def _on_joint_state(self, data):
-        self.counts['received'] += 1
+        arrival = time.monotonic_ns()
         try:
             header_stamp, lengths = self.reader.read_serialized(data)
         except ValueError as error:
-            self._reject('names', f'joint_states rejected: {error}')
+            self.scheduler.unreadable(f'joint_states rejected: {error}')
             return
-        stamp = stamp_ns(header_stamp)
-        if self.last_stamp is not None and stamp <= self.last_stamp:
-            what = 'repeats' if stamp == self.last_stamp else 'goes backwards'
-            self._reject('stamp', f'joint_states rejected: stamp {stamp * 1e-9:.9f} s {what} '
-                         f'(last {self.last_stamp * 1e-9:.9f} s)')
-            return
-        self.last_stamp = stamp
-        self.newest_stamp = max(self.newest_stamp, stamp)
-        source = self.wrench_source
-        if source == 'gravity':
-            self._queue(stamp, header_stamp, lengths, self.robot.gravity_wrench())
-        elif source == 'latest':
-            latest = self.pairing.latest()
-            if latest is None or stamp - latest[0] > self.wrench_timeout * 1e9:
-                self._reject('wrench', 'joint_states rejected: no wrench within '
-                             f'wrench_timeout = {self.wrench_timeout:g} s')
-                return
-            self._queue(stamp, header_stamp, lengths, latest[1])
-        else:
-            match, dropped = self.pairing.add_joint_state(
-                stamp, (header_stamp, lengths, time.monotonic()),
-                self.stamp_tolerance * 1e9)
-            for old, _ in dropped:
-                self._reject('wrench', f'joint_states at {old * 1e-9:.9f} s rejected: no '
-                             'wrench with its stamp before input_depth newer messages')
-            if match is not None:
-                self._queue(stamp, header_stamp, lengths, match)
+        if self.scheduler.joint_state(stamp_ns(header_stamp), header_stamp, lengths, arrival):
+            self._schedule()
 
     def _expire(self):
-        """Reject the JointStates that waited ``wrench_timeout`` for their wrench.
-
-        The wait is measured in stamps (newer messages have come) or in wall time (nothing
-        has come), whichever ends first.
-        """
-        if not len(self.pairing):
-            return
-        timeout = self.wrench_timeout
-        now = time.monotonic()
-        for stamp, _ in self.pairing.expire(
-                lambda stamp, payload: self.newest_stamp - stamp > timeout * 1e9
-                or now - payload[2] > timeout):
-            self._reject('wrench', f'joint_states at {stamp * 1e-9:.9f} s rejected: no '
-                         f'wrench with its stamp within wrench_timeout = {timeout:g} s')
+        """Reject the JointStates that waited ``wrench_timeout`` for their wrench."""
+        self.scheduler.expire(time.monotonic_ns())
 
     def _on_reset(self, request, response):
         self.estimator.reset()
@@ -306,8 +245,9 @@ class EstimatorNode(Node):
                        f'base_frame {self.base_frame!r}')
             return
         pose = msg_to_pose(msg.pose)
-        latest = self.pairing.latest()
-        wrench = latest[1] if self.wrench_source != 'gravity' and latest is not None \
+        latest = self.scheduler.latest_wrench()
+        gravity = self.scheduler.wrench_source == 'gravity'
+        wrench = latest[1] if not gravity and latest is not None \
             else self.robot.gravity_wrench()
         if not np.isfinite(pose).all():
             self._warn(f'initial_pose ignored: not finite {pose.tolist()}')
@@ -320,26 +260,20 @@ class EstimatorNode(Node):
     # -- solve and publish ------------------------------------------------------------
 
     def _solve_pending(self):
-        """Solve the oldest fresh measurement; skip the stale; queue again while any is left."""
+        """Solve the oldest fresh measurement (the scheduler skips the stale); queue again
+        while any is left."""
         self._scheduled = False
-        if self.max_age > 0:
-            limit = self.last_stamp - self.max_age * 1e9
-            fresh = [m for m in self.pending if m.stamp >= limit]
-            self.skipped += len(self.pending) - len(fresh)
-            self.counts['skipped stale'] += len(self.pending) - len(fresh)
-            self.pending = fresh
-        if self.pending:
-            if len(self.pending) > 1:
-                self.pending.sort(key=lambda m: m.stamp)
-            self._solve(self.pending.pop(0))
-        if self.pending:
+        measurement = self.scheduler.next(time.monotonic_ns())
+        if measurement is not None:
+            self._solve(measurement)
+        if self.scheduler.pending:
             self._schedule()
 
     def _solve(self, measurement):
         lengths, wrench = measurement.lengths, measurement.wrench
-        result = self.estimator.solve(lengths, wrench, measurement.stamp * 1e-9)
+        result = self.estimator.solve(lengths, wrench, measurement.time * 1e-9)
         if result.input_error:
-            self._reject('measurement', f'joint_states rejected: {result.message}')
+            self.scheduler.reject('measurement', f'joint_states rejected: {result.message}')
             return
         self.last_result = result
         self.last_x = (lengths, wrench)
@@ -351,12 +285,11 @@ class EstimatorNode(Node):
             self.info_pub.publish(contract.encode(contract.SOLVE_INFO_FIELDS, (
                 stamp.sec, stamp.nanosec, result.solve_time, result.iterations, result.loss,
                 float(result.converged), result.stability_margin, float(result.solutions),
-                float(result.recovered), float(self.skipped))))
-        self.skipped = 0
+                float(result.recovered), float(measurement.skipped))))
         if not result.converged:
             self.counts['failed'] += 1
             self.counts['rejected'] += 1
-            self.last_rejection = f'solve failed: {result.message}'
+            self.scheduler.last_rejection = f'solve failed: {result.message}'
             self._warn(f'joint_states at {measurement.stamp * 1e-9:.9f} s: no pose '
                        f'published, solve failed: {result.message}')
             return
@@ -414,7 +347,7 @@ class EstimatorNode(Node):
         lengths, wrench = self.last_x
         return solution_covariance(
             self.estimator.problem, result, np.concatenate([lengths, wrench]),
-            self.noise.covariance(wrench_known=self.wrench_source == 'gravity'))
+            self.noise.covariance(wrench_known=self.scheduler.wrench_source == 'gravity'))
 
     def on_solved(self, stamp, lengths, wrench, result):
         """Hook for subclasses and tests: called after each published solution."""
@@ -460,16 +393,22 @@ class EstimatorNode(Node):
         status = DiagnosticStatus(name=f'{self.get_name()}: forward kinematics',
                                   hardware_id=','.join(self.robot.cable_names))
         result = self.last_result
+        last_rejection = self.scheduler.last_rejection
         sd = None
         if result is not None and result.converged:
             sd = standard_deviations(self.covariance(result))
         if result is None:
             status.level, status.message = DiagnosticStatus.WARN, 'no measurement solved yet'
         elif not result.converged:
-            status.level, status.message = DiagnosticStatus.ERROR, self.last_rejection
+            status.level, status.message = DiagnosticStatus.ERROR, last_rejection
         elif self.counts['rejected']:
             status.level = DiagnosticStatus.WARN
-            status.message = f'rejected {self.counts["rejected"]}: {self.last_rejection}'
+            status.message = f'rejected {self.counts["rejected"]}: {last_rejection}'
+        elif self.counts['stamp suspect']:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f'{self.counts["stamp suspect"]} joint_states stamps advanced by '
+                              'less than a tenth of the arrival interval: freshness and the '
+                              'predictor use arrival time for them')
         elif self.cold_start_solutions > 1:
             status.level = DiagnosticStatus.WARN
             status.message = (f'{self.cold_start_solutions} stable equilibria fit the last '
@@ -493,16 +432,21 @@ class EstimatorNode(Node):
             'received': self.counts['received'],
             'answered': self.counts['answered'],
             'skipped stale': self.counts['skipped stale'],
+            'skipped stale: waited over max_age': self.counts['skipped stale.waited'],
             'rejected': self.counts['rejected'],
             'failed solves': self.counts['failed'],
             'rejected bad stamps': self.counts['rejected.stamp'],
+            'stamps repeated (rejected)': self.counts['stamp repeated'],
+            'stamps going backwards (rejected)': self.counts['stamp backwards'],
+            'stamps advancing under a tenth of the arrival interval (arrival time used)':
+                self.counts['stamp suspect'],
             'rejected bad names': self.counts['rejected.names'],
             'rejected no wrench in time': self.counts['rejected.wrench'],
             'wrench messages rejected': self.counts['wrench rejected'],
             'rejected bad lengths or wrench values': self.counts['rejected.measurement'],
             'resets': self.counts['resets'],
             'initial poses': self.counts['initial poses'],
-            'last rejection': self.last_rejection,
+            'last rejection': last_rejection,
             'output rate (Hz)': rate,
         }
         if result is not None:

@@ -44,9 +44,10 @@ class WrenchPairing:
         """
         if stamp not in self._wrenches:
             bisect.insort(self._wrench_stamps, stamp)
-            if len(self._wrench_stamps) > self.depth:
-                del self._wrenches[self._wrench_stamps.pop(0)]
         self._wrenches[stamp] = wrench
+        if len(self._wrench_stamps) > self.depth:
+            # The oldest goes, which may be this one (older than every wrench kept).
+            del self._wrenches[self._wrench_stamps.pop(0)]
         first = bisect.bisect_left(self._waiting_stamps, stamp - tolerance)
         last = bisect.bisect_right(self._waiting_stamps, stamp + tolerance)
         matched = self._waiting_stamps[first:last]
@@ -54,7 +55,8 @@ class WrenchPairing:
         return [(s, self._waiting.pop(s), wrench) for s in matched]
 
     def add_joint_state(self, stamp, payload, tolerance):
-        """The wrench for this stamp, or None after putting the JointState to wait.
+        """The wrench nearest this stamp within tolerance, or None after putting the
+        JointState to wait.
 
         Returns
         -------
@@ -62,9 +64,14 @@ class WrenchPairing:
         dropped : list of (stamp, payload)
             Waiting JointStates pushed out because more than ``depth`` wait.
         """
-        i = bisect.bisect_left(self._wrench_stamps, stamp - tolerance)
-        if i < len(self._wrench_stamps) and self._wrench_stamps[i] <= stamp + tolerance:
-            return self._wrenches[self._wrench_stamps[i]], []
+        # The nearest wrench within tolerance: stamps closer together than the tolerance
+        # (a driver stamping 1 us apart) would otherwise pair with an older one.
+        stamps = self._wrench_stamps
+        i = bisect.bisect_left(stamps, stamp)
+        nearest = min((s for s in stamps[max(i - 1, 0):i + 1] if abs(s - stamp) <= tolerance),
+                      key=lambda s: abs(s - stamp), default=None)
+        if nearest is not None:
+            return self._wrenches[nearest], []
         bisect.insort(self._waiting_stamps, stamp)
         self._waiting[stamp] = payload
         dropped = []

@@ -1,0 +1,279 @@
+"""The estimator node's scheduling, without ROS: which measurement is solved next, and when.
+
+The node converts each message and hands it here with its arrival time; this module checks
+the stamps, pairs each JointState with its wrench, queues the complete measurements, picks
+the next one to solve and counts what became of every message. Times are integers in
+nanoseconds: stamps (the messages' header stamps) and arrival times (the node's steady
+clock when it took the message). Nothing here reads a clock, so a test can play any timing.
+
+Freshness. A queued measurement is stale, and skipped, when either
+
+- its stamp is more than ``max_age`` older than the newest JointState stamp received, or
+- it has waited in the node more than ``max_age`` since it arrived (steady clock), and a
+  newer measurement is queued.
+
+Either is enough: the first lets the node drop a backlog the moment fresher data arrive,
+the second keeps it from solving a backlog whose stamps say little about time (a driver
+that stamps with a counter, a clock of coarse resolution). The newest queued measurement
+is never stale by its wait: it is the freshest the node has, and skipping it would leave
+the node nothing to answer with (an executor busy with other nodes can hold a message
+longer than ``max_age`` at a low rate).
+
+Stamps. A JointState stamp that repeats or goes backwards is rejected. One that advances
+by less than :data:`SUSPECT_FRACTION` of the mean arrival interval (the mean over the
+last :data:`ARRIVAL_WINDOW` JointStates) is accepted but counted as suspect, and the
+predictor's clock does not trust it: each measurement carries a ``time`` for the warm
+start's predictor that advances by the stamp's advance when the stamp is trusted, and by
+the mean arrival interval when it is not. The mean, not the arrival itself: an executor
+busy with a solve takes the messages that came meanwhile in a burst, a few microseconds
+apart, which the predictor would take for gaps and bunches the data do not have. With
+trusted stamps only, ``time`` is the stamp.
+"""
+
+import collections
+import dataclasses
+import math
+
+import numpy as np
+
+from .pairing import WrenchPairing
+
+#: A stamp advancing by less than this fraction of the mean arrival interval is suspect.
+SUSPECT_FRACTION = 0.1
+#: JointStates over which the mean arrival interval is taken.
+ARRIVAL_WINDOW = 64
+WRENCH_SOURCES = ('stamped', 'latest', 'gravity')
+
+
+@dataclasses.dataclass
+class Measurement:
+    """One JointState on its way to a solve.
+
+    Attributes
+    ----------
+    stamp : int
+        Header stamp, ns.
+    header_stamp : object
+        The message's stamp as it came (builtin_interfaces/Time), passed to the outputs.
+    lengths : ndarray, shape (m,)
+        Actuated cable lengths, m, robot order.
+    arrival : int
+        Steady clock when the node took the JointState, ns.
+    time : int
+        The predictor's clock, ns: the stamp while stamps are trusted (module docstring).
+    wrench : ndarray, shape (6,), or None
+        [f; tau], N and N m; None while it waits for its wrench.
+    skipped : int
+        Measurements skipped as stale since the previous one handed out by
+        :meth:`Scheduler.next`.
+    """
+
+    stamp: int
+    header_stamp: object
+    lengths: np.ndarray
+    arrival: int
+    time: int
+    wrench: object = None
+    skipped: int = 0
+
+
+class Scheduler:
+    """Stamps checked, wrenches paired, measurements queued and picked, all counted.
+
+    Parameters
+    ----------
+    depth : int
+        Most wrenches kept and most JointStates waiting for theirs (``input_depth``).
+    gravity_wrench : ndarray, shape (6,)
+        The wrench of ``wrench_source`` gravity, N and N m.
+    max_age : float
+        s; 0: every measurement is solved, however late.
+    wrench_source : str
+        ``stamped``, ``latest`` or ``gravity`` (:data:`WRENCH_SOURCES`).
+    stamp_tolerance, wrench_timeout : float
+        s, as the node parameters of those names.
+    warn : callable(str), optional
+        Called with the message of each rejection and suspect stamp (the node logs them).
+
+    Attributes
+    ----------
+    counts : collections.Counter
+        What became of the messages: ``received``, ``rejected`` and ``rejected.<kind>``
+        (``names``, ``stamp``, ``wrench``; the node adds ``measurement``), ``stamp
+        repeated``, ``stamp backwards``, ``stamp suspect``, ``skipped stale`` and ``skipped
+        stale.waited`` (those skipped for their wait alone), ``wrench rejected``. The node
+        keeps its own counts in the same Counter.
+    pending : list of Measurement
+        Complete measurements not yet handed out.
+    pairing : WrenchPairing
+        JointStates waiting for their wrench, and the wrenches kept.
+    """
+
+    def __init__(self, depth, gravity_wrench, max_age=0.01, wrench_source='stamped',
+                 stamp_tolerance=1e-4, wrench_timeout=0.5, warn=None):
+        if wrench_source not in WRENCH_SOURCES:
+            raise ValueError(f'wrench_source must be one of {", ".join(WRENCH_SOURCES)}, '
+                             f'got {wrench_source!r}')
+        self.gravity_wrench = gravity_wrench
+        self.max_age = max_age
+        self.wrench_source = wrench_source
+        self.stamp_tolerance = stamp_tolerance
+        self.wrench_timeout = wrench_timeout
+        self.warn = warn or (lambda message: None)
+        self.counts = collections.Counter()
+        self.last_rejection = ''
+        self.pending = []
+        self.pairing = WrenchPairing(depth)
+        self.last_stamp = None          # newest JointState stamp accepted, ns
+        self.newest_stamp = 0           # newest stamp of either input, ns
+        self._skipped = 0               # stale ones skipped since the last handed out
+        self._arrivals = collections.deque(maxlen=ARRIVAL_WINDOW)
+        self._time = None               # predictor's clock at the last accepted, ns
+
+    def __len__(self):
+        """Measurements queued, complete, waiting for their solve."""
+        return len(self.pending)
+
+    def reject(self, kind, message):
+        """Count a JointState that gets no pose, by ``kind``, and pass ``message`` on."""
+        self.counts['rejected'] += 1
+        self.counts['rejected.' + kind] += 1
+        self.last_rejection = message
+        self.warn(message)
+
+    def unreadable(self, message):
+        """A JointState that could not be read (names): received and rejected."""
+        self.counts['received'] += 1
+        self.reject('names', message)
+
+    def mean_arrival_interval(self):
+        """Mean time between the last :data:`ARRIVAL_WINDOW` JointStates, ns; None before
+        two have come."""
+        arrivals = self._arrivals
+        if len(arrivals) < 2:
+            return None
+        return (arrivals[-1] - arrivals[0]) / (len(arrivals) - 1)
+
+    def latest_wrench(self):
+        """(stamp ns, wrench) of the newest wrench received, or None."""
+        return self.pairing.latest()
+
+    # -- inputs ---------------------------------------------------------------------------
+
+    def wrench(self, stamp, wrench):
+        """Take a wrench (stamp ns, shape (6,)); return True when a measurement was queued."""
+        if not all(map(math.isfinite, wrench.tolist())):
+            self.counts['wrench rejected'] += 1
+            self.last_rejection = f'wrench rejected: not finite {wrench.tolist()}'
+            self.warn(self.last_rejection)
+            return False
+        self.newest_stamp = max(self.newest_stamp, stamp)
+        matched = self.pairing.add_wrench(stamp, wrench, self.stamp_tolerance * 1e9)
+        for _, measurement, match in matched:
+            measurement.wrench = match
+            self.pending.append(measurement)
+        return bool(matched)
+
+    def joint_state(self, stamp, header_stamp, lengths, arrival):
+        """Take a JointState (read: stamp ns, lengths (m,)) that arrived at ``arrival`` ns.
+
+        Returns
+        -------
+        bool
+            True when a measurement was queued (this one, complete).
+        """
+        self.counts['received'] += 1
+        self._arrivals.append(arrival)
+        last = self.last_stamp
+        if last is not None and stamp <= last:
+            what = 'repeats' if stamp == last else 'goes backwards'
+            self.counts['stamp repeated' if stamp == last else 'stamp backwards'] += 1
+            self.reject('stamp', f'joint_states rejected: stamp {stamp * 1e-9:.9f} s {what} '
+                        f'(last {last * 1e-9:.9f} s)')
+            return False
+        self.last_stamp = stamp
+        self.newest_stamp = max(self.newest_stamp, stamp)
+        self._time = self._predictor_time(stamp, last)
+        measurement = Measurement(stamp, header_stamp, lengths, arrival, self._time)
+        source = self.wrench_source
+        if source == 'gravity':
+            measurement.wrench = self.gravity_wrench
+        elif source == 'latest':
+            latest = self.pairing.latest()
+            if latest is None or stamp - latest[0] > self.wrench_timeout * 1e9:
+                self.reject('wrench', 'joint_states rejected: no wrench within '
+                            f'wrench_timeout = {self.wrench_timeout:g} s')
+                return False
+            measurement.wrench = latest[1]
+        else:
+            match, dropped = self.pairing.add_joint_state(stamp, measurement,
+                                                          self.stamp_tolerance * 1e9)
+            for old, _ in dropped:
+                self.reject('wrench', f'joint_states at {old * 1e-9:.9f} s rejected: no '
+                            'wrench with its stamp before input_depth newer messages')
+            if match is None:
+                return False
+            measurement.wrench = match
+        self.pending.append(measurement)
+        return True
+
+    def _predictor_time(self, stamp, last):
+        """The predictor's clock for an accepted JointState (stamp after ``last``), ns."""
+        if self._time is None or last is None:
+            return stamp
+        interval = self.mean_arrival_interval()
+        advance = stamp - last
+        if interval is None or advance >= SUSPECT_FRACTION * interval:
+            return self._time + advance
+        self.counts['stamp suspect'] += 1
+        self.warn(f'joint_states stamp {stamp * 1e-9:.9f} s advances by {advance * 1e-9:.3g} '
+                  f's, under {SUSPECT_FRACTION:g} of the mean arrival interval '
+                  f'{interval * 1e-9:.3g} s: freshness and the predictor use arrival time')
+        return self._time + round(interval)
+
+    def expire(self, now):
+        """Reject the JointStates that waited ``wrench_timeout`` for their wrench.
+
+        The wait is measured in stamps (newer messages have come) or on the steady clock
+        (``now``, ns; nothing has come), whichever ends first.
+        """
+        if not len(self.pairing):
+            return
+        timeout = self.wrench_timeout
+        limit = timeout * 1e9
+        for stamp, _ in self.pairing.expire(
+                lambda stamp, measurement: self.newest_stamp - stamp > limit
+                or now - measurement.arrival > limit):
+            self.reject('wrench', f'joint_states at {stamp * 1e-9:.9f} s rejected: no '
+                        f'wrench with its stamp within wrench_timeout = {timeout:g} s')
+
+    # -- output ---------------------------------------------------------------------------
+
+    def next(self, now):
+        """The oldest fresh measurement, removed from the queue, or None; the stale are
+        dropped and counted (module docstring). ``now``: the steady clock, ns."""
+        if self.max_age > 0 and self.pending:
+            age = self.max_age * 1e9
+            oldest_stamp, oldest_arrival = self.last_stamp - age, now - age
+            newest = max(m.stamp for m in self.pending)
+            fresh = []
+            waited = 0
+            for m in self.pending:
+                if m.stamp < oldest_stamp:
+                    continue
+                if m.arrival < oldest_arrival and m.stamp != newest:
+                    waited += 1
+                    continue
+                fresh.append(m)
+            stale = len(self.pending) - len(fresh)
+            self._skipped += stale
+            self.counts['skipped stale'] += stale
+            self.counts['skipped stale.waited'] += waited
+            self.pending = fresh
+        if not self.pending:
+            return None
+        if len(self.pending) > 1:
+            self.pending.sort(key=lambda m: m.stamp)
+        measurement = self.pending.pop(0)
+        measurement.skipped, self._skipped = self._skipped, 0
+        return measurement
