@@ -2,7 +2,7 @@
 
     ros2 run cdpr_fk_ros load_bench [--rate 1000] [--duration 20]
         [--targets echo fk_node lm_node] [--overload 3] [--overload-duration 10]
-        [--memory-duration 600] [--params ROBOT.yaml]
+        [--memory-duration 600] [--params ROBOT.yaml] [--bad-stamps [STEP]]
 
 Each target runs in its own process (``python -m``, default parameters plus the paper's
 robot file) on a ROS domain id of its own; this process publishes ``wrench`` and
@@ -12,7 +12,10 @@ pose comes back (``pose``, or ``lm/pose``). Reported: share of messages
 answered, latency publish -> pose received (p50, p99, max, of the answered ones), the
 target process's CPU time (user + system, from /proc) per message sent, and for the memory
 run the node's resident memory after warm-up and at the end. The overload run feeds fk_node
-at ``overload`` times ``rate``: it must answer fresh data, not a growing backlog. Not a
+at ``overload`` times ``rate``: it must answer fresh data, not a growing backlog.
+``--bad-stamps`` adds the overload run again with stamps that advance by ``STEP`` s per
+message (default 1e-6: a driver that stamps with a counter, or a clock of coarse
+resolution), labelled ``fk_node/bad``: the node must tell the backlog by its wait. Not a
 test: timings are noisy, so compare the rows of one run. The default robot file is the
 installed package's (``share/cdpr_fk_ros/config`` under a prefix of ``AMENT_PREFIX_PATH``),
 or the source tree's.
@@ -67,8 +70,11 @@ def resident_memory(pid):
     return 0
 
 
-def run_target(name, rate, duration, domain_id, params_file):
-    """Feed one target for ``duration`` s at ``rate`` Hz; return a dict of results."""
+def run_target(name, rate, duration, domain_id, params_file, stamp_step=None):
+    """Feed one target for ``duration`` s at ``rate`` Hz; return a dict of results.
+
+    Stamps are the sample times, or ``stamp_step`` s apart when given.
+    """
     module, topic = TARGETS[name]
     robot, _ = load_robot_file(params_file)
     count = int(rate * duration)
@@ -122,7 +128,8 @@ def run_target(name, rate, duration, domain_id, params_file):
             # Stamped with its sample time, as winch_sim does: the waypoints are evenly
             # spaced, and a stamp that said when this process got round to publishing
             # would tell the estimator's predictor of gaps the data do not have.
-            stamp = Time(nanoseconds=origin + round(i * 1e9 / rate)).to_msg()
+            step = 1e9 / rate if stamp_step is None else stamp_step * 1e9
+            stamp = Time(nanoseconds=origin + round(i * step)).to_msg()
             sent[stamp_ns(stamp)] = time.perf_counter()
             publish(i, stamp)
         time.sleep(1.0)
@@ -164,22 +171,29 @@ def main(argv=None):
     parser.add_argument('--memory-duration', type=float, default=0.0,
                         help='s of an extra fk_node run for resident memory (0: none)')
     parser.add_argument('--params', default=PAPER_YAML, help='robot parameters YAML file')
+    parser.add_argument('--bad-stamps', type=float, nargs='?', const=1e-6, default=None,
+                        metavar='STEP', help='add the overload run with stamps STEP s apart '
+                        '(default 1e-6)')
     args = parser.parse_args(argv)
     base = 60 + os.getpid() % 40
-    runs = [(t, args.rate, args.duration) for t in args.targets]
+    runs = [(t, args.rate, args.duration, None) for t in args.targets]
     if args.overload > 0:
-        runs.append(('fk_node', args.overload * args.rate, args.overload_duration))
+        runs.append(('fk_node', args.overload * args.rate, args.overload_duration, None))
+        if args.bad_stamps is not None:
+            runs.append(('fk_node', args.overload * args.rate, args.overload_duration,
+                         args.bad_stamps))
     if args.memory_duration > 0:
-        runs.append(('fk_node', args.rate, args.memory_duration))
+        runs.append(('fk_node', args.rate, args.memory_duration, None))
     header = (f'{"target":>14} {"Hz":>6} {"s":>5} {"sent":>7} {"answered":>9} {"share %":>8} '
               f'{"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} {"CPU ms/msg":>10} '
               f'{"RSS start MB":>12} {"RSS end MB":>10} {"growth %":>8}')
     lines = []
-    for k, (target, rate, duration) in enumerate(runs):
+    for k, (target, rate, duration, stamp_step) in enumerate(runs):
         print(f'running {target} for {duration:g} s at {rate:g} Hz...', flush=True)
-        row = run_target(target, rate, duration, base + k, args.params)
+        row = run_target(target, rate, duration, base + k, args.params, stamp_step)
         growth = 100.0 * (row['memory_end'] / row['memory_start'] - 1.0)
-        lines.append(f'{target:>14} {rate:6.0f} {duration:5.0f} {row["sent"]:7d} '
+        label = target if stamp_step is None else target + '/bad'
+        lines.append(f'{label:>14} {rate:6.0f} {duration:5.0f} {row["sent"]:7d} '
                      f'{row["answered"]:9d} {100 * row["share"]:8.3f} {row["p50"] * 1e3:7.3f} '
                      f'{row["p99"] * 1e3:7.3f} {row["max"] * 1e3:7.2f} '
                      f'{row["cpu_per_message"] * 1e3:10.3f} {row["memory_start"] / 1e6:12.1f} '
