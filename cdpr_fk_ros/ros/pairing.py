@@ -68,8 +68,12 @@ class WrenchPairing:
         # (a driver stamping 1 us apart) would otherwise pair with an older one.
         stamps = self._wrench_stamps
         i = bisect.bisect_left(stamps, stamp)
-        nearest = min((s for s in stamps[max(i - 1, 0):i + 1] if abs(s - stamp) <= tolerance),
-                      key=lambda s: abs(s - stamp), default=None)
+        nearest = None
+        if i < len(stamps) and stamps[i] - stamp <= tolerance:
+            nearest = stamps[i]
+        if i and stamp - stamps[i - 1] <= tolerance and (
+                nearest is None or stamp - stamps[i - 1] < nearest - stamp):
+            nearest = stamps[i - 1]
         if nearest is not None:
             return self._wrenches[nearest], []
         bisect.insort(self._waiting_stamps, stamp)

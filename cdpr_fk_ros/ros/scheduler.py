@@ -42,10 +42,13 @@ from .pairing import WrenchPairing
 SUSPECT_FRACTION = 0.1
 #: JointStates over which the mean arrival interval is taken.
 ARRIVAL_WINDOW = 64
+#: Suspect stamps are passed to ``warn`` once in this many (formatting one costs more than
+#: the rest of the message's scheduling).
+SUSPECT_WARNING_EVERY = 1000
 WRENCH_SOURCES = ('stamped', 'latest', 'gravity')
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(slots=True)
 class Measurement:
     """One JointState on its way to a solve.
 
@@ -150,9 +153,8 @@ class Scheduler:
         """Mean time between the last :data:`ARRIVAL_WINDOW` JointStates, ns; None before
         two have come."""
         arrivals = self._arrivals
-        if len(arrivals) < 2:
-            return None
-        return (arrivals[-1] - arrivals[0]) / (len(arrivals) - 1)
+        count = len(arrivals)
+        return (arrivals[-1] - arrivals[0]) / (count - 1) if count > 1 else None
 
     def latest_wrench(self):
         """(stamp ns, wrench) of the newest wrench received, or None."""
@@ -192,8 +194,9 @@ class Scheduler:
                         f'(last {last * 1e-9:.9f} s)')
             return False
         self.last_stamp = stamp
-        self.newest_stamp = max(self.newest_stamp, stamp)
-        self._time = self._predictor_time(stamp, last)
+        if stamp > self.newest_stamp:
+            self.newest_stamp = stamp
+        self._time = stamp if last is None else self._predictor_time(stamp, last)
         measurement = Measurement(stamp, header_stamp, lengths, arrival, self._time)
         source = self.wrench_source
         if source == 'gravity':
@@ -219,13 +222,17 @@ class Scheduler:
 
     def _predictor_time(self, stamp, last):
         """The predictor's clock for an accepted JointState (stamp after ``last``), ns."""
-        if self._time is None or last is None:
-            return stamp
-        interval = self.mean_arrival_interval()
         advance = stamp - last
-        if interval is None or advance >= SUSPECT_FRACTION * interval:
+        arrivals = self._arrivals
+        count = len(arrivals)
+        if count < 2:
+            return self._time + advance
+        interval = (arrivals[-1] - arrivals[0]) / (count - 1)
+        if advance >= SUSPECT_FRACTION * interval:
             return self._time + advance
         self.counts['stamp suspect'] += 1
+        if self.counts['stamp suspect'] % SUSPECT_WARNING_EVERY != 1:
+            return self._time + round(interval)
         self.warn(f'joint_states stamp {stamp * 1e-9:.9f} s advances by {advance * 1e-9:.3g} '
                   f's, under {SUSPECT_FRACTION:g} of the mean arrival interval '
                   f'{interval * 1e-9:.3g} s: freshness and the predictor use arrival time')
@@ -252,28 +259,43 @@ class Scheduler:
     def next(self, now):
         """The oldest fresh measurement, removed from the queue, or None; the stale are
         dropped and counted (module docstring). ``now``: the steady clock, ns."""
-        if self.max_age > 0 and self.pending:
-            age = self.max_age * 1e9
-            oldest_stamp, oldest_arrival = self.last_stamp - age, now - age
-            newest = max(m.stamp for m in self.pending)
-            fresh = []
-            waited = 0
-            for m in self.pending:
-                if m.stamp < oldest_stamp:
-                    continue
-                if m.arrival < oldest_arrival and m.stamp != newest:
-                    waited += 1
-                    continue
-                fresh.append(m)
-            stale = len(self.pending) - len(fresh)
-            self._skipped += stale
-            self.counts['skipped stale'] += stale
-            self.counts['skipped stale.waited'] += waited
-            self.pending = fresh
-        if not self.pending:
+        pending = self.pending
+        if not pending:
             return None
-        if len(self.pending) > 1:
-            self.pending.sort(key=lambda m: m.stamp)
-        measurement = self.pending.pop(0)
+        if self.max_age > 0:
+            age = self.max_age * 1e9
+            oldest_stamp = self.last_stamp - age
+            if len(pending) == 1:               # the newest: stale by its stamp alone
+                if pending[0].stamp < oldest_stamp:
+                    self._skip(1, 0)
+                    self.pending = []
+                    return None
+            else:
+                oldest_arrival = now - age
+                newest = max([m.stamp for m in pending])
+                fresh = []
+                waited = 0
+                for m in pending:
+                    if m.stamp < oldest_stamp:
+                        continue
+                    if m.arrival < oldest_arrival and m.stamp != newest:
+                        waited += 1
+                        continue
+                    fresh.append(m)
+                if len(fresh) < len(pending):
+                    self._skip(len(pending) - len(fresh), waited)
+                    self.pending = pending = fresh
+                if not pending:
+                    return None
+        if len(pending) > 1:
+            pending.sort(key=lambda m: m.stamp)
+        measurement = pending.pop(0)
         measurement.skipped, self._skipped = self._skipped, 0
         return measurement
+
+    def _skip(self, stale, waited):
+        """Count ``stale`` measurements skipped, ``waited`` of them for their wait alone."""
+        self._skipped += stale
+        self.counts['skipped stale'] += stale
+        if waited:
+            self.counts['skipped stale.waited'] += waited
