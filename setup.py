@@ -25,6 +25,8 @@ setup(
             'winch_sim = cdpr_fk_ros.ros.winch_sim:main',
             'fk_node = cdpr_fk_ros.ros.fk_node:main',
             'lm_node = cdpr_fk_ros.ros.lm_node:main',
+            'fk_lifecycle_node = cdpr_fk_ros.ros.managed:fk_main',
+            'lm_lifecycle_node = cdpr_fk_ros.ros.managed:lm_main',
             'comparison = cdpr_fk_ros.ros.comparison:main',
             'lm_comparison = cdpr_fk_ros.ros.lm_comparison:main',
             'demo = cdpr_fk_ros.ros.demo:main',

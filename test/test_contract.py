@@ -21,7 +21,7 @@ from conftest import ROOT
 
 PACKAGE = ROOT / 'cdpr_fk_ros'
 NODE_MODULES = ('estimator_node', 'fk_node', 'lm_node', 'lm_comparison', 'winch_sim',
-                'echo_node', 'comparison', 'demo')
+                'echo_node', 'comparison', 'demo', 'managed')
 
 
 def test_config_nodes_yaml_is_the_one_generated_from_the_tables():
@@ -32,6 +32,7 @@ def test_config_nodes_yaml_is_the_one_generated_from_the_tables():
 def test_no_module_imports_a_node_module_for_its_constants():
     # Only the executables that run nodes (and a node's own subclasses) import them.
     allowed = {'fk_node': ['estimator_node'], 'lm_node': ['estimator_node'],
+               'managed': ['estimator_node'],
                'lm_comparison': ['comparison', 'lm_node'],
                'demo': ['comparison', 'fk_node', 'lm_node', 'winch_sim']}
     for path in list(PACKAGE.rglob('*.py')) + list((ROOT / 'test').glob('*.py')):

@@ -78,6 +78,12 @@ class EstimatorNode(Node):
 
     def __init__(self, name, default_method, prefix='', **kwargs):
         super().__init__(name, **kwargs)
+        self.active = True      # answering (the lifecycle variant starts inactive)
+        self._build(default_method, prefix)
+
+    def _build(self, default_method, prefix):
+        """Load and validate the robot and settings; make the estimator, scheduler,
+        publishers, subscriptions, timers and services (:mod:`.managed` undoes it)."""
         self.robot, robot_values = contract.declare_robot(self)
         self.noise = noise_from_parameters(robot_values, self.robot)
         table = dict(contract.ESTIMATOR_PARAMETERS)
@@ -213,11 +219,16 @@ class EstimatorNode(Node):
             self.executor.create_task(self._solve_pending)
 
     def _on_wrench(self, data):
+        if not self.active:
+            return
         if self.scheduler.wrench(*read_serialized_wrench(data)):
             self._schedule()
 
     def _on_joint_state(self, data):
         arrival = time.monotonic_ns()
+        if not self.active:
+            self.counts['ignored inactive'] += 1
+            return
         try:
             header_stamp, lengths = self.reader.read_serialized(data)
         except ValueError as error:
@@ -263,6 +274,8 @@ class EstimatorNode(Node):
         """Solve the oldest fresh measurement (the scheduler skips the stale); queue again
         while any is left."""
         self._scheduled = False
+        if not self.active:
+            return              # kept: on activation the freshness rules judge them
         measurement = self.scheduler.next(time.monotonic_ns())
         if measurement is not None:
             self._solve(measurement)
