@@ -6,7 +6,7 @@ No ROS and no clock: every arrival and every "now" is given, in nanoseconds.
 import numpy as np
 import pytest
 
-from cdpr_fk_ros.ros.scheduler import ARRIVAL_WINDOW, Scheduler, SUSPECT_FRACTION
+from cdpr_fk_ros.ros.scheduler import ARRIVAL_WINDOW, Scheduler, STEP_SLEW, SUSPECT_FRACTION
 
 MS = 1_000_000
 US = 1_000
@@ -103,6 +103,17 @@ def test_the_predictor_clock_advances_by_the_mean_arrival_interval_for_suspect_s
     # the 10 us or 3 ms the bursts would give.
     assert np.all(np.abs(steps[ARRIVAL_WINDOW:] - period) < 0.1 * period)
     assert times[0] == stamps[0]
+
+
+def test_a_stall_changes_the_arrival_clock_step_gradually():
+    scheduler, _ = gravity_scheduler(max_age=0.0)
+    # 1 kHz with one 50 ms stall: it enters the mean's window, and leaves it 64 later.
+    arrivals = [k * MS + (50 * MS if k >= 100 else 0) for k in range(300)]
+    feed(scheduler, [k * US for k in range(300)], arrivals)
+    steps = np.diff([m.time for m in drain(scheduler, arrivals[-1])])
+    ratios = steps[1:] / steps[:-1]
+    assert np.all(ratios <= 1.0 + STEP_SLEW + 1e-6) and np.all(ratios >= 1.0 - STEP_SLEW - 1e-6)
+    assert abs(steps[-1] - MS) < 0.01 * MS                   # back at the rate after it
 
 
 def test_a_skip_is_still_a_gap_on_the_arrival_clock():

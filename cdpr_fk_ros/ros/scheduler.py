@@ -24,10 +24,11 @@ by less than :data:`SUSPECT_FRACTION` of the mean arrival interval (the mean ove
 last :data:`ARRIVAL_WINDOW` JointStates) is accepted but counted as suspect, and the
 predictor's clock does not trust it: each measurement carries a ``time`` for the warm
 start's predictor that advances by the stamp's advance when the stamp is trusted, and by
-the mean arrival interval when it is not. The mean, not the arrival itself: an executor
-busy with a solve takes the messages that came meanwhile in a burst, a few microseconds
-apart, which the predictor would take for gaps and bunches the data do not have. With
-trusted stamps only, ``time`` is the stamp.
+the mean arrival interval when it is not (slew-limited, :data:`STEP_SLEW`). The mean, not
+the arrival itself: an executor busy with a solve takes the messages that came meanwhile
+in a burst, a few microseconds apart, which the predictor would take for gaps and bunches
+the data do not have. Every JointState received advances it, so skipped ones are still a
+gap. With trusted stamps only, ``time`` is the stamp.
 """
 
 import collections
@@ -42,6 +43,9 @@ from .pairing import WrenchPairing
 SUSPECT_FRACTION = 0.1
 #: JointStates over which the mean arrival interval is taken.
 ARRIVAL_WINDOW = 64
+#: Largest relative change of the predictor clock's step from one suspect stamp to the next:
+#: a rate change is followed within some 40 messages (1.0625 ** 40 = 11).
+STEP_SLEW = 1.0 / 16.0
 #: Suspect stamps are passed to ``warn`` once in this many (formatting one costs more than
 #: the rest of the message's scheduling).
 SUSPECT_WARNING_EVERY = 1000
@@ -132,6 +136,7 @@ class Scheduler:
         self._skipped = 0               # stale ones skipped since the last handed out
         self._arrivals = collections.deque(maxlen=ARRIVAL_WINDOW)
         self._time = None               # predictor's clock at the last accepted, ns
+        self._step = None               # its last step for a suspect stamp, ns
 
     def __len__(self):
         """Measurements queued, complete, waiting for their solve."""
@@ -229,14 +234,20 @@ class Scheduler:
             return self._time + advance
         interval = (arrivals[-1] - arrivals[0]) / (count - 1)
         if advance >= SUSPECT_FRACTION * interval:
+            self._step = None
             return self._time + advance
+        # The mean, slew-limited: a stall entering or leaving the window would otherwise
+        # change the step at once, which the predictor would take for a gap or a reversal.
+        step = self._step
+        self._step = step = interval if step is None else \
+            min(max(interval, step * (1.0 - STEP_SLEW)), step * (1.0 + STEP_SLEW))
         self.counts['stamp suspect'] += 1
         if self.counts['stamp suspect'] % SUSPECT_WARNING_EVERY != 1:
-            return self._time + round(interval)
+            return self._time + round(step)
         self.warn(f'joint_states stamp {stamp * 1e-9:.9f} s advances by {advance * 1e-9:.3g} '
                   f's, under {SUSPECT_FRACTION:g} of the mean arrival interval '
                   f'{interval * 1e-9:.3g} s: freshness and the predictor use arrival time')
-        return self._time + round(interval)
+        return self._time + round(step)
 
     def expire(self, now):
         """Reject the JointStates that waited ``wrench_timeout`` for their wrench.
