@@ -100,7 +100,8 @@ class Scheduler:
     stamp_tolerance, wrench_timeout : float
         s, as the node parameters of those names.
     warn : callable(str), optional
-        Called with the message of each rejection and suspect stamp (the node logs them).
+        Called with the message of each rejection, and of one suspect stamp in
+        :data:`SUSPECT_WARNING_EVERY` (the node logs them, throttled).
 
     Attributes
     ----------
