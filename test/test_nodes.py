@@ -438,7 +438,8 @@ def test_behind_the_node_answers_the_freshest_and_counts_the_stale(domain_id, ma
         assert np.abs(probe.poses[stamp][1] - path.poses[35 - answered + k]).max() < 1e-6
 
 
-def test_stamps_a_microsecond_apart_go_stale_by_their_wait_and_are_counted(domain_id):
+def test_stamps_a_microsecond_apart_go_stale_by_wait_or_arrival_clock_and_are_counted(
+        domain_id):
     """A driver stamping with a counter: the stamps never say a message is old, its wait does."""
     path = ground_truth_path(ROBOT, spiral(waypoints=400), default_tensions(ROBOT))
     max_age = 0.05
@@ -474,14 +475,16 @@ def test_stamps_a_microsecond_apart_go_stale_by_their_wait_and_are_counted(domai
                           and not fk.scheduler.pending, timeout=20)
         status = fk.diagnostic_status()
     assert not set(burst) & set(probe.poses)
-    assert fk.counts['skipped stale'] == fk.counts['skipped stale.waited'] == 30
+    # Skipped for their wait, or on the arrival clock (30 mean intervals of the caught-up
+    # phase, a few ms each): by either, not by their stamps.
+    assert fk.counts['skipped stale'] == 30
     assert infos[last]['skipped_stale'] == 30
     # Every stamp after the first advanced by 1 us, under a tenth of the arrival interval.
     assert fk.counts['stamp suspect'] == 35 and fk.counts['rejected'] == 0
     values = {kv.key: kv.value for kv in status.values}
     assert values['stamps advancing under a tenth of the arrival interval (arrival time used)'] \
         == '35'
-    assert values['skipped stale: waited over max_age'] == '30'
+    assert values['skipped stale'] == '30'
     assert status.level == DiagnosticStatus.WARN and 'arrival time' in status.message
     # The predictor ran on the arrival clock: the warm start bridged the skip.
     assert infos[last]['cold_start'] == 0.0

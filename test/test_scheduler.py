@@ -6,7 +6,7 @@ No ROS and no clock: every arrival and every "now" is given, in nanoseconds.
 import numpy as np
 import pytest
 
-from cdpr_fk_ros.ros.scheduler import ARRIVAL_WINDOW, Scheduler, STEP_SLEW, SUSPECT_FRACTION
+from cdpr_fk_ros.ros.scheduler import Scheduler, STEP_SLEW, SUSPECT_FRACTION
 
 MS = 1_000_000
 US = 1_000
@@ -53,18 +53,20 @@ def test_good_stamps_stale_by_stamp_and_the_predictor_clock_is_the_stamp():
     assert scheduler.counts['stamp suspect'] == 0 and not warnings
 
 
-def test_stamps_a_microsecond_apart_go_stale_by_their_wait():
+def test_stamps_a_microsecond_apart_go_stale_by_their_wait_and_the_arrival_clock():
     scheduler, warnings = gravity_scheduler()
     period = 333 * US                                            # 3 kHz
     stamps = [10_000 * MS + k * US for k in range(100)]
     arrivals = [k * period for k in range(100)]
     feed(scheduler, stamps, arrivals)
     now = arrivals[-1] + 1 * MS
-    # By stamp every one is fresh (they span 99 us); those that waited over 10 ms are not.
+    # By stamp every one is fresh (they span 99 us). On the arrival clock the 31 newest
+    # are (30 intervals of 333 us: 9.99 ms); of those, 3 waited over 10 ms.
     handed = drain(scheduler, now)
     assert [m.arrival for m in handed] == [a for a in arrivals if now - a <= 10 * MS]
     assert len(handed) == 28                      # arrived at 23.976 ms and after
-    assert scheduler.counts['skipped stale'] == scheduler.counts['skipped stale.waited'] == 72
+    assert scheduler.counts['skipped stale'] == 72
+    assert scheduler.counts['skipped stale.waited'] == 3
     assert handed[0].skipped == 72 and handed[1].skipped == 0
     # Each stamp after the first is suspect, counted and logged.
     assert scheduler.counts['stamp suspect'] == 99
@@ -101,19 +103,38 @@ def test_the_predictor_clock_advances_by_the_mean_arrival_interval_for_suspect_s
     steps = np.diff(times)
     # Once the window is full of bursts, each step is the mean interval: about 1 ms, not
     # the 10 us or 3 ms the bursts would give.
-    assert np.all(np.abs(steps[ARRIVAL_WINDOW:] - period) < 0.1 * period)
+    assert np.all(np.abs(steps[64:] - period) < 0.1 * period)
     assert times[0] == stamps[0]
 
 
 def test_a_stall_changes_the_arrival_clock_step_gradually():
     scheduler, _ = gravity_scheduler(max_age=0.0)
-    # 1 kHz with one 50 ms stall: it enters the mean's window, and leaves it 64 later.
-    arrivals = [k * MS + (50 * MS if k >= 100 else 0) for k in range(300)]
-    feed(scheduler, [k * US for k in range(300)], arrivals)
+    # 1 kHz with one 50 ms stall: it enters the mean's window, and leaves it 1 s later.
+    arrivals = [k * MS + (50 * MS if k >= 100 else 0) for k in range(1500)]
+    feed(scheduler, [k * US for k in range(1500)], arrivals)
     steps = np.diff([m.time for m in drain(scheduler, arrivals[-1])])
     ratios = steps[1:] / steps[:-1]
     assert np.all(ratios <= 1.0 + STEP_SLEW + 1e-6) and np.all(ratios >= 1.0 - STEP_SLEW - 1e-6)
     assert abs(steps[-1] - MS) < 0.01 * MS                   # back at the rate after it
+
+
+def test_a_backlog_taken_at_once_after_a_stall_is_dropped_with_suspect_stamps_too():
+    # 3 kHz, stamps 1 us apart, caught up for 1 s; then the process stalls for 0.3 s and
+    # takes the 900 messages that came meanwhile in one burst (1 us apart): their waits in
+    # the node are all short, their stamps all close. On the arrival clock (a mean interval
+    # per message received) the burst spans 0.3 s: only its newest 10 ms are fresh.
+    scheduler, _ = gravity_scheduler()
+    period = 333_333
+    for k in range(3000):
+        scheduler.joint_state(k * US, None, LENGTHS, k * period)
+        assert scheduler.next(k * period).stamp == k * US
+    end = 3900 * period
+    for k in range(3000, 3900):
+        scheduler.joint_state(k * US, None, LENGTHS, end + (k - 3000) * US)
+    now = end + 900 * US
+    first = scheduler.next(now)
+    assert first.stamp >= (3900 - 31) * US and first.skipped >= 868
+    assert len(drain(scheduler, now)) <= 30
 
 
 def test_a_skip_is_still_a_gap_on_the_arrival_clock():

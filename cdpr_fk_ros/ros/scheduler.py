@@ -9,6 +9,8 @@ clock when it took the message). Nothing here reads a clock, so a test can play 
 Freshness. A queued measurement is stale, and skipped, when either
 
 - its stamp is more than ``max_age`` older than the newest JointState stamp received, or
+  its ``time`` (the predictor's clock, below) is more than ``max_age`` older than the
+  newest JointState's, or
 - it has waited in the node more than ``max_age`` since it arrived (steady clock), and a
   newer measurement is queued.
 
@@ -17,11 +19,13 @@ the second keeps it from solving a backlog whose stamps say little about time (a
 that stamps with a counter, a clock of coarse resolution). The newest queued measurement
 is never stale by its wait: it is the freshest the node has, and skipping it would leave
 the node nothing to answer with (an executor busy with other nodes can hold a message
-longer than ``max_age`` at a low rate).
+longer than ``max_age`` at a low rate). The ``time`` rule is the stamp rule while stamps are
+trusted; with suspect stamps it is what drops a backlog that the process took all at once
+after a stall, whose waits in the node are all short.
 
 Stamps. A JointState stamp that repeats or goes backwards is rejected. One that advances
-by less than :data:`SUSPECT_FRACTION` of the mean arrival interval (the mean over the
-last :data:`ARRIVAL_WINDOW` JointStates) is accepted but counted as suspect, and the
+by less than :data:`SUSPECT_FRACTION` of the mean arrival interval is accepted but counted
+as suspect, and the
 predictor's clock does not trust it: each measurement carries a ``time`` for the warm
 start's predictor that advances by the stamp's advance when the stamp is trusted, and by
 the mean arrival interval when it is not (slew-limited, :data:`STEP_SLEW`). The mean, not
@@ -29,6 +33,11 @@ the arrival itself: an executor busy with a solve takes the messages that came m
 in a burst, a few microseconds apart, which the predictor would take for gaps and bunches
 the data do not have. Every JointState received advances it, so skipped ones are still a
 gap. With trusted stamps only, ``time`` is the stamp.
+
+The mean arrival interval is taken over the last :data:`ARRIVAL_WINDOW` JointStates that
+came within :data:`ARRIVAL_HORIZON`: as long as the window is longer than a burst, the
+burst does not change it (the messages were sent at the rate, whenever they were taken),
+and after a pause in the stream the pause soon leaves it.
 """
 
 import collections
@@ -41,8 +50,11 @@ from .pairing import WrenchPairing
 
 #: A stamp advancing by less than this fraction of the mean arrival interval is suspect.
 SUSPECT_FRACTION = 0.1
-#: JointStates over which the mean arrival interval is taken.
-ARRIVAL_WINDOW = 64
+#: Most JointStates, and the longest time, over which the mean arrival interval is taken
+#: (longer than ``input_depth``'s default of 1000: a burst of a full reader history leaves
+#: the mean as it was).
+ARRIVAL_WINDOW = 1024
+ARRIVAL_HORIZON = 1_000_000_000      # ns
 #: Largest relative change of the predictor clock's step from one suspect stamp to the next:
 #: a rate change is followed within some 40 messages (1.0625 ** 40 = 11).
 STEP_SLEW = 1.0 / 16.0
@@ -191,7 +203,10 @@ class Scheduler:
             True when a measurement was queued (this one, complete).
         """
         self.counts['received'] += 1
-        self._arrivals.append(arrival)
+        arrivals = self._arrivals
+        arrivals.append(arrival)
+        while arrival - arrivals[0] > ARRIVAL_HORIZON and len(arrivals) > 2:
+            arrivals.popleft()
         last = self.last_stamp
         if last is not None and stamp <= last:
             what = 'repeats' if stamp == last else 'goes backwards'
@@ -276,9 +291,9 @@ class Scheduler:
             return None
         if self.max_age > 0:
             age = self.max_age * 1e9
-            oldest_stamp = self.last_stamp - age
-            if len(pending) == 1:               # the newest: stale by its stamp alone
-                if pending[0].stamp < oldest_stamp:
+            oldest_stamp, oldest_time = self.last_stamp - age, self._time - age
+            if len(pending) == 1:               # the newest: not stale by its wait
+                if pending[0].stamp < oldest_stamp or pending[0].time < oldest_time:
                     self._skip(1, 0)
                     self.pending = []
                     return None
@@ -288,7 +303,7 @@ class Scheduler:
                 fresh = []
                 waited = 0
                 for m in pending:
-                    if m.stamp < oldest_stamp:
+                    if m.stamp < oldest_stamp or m.time < oldest_time:
                         continue
                     if m.arrival < oldest_arrival and m.stamp != newest:
                         waited += 1
