@@ -14,6 +14,11 @@ fk_node:
     # stamped: the wrench with the JointState stamp; latest: the newest wrench; gravity: no
     #   sensor, gravity alone
     wrench_source: "stamped"
+    # the wrench input includes the platform's weight as a force at P (the paper's w_e); false:
+    #   it is the external wrench other than the weight, which the model adds at
+    #   robot.center_of_mass (required with a centre of mass away from P unless wrench_source
+    #   is gravity) (read-only)
+    wrench_includes_weight: true
     # largest |wrench stamp - JointState stamp| paired, s
     stamp_tolerance: 0.0001
     # a wrench older than this is not used; a JointState waits at most this for its wrench, s
@@ -62,6 +67,11 @@ lm_node:
     # stamped: the wrench with the JointState stamp; latest: the newest wrench; gravity: no
     #   sensor, gravity alone
     wrench_source: "stamped"
+    # the wrench input includes the platform's weight as a force at P (the paper's w_e); false:
+    #   it is the external wrench other than the weight, which the model adds at
+    #   robot.center_of_mass (required with a centre of mass away from P unless wrench_source
+    #   is gravity) (read-only)
+    wrench_includes_weight: true
     # largest |wrench stamp - JointState stamp| paired, s
     stamp_tolerance: 0.0001
     # a wrench older than this is not used; a JointState waits at most this for its wrench, s

@@ -29,6 +29,9 @@ Outputs of an estimator (reliable, keep-last 10), ``<prefix>`` being ``''`` for 
 - ``tensions`` and ``exit_tensions`` (std_msgs/Float64MultiArray, no stamp: the first
   version's form, kept; label = the cable names);
 - ``solve_info`` (std_msgs/Float64MultiArray, layout :data:`SOLVE_INFO_FIELDS`);
+- ``swivel_angles`` (sensor_msgs/JointState, robots with swivel pulleys only): ``name`` =
+  cable names, ``position`` = each pulley's swivel angle, rad (the last defined one while
+  the attachment point is on the swivel axis);
 - ``markers`` (visualization_msgs/MarkerArray, throttled) and ``/diagnostics``.
 
 An output that nobody subscribes to is not built (the check costs under a microsecond).
@@ -61,6 +64,7 @@ TENSIONS = 'tensions'
 EXIT_TENSIONS = 'exit_tensions'
 SOLVE_INFO = 'solve_info'
 MARKERS = 'markers'
+SWIVEL_ANGLES = 'swivel_angles'
 DIAGNOSTICS = '/diagnostics'
 RESET = '~/reset'
 #: The simulator's ground truth: ``<GROUND_TRUTH>pose`` and so on, laid out as the
@@ -186,6 +190,11 @@ ESTIMATOR_PARAMETERS = {
     'wrench_source': Param('stamped', 'stamped: the wrench with the JointState stamp; '
                            'latest: the newest wrench; gravity: no sensor, gravity alone',
                            read_only=False, choices=WRENCH_SOURCES),
+    'wrench_includes_weight': Param(True, "the wrench input includes the platform's weight "
+                                    'as a force at P (the paper\'s w_e); false: it is the '
+                                    'external wrench other than the weight, which the model '
+                                    'adds at robot.center_of_mass (required with a centre of '
+                                    'mass away from P unless wrench_source is gravity)'),
     'stamp_tolerance': Param(1e-4, 'largest |wrench stamp - JointState stamp| paired, s',
                              read_only=False, low=0.0, high=10.0),
     'wrench_timeout': Param(0.5, 'a wrench older than this is not used; a JointState waits '
@@ -260,8 +269,14 @@ def declare(node, table):
     return values
 
 
+#: Robot keys an estimator node takes at run time (a payload picked up changes them); the
+#: others are read-only.
+LIVE_ROBOT_KEYS = ('robot.platform_mass', 'robot.center_of_mass')
+
+
 def declare_robot(node):
-    """Declare the read-only robot file's parameters (``robot.*``, ``noise.*``).
+    """Declare the robot file's parameters (``robot.*``, ``noise.*``), read-only but for
+    :data:`LIVE_ROBOT_KEYS`.
 
     Returns
     -------
@@ -281,7 +296,8 @@ def declare_robot(node):
               if key.startswith('robot.') and key not in ROBOT_KEYS}
     for key, (_, description) in list(ROBOT_KEYS.items()) + list(NOISE_KEYS.items()):
         descriptor = ParameterDescriptor(description=description,
-                                         read_only=True, dynamic_typing=True)
+                                         read_only=key not in LIVE_ROBOT_KEYS,
+                                         dynamic_typing=True)
         value = node.declare_parameter(key, None, descriptor).value
         if value is not None:
             # Arrays come back as array.array or list: the validation takes lists.

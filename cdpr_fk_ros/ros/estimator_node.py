@@ -48,9 +48,11 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..kinematics import cable_vectors, statics_tensions
+from ..kinematics import (attachment_positions, cable_vectors, check_weight_convention,
+                          statics_tensions)
+from ..pulley import pulley_cables
 from ..methods import make_estimator
-from ..robot import noise_from_parameters
+from ..robot import center_of_mass_value, noise_from_parameters, platform_mass_value
 from ..uncertainty import (solution_covariance, standard_deviations,
                            undetermined_tensions)
 from . import contract
@@ -107,7 +109,12 @@ class EstimatorNode(Node):
                                    warn=self._warn,
                                    **{key: params[key] for key in _SCHEDULING})
         self.counts = self.scheduler.counts      # the node counts its own kinds there too
+        self.wrench_includes_weight = params['wrench_includes_weight']
+        if self.scheduler.wrench_source != 'gravity':
+            check_weight_convention(self.robot, self.wrench_includes_weight)
+        # Validate in the on-set callback, apply in the post-set one.
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.add_post_set_parameters_callback(self._after_set_parameters)
         self._load_weights()
 
         self.reader = JointStateReader(self.robot.cable_names)
@@ -135,6 +142,11 @@ class EstimatorNode(Node):
         self.tensions_pub = publisher(Float64MultiArray, contract.TENSIONS)
         self.exit_tensions_pub = publisher(Float64MultiArray, contract.EXIT_TENSIONS)
         self.info_pub = publisher(Float64MultiArray, contract.SOLVE_INFO)
+        self.swivel_pub = publisher(JointState, contract.SWIVEL_ANGLES) \
+            if self.robot.has_pulleys else None
+        # The swivel angles last defined (an attachment point on its axis has none), and
+        # how often one was not.
+        self.swivel_angles = np.zeros(self.robot.m)
         self.marker_pub = self.create_publisher(MarkerArray, contract.MARKERS,
                                                 contract.OUTPUT_QOS) \
             if self.marker_period > 0 else None
@@ -146,7 +158,7 @@ class EstimatorNode(Node):
         self._subscribed = {pub: pub.handle.get_subscription_count for pub in (
             self.pose_pub, self.pose_cov_pub, self.cable_tensions_pub, self.cable_exit_pub,
             self.stddev_pub, self.tensions_pub, self.exit_tensions_pub, self.info_pub,
-            self.marker_pub) if pub is not None}
+            self.marker_pub, self.swivel_pub) if pub is not None}
         self._messages()
         # Inputs serialized: read by conversions without a Python message each.
         self.create_subscription(JointState, contract.JOINT_STATES, self._on_joint_state,
@@ -173,27 +185,57 @@ class EstimatorNode(Node):
         self._pose_writer = PoseStampedWriter(self.base_frame)     # written as bytes
         self._pose_cov_msg = PoseWithCovarianceStamped()
         self._joint_msgs = {}
-        for pub in (self.cable_tensions_pub, self.cable_exit_pub, self.stddev_pub):
-            self._joint_msgs[pub] = JointState(name=names)
+        for pub in (self.cable_tensions_pub, self.cable_exit_pub, self.stddev_pub,
+                    self.swivel_pub):
+            if pub is not None:
+                self._joint_msgs[pub] = JointState(name=names)
         for msg in (self._pose_cov_msg, *self._joint_msgs.values()):
             msg.header.frame_id = self.base_frame
 
     # -- parameters -------------------------------------------------------------------
 
     def _on_set_parameters(self, parameters):
-        for parameter in parameters:
-            if parameter.name in contract.ESTIMATOR_PARAMETERS:
-                try:
-                    contract.ESTIMATOR_PARAMETERS[parameter.name].check(parameter.name,
-                                                                        parameter.value)
-                except ValueError as error:
-                    return SetParametersResult(successful=False, reason=str(error))
-        for parameter in parameters:
-            if parameter.name in _SCHEDULING:
-                setattr(self.scheduler, parameter.name, parameter.value)
-            elif parameter.name in _LIVE:
-                setattr(self, parameter.name.replace('.', '_'), parameter.value)
+        """Validate new values (nothing is applied here: see :meth:`_after_set_parameters`)."""
+        new = {parameter.name: parameter.value for parameter in parameters}
+        try:
+            for name, value in new.items():
+                if name in contract.ESTIMATOR_PARAMETERS:
+                    contract.ESTIMATOR_PARAMETERS[name].check(name, value)
+            robot = self._platform(new)
+            if new.get('wrench_source', self.scheduler.wrench_source) != 'gravity':
+                check_weight_convention(robot, self.wrench_includes_weight)
+        except ValueError as error:
+            return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
+
+    def _after_set_parameters(self, parameters):
+        """Apply values the on-set callback accepted."""
+        new = {parameter.name: parameter.value for parameter in parameters}
+        for name, value in new.items():
+            if name in _SCHEDULING:
+                setattr(self.scheduler, name, value)
+            elif name in _LIVE:
+                setattr(self, name.replace('.', '_'), value)
+        if any(name in contract.LIVE_ROBOT_KEYS for name in new):
+            robot = self._platform(new)
+            self.estimator.set_platform(robot.platform_mass, robot.center_of_mass)
+            self.robot = self.estimator.robot
+            self.scheduler.gravity_wrench = self.robot.gravity_wrench()
+            self.get_logger().info(
+                f'platform now {self.robot.platform_mass:g} kg, centre of mass '
+                f'{self.robot.center_of_mass.tolist()} m (warm start kept)')
+
+    def _platform(self, new):
+        """The robot with the platform's mass and centre of mass of ``new`` (flat parameter
+        values), validated: RobotDescriptionError names the key and the value."""
+        if not any(name in contract.LIVE_ROBOT_KEYS for name in new):
+            return self.robot
+        params = {'robot.platform_mass': self.robot.platform_mass,
+                  'robot.center_of_mass': self.robot.center_of_mass.tolist()}
+        params.update({name: value if isinstance(value, (int, float)) else list(value)
+                       for name, value in new.items() if name in contract.LIVE_ROBOT_KEYS})
+        return dataclasses.replace(self.robot, platform_mass=platform_mass_value(params),
+                                   center_of_mass=center_of_mass_value(params))
 
     def _load_weights(self):
         if not self.weights_file or not hasattr(self.estimator, 'load'):
@@ -230,7 +272,11 @@ class EstimatorNode(Node):
     def _on_wrench(self, data):
         if not self.active:
             return
-        if self.scheduler.wrench(*read_serialized_wrench(data)):
+        stamp, wrench = read_serialized_wrench(data)
+        if not self.wrench_includes_weight:
+            # The external wrench: the model's input has the weight's force at P too.
+            wrench = wrench + self.scheduler.gravity_wrench
+        if self.scheduler.wrench(stamp, wrench):
             self._schedule()
 
     def _on_joint_state(self, data):
@@ -352,6 +398,16 @@ class EstimatorNode(Node):
         if self._subscribed[self.exit_tensions_pub]():
             self.exit_tensions_pub.publish(contract.array_msg(result.exit_tensions,
                                                               self._label))
+        if self.swivel_pub is not None and result.swivel_angles is not None:
+            defined = np.isfinite(result.swivel_angles)
+            if not defined.all():
+                self.counts['swivel undefined'] += int((~defined).sum())
+            self.swivel_angles = np.where(defined, result.swivel_angles, self.swivel_angles)
+            if self._subscribed[self.swivel_pub]():
+                msg = self._joint_msgs[self.swivel_pub]
+                msg.header.stamp = stamp
+                msg.position = self.swivel_angles.tolist()
+                self.swivel_pub.publish(msg)
         if self.marker_pub is not None and self._subscribed[self.marker_pub]():
             now = time.monotonic()
             if now - self._last_marker >= self.marker_period:
@@ -414,6 +470,16 @@ class EstimatorNode(Node):
         msg = DiagnosticArray(status=[self.diagnostic_status()])
         msg.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_pub.publish(msg)
+
+    def _pulley_values(self, result):
+        """Diagnostics of the swivel pulleys: angles, wrap angles, undefined swivels."""
+        values = {'swivel angles (rad)': ', '.join(f'{v:.6g}' for v in self.swivel_angles),
+                  'swivel angle undefined (attachment point on the axis)':
+                      self.counts['swivel undefined']}
+        if result is not None and result.converged:
+            cables = pulley_cables(self.robot, attachment_positions(self.robot, result.pose))
+            values['wrap angles (rad)'] = ', '.join(f'{cable[12]:.6g}' for cable in cables)
+        return values
 
     def diagnostic_status(self):
         """The node's DiagnosticStatus now: level, message and values (README, Nodes)."""
@@ -510,6 +576,8 @@ class EstimatorNode(Node):
                 'branch watch: followed equilibrium above the lowest (J)':
                     f'{result.branch_excess:.6g}',
             })
+        if self.robot.has_pulleys:
+            values.update(self._pulley_values(result))
         if hasattr(self.estimator, 'health'):
             values.update({f'network {key.replace("_", " ")}': f'{value:.3g}'
                            if isinstance(value, float) else value

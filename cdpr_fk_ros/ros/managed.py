@@ -97,9 +97,12 @@ class ManagedEstimatorNode(LifecycleNodeMixin, EstimatorNode):
             for kind, destroy in _ENTITIES:
                 for entity in self._built[kind]:
                     getattr(self, destroy)(entity)
-        if hasattr(self, '_on_set_parameters'):
+        for remove, callback in ((self.remove_on_set_parameters_callback,
+                                  self._on_set_parameters),
+                                 (self.remove_post_set_parameters_callback,
+                                  self._after_set_parameters)):
             try:
-                self.remove_on_set_parameters_callback(self._on_set_parameters)
+                remove(callback)
             except ValueError:
                 pass                    # configure failed before adding it
         self._built = None
