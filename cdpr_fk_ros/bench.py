@@ -36,7 +36,8 @@ import numpy as np
 from .csvio import (CsvFormatError, POSE_COLUMNS, read_path_csv, tension_columns,
                     write_results_csv)
 from .estimator import SolveResult
-from .kinematics import check_weight_convention, wrench_input
+from .kinematics import attachment_positions, check_weight_convention, wrench_input
+from .pulley import swivel_angles
 from .methods import METHODS, make_estimator
 from .robot import noise_from_parameters, RobotDescriptionError, load_robot_file
 from .uncertainty import solution_covariance, standard_deviations
@@ -106,6 +107,19 @@ def wrench_rows(robot, rows, gravity=False, includes_weight=True):
         return rows
     return [row if row.error else dataclasses.replace(
         row, wrench=wrench_input(robot, row.wrench, False)) for row in rows]
+
+
+def swivel_errors(robot, rows, results):
+    """Per converged row with a ground-truth pose, the largest |swivel angle - the truth
+    pose's| (rad, wrapped), ndarray; empty for a robot without pulleys."""
+    if not robot.has_pulleys:
+        return np.zeros(0)
+    out = []
+    for row, result in zip(rows, results):
+        if result.converged and row.truth is not None and result.swivel_angles is not None:
+            truth = swivel_angles(robot, attachment_positions(robot, row.truth[:6]))
+            out.append(np.abs(np.angle(np.exp(1j * (result.swivel_angles - truth)))).max())
+    return np.array(out)
 
 
 def truth_errors(rows, results):
@@ -208,6 +222,10 @@ def main(argv=None):
         print(f'rows converged to the truth (1e-6 m, 1e-6 rad, 1e-4 N at both ends): '
               f'{exact}/{len(rows)}; '
               f'converged but more than 1 mm off: {wrong}')
+        swivel = swivel_errors(robot, rows, results)
+        if len(swivel):
+            print(f'swivel angles vs the truth pose\'s: largest error {swivel.max():.3g} rad '
+                  f'over {len(swivel)} converged rows')
         z = z_scores(rows, results)
         if len(z):
             names = list(POSE_COLUMNS) + tension_columns(robot.m)

@@ -15,7 +15,7 @@ from cdpr_fk_ros.ros.fk_node import FKNode
 from cdpr_fk_ros.ros.lm_node import LMNode
 from cdpr_fk_ros.ros.winch_sim import WinchSim
 
-from conftest import PAPER_YAML, write_robot_yaml
+from conftest import PAPER_YAML, ROOT, write_robot_yaml
 from ros_helpers import overrides, ros_context, spin_until
 from test_nodes import Probe, rclpy_node
 
@@ -140,3 +140,31 @@ def test_a_payload_changes_the_platform_at_run_time_and_bad_values_are_refused(
         assert fk.robot.platform_mass == 7.1
         done = fk.set_parameters([Parameter('robot.exit_points', value=[0.0] * 12)])
         assert not done[0].successful                     # the rest stays read-only
+
+
+def test_winch_sim_to_fk_node_over_pulleys_with_sagging_cables(domain_id, tmp_path):
+    params = read_parameters_file(ROOT / 'config' / 'paper_robot_catenary.yaml')
+    params.update({'robot.pulley_radius': [0.02, 0.035, 0.05, 0.03],
+                   'robot.pulley_axes': [0.0, 0.0, 1.0] * 4})
+    robot_yaml = write_robot_yaml(tmp_path / 'robot.yaml', params)
+    robot, _ = load_robot_file(robot_yaml)
+    assert robot.cable_model == 'catenary' and robot.has_pulleys
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(robot_yaml))
+        sim = WinchSim(context=context, parameter_overrides=overrides(
+            robot_yaml, spiral__waypoints=15, rate=100.0, wait_for_subscribers=1))
+        probe_node = rclpy_node(context, 'probe')
+        probe = Probe(probe_node)
+        for node in (fk, probe_node):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
+                          fk.cable_exit_pub.get_subscription_count() and
+                          sim.joint_pub.get_subscription_count(), timeout=20)
+        executor.add_node(sim)
+        assert spin_until(executor, lambda: len(probe.poses) >= 15 and
+                          len(probe.exit_tensions) >= 15, timeout=60)
+    for k, stamp in enumerate(sorted(probe.poses)):
+        _, pose = probe.poses[stamp]
+        assert np.abs(pose - sim.path.poses[k]).max() < 1e-6
+        assert np.abs(probe.tensions[stamp] - sim.path.tensions[k]).max() < 1e-4
+        assert np.abs(probe.exit_tensions[stamp] - sim.path.exit_tensions[k]).max() < 1e-4
