@@ -44,10 +44,11 @@ import numpy as np
 from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
 from .csvio import read_path_csv
+from .learned import LearnedSites
 from .methods import make_estimator
-from .path import (sample_gravity_path, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN,
-                   WORKSPACE_YAW)
+from .path import WORKSPACE_HEIGHTS, WORKSPACE_MARGIN, WORKSPACE_YAW
 from .robot import RobotDescriptionError, load_robot_file
+from .workspace import sample_workspace
 
 
 def _residuals(problem, outputs, targets):
@@ -67,8 +68,94 @@ def _jacobian(problem, net, xn, hidden, outputs, targets):
                                                                + d_output.shape[2])
 
 
-def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None):
-    """Train ``estimator``'s network on measurements, without labels; return a summary.
+def _output_layer(hidden, goals):
+    """V minimizing sum_k |V sigma_k - z_k|^2 (a hair of ridge), and the errors."""
+    gram = hidden.T @ hidden
+    gram.flat[::len(gram) + 1] += 1e-10 * np.trace(gram) / len(gram) + 1e-300
+    output = cho_solve(cho_factor(gram), hidden.T @ goals).T
+    return output, hidden @ output.T - goals
+
+
+def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start):
+    """Fit the scaled outputs, sum_k |V sigma(W x_k) - z_k|^2, by variable projection.
+
+    V enters linearly: for each [W B] it is the least squares (:func:`_output_layer`), so
+    Levenberg-Marquardt runs on [W B] alone, with the Jacobian at fixed V (Kaufman's):
+    dz_u/dW(j, i) = V(u, j) sigma'_j x_i. With M_k(j, i) = sigma'_kj x_ki and G = V^T V
+    the normal matrix is G_jj' (M^T M)(j, i; j', i'), built without the Jacobian.
+    """
+    count, n1 = xn.shape
+    h = net.output.shape[1]
+    hidden = net.forward(xn)[0]
+    net.output[:], errors = _output_layer(hidden, goals)
+    loss = float((errors * errors).sum())
+    damping = 1e-3
+    steps = 0
+    while steps < max_steps and time.monotonic() < deadline and damping < 1e10:
+        slope = hidden * (1.0 - hidden)
+        rows = (slope[:, :, None] * xn[:, None, :]).reshape(count, h * n1)
+        gram = net.output.T @ net.output
+        normal = ((rows.T @ rows).reshape(h, n1, h, n1)
+                  * gram[:, None, :, None]).reshape(h * n1, h * n1)
+        gradient = (((errors @ net.output) * slope).T @ xn).ravel()
+        diagonal = np.diag(normal) + 1e-12 * np.diag(normal).max()
+        saved = net.copy_weights()
+        while damping < 1e10:
+            lhs = normal.copy()
+            lhs.flat[::len(lhs) + 1] += damping * diagonal
+            try:
+                step = -cho_solve(cho_factor(lhs), gradient)
+            except LinAlgError:
+                damping *= 4.0
+                continue
+            net.restore_weights((saved[0] + step.reshape(saved[0].shape), saved[1]))
+            new_hidden = net.forward(xn)[0]
+            try:
+                output, new_errors = _output_layer(new_hidden, goals)
+            except LinAlgError:
+                new_errors = None
+            new_loss = math.inf if new_errors is None else float((new_errors ** 2).sum())
+            if new_loss < loss:
+                net.output[:] = output
+                hidden, errors, loss = new_hidden, new_errors, new_loss
+                damping = max(damping / 3.0, 1e-9)
+                break
+            net.restore_weights(saved)
+            damping *= 4.0
+        steps += 1
+        if progress is not None:
+            progress(steps, time.monotonic() - start, loss / count)
+    return loss, steps
+
+
+def label(estimator, inputs, max_seconds=math.inf):
+    """Solve each measurement from a cold start (the seed search: the lowest-energy
+    stable, plausible equilibrium); return (kept inputs, their solutions, several
+    equilibria met?). Unsolved measurements are left out; so are those after the time."""
+    m = estimator.robot.m
+    learned, estimator.learned = estimator.learned, None
+    deadline = time.monotonic() + max_seconds
+    kept = []
+    try:
+        for x in inputs:
+            if time.monotonic() > deadline:
+                break
+            estimator.reset()
+            result = estimator.solve(x[:m], x[m:])
+            if result.converged:
+                kept.append((x, result.solution.copy(), result.solutions > 1))
+    finally:
+        estimator.learned = learned
+        estimator.reset()
+    if not kept:
+        raise ValueError(f'none of {len(inputs)} measurements could be solved')
+    inputs, solutions, multiple = (np.array(c) for c in zip(*kept))
+    return inputs, solutions, multiple.astype(bool)
+
+
+def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None,
+          solutions=None, multiple=None, objective='solutions'):
+    """Train ``estimator``'s network on measurements, without truth; return a summary.
 
     Parameters
     ----------
@@ -77,21 +164,81 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None)
     inputs : ndarray, shape (N, m + 6)
         Measurements [lengths; wrench], m, N and N m.
     max_seconds : float
-        Wall-time budget, s.
+        Wall-time budget, s (labelling included).
     max_steps : int
         Levenberg-Marquardt steps at most.
     progress : callable, optional
         Called as progress(step, elapsed, loss) after each step.
+    solutions : ndarray, shape (N, n_unknowns), optional
+        ``objective='solutions'``: the measurements' equilibria, as the sampler found
+        them (:func:`cdpr_fk_ros.workspace.sample_workspace`); else they are solved here
+        (:func:`label`).
+    multiple : ndarray of bool, shape (N,), optional
+        With ``solutions``: where more than one stable equilibrium was met.
+    objective : {'solutions', 'residual'}
+        ``solutions`` (default): the network regresses the model's own solutions of the
+        measurements, every output in its scale (position in r, orientation in rad,
+        tensions in m_E g / m), so that all three are learned; ``residual``: the paper's
+        loss |r(y(x_k), x_k)|^2 (Eq. 10), which weighs orientation and tensions little.
 
     Returns
     -------
     dict
-        ``loss`` (mean L_hat per measurement at the end), ``loss_start``, ``steps``,
-        ``seconds``, ``samples``.
+        ``loss`` (mean per measurement at the end, of the objective), ``loss_start`` (that
+        of a network that outputs the first solution everywhere), ``steps``, ``seconds``,
+        ``samples`` (trained on), ``multiple`` (of them with several equilibria).
     """
     if estimator.paper:
         raise ValueError('train needs the ufknn mode, not ufknn_paper')
+    if objective not in ('solutions', 'residual'):
+        raise ValueError(f"objective must be 'solutions' or 'residual', got {objective!r}")
     start = time.monotonic()
+    inputs = np.asarray(inputs, dtype=float)
+    if objective == 'residual':
+        return _train_residual(estimator, inputs, max_seconds, max_steps, progress, start)
+    if solutions is None:
+        inputs, solutions, multiple = label(estimator, inputs, 0.5 * max_seconds)
+    elif multiple is None:
+        multiple = np.zeros(len(inputs), dtype=bool)
+    net = estimator.net
+    estimator.reset()
+    _place(estimator, inputs, solutions[0])
+    xn = np.array([net.normalize(x) for x in inputs])
+    goals = (solutions - net.offset) / net.scale
+    loss_start = float((goals * goals).sum())
+    loss, steps = _fit_solutions(net, xn, goals, start + max_seconds, max_steps, progress,
+                                 start)
+    _learned(estimator, inputs, multiple)
+    return {'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
+            'steps': steps, 'seconds': time.monotonic() - start, 'samples': len(inputs),
+            'multiple': int(np.sum(multiple))}
+
+
+def _place(estimator, inputs, first):
+    """Input scaling over the samples, outputs at ``first``, random W, zero B and V."""
+    net = estimator.net
+    spread = inputs.std(axis=0)
+    net.x_ref[:] = inputs.mean(axis=0)
+    net.x_scale[:] = np.where(spread > 1e-9 * np.abs(inputs).max(axis=0).clip(1e-300),
+                              spread, net.x_scale)
+    net.offset[:] = first
+    net.output[:] = 0.0
+    rng = np.random.default_rng(estimator.seed_value)
+    net.weights[...] = rng.normal(0.0, 1.0 / math.sqrt(inputs.shape[1]), net.weights.shape)
+    net.bias[:] = 0.0
+
+
+def _learned(estimator, inputs, multiple):
+    """The network is the learned map now, with the sites of several equilibria."""
+    estimator.trained = True
+    estimator.last = None
+    estimator.learned = estimator.net.copy()
+    estimator.learned_sites = LearnedSites(inputs, multiple, estimator.net.x_ref,
+                                           estimator.net.x_scale)
+
+
+def _train_residual(estimator, inputs, max_seconds, max_steps, progress, start):
+    """The paper's loss (Eq. 10, homogenized), by Levenberg-Marquardt on the weights."""
     net, problem = estimator.net, estimator.problem
     m = estimator.robot.m
     problem.set_taut(np.ones(m, dtype=bool))
@@ -107,15 +254,7 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None)
         raise ValueError('no measurement could be solved to place the outputs')
     estimator.reset()
     problem.set_taut(np.ones(m, dtype=bool))
-    spread = inputs.std(axis=0)
-    net.x_ref[:] = inputs.mean(axis=0)
-    net.x_scale[:] = np.where(spread > 1e-9 * np.abs(inputs).max(axis=0).clip(1e-300),
-                              spread, net.x_scale)
-    net.offset[:] = first
-    net.output[:] = 0.0
-    rng = np.random.default_rng(estimator.seed_value)
-    net.weights[...] = rng.normal(0.0, 1.0 / math.sqrt(inputs.shape[1]), net.weights.shape)
-    net.bias[:] = 0.0
+    _place(estimator, inputs, first)
     xn = np.array([net.normalize(x) for x in inputs])
     targets = np.array([problem.target(x) for x in inputs])
     hidden, outputs = net.forward(xn)
@@ -154,11 +293,10 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None)
         steps += 1
         if progress is not None:
             progress(steps, time.monotonic() - start, loss / len(inputs))
-    estimator.trained = True
-    estimator.last = None
-    estimator.learned = net.copy()
+    _learned(estimator, inputs, np.zeros(len(inputs), dtype=bool))
     return {'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
-            'steps': steps, 'seconds': time.monotonic() - start, 'samples': len(inputs)}
+            'steps': steps, 'seconds': time.monotonic() - start, 'samples': len(inputs),
+            'multiple': 0}
 
 
 def _progress_bar(budget):
@@ -188,47 +326,72 @@ def main(argv=None):
     parser.add_argument('--heights', type=float, nargs=2, default=WORKSPACE_HEIGHTS,
                         help="z range, shares of the lowest exit point's height")
     parser.add_argument('--yaw', type=float, default=WORKSPACE_YAW, help='|yaw| at most, rad')
+    parser.add_argument('--taut-only', action='store_true',
+                        help='sample only equilibria with every cable taut')
+    parser.add_argument('--objective', choices=('solutions', 'residual'), default='solutions',
+                        help="regress the model's solutions (default) or the paper's loss")
+    parser.add_argument('--summary', help='also write the summary as JSON to this file')
     args = parser.parse_args(argv)
     try:
         robot, params = load_robot_file(args.params)
     except RobotDescriptionError as error:
         print(f'error: {error}', file=sys.stderr)
         return 2
+    settings = dict(params)
+    if args.hidden is not None:
+        settings['ufknn.hidden'] = args.hidden
+    estimator = make_estimator('ufknn', robot, settings)
+    began = time.monotonic()
+    solutions = multiple = None
+    sampling = {}
     if args.from_log:
         rows = read_path_csv(args.from_log, robot.m)
         inputs = np.array([np.concatenate([r.lengths, r.wrench]) for r in rows
                            if not r.error])
         workspace = {'log': args.from_log, 'rows': len(inputs)}
     else:
-        # Sampling takes at most a quarter of the budget; the rest trains.
-        began = time.monotonic()
+        # Sampling (each sample solved by the seed search) takes at most 40 % of the
+        # budget; the rest trains.
         try:
-            path = sample_gravity_path(robot, args.samples,
-                                       rng=np.random.default_rng(args.rng_seed),
-                                       margin=args.margin, heights=tuple(args.heights),
-                                       yaw=args.yaw, max_seconds=0.25 * args.max_seconds)
+            found = sample_workspace(estimator, args.samples,
+                                     rng=np.random.default_rng(args.rng_seed),
+                                     margin=args.margin, heights=tuple(args.heights),
+                                     yaw=args.yaw, max_seconds=0.4 * args.max_seconds,
+                                     taut_only=args.taut_only)
         except ValueError as error:
             print(f'error: {error}', file=sys.stderr)
             return 2
-        if len(path) < args.samples:
-            print(f'warning: found {len(path)} of {args.samples} stable equilibria in the '
-                  f'workspace in {time.monotonic() - began:.0f} s: training on those',
-                  file=sys.stderr)
-        args.max_seconds -= time.monotonic() - began
-        inputs = np.hstack([path.lengths, path.wrenches])
+        sampling = {'tried': found.tried, 'kept': len(found),
+                    'kept_share': found.kept_share, 'sampling_seconds': found.seconds}
+        print(f'sampled {len(found)} equilibria from {found.tried} tries '
+              f'({100 * found.kept_share:.0f} % kept) in {found.seconds:.1f} s', file=sys.stderr)
+        if len(found) < args.samples:
+            print(f'warning: found {len(found)} of {args.samples} stable equilibria in the '
+                  f'workspace in {found.seconds:.0f} s: training on those', file=sys.stderr)
+        inputs = found.inputs
+        if args.objective == 'solutions':
+            solutions, multiple = found.solutions, found.multiple
         workspace = {'margin': args.margin, 'heights': list(args.heights), 'yaw': args.yaw,
-                     'samples': args.samples, 'rng_seed': args.rng_seed}
-    settings = dict(params)
-    if args.hidden is not None:
-        settings['ufknn.hidden'] = args.hidden
-    estimator = make_estimator('ufknn', robot, settings)
-    summary = train(estimator, inputs, args.max_seconds, progress=_progress_bar(
-        args.max_seconds))
+                     'samples': args.samples, 'rng_seed': args.rng_seed,
+                     'taut_only': args.taut_only}
+    budget = args.max_seconds - (time.monotonic() - began)
+    try:
+        summary = train(estimator, inputs, budget, progress=_progress_bar(budget),
+                        solutions=solutions, multiple=multiple, objective=args.objective)
+    except ValueError as error:
+        print(f'error: {error}', file=sys.stderr)
+        return 2
     print(file=sys.stderr)
+    summary.update(sampling, objective=args.objective)
+    summary['total_seconds'] = time.monotonic() - began
     estimator.save(args.out, workspace=json.dumps(workspace))
+    if args.summary:
+        with open(args.summary, 'w', encoding='utf-8') as stream:
+            json.dump(summary, stream, indent=1)
     print(f'trained on {summary["samples"]} measurements, {summary["steps"]} steps in '
           f'{summary["seconds"]:.0f} s: mean loss {summary["loss_start"]:.3e} -> '
-          f'{summary["loss"]:.3e}; weights written to {args.out}')
+          f'{summary["loss"]:.3e}; several equilibria met at {summary["multiple"]}; '
+          f'weights written to {args.out}')
     return 0
 
 

@@ -33,7 +33,9 @@ from scipy.linalg.blas import dger
 from scipy.linalg.lapack import dgesv, dgetrf, dgetrs, dpotrf, dpotrs
 from scipy.special import expit
 
-from .estimator import Estimator, SolveResult
+from .equilibrium import potential_energy, relax
+from .estimator import Estimator, SAME_EQUILIBRIUM, SolveResult
+from .learned import LearnedSites
 from .lm import LMEstimator
 from .residual import DEFAULT_MU
 from .robot import robot_fingerprint
@@ -286,6 +288,12 @@ class UFKNNEstimator(Estimator):
         # the weights the warm solves move. A cold solve starts from its prediction.
         self.learned = None
         self.learned_workspace = ''
+        # Where the trainer met several equilibria (LearnedSites), and the learned cold
+        # starts' counts (the node's diagnostics read them; see cdpr_fk_ros.learned).
+        self.learned_sites = None
+        self.learned_cold_starts = 0
+        self.learned_fallbacks = 0
+        self.learned_seed_checks = 0
         self._learned_candidate = None
         self._learned_score = 0.0                # log error of late, like _scores
         self._pending_seed = None
@@ -331,6 +339,8 @@ class UFKNNEstimator(Estimator):
             self.learned_workspace = workspace or self.learned_workspace
             extra = {'trained_for': np.array(robot_fingerprint(self.robot)),
                      'workspace': np.array(self.learned_workspace)}
+            if self.learned_sites is not None:
+                extra.update(self.learned_sites.arrays())
         last = self.last if self.last is not None else np.full(self.problem.n_unknowns,
                                                                np.nan)
         np.savez(filename, method=np.array(self.method), hidden=np.array(self.hidden),
@@ -361,11 +371,16 @@ class UFKNNEstimator(Estimator):
             last = np.array(data['last'], dtype=float)
             self.last = last if np.isfinite(last).all() else None
             workspace = str(data['workspace']) if 'workspace' in data.files else ''
+            sites = None
+            if learned and 'sites' in data.files:
+                sites = LearnedSites(data['sites'], data['sites_multiple'], self.net.x_ref,
+                                     self.net.x_scale)
         self.trained = True
         self._factors, self._count = None, 0
         if learned:
             self.learned = self.net.copy()
             self.learned_workspace = workspace
+            self.learned_sites = sites
 
     # -- solving ----------------------------------------------------------------------
 
@@ -575,20 +590,62 @@ class UFKNNEstimator(Estimator):
         message = 'converged' if loss < self.loss_threshold else 'iteration budget exhausted'
         return self._finish(y, residual, iterations, message)
 
+    def _learned_start(self, target, x, iterations):
+        """A cold start from the learned map (:mod:`cdpr_fk_ros.learned`).
+
+        Energy descent from the predicted pose (the prediction's tensions are not used),
+        then the corrector from there, on the learned network moved to output that point;
+        near a measurement where the trainer met several equilibria, the seed search too,
+        and the lowest in energy is reported.
+        """
+        self.learned_cold_starts += 1
+        net, m = self.net, self.robot.m
+        net.load_state(self.learned.state())
+        self.trained = True
+        self._factors, self._count = None, 0
+        xn = net.normalize(x)
+        hidden, prediction = net.forward(xn)
+        pose, tensions, steps = relax(self.robot, x[:m], x[m:], prediction[:6])
+        start = self.problem.unknowns(pose, tensions)
+        # The network now outputs the descent's end at x: the corrector starts there.
+        net.shift_output(hidden, start - prediction)
+        result = self._solve_active(start, tensions > 0.0, target, x, warm=True)
+        result.iterations += iterations + steps
+        result.prediction = prediction
+        if not result.converged:
+            return result
+        result.recovered, result.solutions = True, 1
+        result.message = 'cold start from the learned prediction'
+        if self.learned_sites is None or not self.learned_sites.near_multiple(x):
+            return result
+        # Where the trainer met several equilibria: the lowest-energy rule, by the seeds.
+        self.learned_seed_checks += 1
+        search = super()._cold_start(target, x, result.iterations)
+        search.prediction = prediction
+        if not search.converged:
+            return result
+        energy = potential_energy(self.robot, result.pose, x[:m], x[m:])
+        if self._known([[search]], result.pose, SAME_EQUILIBRIUM) is not None:
+            search.message = result.message
+            return search
+        search.solutions += 1
+        if potential_energy(self.robot, search.pose, x[:m], x[m:]) <= energy:
+            search.message = 'cold start from the seeds (lower than the learned prediction)'
+            return search
+        # The learned one is lower: put the network back at it.
+        final = self._solve_active(result.solution, result.taut, target, x, warm=False)
+        final.iterations += search.iterations
+        final.recovered, final.solutions, final.prediction = True, search.solutions, prediction
+        if final.converged:
+            final.message = result.message
+        return final
+
     def _cold_start(self, target, x, iterations):
         if self.learned is not None:
-            # The learned map's own prediction, then the corrector: no seed search.
-            self.net.load_state(self.learned.state())
-            self.trained = True
-            self._factors, self._count = None, 0
-            prediction = self.net.forward(self.net.normalize(x))[1]
-            taut = np.ones(self.robot.m, dtype=bool)
-            result = self._solve_active(prediction, taut, target, x, warm=True)
-            result.iterations += iterations
+            result = self._learned_start(target, x, iterations)
             if result.converged:
-                result.recovered, result.solutions = True, 1
-                result.message = 'cold start from the learned prediction'
                 return result
+            self.learned_fallbacks += 1
             iterations = result.iterations
         result = super()._cold_start(target, x, iterations)
         if result.converged:

@@ -1,0 +1,171 @@
+"""The trainer's workspace sampler: measurements with their equilibria, for any robot.
+
+Any cable model (straight elastic or sagging), any number of cables. Each try:
+
+1. a pose is drawn in the workspace: x, y in the exit points' box less ``margin`` of its
+   width on each side, z within ``heights`` of the lowest exit point's height, yaw within
+   +/- ``yaw``, level;
+2. tensions for it, as straight cables: with m <= 6 cables, the statics under gravity
+   solved for the tensions and 6 - m orientation components (roll, pitch; yaw too for 3:
+   :func:`cdpr_fk_ros.path.gravity_equilibrium`); with m > 6, the tensions of the
+   statics nearest a draw of 0.5-1.5 m_E g / m each (m - 6 of them are free). Where no
+   tensions all pull, those that best balance gravity's force, at least 5 % of
+   m_E g / m: not an equilibrium, but lengths from which the solve finds one;
+3. the lengths that make this pose and these tensions, by the robot's own cable model
+   (its inverse kinematics);
+4. the measurement, those lengths under gravity, solved by a cold start (the seed search,
+   which reports the lowest-energy stable, plausible equilibrium, and how many it met).
+
+A try is **kept** when the solve converged (stable, plausible tensions, every check of
+:mod:`cdpr_fk_ros.estimator`), z lies between 0 and the lowest exit
+point and |roll|, |pitch| <= 1 rad; slack cables are kept unless ``taut_only`` (a
+robot of more than 4 cables often hangs with some slack). No ground truth enters: the equilibrium is the model's
+answer for the measurement, and the trainer learns it. The share kept is reported
+(``WorkspaceSamples.kept_share``).
+"""
+
+from dataclasses import dataclass
+import time
+
+import numpy as np
+
+from .kinematics import homogenized_wrench, wrench_matrix
+from .path import gravity_equilibrium, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN, WORKSPACE_YAW
+
+
+@dataclass
+class WorkspaceSamples:
+    """Kept samples.
+
+    Attributes
+    ----------
+    inputs : ndarray, shape (N, m + 6)
+        Measurements [lengths; wrench], m, N and N m.
+    solutions : ndarray, shape (N, n_unknowns)
+        The solver's unknowns at the equilibrium (``SolveResult.solution``).
+    poses : ndarray, shape (N, 6)
+    tensions : ndarray, shape (N, m)
+        At the platform, N.
+    multiple : ndarray of bool, shape (N,)
+        More than one stable, plausible equilibrium was met (``SolveResult.solutions``).
+    tried : int
+        Tries made; ``len(inputs)`` of them were kept.
+    seconds : float
+    """
+
+    inputs: np.ndarray
+    solutions: np.ndarray
+    poses: np.ndarray
+    tensions: np.ndarray
+    multiple: np.ndarray
+    tried: int
+    seconds: float
+
+    def __len__(self):
+        return len(self.inputs)
+
+    @property
+    def kept_share(self):
+        """Kept / tried (0 when nothing was tried)."""
+        return len(self.inputs) / self.tried if self.tried else 0.0
+
+
+def candidate_measurement(robot, problem, pose, rng):
+    """Lengths (m, shape (m,)) that hold ``pose`` near equilibrium under gravity; see the
+    module docstring (steps 2-3). None when the pose cannot be reached."""
+    m = robot.m
+    straight = robot.straight()
+    share = robot.weight / m
+    tensions = None
+    if m <= 6:
+        # The straight cables' exact equilibrium, freeing roll and pitch (and yaw for 3).
+        solved, t, success = gravity_equilibrium(straight, pose, np.ones(m, dtype=bool))
+        if success and (t > 0.0).all() and np.abs(solved[3:5]).max() <= 1.0:
+            pose, tensions = solved, t
+    else:
+        w = wrench_matrix(straight, pose)
+        goal = homogenized_wrench(straight, robot.gravity_wrench())
+        reference = rng.uniform(0.5, 1.5, m) * share
+        t = reference + np.linalg.lstsq(w, goal - w @ reference, rcond=None)[0]
+        if (t > 0.0).all():
+            tensions = t
+    if tensions is None:
+        # No equilibrium with every cable pulling here: the force's least squares,
+        # pulling; the solve finds where these lengths hang (tilted, or a cable slack).
+        w = wrench_matrix(straight, pose)[:3]
+        tensions = np.maximum(np.linalg.lstsq(w, robot.gravity_wrench()[:3], rcond=None)[0],
+                              0.05 * share)
+    try:
+        lengths = problem.inverse_kinematics(pose, tensions)[0]
+    except (ValueError, ArithmeticError):
+        return None
+    lengths = np.asarray(lengths, dtype=float)
+    return lengths if np.isfinite(lengths).all() and (lengths > 0).all() else None
+
+
+def sample_workspace(estimator, count, rng=None, margin=WORKSPACE_MARGIN,
+                     heights=WORKSPACE_HEIGHTS, yaw=WORKSPACE_YAW, max_seconds=None,
+                     taut_only=False):
+    """Measurements over the workspace and their equilibria (module docstring).
+
+    Parameters
+    ----------
+    estimator : Estimator
+        Solves each candidate from a cold start (it is reset before each); with no
+        learned map, so that the seed search ranks the equilibria.
+    count : int
+        Samples wanted, >= 1.
+    rng : numpy.random.Generator, optional
+    margin, heights, yaw : float, (float, float), float
+        The workspace (module docstring): a share of the box width, shares of the lowest
+        exit point's height, rad.
+    max_seconds : float, optional
+        Stop after this time with what was found.
+    taut_only : bool
+        Keep only equilibria with every cable taut (else slack cables are kept too).
+
+    Returns
+    -------
+    WorkspaceSamples
+
+    Raises
+    ------
+    ValueError
+        When nothing was kept (after 200 tries per sample, or in ``max_seconds``).
+    """
+    if int(count) < 1:
+        raise ValueError(f'count must be >= 1, got {count!r}')
+    robot, problem = estimator.robot, estimator.problem
+    rng = np.random.default_rng(0) if rng is None else rng
+    gravity = robot.gravity_wrench()
+    low, high = robot.exit_points.min(axis=0), robot.exit_points.max(axis=0)
+    width = high - low
+    top = float(low[2])
+    start = time.monotonic()
+    kept = []
+    tried = 0
+    while len(kept) < count and tried < 200 * count:
+        if max_seconds is not None and time.monotonic() - start > max_seconds:
+            break
+        tried += 1
+        pose = np.zeros(6)
+        pose[:2] = rng.uniform(low[:2] + margin * width[:2], high[:2] - margin * width[:2])
+        pose[2] = rng.uniform(*(np.array(heights) * top))
+        pose[5] = rng.uniform(-yaw, yaw)
+        lengths = candidate_measurement(robot, problem, pose, rng)
+        if lengths is None:
+            continue
+        estimator.reset()
+        result = estimator.solve(lengths, gravity)
+        if not result.converged or (taut_only and not result.taut.all()) or \
+                not 0.0 < result.pose[2] < top or np.abs(result.pose[3:5]).max() > 1.0:
+            continue
+        kept.append((np.concatenate([lengths, gravity]), result.solution.copy(),
+                     result.pose.copy(), result.tensions.copy(), result.solutions > 1))
+    estimator.reset()
+    if not kept:
+        raise ValueError(f'found 0 of {count} stable, plausible equilibria in the workspace '
+                         f'in {tried} tries')
+    inputs, solutions, poses, tensions, multiple = (np.array(c) for c in zip(*kept))
+    return WorkspaceSamples(inputs, solutions, poses, tensions, multiple.astype(bool), tried,
+                            time.monotonic() - start)
