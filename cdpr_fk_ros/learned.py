@@ -5,12 +5,16 @@ measurement. The prediction's pose is usually close (millimetres, tens of millir
 but its tensions may be off by many newtons, and Newton steps on the coupled unknowns from
 there can wander. So the cold start uses the prediction's pose only:
 
-1. **energy descent** from the predicted pose (:func:`cdpr_fk_ros.equilibrium.relax`): the
-   potential energy of the measured lengths needs no tensions, and a descent ends at a
-   stable equilibrium (a local minimum), near the predicted one;
-2. the estimator's own solver from there, with the tensions of that equilibrium and its
-   active set, to the exact solution;
-3. the seed search only when that fails (counted: ``UFKNNEstimator.learned_fallbacks``).
+1. **the statics' tensions** at the predicted pose (non-negative least squares, at least
+   5 % of m_E g / m), then the estimator's own corrector from there, with its step bound
+   (5 cm, 0.1 rad per update: a trust region), for at most :data:`LEARNED_ITERATIONS`
+   updates: the cheap way, enough when the pose is close;
+2. else the **energy descent** from the predicted pose
+   (:func:`cdpr_fk_ros.equilibrium.relax`): the potential energy of the measured lengths
+   needs no tensions, and a descent ends at a stable equilibrium (a local minimum) near
+   the predicted one; the corrector from there, with the tensions of that equilibrium and
+   its active set (counted: ``UFKNNEstimator.learned_descents``);
+3. the seed search only when both fail (counted: ``UFKNNEstimator.learned_fallbacks``).
 
 **Several equilibria.** The trainer solves every training measurement with the seed search
 and records where it met more than one stable, plausible equilibrium
@@ -22,6 +26,8 @@ the map does; elsewhere the map's answer stands.
 
 import numpy as np
 
+#: Corrector updates allowed from the predicted pose and the statics' tensions (step 1).
+LEARNED_ITERATIONS = 12
 #: A learned cold start also tries the seeds when one of this many nearest training
 #: measurements had more than one stable equilibrium.
 NEIGHBOURS = 3

@@ -1,37 +1,41 @@
-"""Unsupervised training of the UFKNN network over a robot's workspace, or a log.
+"""Training of the UFKNN network over a robot's workspace, or a log: the learned map.
 
     python -m cdpr_fk_ros.train --params ROBOT.yaml --out WEIGHTS.npz [--max-seconds 300]
-        [--samples 600] [--hidden H] [--rng-seed 0]
-        [--margin 0.15] [--heights 0.2 0.8] [--yaw 0.6]
+        [--samples 600] [--hidden H] [--rng-seed 0] [--taut-only] [--summary S.json]
+        [--margin 0.15] [--heights 0.2 0.8] [--yaw 0.6] [--objective solutions|residual]
     python -m cdpr_fk_ros.train --params ROBOT.yaml --out WEIGHTS.npz --from-log LOG.csv
 
-The loss is the paper's (Eq. 10, homogenized): the sum over many measurements x_k of
-|r(y(x_k), x_k)|^2, with y = V sigma(W x_n + B) the network's output. No pose and no tension
-enters it: a measurement is only lengths and a wrench. The measurements are
+No ground truth enters: a measurement is only lengths and a wrench. The measurements are
 
-- **the workspace, sampled** (default): measurements the robot can produce under gravity
-  alone (:func:`cdpr_fk_ros.path.sample_gravity_path`): x, y in the exit points' box less
-  ``margin`` of its width on each side, z within ``heights`` of the lowest exit point's
-  height, yaw within +/- ``yaw``; the statics fix the rest for m = 4 (roll and pitch and the
-  tensions); with other m the statics fix the tensions and 6 - m pose components. Poses
-  whose tensions are not positive, plausible and stable are dropped. Every cable is taut.
+- **the workspace, sampled** (default; :func:`cdpr_fk_ros.workspace.sample_workspace`):
+  any cable model, any number of cables. Poses drawn with x, y in the exit points' box
+  less ``margin`` of its width on each side, z within ``heights`` of the lowest exit
+  point's height, yaw within +/- ``yaw``; lengths that hold them by the robot's own cable
+  model; each measurement solved by the seed search (the lowest-energy stable, plausible
+  equilibrium). The share of tries kept is printed and in the summary. 4-cable robots are
+  sampled with every cable taut (``--taut-only`` for the others too); sampling takes at
+  most 40 % of the budget.
 - **a log** (``--from-log``): the bench's input CSV of lengths and wrenches recorded on a
-  robot, no truth needed, every cable taken taut.
+  robot; each row is solved the same way (unsolved rows are left out).
 
-The network is the paper's kind, one sigmoid hidden layer (h = 64), with inputs scaled to
-zero mean and unit spread over the samples and the outputs scaled as ``ufknn``'s. The
-optimizer is Levenberg-Marquardt on all the weights: the loss is a sum of squares of a
-model whose Jacobian is exact and cheap (the residual's times the network's), so a
-second-order method converges in hundreds of steps where the paper's gradient descent
-needs hundreds of thousands; with about 1400 weights its normal equations are small.
+The objective (``solutions``, the default) is the network's output against the model's own
+solution of each measurement, every output in its scale (position in r, orientation in
+rad, tensions in m_E g / m, these weighted by :data:`TENSION_WEIGHT`), so that orientation
+and tensions are learned as well as the position. The paper's loss (Eq. 10, homogenized,
+``--objective residual``) weighs them little: from a good position its orientation can be
+0.01-0.06 rad off and its tensions 8-20 N. The network is the paper's kind, one sigmoid
+hidden layer (h = 64), inputs scaled to zero mean and unit spread over the samples. The
+optimizer is Levenberg-Marquardt by variable projection: the output layer V, linear, is
+the least squares for each [W B], so the steps run on [W B] alone (h (m + 7) weights).
+
+The trainer also records where its seed search met more than one stable equilibrium
+(:class:`cdpr_fk_ros.learned.LearnedSites`): near those measurements a learned cold start
+also tries the seeds and reports the lowest in energy.
 
 The weights file (``.npz``, no pickle) is the one ``ufknn`` loads (bench ``--weights-in``,
 node ``weights_file``); it records the robot and cable model it was trained for, which
-``ufknn`` checks, and the workspace. With it, a cold solve starts from the network's own
-prediction and its corrector, before any seed search.
-
-Only straight elastic cables are sampled from the workspace (the catenary's sampler does
-not exist yet); a log can come from any robot.
+``ufknn`` checks, the workspace and the sites. With it, a cold solve starts from the
+network's prediction (:mod:`cdpr_fk_ros.learned`), before any seed search.
 """
 
 import argparse
@@ -49,6 +53,17 @@ from .methods import make_estimator
 from .path import WORKSPACE_HEIGHTS, WORKSPACE_MARGIN, WORKSPACE_YAW
 from .robot import RobotDescriptionError, load_robot_file
 from .workspace import sample_workspace
+
+
+#: The ``solutions`` objective's weight of the tension errors (in m_E g / m) against the
+#: pose's (position in r, orientation in rad). The tensions vary steeply where the cables'
+#: directions are nearly dependent; at full weight they take the network's capacity from
+#: the pose, which the cold start needs most (it does not use the predicted tensions).
+TENSION_WEIGHT = 0.1
+#: Early stopping: every HOLD_OUT-th training measurement is held out (when there are at
+#: least 10 such), and training stops when their loss has not improved for PATIENCE steps.
+HOLD_OUT = 7
+PATIENCE = 150
 
 
 def _residuals(problem, outputs, targets):
@@ -76,8 +91,11 @@ def _output_layer(hidden, goals):
     return output, hidden @ output.T - goals
 
 
-def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start):
+def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start, check=None):
     """Fit the scaled outputs, sum_k |V sigma(W x_k) - z_k|^2, by variable projection.
+
+    With ``check`` = (inputs, goals) held out: stop when their loss has not improved for
+    :data:`PATIENCE` steps, and keep the weights where it was lowest (early stopping).
 
     V enters linearly: for each [W B] it is the least squares (:func:`_output_layer`), so
     Levenberg-Marquardt runs on [W B] alone, with the Jacobian at fixed V (Kaufman's):
@@ -91,7 +109,15 @@ def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start):
     loss = float((errors * errors).sum())
     damping = 1e-3
     steps = 0
+    best = (math.inf, net.copy_weights(), 0)
     while steps < max_steps and time.monotonic() < deadline and damping < 1e10:
+        if check is not None:
+            error = net.forward(check[0])[0] @ net.output.T - check[1]
+            held = float((error * error).sum())
+            if held < best[0]:
+                best = (held, net.copy_weights(), steps)
+            elif steps - best[2] > PATIENCE:
+                break
         slope = hidden * (1.0 - hidden)
         rows = (slope[:, :, None] * xn[:, None, :]).reshape(count, h * n1)
         gram = net.output.T @ net.output
@@ -125,6 +151,12 @@ def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start):
         steps += 1
         if progress is not None:
             progress(steps, time.monotonic() - start, loss / count)
+    if check is not None and best[0] < math.inf:
+        error = net.forward(check[0])[0] @ net.output.T - check[1]
+        if float((error * error).sum()) > best[0]:
+            net.restore_weights(best[1])
+            error = net.forward(xn)[0] @ net.output.T - goals
+            loss = float((error * error).sum())
     return loss, steps
 
 
@@ -197,21 +229,52 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None,
     if objective == 'residual':
         return _train_residual(estimator, inputs, max_seconds, max_steps, progress, start)
     if solutions is None:
-        inputs, solutions, multiple = label(estimator, inputs, 0.5 * max_seconds)
+        inputs, solutions, multiple = label(estimator, inputs, 0.8 * max_seconds)
     elif multiple is None:
         multiple = np.zeros(len(inputs), dtype=bool)
     net = estimator.net
     estimator.reset()
     _place(estimator, inputs, solutions[0])
     xn = np.array([net.normalize(x) for x in inputs])
-    goals = (solutions - net.offset) / net.scale
+    weights = np.ones(net.offset.shape)
+    weights[6:] = TENSION_WEIGHT
+    goals = weights * (solutions - net.offset) / net.scale
     loss_start = float((goals * goals).sum())
-    loss, steps = _fit_solutions(net, xn, goals, start + max_seconds, max_steps, progress,
-                                 start)
+    # Every HOLD_OUT-th measurement is held out for early stopping (with enough of them).
+    held = np.arange(len(xn)) % HOLD_OUT == HOLD_OUT - 1
+    if held.sum() < 10:
+        held[:] = False
+    loss, steps = _fit_solutions(net, xn[~held], goals[~held],
+                                 start + max_seconds, max_steps, progress,
+                                 start, (xn[held], goals[held]) if held.any() else None)
+    net.output /= weights[:, None]              # the weighted outputs back to y's scale
+    errors = (net.forward(xn)[1] - solutions) * weights / net.scale
+    loss = float((errors * errors).sum())
+    check = held if held.any() else np.ones(len(xn), dtype=bool)
+    summary = prediction_errors(estimator, net, inputs[check], solutions[check])
     _learned(estimator, inputs, multiple)
-    return {'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
-            'steps': steps, 'seconds': time.monotonic() - start, 'samples': len(inputs),
-            'multiple': int(np.sum(multiple))}
+    summary.update({'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
+                    'steps': steps, 'seconds': time.monotonic() - start,
+                    'samples': len(inputs), 'multiple': int(np.sum(multiple)),
+                    'held_out': int(held.sum())})
+    return summary
+
+
+def prediction_errors(estimator, net, inputs, solutions):
+    """The network's errors against solutions: median and 95th percentile of the position
+    (m, distance), orientation (rad, largest angle) and tension (N, largest) errors."""
+    problem = estimator.problem
+    outputs = np.array([net.forward(net.normalize(x))[1] for x in inputs])
+    position = np.linalg.norm(outputs[:, :3] - solutions[:, :3], axis=1)
+    orientation = np.abs(outputs[:, 3:6] - solutions[:, 3:6]).max(axis=1)
+    tension = np.array([np.abs(problem.tensions(y, x)[0] - problem.tensions(s, x)[0]).max()
+                        for y, s, x in zip(outputs, solutions, inputs)])
+    summary = {}
+    for name, values in (('position', position), ('orientation', orientation),
+                         ('tension', tension)):
+        summary[f'{name}_median'], summary[f'{name}_p95'] = (
+            float(v) for v in np.percentile(values, [50, 95]))
+    return summary
 
 
 def _place(estimator, inputs, first):
@@ -351,13 +414,13 @@ def main(argv=None):
         workspace = {'log': args.from_log, 'rows': len(inputs)}
     else:
         # Sampling (each sample solved by the seed search) takes at most 40 % of the
-        # budget; the rest trains.
+        # budget; the rest trains. A 4-cable robot is worked with every cable taut.
         try:
             found = sample_workspace(estimator, args.samples,
                                      rng=np.random.default_rng(args.rng_seed),
                                      margin=args.margin, heights=tuple(args.heights),
                                      yaw=args.yaw, max_seconds=0.4 * args.max_seconds,
-                                     taut_only=args.taut_only)
+                                     taut_only=args.taut_only or robot.m == 4)
         except ValueError as error:
             print(f'error: {error}', file=sys.stderr)
             return 2
@@ -373,7 +436,7 @@ def main(argv=None):
             solutions, multiple = found.solutions, found.multiple
         workspace = {'margin': args.margin, 'heights': list(args.heights), 'yaw': args.yaw,
                      'samples': args.samples, 'rng_seed': args.rng_seed,
-                     'taut_only': args.taut_only}
+                     'taut_only': args.taut_only or robot.m == 4}
     budget = args.max_seconds - (time.monotonic() - began)
     try:
         summary = train(estimator, inputs, budget, progress=_progress_bar(budget),
@@ -392,6 +455,12 @@ def main(argv=None):
           f'{summary["seconds"]:.0f} s: mean loss {summary["loss_start"]:.3e} -> '
           f'{summary["loss"]:.3e}; several equilibria met at {summary["multiple"]}; '
           f'weights written to {args.out}')
+    if 'position_median' in summary:
+        print(f'prediction errors on {summary["held_out"] or summary["samples"]} held-out '
+              f'measurements (median / p95): position {1e3 * summary["position_median"]:.2f}'
+              f' / {1e3 * summary["position_p95"]:.2f} mm, orientation '
+              f'{summary["orientation_median"]:.4f} / {summary["orientation_p95"]:.4f} rad, '
+              f'tension {summary["tension_median"]:.3f} / {summary["tension_p95"]:.3f} N')
     return 0
 
 

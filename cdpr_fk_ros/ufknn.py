@@ -35,7 +35,8 @@ from scipy.special import expit
 
 from .equilibrium import potential_energy, relax
 from .estimator import Estimator, SAME_EQUILIBRIUM, SolveResult
-from .learned import LearnedSites
+from .kinematics import statics_tensions
+from .learned import LEARNED_ITERATIONS, LearnedSites
 from .lm import LMEstimator
 from .residual import DEFAULT_MU
 from .robot import robot_fingerprint
@@ -294,6 +295,7 @@ class UFKNNEstimator(Estimator):
         self.learned_cold_starts = 0
         self.learned_fallbacks = 0
         self.learned_seed_checks = 0
+        self.learned_descents = 0
         self._learned_candidate = None
         self._learned_score = 0.0                # log error of late, like _scores
         self._pending_seed = None
@@ -593,23 +595,33 @@ class UFKNNEstimator(Estimator):
     def _learned_start(self, target, x, iterations):
         """A cold start from the learned map (:mod:`cdpr_fk_ros.learned`).
 
-        Energy descent from the predicted pose (the prediction's tensions are not used),
-        then the corrector from there, on the learned network moved to output that point;
-        near a measurement where the trainer met several equilibria, the seed search too,
-        and the lowest in energy is reported.
+        The prediction's pose with the statics' tensions there, then the corrector; if that
+        fails, the energy descent from the predicted pose, then the corrector (the
+        prediction's tensions are not used). Near a measurement where the trainer met
+        several equilibria, the seed search too, and the lowest in energy is reported.
         """
         self.learned_cold_starts += 1
-        net, m = self.net, self.robot.m
-        net.load_state(self.learned.state())
-        self.trained = True
-        self._factors, self._count = None, 0
-        xn = net.normalize(x)
-        hidden, prediction = net.forward(xn)
-        pose, tensions, steps = relax(self.robot, x[:m], x[m:], prediction[:6])
-        start = self.problem.unknowns(pose, tensions)
-        # The network now outputs the descent's end at x: the corrector starts there.
-        net.shift_output(hidden, start - prediction)
-        result = self._solve_active(start, tensions > 0.0, target, x, warm=True)
+        net, m = self.learned, self.robot.m
+        prediction = net.forward(net.normalize(x))[1]
+        # 1. The statics' tensions at the predicted pose, then the corrector with its step
+        # bound (a trust region), on a short budget.
+        tensions = np.maximum(statics_tensions(self.robot, prediction[:6], x[m:]),
+                              0.05 * self.robot.weight / m)
+        budget = self.max_iterations
+        self.max_iterations = min(budget, LEARNED_ITERATIONS)
+        try:
+            result = self._solve_active(self.problem.unknowns(prediction[:6], tensions),
+                                        np.ones(m, dtype=bool), target, x, warm=False)
+        finally:
+            self.max_iterations = budget
+        steps = 0
+        if not result.converged:
+            # 2. The energy descent from the predicted pose, then the corrector.
+            pose, tensions, steps = relax(self.robot, x[:m], x[m:], prediction[:6])
+            iterations += result.iterations
+            self.learned_descents += 1
+            result = self._solve_active(self.problem.unknowns(pose, tensions),
+                                        tensions > 0.0, target, x, warm=False)
         result.iterations += iterations + steps
         result.prediction = prediction
         if not result.converged:
@@ -617,28 +629,39 @@ class UFKNNEstimator(Estimator):
         result.recovered, result.solutions = True, 1
         result.message = 'cold start from the learned prediction'
         if self.learned_sites is None or not self.learned_sites.near_multiple(x):
-            return result
+            return self._carry_learned(x, result)
         # Where the trainer met several equilibria: the lowest-energy rule, by the seeds.
         self.learned_seed_checks += 1
         search = super()._cold_start(target, x, result.iterations)
         search.prediction = prediction
-        if not search.converged:
-            return result
-        energy = potential_energy(self.robot, result.pose, x[:m], x[m:])
-        if self._known([[search]], result.pose, SAME_EQUILIBRIUM) is not None:
+        if search.converged and self._known([[search]], result.pose,
+                                            SAME_EQUILIBRIUM) is not None:
             search.message = result.message
-            return search
-        search.solutions += 1
-        if potential_energy(self.robot, search.pose, x[:m], x[m:]) <= energy:
-            search.message = 'cold start from the seeds (lower than the learned prediction)'
-            return search
-        # The learned one is lower: put the network back at it.
-        final = self._solve_active(result.solution, result.taut, target, x, warm=False)
-        final.iterations += search.iterations
-        final.recovered, final.solutions, final.prediction = True, search.solutions, prediction
-        if final.converged:
-            final.message = result.message
-        return final
+            return self._carry_learned(x, search)
+        if search.converged:
+            search.solutions += 1
+            if potential_energy(self.robot, search.pose, x[:m], x[m:]) <= \
+                    potential_energy(self.robot, result.pose, x[:m], x[m:]):
+                search.message = 'cold start from the seeds (lower than the learned prediction)'
+                return self._carry_learned(x, search)
+            result.solutions = search.solutions
+        # The learned one stands: the seeds' solves left their state, which is not its.
+        result.iterations = search.iterations
+        self._factors, self._count = None, 0
+        return self._carry_learned(x, result)
+
+    def _carry_learned(self, x, result):
+        """The learned network, moved to output ``result``'s solution at x, is the one the
+        warm solves carry on (as at the first solve after loading it)."""
+        net = self.net
+        net.load_state(self.learned.state())
+        hidden, y = net.forward(net.normalize(x))
+        net.shift_output(hidden, result.solution - y)
+        self.trained = True
+        # The map just served a cold start: the warm solves take its candidate first,
+        # until the scores say otherwise.
+        self._learned_score = min(self._learned_score, float(self._scores.min()) - 1.0)
+        return result
 
     def _cold_start(self, target, x, iterations):
         if self.learned is not None:

@@ -17,10 +17,10 @@ Any cable model (straight elastic or sagging), any number of cables. Each try:
    which reports the lowest-energy stable, plausible equilibrium, and how many it met).
 
 A try is **kept** when the solve converged (stable, plausible tensions, every check of
-:mod:`cdpr_fk_ros.estimator`), z lies between 0 and the lowest exit
-point and |roll|, |pitch| <= 1 rad; slack cables are kept unless ``taut_only`` (a
-robot of more than 4 cables often hangs with some slack). No ground truth enters: the equilibrium is the model's
-answer for the measurement, and the trainer learns it. The share kept is reported
+:mod:`cdpr_fk_ros.estimator`), z lies between 0 and the lowest exit point and |roll|,
+|pitch| <= 1 rad; slack cables are kept unless ``taut_only`` (a robot of more than 4
+cables often hangs with some slack). No ground truth enters: the equilibrium is the
+model's answer for the measurement, and the trainer learns it. The share kept is reported
 (``WorkspaceSamples.kept_share``).
 """
 

@@ -1,5 +1,6 @@
 """The unsupervised trainer: it learns the map from measurements alone, and uses it."""
 
+import json
 import re
 
 import numpy as np
@@ -77,19 +78,25 @@ def test_the_trainer_command_runs_on_the_workspace_and_on_a_log(tmp_path):
     params['ufknn.hidden'] = 16                     # read by the trainer and the bench
     robot_yaml = write_robot_yaml(tmp_path / 'robot.yaml', params)
     done = run('cdpr_fk_ros.train', '--params', str(robot_yaml), '--out',
-               str(tmp_path / 'w.npz'), '--max-seconds', '1.5', '--samples', '40')
+               str(tmp_path / 'w.npz'), '--max-seconds', '1.5', '--samples', '40',
+               '--summary', str(tmp_path / 'summary.json'))
     assert done.returncode == 0, done.stderr
-    # Sampling gets a quarter of the budget: it may find fewer than asked, and says so.
-    found = int(re.search(r'trained on (\d+) measurements', done.stdout).group(1))
-    assert 0 < found <= 40 and 'loss' in done.stderr
+    summary = json.loads((tmp_path / 'summary.json').read_text())
+    # Sampling gets 40 % of the budget: it may find fewer than asked, and says so.
+    found = summary['samples']
+    assert 0 < found <= 40 and summary['kept'] == found and summary['tried'] >= found
+    assert summary['kept_share'] == pytest.approx(found / summary['tried'])
+    assert summary['loss'] < summary['loss_start'] and 'loss' in done.stderr
     assert (found == 40) == ('warning: found' not in done.stderr)
     log = tmp_path / 'log.csv'
     assert run('cdpr_fk_ros.path', '--params', str(robot_yaml), '--out', str(log),
                '--random', '30').returncode == 0
     done = run('cdpr_fk_ros.train', '--params', str(robot_yaml), '--out',
-               str(tmp_path / 'w2.npz'), '--max-seconds', '1.5', '--from-log', str(log))
+               str(tmp_path / 'w2.npz'), '--max-seconds', '3', '--from-log', str(log),
+               '--summary', str(tmp_path / 'summary2.json'))
     assert done.returncode == 0, done.stderr
-    assert 'trained on 30 measurements' in done.stdout
+    # Each row of the log is solved (the model's own answer) before training.
+    assert json.loads((tmp_path / 'summary2.json').read_text())['samples'] == 30
     # The bench uses the learned map for its cold solves.
     done = run('cdpr_fk_ros.bench', '--params', str(robot_yaml), '--path', str(log),
                '--method', 'ufknn', '--out', str(tmp_path / 'o.csv'), '--cold',
