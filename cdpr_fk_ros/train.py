@@ -14,7 +14,7 @@ No ground truth enters: a measurement is only lengths and a wrench. The measurem
   model; each measurement solved by the seed search (the lowest-energy stable, plausible
   equilibrium). The share of tries kept is printed and in the summary. 4-cable robots are
   sampled with every cable taut (``--taut-only`` for the others too); sampling takes at
-  most 40 % of the budget.
+  most 60 % of the budget.
 - **a log** (``--from-log``): the bench's input CSV of lengths and wrenches recorded on a
   robot; each row is solved the same way (unsolved rows are left out).
 
@@ -63,7 +63,7 @@ TENSION_WEIGHT = 0.1
 #: Early stopping: every HOLD_OUT-th training measurement is held out (when there are at
 #: least 10 such), and training stops when their loss has not improved for PATIENCE steps.
 HOLD_OUT = 7
-PATIENCE = 150
+PATIENCE = 400
 
 
 def _residuals(problem, outputs, targets):
@@ -413,13 +413,13 @@ def main(argv=None):
                            if not r.error])
         workspace = {'log': args.from_log, 'rows': len(inputs)}
     else:
-        # Sampling (each sample solved by the seed search) takes at most 40 % of the
+        # Sampling (each sample solved by the seed search) takes at most 60 % of the
         # budget; the rest trains. A 4-cable robot is worked with every cable taut.
         try:
             found = sample_workspace(estimator, args.samples,
                                      rng=np.random.default_rng(args.rng_seed),
                                      margin=args.margin, heights=tuple(args.heights),
-                                     yaw=args.yaw, max_seconds=0.4 * args.max_seconds,
+                                     yaw=args.yaw, max_seconds=0.6 * args.max_seconds,
                                      taut_only=args.taut_only or robot.m == 4)
         except ValueError as error:
             print(f'error: {error}', file=sys.stderr)

@@ -10,7 +10,9 @@ Any cable model (straight elastic or sagging), any number of cables. Each try:
    :func:`cdpr_fk_ros.path.gravity_equilibrium`); with m > 6, the tensions of the
    statics nearest a draw of 0.5-1.5 m_E g / m each (m - 6 of them are free). Where no
    tensions all pull, those that best balance gravity's force, at least 5 % of
-   m_E g / m: not an equilibrium, but lengths from which the solve finds one;
+   m_E g / m: not an equilibrium, but lengths from which the solve finds one (not with
+   ``taut_only``: the drawn poses then stay uniform over the workspace, as
+   :func:`cdpr_fk_ros.path.sample_gravity_path`'s);
 3. the lengths that make this pose and these tensions, by the robot's own cable model
    (its inverse kinematics);
 4. the measurement, those lengths under gravity, solved by a cold start (the seed search,
@@ -70,9 +72,10 @@ class WorkspaceSamples:
         return len(self.inputs) / self.tried if self.tried else 0.0
 
 
-def candidate_measurement(robot, problem, pose, rng):
+def candidate_measurement(robot, problem, pose, rng, fallback=True):
     """Lengths (m, shape (m,)) that hold ``pose`` near equilibrium under gravity; see the
-    module docstring (steps 2-3). None when the pose cannot be reached."""
+    module docstring (steps 2-3). None when the pose cannot be reached (or, without
+    ``fallback``, when no tensions that all pull balance gravity there)."""
     m = robot.m
     straight = robot.straight()
     share = robot.weight / m
@@ -89,6 +92,8 @@ def candidate_measurement(robot, problem, pose, rng):
         t = reference + np.linalg.lstsq(w, goal - w @ reference, rcond=None)[0]
         if (t > 0.0).all():
             tensions = t
+    if tensions is None and not fallback:
+        return None
     if tensions is None:
         # No equilibrium with every cable pulling here: the force's least squares,
         # pulling; the solve finds where these lengths hang (tilted, or a cable slack).
@@ -152,7 +157,7 @@ def sample_workspace(estimator, count, rng=None, margin=WORKSPACE_MARGIN,
         pose[:2] = rng.uniform(low[:2] + margin * width[:2], high[:2] - margin * width[:2])
         pose[2] = rng.uniform(*(np.array(heights) * top))
         pose[5] = rng.uniform(-yaw, yaw)
-        lengths = candidate_measurement(robot, problem, pose, rng)
+        lengths = candidate_measurement(robot, problem, pose, rng, fallback=not taut_only)
         if lengths is None:
             continue
         estimator.reset()

@@ -78,11 +78,11 @@ def test_the_trainer_command_runs_on_the_workspace_and_on_a_log(tmp_path):
     params['ufknn.hidden'] = 16                     # read by the trainer and the bench
     robot_yaml = write_robot_yaml(tmp_path / 'robot.yaml', params)
     done = run('cdpr_fk_ros.train', '--params', str(robot_yaml), '--out',
-               str(tmp_path / 'w.npz'), '--max-seconds', '1.5', '--samples', '40',
+               str(tmp_path / 'w.npz'), '--max-seconds', '3', '--samples', '40',
                '--summary', str(tmp_path / 'summary.json'))
     assert done.returncode == 0, done.stderr
     summary = json.loads((tmp_path / 'summary.json').read_text())
-    # Sampling gets 40 % of the budget: it may find fewer than asked, and says so.
+    # Sampling gets 60 % of the budget: it may find fewer than asked, and says so.
     found = summary['samples']
     assert 0 < found <= 40 and summary['kept'] == found and summary['tried'] >= found
     assert summary['kept_share'] == pytest.approx(found / summary['tried'])
