@@ -1,7 +1,7 @@
 """Training of the UFKNN network over a robot's workspace, or a log: the learned map.
 
     python -m cdpr_fk_ros.train --params ROBOT.yaml --out WEIGHTS.npz [--max-seconds 300]
-        [--samples 600] [--hidden H] [--rng-seed 0] [--taut-only] [--summary S.json]
+        [--samples 1000] [--hidden H] [--rng-seed 0] [--taut-only] [--summary S.json]
         [--margin 0.15] [--heights 0.2 0.8] [--yaw 0.6] [--objective solutions|residual]
     python -m cdpr_fk_ros.train --params ROBOT.yaml --out WEIGHTS.npz --from-log LOG.csv
 
@@ -379,7 +379,7 @@ def main(argv=None):
     parser.add_argument('--out', required=True, help='weights file (.npz)')
     parser.add_argument('--max-seconds', type=float, default=300.0, help='s')
     parser.add_argument('--from-log', help='bench input CSV of lengths and wrenches')
-    parser.add_argument('--samples', type=int, default=600,
+    parser.add_argument('--samples', type=int, default=1000,
                         help='workspace measurements to train on')
     parser.add_argument('--hidden', type=int, default=None,
                         help="h, sigmoid units (default: the file's ufknn.hidden, or 64)")
