@@ -1,37 +1,41 @@
-"""Unsupervised training of the UFKNN network over a robot's workspace, or a log.
+"""Training of the UFKNN network over a robot's workspace, or a log: the learned map.
 
     python -m cdpr_fk_ros.train --params ROBOT.yaml --out WEIGHTS.npz [--max-seconds 300]
-        [--samples 600] [--hidden H] [--rng-seed 0]
-        [--margin 0.15] [--heights 0.2 0.8] [--yaw 0.6]
+        [--samples 1000] [--hidden H] [--rng-seed 0] [--taut-only] [--summary S.json]
+        [--margin 0.15] [--heights 0.2 0.8] [--yaw 0.6] [--objective solutions|residual]
     python -m cdpr_fk_ros.train --params ROBOT.yaml --out WEIGHTS.npz --from-log LOG.csv
 
-The loss is the paper's (Eq. 10, homogenized): the sum over many measurements x_k of
-|r(y(x_k), x_k)|^2, with y = V sigma(W x_n + B) the network's output. No pose and no tension
-enters it: a measurement is only lengths and a wrench. The measurements are
+No ground truth enters: a measurement is only lengths and a wrench. The measurements are
 
-- **the workspace, sampled** (default): measurements the robot can produce under gravity
-  alone (:func:`cdpr_fk_ros.path.sample_gravity_path`): x, y in the exit points' box less
-  ``margin`` of its width on each side, z within ``heights`` of the lowest exit point's
-  height, yaw within +/- ``yaw``; the statics fix the rest for m = 4 (roll and pitch and the
-  tensions); with other m the statics fix the tensions and 6 - m pose components. Poses
-  whose tensions are not positive, plausible and stable are dropped. Every cable is taut.
+- **the workspace, sampled** (default; :func:`cdpr_fk_ros.workspace.sample_workspace`):
+  any cable model, any number of cables. Poses drawn with x, y in the exit points' box
+  less ``margin`` of its width on each side, z within ``heights`` of the lowest exit
+  point's height, yaw within +/- ``yaw``; lengths that hold them by the robot's own cable
+  model; each measurement solved by the seed search (the lowest-energy stable, plausible
+  equilibrium). The share of tries kept is printed and in the summary. 4-cable robots are
+  sampled with every cable taut (``--taut-only`` for the others too); sampling takes at
+  most 60 % of the budget.
 - **a log** (``--from-log``): the bench's input CSV of lengths and wrenches recorded on a
-  robot, no truth needed, every cable taken taut.
+  robot; each row is solved the same way (unsolved rows are left out).
 
-The network is the paper's kind, one sigmoid hidden layer (h = 64), with inputs scaled to
-zero mean and unit spread over the samples and the outputs scaled as ``ufknn``'s. The
-optimizer is Levenberg-Marquardt on all the weights: the loss is a sum of squares of a
-model whose Jacobian is exact and cheap (the residual's times the network's), so a
-second-order method converges in hundreds of steps where the paper's gradient descent
-needs hundreds of thousands; with about 1400 weights its normal equations are small.
+The objective (``solutions``, the default) is the network's output against the model's own
+solution of each measurement, every output in its scale (position in r, orientation in
+rad, tensions in m_E g / m, these weighted by :data:`TENSION_WEIGHT`), so that orientation
+and tensions are learned as well as the position. The paper's loss (Eq. 10, homogenized,
+``--objective residual``) weighs them little: from a good position its orientation can be
+0.01-0.06 rad off and its tensions 8-20 N. The network is the paper's kind, one sigmoid
+hidden layer (h = 64), inputs scaled to zero mean and unit spread over the samples. The
+optimizer is Levenberg-Marquardt by variable projection: the output layer V, linear, is
+the least squares for each [W B], so the steps run on [W B] alone (h (m + 7) weights).
+
+The trainer also records where its seed search met more than one stable equilibrium
+(:class:`cdpr_fk_ros.learned.LearnedSites`): near those measurements a learned cold start
+also tries the seeds and reports the lowest in energy.
 
 The weights file (``.npz``, no pickle) is the one ``ufknn`` loads (bench ``--weights-in``,
 node ``weights_file``); it records the robot and cable model it was trained for, which
-``ufknn`` checks, and the workspace. With it, a cold solve starts from the network's own
-prediction and its corrector, before any seed search.
-
-Only straight elastic cables are sampled from the workspace (the catenary's sampler does
-not exist yet); a log can come from any robot.
+``ufknn`` checks, the workspace and the sites. With it, a cold solve starts from the
+network's prediction (:mod:`cdpr_fk_ros.learned`), before any seed search.
 """
 
 import argparse
@@ -44,10 +48,22 @@ import numpy as np
 from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
 from .csvio import read_path_csv
+from .learned import LearnedSites
 from .methods import make_estimator
-from .path import (sample_gravity_path, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN,
-                   WORKSPACE_YAW)
+from .path import WORKSPACE_HEIGHTS, WORKSPACE_MARGIN, WORKSPACE_YAW
 from .robot import RobotDescriptionError, load_robot_file
+from .workspace import sample_workspace
+
+
+#: The ``solutions`` objective's weight of the tension errors (in m_E g / m) against the
+#: pose's (position in r, orientation in rad). The tensions vary steeply where the cables'
+#: directions are nearly dependent; at full weight they take the network's capacity from
+#: the pose, which the cold start needs most (it does not use the predicted tensions).
+TENSION_WEIGHT = 0.1
+#: Early stopping: every HOLD_OUT-th training measurement is held out (when there are at
+#: least 10 such), and training stops when their loss has not improved for PATIENCE steps.
+HOLD_OUT = 7
+PATIENCE = 400
 
 
 def _residuals(problem, outputs, targets):
@@ -67,8 +83,111 @@ def _jacobian(problem, net, xn, hidden, outputs, targets):
                                                                + d_output.shape[2])
 
 
-def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None):
-    """Train ``estimator``'s network on measurements, without labels; return a summary.
+def _output_layer(hidden, goals):
+    """V minimizing sum_k |V sigma_k - z_k|^2 (a hair of ridge), and the errors."""
+    gram = hidden.T @ hidden
+    gram.flat[::len(gram) + 1] += 1e-10 * np.trace(gram) / len(gram) + 1e-300
+    output = cho_solve(cho_factor(gram), hidden.T @ goals).T
+    return output, hidden @ output.T - goals
+
+
+def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start, check=None):
+    """Fit the scaled outputs, sum_k |V sigma(W x_k) - z_k|^2, by variable projection.
+
+    With ``check`` = (inputs, goals) held out: stop when their loss has not improved for
+    :data:`PATIENCE` steps, and keep the weights where it was lowest (early stopping).
+
+    V enters linearly: for each [W B] it is the least squares (:func:`_output_layer`), so
+    Levenberg-Marquardt runs on [W B] alone, with the Jacobian at fixed V (Kaufman's):
+    dz_u/dW(j, i) = V(u, j) sigma'_j x_i. With M_k(j, i) = sigma'_kj x_ki and G = V^T V
+    the normal matrix is G_jj' (M^T M)(j, i; j', i'), built without the Jacobian.
+    """
+    count, n1 = xn.shape
+    h = net.output.shape[1]
+    hidden = net.forward(xn)[0]
+    net.output[:], errors = _output_layer(hidden, goals)
+    loss = float((errors * errors).sum())
+    damping = 1e-3
+    steps = 0
+    best = (math.inf, net.copy_weights(), 0)
+    while steps < max_steps and time.monotonic() < deadline and damping < 1e10:
+        if check is not None:
+            error = net.forward(check[0])[0] @ net.output.T - check[1]
+            held = float((error * error).sum())
+            if held < best[0]:
+                best = (held, net.copy_weights(), steps)
+            elif steps - best[2] > PATIENCE:
+                break
+        slope = hidden * (1.0 - hidden)
+        rows = (slope[:, :, None] * xn[:, None, :]).reshape(count, h * n1)
+        gram = net.output.T @ net.output
+        normal = ((rows.T @ rows).reshape(h, n1, h, n1)
+                  * gram[:, None, :, None]).reshape(h * n1, h * n1)
+        gradient = (((errors @ net.output) * slope).T @ xn).ravel()
+        diagonal = np.diag(normal) + 1e-12 * np.diag(normal).max()
+        saved = net.copy_weights()
+        while damping < 1e10:
+            lhs = normal.copy()
+            lhs.flat[::len(lhs) + 1] += damping * diagonal
+            try:
+                step = -cho_solve(cho_factor(lhs), gradient)
+            except LinAlgError:
+                damping *= 4.0
+                continue
+            net.restore_weights((saved[0] + step.reshape(saved[0].shape), saved[1]))
+            new_hidden = net.forward(xn)[0]
+            try:
+                output, new_errors = _output_layer(new_hidden, goals)
+            except LinAlgError:
+                new_errors = None
+            new_loss = math.inf if new_errors is None else float((new_errors ** 2).sum())
+            if new_loss < loss:
+                net.output[:] = output
+                hidden, errors, loss = new_hidden, new_errors, new_loss
+                damping = max(damping / 3.0, 1e-9)
+                break
+            net.restore_weights(saved)
+            damping *= 4.0
+        steps += 1
+        if progress is not None:
+            progress(steps, time.monotonic() - start, loss / count)
+    if check is not None and best[0] < math.inf:
+        error = net.forward(check[0])[0] @ net.output.T - check[1]
+        if float((error * error).sum()) > best[0]:
+            net.restore_weights(best[1])
+            error = net.forward(xn)[0] @ net.output.T - goals
+            loss = float((error * error).sum())
+    return loss, steps
+
+
+def label(estimator, inputs, max_seconds=math.inf):
+    """Solve each measurement from a cold start (the seed search: the lowest-energy
+    stable, plausible equilibrium); return (kept inputs, their solutions, several
+    equilibria met?). Unsolved measurements are left out; so are those after the time."""
+    m = estimator.robot.m
+    learned, estimator.learned = estimator.learned, None
+    deadline = time.monotonic() + max_seconds
+    kept = []
+    try:
+        for x in inputs:
+            if time.monotonic() > deadline:
+                break
+            estimator.reset()
+            result = estimator.solve(x[:m], x[m:])
+            if result.converged:
+                kept.append((x, result.solution.copy(), result.solutions > 1))
+    finally:
+        estimator.learned = learned
+        estimator.reset()
+    if not kept:
+        raise ValueError(f'none of {len(inputs)} measurements could be solved')
+    inputs, solutions, multiple = (np.array(c) for c in zip(*kept))
+    return inputs, solutions, multiple.astype(bool)
+
+
+def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None,
+          solutions=None, multiple=None, objective='solutions'):
+    """Train ``estimator``'s network on measurements, without truth; return a summary.
 
     Parameters
     ----------
@@ -77,21 +196,112 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None)
     inputs : ndarray, shape (N, m + 6)
         Measurements [lengths; wrench], m, N and N m.
     max_seconds : float
-        Wall-time budget, s.
+        Wall-time budget, s (labelling included).
     max_steps : int
         Levenberg-Marquardt steps at most.
     progress : callable, optional
         Called as progress(step, elapsed, loss) after each step.
+    solutions : ndarray, shape (N, n_unknowns), optional
+        ``objective='solutions'``: the measurements' equilibria, as the sampler found
+        them (:func:`cdpr_fk_ros.workspace.sample_workspace`); else they are solved here
+        (:func:`label`).
+    multiple : ndarray of bool, shape (N,), optional
+        With ``solutions``: where more than one stable equilibrium was met.
+    objective : {'solutions', 'residual'}
+        ``solutions`` (default): the network regresses the model's own solutions of the
+        measurements, every output in its scale (position in r, orientation in rad,
+        tensions in m_E g / m), so that all three are learned; ``residual``: the paper's
+        loss |r(y(x_k), x_k)|^2 (Eq. 10), which weighs orientation and tensions little.
 
     Returns
     -------
     dict
-        ``loss`` (mean L_hat per measurement at the end), ``loss_start``, ``steps``,
-        ``seconds``, ``samples``.
+        ``loss`` (mean per measurement at the end, of the objective), ``loss_start`` (that
+        of a network that outputs the first solution everywhere), ``steps``, ``seconds``,
+        ``samples`` (trained on), ``multiple`` (of them with several equilibria).
     """
     if estimator.paper:
         raise ValueError('train needs the ufknn mode, not ufknn_paper')
+    if objective not in ('solutions', 'residual'):
+        raise ValueError(f"objective must be 'solutions' or 'residual', got {objective!r}")
     start = time.monotonic()
+    inputs = np.asarray(inputs, dtype=float)
+    if objective == 'residual':
+        return _train_residual(estimator, inputs, max_seconds, max_steps, progress, start)
+    if solutions is None:
+        inputs, solutions, multiple = label(estimator, inputs, 0.8 * max_seconds)
+    elif multiple is None:
+        multiple = np.zeros(len(inputs), dtype=bool)
+    net = estimator.net
+    estimator.reset()
+    _place(estimator, inputs, solutions[0])
+    xn = np.array([net.normalize(x) for x in inputs])
+    weights = np.ones(net.offset.shape)
+    weights[6:] = TENSION_WEIGHT
+    goals = weights * (solutions - net.offset) / net.scale
+    loss_start = float((goals * goals).sum())
+    # Every HOLD_OUT-th measurement is held out for early stopping (with enough of them).
+    held = np.arange(len(xn)) % HOLD_OUT == HOLD_OUT - 1
+    if held.sum() < 10:
+        held[:] = False
+    loss, steps = _fit_solutions(net, xn[~held], goals[~held],
+                                 start + max_seconds, max_steps, progress,
+                                 start, (xn[held], goals[held]) if held.any() else None)
+    net.output /= weights[:, None]              # the weighted outputs back to y's scale
+    errors = (net.forward(xn)[1] - solutions) * weights / net.scale
+    loss = float((errors * errors).sum())
+    check = held if held.any() else np.ones(len(xn), dtype=bool)
+    summary = prediction_errors(estimator, net, inputs[check], solutions[check])
+    _learned(estimator, inputs, multiple)
+    summary.update({'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
+                    'steps': steps, 'seconds': time.monotonic() - start,
+                    'samples': len(inputs), 'multiple': int(np.sum(multiple)),
+                    'held_out': int(held.sum())})
+    return summary
+
+
+def prediction_errors(estimator, net, inputs, solutions):
+    """The network's errors against solutions: median and 95th percentile of the position
+    (m, distance), orientation (rad, largest angle) and tension (N, largest) errors."""
+    problem = estimator.problem
+    outputs = np.array([net.forward(net.normalize(x))[1] for x in inputs])
+    position = np.linalg.norm(outputs[:, :3] - solutions[:, :3], axis=1)
+    orientation = np.abs(outputs[:, 3:6] - solutions[:, 3:6]).max(axis=1)
+    tension = np.array([np.abs(problem.tensions(y, x)[0] - problem.tensions(s, x)[0]).max()
+                        for y, s, x in zip(outputs, solutions, inputs)])
+    summary = {}
+    for name, values in (('position', position), ('orientation', orientation),
+                         ('tension', tension)):
+        summary[f'{name}_median'], summary[f'{name}_p95'] = (
+            float(v) for v in np.percentile(values, [50, 95]))
+    return summary
+
+
+def _place(estimator, inputs, first):
+    """Input scaling over the samples, outputs at ``first``, random W, zero B and V."""
+    net = estimator.net
+    spread = inputs.std(axis=0)
+    net.x_ref[:] = inputs.mean(axis=0)
+    net.x_scale[:] = np.where(spread > 1e-9 * np.abs(inputs).max(axis=0).clip(1e-300),
+                              spread, net.x_scale)
+    net.offset[:] = first
+    net.output[:] = 0.0
+    rng = np.random.default_rng(estimator.seed_value)
+    net.weights[...] = rng.normal(0.0, 1.0 / math.sqrt(inputs.shape[1]), net.weights.shape)
+    net.bias[:] = 0.0
+
+
+def _learned(estimator, inputs, multiple):
+    """The network is the learned map now, with the sites of several equilibria."""
+    estimator.trained = True
+    estimator.last = None
+    estimator.learned = estimator.net.copy()
+    estimator.learned_sites = LearnedSites(inputs, multiple, estimator.net.x_ref,
+                                           estimator.net.x_scale)
+
+
+def _train_residual(estimator, inputs, max_seconds, max_steps, progress, start):
+    """The paper's loss (Eq. 10, homogenized), by Levenberg-Marquardt on the weights."""
     net, problem = estimator.net, estimator.problem
     m = estimator.robot.m
     problem.set_taut(np.ones(m, dtype=bool))
@@ -107,15 +317,7 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None)
         raise ValueError('no measurement could be solved to place the outputs')
     estimator.reset()
     problem.set_taut(np.ones(m, dtype=bool))
-    spread = inputs.std(axis=0)
-    net.x_ref[:] = inputs.mean(axis=0)
-    net.x_scale[:] = np.where(spread > 1e-9 * np.abs(inputs).max(axis=0).clip(1e-300),
-                              spread, net.x_scale)
-    net.offset[:] = first
-    net.output[:] = 0.0
-    rng = np.random.default_rng(estimator.seed_value)
-    net.weights[...] = rng.normal(0.0, 1.0 / math.sqrt(inputs.shape[1]), net.weights.shape)
-    net.bias[:] = 0.0
+    _place(estimator, inputs, first)
     xn = np.array([net.normalize(x) for x in inputs])
     targets = np.array([problem.target(x) for x in inputs])
     hidden, outputs = net.forward(xn)
@@ -154,11 +356,10 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None)
         steps += 1
         if progress is not None:
             progress(steps, time.monotonic() - start, loss / len(inputs))
-    estimator.trained = True
-    estimator.last = None
-    estimator.learned = net.copy()
+    _learned(estimator, inputs, np.zeros(len(inputs), dtype=bool))
     return {'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
-            'steps': steps, 'seconds': time.monotonic() - start, 'samples': len(inputs)}
+            'steps': steps, 'seconds': time.monotonic() - start, 'samples': len(inputs),
+            'multiple': 0}
 
 
 def _progress_bar(budget):
@@ -178,7 +379,7 @@ def main(argv=None):
     parser.add_argument('--out', required=True, help='weights file (.npz)')
     parser.add_argument('--max-seconds', type=float, default=300.0, help='s')
     parser.add_argument('--from-log', help='bench input CSV of lengths and wrenches')
-    parser.add_argument('--samples', type=int, default=600,
+    parser.add_argument('--samples', type=int, default=1000,
                         help='workspace measurements to train on')
     parser.add_argument('--hidden', type=int, default=None,
                         help="h, sigmoid units (default: the file's ufknn.hidden, or 64)")
@@ -188,47 +389,78 @@ def main(argv=None):
     parser.add_argument('--heights', type=float, nargs=2, default=WORKSPACE_HEIGHTS,
                         help="z range, shares of the lowest exit point's height")
     parser.add_argument('--yaw', type=float, default=WORKSPACE_YAW, help='|yaw| at most, rad')
+    parser.add_argument('--taut-only', action='store_true',
+                        help='sample only equilibria with every cable taut')
+    parser.add_argument('--objective', choices=('solutions', 'residual'), default='solutions',
+                        help="regress the model's solutions (default) or the paper's loss")
+    parser.add_argument('--summary', help='also write the summary as JSON to this file')
     args = parser.parse_args(argv)
     try:
         robot, params = load_robot_file(args.params)
     except RobotDescriptionError as error:
         print(f'error: {error}', file=sys.stderr)
         return 2
+    settings = dict(params)
+    if args.hidden is not None:
+        settings['ufknn.hidden'] = args.hidden
+    estimator = make_estimator('ufknn', robot, settings)
+    began = time.monotonic()
+    solutions = multiple = None
+    sampling = {}
     if args.from_log:
         rows = read_path_csv(args.from_log, robot.m)
         inputs = np.array([np.concatenate([r.lengths, r.wrench]) for r in rows
                            if not r.error])
         workspace = {'log': args.from_log, 'rows': len(inputs)}
     else:
-        # Sampling takes at most a quarter of the budget; the rest trains.
-        began = time.monotonic()
+        # Sampling (each sample solved by the seed search) takes at most 60 % of the
+        # budget; the rest trains. A 4-cable robot is worked with every cable taut.
         try:
-            path = sample_gravity_path(robot, args.samples,
-                                       rng=np.random.default_rng(args.rng_seed),
-                                       margin=args.margin, heights=tuple(args.heights),
-                                       yaw=args.yaw, max_seconds=0.25 * args.max_seconds)
+            found = sample_workspace(estimator, args.samples,
+                                     rng=np.random.default_rng(args.rng_seed),
+                                     margin=args.margin, heights=tuple(args.heights),
+                                     yaw=args.yaw, max_seconds=0.6 * args.max_seconds,
+                                     taut_only=args.taut_only or robot.m == 4)
         except ValueError as error:
             print(f'error: {error}', file=sys.stderr)
             return 2
-        if len(path) < args.samples:
-            print(f'warning: found {len(path)} of {args.samples} stable equilibria in the '
-                  f'workspace in {time.monotonic() - began:.0f} s: training on those',
-                  file=sys.stderr)
-        args.max_seconds -= time.monotonic() - began
-        inputs = np.hstack([path.lengths, path.wrenches])
+        sampling = {'tried': found.tried, 'kept': len(found),
+                    'kept_share': found.kept_share, 'sampling_seconds': found.seconds}
+        print(f'sampled {len(found)} equilibria from {found.tried} tries '
+              f'({100 * found.kept_share:.0f} % kept) in {found.seconds:.1f} s', file=sys.stderr)
+        if len(found) < args.samples:
+            print(f'warning: found {len(found)} of {args.samples} stable equilibria in the '
+                  f'workspace in {found.seconds:.0f} s: training on those', file=sys.stderr)
+        inputs = found.inputs
+        if args.objective == 'solutions':
+            solutions, multiple = found.solutions, found.multiple
         workspace = {'margin': args.margin, 'heights': list(args.heights), 'yaw': args.yaw,
-                     'samples': args.samples, 'rng_seed': args.rng_seed}
-    settings = dict(params)
-    if args.hidden is not None:
-        settings['ufknn.hidden'] = args.hidden
-    estimator = make_estimator('ufknn', robot, settings)
-    summary = train(estimator, inputs, args.max_seconds, progress=_progress_bar(
-        args.max_seconds))
+                     'samples': args.samples, 'rng_seed': args.rng_seed,
+                     'taut_only': args.taut_only or robot.m == 4}
+    budget = args.max_seconds - (time.monotonic() - began)
+    try:
+        summary = train(estimator, inputs, budget, progress=_progress_bar(budget),
+                        solutions=solutions, multiple=multiple, objective=args.objective)
+    except ValueError as error:
+        print(f'error: {error}', file=sys.stderr)
+        return 2
     print(file=sys.stderr)
+    summary.update(sampling, objective=args.objective)
+    summary['total_seconds'] = time.monotonic() - began
     estimator.save(args.out, workspace=json.dumps(workspace))
+    if args.summary:
+        with open(args.summary, 'w', encoding='utf-8') as stream:
+            json.dump(summary, stream, indent=1)
     print(f'trained on {summary["samples"]} measurements, {summary["steps"]} steps in '
           f'{summary["seconds"]:.0f} s: mean loss {summary["loss_start"]:.3e} -> '
-          f'{summary["loss"]:.3e}; weights written to {args.out}')
+          f'{summary["loss"]:.3e}; several equilibria met at {summary["multiple"]}; '
+          f'weights written to {args.out}')
+    if 'position_median' in summary:
+        print(f'prediction errors on {summary["held_out"] or summary["samples"]} held-out '
+              f'measurements (median / p95): position {1e3 * summary["position_median"]:.2f}'
+              f' / {1e3 * summary["position_p95"]:.2f} mm, orientation '
+              f'{summary["orientation_median"]:.4f} / {summary["orientation_p95"]:.4f} rad, '
+              f'tension {summary["tension_median"]:.3f} / {summary["tension_p95"]:.3f} N')
     return 0
 
 

@@ -33,7 +33,10 @@ from scipy.linalg.blas import dger
 from scipy.linalg.lapack import dgesv, dgetrf, dgetrs, dpotrf, dpotrs
 from scipy.special import expit
 
-from .estimator import Estimator, SolveResult
+from .equilibrium import potential_energy, relax
+from .estimator import Estimator, SAME_EQUILIBRIUM, SolveResult
+from .kinematics import statics_tensions
+from .learned import LEARNED_ITERATIONS, LearnedSites
 from .lm import LMEstimator
 from .residual import DEFAULT_MU, jacobian_after_residual
 from .robot import robot_fingerprint
@@ -299,14 +302,20 @@ class UFKNNEstimator(Estimator):
         self._stash = None
         self._saturated = 0.0
         self._last_x = None
-        self.counters = dict.fromkeys(('solves', 'segments', 'anchors', 'learned_starts',
-                                       'learned_fallbacks'), 0)
+        self.counters = dict.fromkeys(('solves', 'segments', 'anchors'), 0)
         self._iterations = [math.nan, math.nan]          # recent and baseline means
         self.trained = False
         # The map a trainer learned (cdpr_fk_ros.train): a Network of its own, apart from
         # the weights the warm solves move. A cold solve starts from its prediction.
         self.learned = None
         self.learned_workspace = ''
+        # Where the trainer met several equilibria (LearnedSites), and the learned cold
+        # starts' counts (the node's diagnostics read them; see cdpr_fk_ros.learned).
+        self.learned_sites = None
+        self.learned_cold_starts = 0
+        self.learned_fallbacks = 0
+        self.learned_seed_checks = 0
+        self.learned_descents = 0
         self._learned_candidate = None
         self._learned_score = 0.0                # log error of late, like _scores
         self._pending_seed = None
@@ -367,12 +376,18 @@ class UFKNNEstimator(Estimator):
             RECENT_SOLVES and BASELINE_SOLVES solves (their ratio is the trend: above 1,
             solves are getting harder); the counters: ``solves``, ``segments`` (jumps
             treated as a new segment), ``anchors`` (re-anchorings of the warm network),
-            ``learned_starts`` (cold starts from the learned map) and
-            ``learned_fallbacks`` (of those, the ones that fell back to the seed search).
+            ``learned_starts`` (cold starts from the learned map), ``learned_descents``
+            (of those, the ones the energy descent finished), ``learned_fallbacks`` (the
+            ones that fell back to the seed search) and ``learned_seed_checks`` (the ones
+            the seeds checked, where the trainer met several equilibria).
         """
         recent, baseline = self._iterations
         return {'saturated_share': self._saturated, 'iterations_recent': recent,
-                'iterations_baseline': baseline, **self.counters}
+                'iterations_baseline': baseline, **self.counters,
+                'learned_starts': self.learned_cold_starts,
+                'learned_descents': self.learned_descents,
+                'learned_fallbacks': self.learned_fallbacks,
+                'learned_seed_checks': self.learned_seed_checks}
 
     def seed(self, y):
         """Make the network output y for the next input (warm start from a known solution)."""
@@ -400,6 +415,8 @@ class UFKNNEstimator(Estimator):
             self.learned_workspace = workspace or self.learned_workspace
             extra = {'trained_for': np.array(robot_fingerprint(self.robot)),
                      'workspace': np.array(self.learned_workspace)}
+            if self.learned_sites is not None:
+                extra.update(self.learned_sites.arrays())
         last = self.last if self.last is not None else np.full(self.problem.n_unknowns,
                                                                np.nan)
         np.savez(filename, method=np.array(self.method), hidden=np.array(self.hidden),
@@ -430,11 +447,16 @@ class UFKNNEstimator(Estimator):
             last = np.array(data['last'], dtype=float)
             self.last = last if np.isfinite(last).all() else None
             workspace = str(data['workspace']) if 'workspace' in data.files else ''
+            sites = None
+            if learned and 'sites' in data.files:
+                sites = LearnedSites(data['sites'], data['sites_multiple'], self.net.x_ref,
+                                     self.net.x_scale)
         self.trained = True
         self._factors, self._count = None, 0
         if learned:
             self.learned = self.net.copy()
             self.learned_workspace = workspace
+            self.learned_sites = sites
 
     # -- solving ----------------------------------------------------------------------
 
@@ -734,22 +756,83 @@ class UFKNNEstimator(Estimator):
         """The recovery's LM estimator was built for the previous platform."""
         self._lm = None
 
+    def _learned_start(self, target, x, iterations):
+        """A cold start from the learned map (:mod:`cdpr_fk_ros.learned`).
+
+        The prediction's pose with the statics' tensions there, then the corrector; if that
+        fails, the energy descent from the predicted pose, then the corrector (the
+        prediction's tensions are not used). Near a measurement where the trainer met
+        several equilibria, the seed search too, and the lowest in energy is reported.
+        """
+        self.learned_cold_starts += 1
+        net, m = self.learned, self.robot.m
+        prediction = net.forward(net.normalize(x))[1]
+        # 1. The statics' tensions at the predicted pose, then the corrector with its step
+        # bound (a trust region), on a short budget.
+        tensions = np.maximum(statics_tensions(self.robot, prediction[:6], x[m:]),
+                              0.05 * self.robot.weight / m)
+        budget = self.max_iterations
+        self.max_iterations = min(budget, LEARNED_ITERATIONS)
+        try:
+            result = self._solve_active(self.problem.unknowns(prediction[:6], tensions),
+                                        np.ones(m, dtype=bool), target, x, warm=False)
+        finally:
+            self.max_iterations = budget
+        steps = 0
+        if not result.converged:
+            # 2. The energy descent from the predicted pose, then the corrector.
+            pose, tensions, steps = relax(self.robot, x[:m], x[m:], prediction[:6])
+            iterations += result.iterations
+            self.learned_descents += 1
+            result = self._solve_active(self.problem.unknowns(pose, tensions),
+                                        tensions > 0.0, target, x, warm=False)
+        result.iterations += iterations + steps
+        result.prediction = prediction
+        if not result.converged:
+            return result
+        result.recovered, result.solutions = True, 1
+        result.message = 'cold start from the learned prediction'
+        if self.learned_sites is None or not self.learned_sites.near_multiple(x):
+            return self._carry_learned(x, result)
+        # Where the trainer met several equilibria: the lowest-energy rule, by the seeds.
+        self.learned_seed_checks += 1
+        search = super()._cold_start(target, x, result.iterations)
+        search.prediction = prediction
+        if search.converged and self._known([[search]], result.pose,
+                                            SAME_EQUILIBRIUM) is not None:
+            search.message = result.message
+            return self._carry_learned(x, search)
+        if search.converged:
+            search.solutions += 1
+            if potential_energy(self.robot, search.pose, x[:m], x[m:]) <= \
+                    potential_energy(self.robot, result.pose, x[:m], x[m:]):
+                search.message = 'cold start from the seeds (lower than the learned prediction)'
+                return self._carry_learned(x, search)
+            result.solutions = search.solutions
+        # The learned one stands: the seeds' solves left their state, which is not its.
+        result.iterations = search.iterations
+        self._factors, self._count = None, 0
+        return self._carry_learned(x, result)
+
+    def _carry_learned(self, x, result):
+        """The learned network, moved to output ``result``'s solution at x, is the one the
+        warm solves carry on (as at the first solve after loading it)."""
+        net = self.net
+        net.load_state(self.learned.state())
+        hidden, y = net.forward(net.normalize(x))
+        net.shift_output(hidden, result.solution - y)
+        self.trained = True
+        # The map just served a cold start: the warm solves take its candidate first,
+        # until the scores say otherwise.
+        self._learned_score = min(self._learned_score, float(self._scores.min()) - 1.0)
+        return result
+
     def _cold_start(self, target, x, iterations):
         if self.learned is not None:
-            # The learned map's own prediction, then the corrector: no seed search.
-            self.net.load_state(self.learned.state())
-            self.trained = True
-            self._factors, self._count = None, 0
-            prediction = self.net.forward(self.net.normalize(x))[1]
-            taut = np.ones(self.robot.m, dtype=bool)
-            result = self._solve_active(prediction, taut, target, x, warm=True)
-            result.iterations += iterations
-            self.counters['learned_starts'] += 1
-            self.counters['learned_fallbacks'] += not result.converged
+            result = self._learned_start(target, x, iterations)
             if result.converged:
-                result.recovered, result.solutions = True, 1
-                result.message = 'cold start from the learned prediction'
                 return result
+            self.learned_fallbacks += 1
             iterations = result.iterations
         result = super()._cold_start(target, x, iterations)
         if result.converged:
