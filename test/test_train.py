@@ -92,10 +92,11 @@ def test_the_trainer_command_runs_on_the_workspace_and_on_a_log(tmp_path):
     assert run('cdpr_fk_ros.path', '--params', str(robot_yaml), '--out', str(log),
                '--random', '30').returncode == 0
     done = run('cdpr_fk_ros.train', '--params', str(robot_yaml), '--out',
-               str(tmp_path / 'w2.npz'), '--max-seconds', '3', '--from-log', str(log),
+               str(tmp_path / 'w2.npz'), '--max-seconds', '15', '--from-log', str(log),
                '--summary', str(tmp_path / 'summary2.json'))
     assert done.returncode == 0, done.stderr
-    # Each row of the log is solved (the model's own answer) before training.
+    # Each row of the log is solved (the model's own answer, a full cold start: about
+    # 0.2 s a row here) before training.
     assert json.loads((tmp_path / 'summary2.json').read_text())['samples'] == 30
     # The bench uses the learned map for its cold solves.
     done = run('cdpr_fk_ros.bench', '--params', str(robot_yaml), '--path', str(log),
