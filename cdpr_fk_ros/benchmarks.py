@@ -2,7 +2,9 @@
 
     python -m cdpr_fk_ros.benchmarks [--only load speed sag paper] [--repeats 3]
         [--load-duration 20] [--load-robots config/paper_robot.yaml
-        config/large_frame_catenary.yaml] [--overload 3] [--overload-duration 10]
+        config/large_frame_catenary.yaml config/paper_robot_pulleys.yaml
+        config/paper_robot_catenary_pulleys.yaml] [--overload 3] [--overload-duration 10]
+        [--bad-stamps 1e-6]
         [--speed-waypoints 1000] [--sag-waypoints 1000] [--paper-waypoints 50]
         [--sag-params config/paper_robot_catenary.yaml] [--note TEXT]
         [--out docs/benchmarks.md]
@@ -14,7 +16,9 @@ repetition, so that a ratio is never taken across runs:
 - ``load``: the 1 kHz load benchmark (:mod:`cdpr_fk_ros.ros.load_bench`), ``fk_node``
   against the bare ``echo_node`` (the floor rclpy itself sets), each in its own process,
   on each robot of ``--load-robots``; then both at ``--overload`` times the rate. Each run
-  is checked against :data:`LOAD_THRESHOLDS`.
+  is checked against :data:`LOAD_THRESHOLDS`. On the first robot, ``fk_node`` is also fed
+  at the overload rate with stamps ``--bad-stamps`` s apart, checked against
+  :data:`BAD_STAMPS_P99` and :data:`BAD_STAMPS_SHARE`.
 - ``speed``: ``ufknn`` against ``lm`` (the baseline), interleaved waypoint by waypoint on
   the paper's robot along a dense reference spiral, warm-started.
 - ``sag``: the catenary model against its straight twin (the baseline), interleaved, for
@@ -66,6 +70,10 @@ LOAD_THRESHOLDS = {
     'cpu_per_message': ('<= 2.5 x echo',
                         lambda f, e: f['cpu_per_message'] <= 2.5 * e['cpu_per_message']),
 }
+#: The bad-stamps run (stamps that advance by ``--bad-stamps`` s, at the overload rate):
+#: its p99 latency at most this (s), with at least this share answered.
+BAD_STAMPS_P99 = 0.05
+BAD_STAMPS_SHARE = 0.2
 #: Columns of the load table: key -> (label, scale to the unit shown).
 LOAD_MEASURES = {'share': ('share %', 100.0), 'p50': ('p50 ms', 1e3),
                  'p99': ('p99 ms', 1e3), 'cpu_per_message': ('CPU ms/msg', 1e3),
@@ -150,6 +158,28 @@ def load_section(args):
             lines += _load_rows(f'{robot}, {args.overload * args.rate:g} Hz', overload, False)
         verdicts.append(f'- {robot}: the four thresholds hold together in {sum(held)} of '
                         f'{len(held)} repetitions.')
+        if args.bad_stamps > 0 and args.overload > 0 and params_file == args.load_robots[0]:
+            bad = []
+            for repeat in range(args.repeats):
+                print(f'load, {params_file}, stamps {args.bad_stamps:g} s apart, repetition '
+                      f'{repeat + 1}', flush=True)
+                bad.append(load_bench.run_target(
+                    'fk_node', args.overload * args.rate, args.overload_duration, domain,
+                    params_file, stamp_step=args.bad_stamps))
+                domain = 1 + (domain + 1) % 58
+            met = [r['p99'] <= BAD_STAMPS_P99 and r['share'] >= BAD_STAMPS_SHARE for r in bad]
+            lines.append(f'| {robot}, {args.overload * args.rate:g} Hz, stamps '
+                         f'{args.bad_stamps:g} s apart | share % / p50 ms / p99 ms | | '
+                         f'{spread([100 * r["share"] for r in bad], ".1f")} / '
+                         f'{spread([1e3 * r["p50"] for r in bad])} / '
+                         f'{spread([1e3 * r["p99"] for r in bad])} | | p99 <= '
+                         f'{BAD_STAMPS_P99 * 1e3:g} ms, share >= {BAD_STAMPS_SHARE * 100:g} % '
+                         f'| {sum(met)}/{len(met)} |')
+            verdicts.append(f'- {robot}, stamps {args.bad_stamps:g} s apart at '
+                            f'{args.overload * args.rate:g} Hz: p99 <= '
+                            f'{BAD_STAMPS_P99 * 1e3:g} ms with at least '
+                            f'{BAD_STAMPS_SHARE * 100:g} % answered in {sum(met)} of '
+                            f'{len(met)} repetitions.')
     return lines + [''] + verdicts
 
 
@@ -321,13 +351,18 @@ def main(argv=None):
     parser.add_argument('--note', default='', help='a line for each section written')
     group = parser.add_argument_group('load')
     group.add_argument('--load-robots', nargs='+',
-                       default=['config/paper_robot.yaml', 'config/large_frame_catenary.yaml'],
+                       default=['config/paper_robot.yaml', 'config/large_frame_catenary.yaml',
+                                'config/paper_robot_pulleys.yaml',
+                                'config/paper_robot_catenary_pulleys.yaml'],
                        help='robot files, one table block each')
     group.add_argument('--rate', type=float, default=1000.0, help='nominal rate, Hz')
     group.add_argument('--load-duration', type=float, default=20.0, help='s per target')
     group.add_argument('--overload', type=float, default=3.0,
                        help='rate factor of the overload runs (0: none)')
     group.add_argument('--overload-duration', type=float, default=10.0, help='s per target')
+    group.add_argument('--bad-stamps', type=float, default=1e-6, metavar='STEP',
+                       help='also feed fk_node at the overload rate with stamps STEP s apart '
+                            '(a driver stamping with a counter), on the first robot; 0: not')
     group = parser.add_argument_group('speed, sag and paper')
     group.add_argument('--speed-waypoints', type=int, default=1000)
     group.add_argument('--sag-waypoints', type=int, default=1000)
