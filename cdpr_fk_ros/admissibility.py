@@ -18,9 +18,11 @@ checks a solution, in this order (cheapest first):
   polygon, shrunk in its plane, and a cable crossing its interior counts. A hull with no
   interior (points on one line) has nothing to pass through.
 
-Straight cables (elastic, taut) are the segments from B_i = p + R b_i to A_i. A slack
-cable's shape is not modelled; it is checked along its chord. A sagging cable (the
-catenary, :mod:`cdpr_fk_ros.catenary`) is checked along its curve by branch and bound: a
+Straight cables (elastic, taut) are the segments from B_i = p + R b_i to A_i, or over a
+swivel pulley (:mod:`cdpr_fk_ros.pulley`) to the tangent point T_i where the cable leaves
+it (the plane test below allows T_i's 2 r_i about D_i; the part on the pulley is not
+checked). A slack cable's shape is not modelled; it is checked along its chord. A sagging
+cable (the catenary, :mod:`cdpr_fk_ros.catenary`) is checked along its curve by branch and bound: a
 piece of the curve between unstrained arc lengths s0 and s1 lies within e = M (s1 - s0)^2 / 8
 of its chord (the interpolation bound for |d^2 X / ds^2| <= M), with
 
@@ -31,7 +33,9 @@ largest tension along the cable). Pieces whose chords clear the check by e are c
 the others are halved; once e is below ``CURVE_TOLERANCE`` (0.1 mm) for a pair of pieces
 their chords decide, so a sagging cable's clearance is decided (and a distance reported) to
 within that tolerance, a straight cable's exactly. The curve points are those of the
-residual's own kernel, :func:`cdpr_fk_ros.catenary.cable_span` at arc length s.
+residual's own kernel, :func:`cdpr_fk_ros.catenary.cable_span` at arc length s; over a
+pulley the curve is the hanging span from T_i, of the span's own unstrained length
+(:func:`cdpr_fk_ros.catenary_pulley.pulley_catenary_span`).
 
 The per-message code works in Python floats, cable by cable (on 4-8 values a numpy call
 costs more than the arithmetic), and most pairs and cables are cleared by one test each:
@@ -48,7 +52,9 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 from .catenary import cable_span
+from .catenary_pulley import pulley_catenary_span
 from .kinematics import rotation_elements
+from .pulley import pulley_cables
 
 #: The body is the hull shrunk by this (m): a cable may touch the hull near its own
 #: attachment point, where it leaves the platform.
@@ -272,6 +278,13 @@ class Admissibility:
         self._box = tuple(zip('xyz', robot.workspace_min, robot.workspace_max))
         self._has_box = any(math.isfinite(v) for v in robot.workspace_min + robot.workspace_max)
         self._catenary = robot.cable_model == 'catenary'
+        # Over a swivel pulley a cable is free from its tangent point T_i, within 2 r_i of
+        # D_i: the planes' test allows for it, and the exact checks take T_i (straight
+        # cables), or the hanging span from T_i (sagging ones).
+        radii = robot.per_cable(robot.pulley_radius)
+        self._pulleys = robot.has_pulleys
+        self._sigmas = robot.pulley_axes[:, 2].tolist()
+        self._radii = radii
         self._weight = robot.per_cable(robot.cable_weight)
         self._stiffness = robot.per_cable(robot.axial_stiffness)
         # Pairs that share no end point, each with the unit normal n of a plane between
@@ -288,7 +301,8 @@ class Admissibility:
                 n = gap / np.linalg.norm(gap)
                 if abs(n[2]) < 1e-12:           # exit points at one height: n horizontal
                     n[2] = 0.0
-                self._pairs.append((i, j, d, *n.tolist(), float(n @ a[i]), float(n @ a[j])))
+                self._pairs.append((i, j, d, *n.tolist(), float(n @ a[i]) + 2.0 * radii[i],
+                                    float(n @ a[j]) - 2.0 * radii[j]))
         self._faces = body_faces(np.vstack([b, np.zeros(3)]))
         guards = [self._guard(i) for i in range(m)] if self._faces else [None] * m
         # The guard faces' normals, once each; per cable, its guard's place among them.
@@ -342,18 +356,49 @@ class Admissibility:
         points = [(px + r00 * bx + r01 * by + r02 * bz, py + r10 * bx + r11 * by + r12 * bz,
                    pz + r20 * bx + r21 * by + r22 * bz) for bx, by, bz in self._arms]
         curves = None
+        ends, spans = self._exits, lengths.tolist()
+        if self._pulleys:
+            ends, spans = self._free_ends(points, values, spans)
         if self._catenary:
             m = len(points)
-            curves = _Curves(points, self._exits, values[6:6 + m], values[6 + m:],
-                             lengths.tolist(), self._weight, self._stiffness)
-        refusal = self._crossing(points, curves)
+            curves = _Curves(points, ends, values[6:6 + m], values[6 + m:], spans,
+                             self._weight, self._stiffness)
+        refusal = self._crossing(points, curves, ends)
         if refusal is None and self._guard_normals:
             refusal = self._body(points, curves, (px, py, pz),
-                                 (r00, r01, r02, r10, r11, r12, r20, r21, r22))
+                                 (r00, r01, r02, r10, r11, r12, r20, r21, r22), ends)
         return refusal
 
-    def _crossing(self, points, curves):
-        exits = self._exits
+    def _free_ends(self, points, values, lengths):
+        """Where each cable leaves its pulley (T_i; D_i without a pulley), and the unstrained
+        length of its free part (a sagging cable's span from T_i; the rest is on the arc)."""
+        robot, m = self.robot, len(points)
+        ends, spans = [], []
+        if not self._catenary:
+            for b, cable in zip(points, pulley_cables(robot, np.array(points))):
+                span, ux, uy, uz = cable[10], cable[1], cable[2], cable[3]
+                ends.append((b[0] - span * ux, b[1] - span * uy, b[2] - span * uz))
+            return ends, lengths
+        for i, (b, a) in enumerate(zip(points, self._exits)):
+            radius = self._radii[i]
+            if radius == 0.0:
+                ends.append(a)
+                spans.append(lengths[i])
+                continue
+            sigma = 1.0 if self._sigmas[i] > 0.0 else -1.0
+            h, v = values[6 + i], values[6 + m + i]
+            *_, span, beta = pulley_catenary_span(h, v, lengths[i], self._weight[i],
+                                                  self._stiffness[i], radius, sigma)
+            # T - D = r (1 - cos beta) n + sigma r sin beta z, n horizontal towards B.
+            dx, dy = b[0] - a[0], b[1] - a[1]
+            rho = math.hypot(dx, dy)
+            out = radius * (1.0 - math.cos(beta)) / rho if rho > 0.0 else 0.0
+            ends.append((a[0] + out * dx, a[1] + out * dy,
+                         a[2] + sigma * radius * math.sin(beta)))
+            spans.append(span)
+        return ends, spans
+
+    def _crossing(self, points, curves, exits):
         for i, j, d, nx, ny, nz, ai, aj in self._pairs:
             bi, bj = points[i], points[j]
             far_i = nx * bi[0] + ny * bi[1] + nz * bi[2]
@@ -383,12 +428,12 @@ class Admissibility:
                     f'closer than robot.cable_diameter = {d:.6g} m'))
         return None
 
-    def _body(self, points, curves, position, rotation):
+    def _body(self, points, curves, position, rotation, exits):
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation
         # Each guard face's outward normal in the base frame (R n), once per message.
         normals = [(r00 * nx + r01 * ny + r02 * nz, r10 * nx + r11 * ny + r12 * nz,
                     r20 * nx + r21 * ny + r22 * nz) for nx, ny, nz in self._guard_normals]
-        for i, (b, a, k) in enumerate(zip(points, self._exits, self._guards)):
+        for i, (b, a, k) in enumerate(zip(points, exits, self._guards)):
             if k is None:
                 continue
             nx, ny, nz = normals[k]

@@ -90,6 +90,12 @@ class BranchWatch:
         self.watches = 0
         self.solve_time = self.watch_time = 0.0
 
+    def set_robot(self, robot):
+        """Watch another platform (the estimator's changed mass or centre of mass): the
+        searcher and everything found are the previous one's."""
+        self.robot, self._searcher = robot, None
+        self.forget()
+
     def forget(self):
         """Drop the watch under way and the verdict: the branch has changed (a cold start)."""
         self._search = None

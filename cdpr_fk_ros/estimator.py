@@ -428,13 +428,17 @@ class Estimator:
         robot = dataclasses.replace(
             self.robot, platform_mass=platform_mass_value(params),
             center_of_mass=center_of_mass_value(params))
-        self.robot = robot
+        previous, self.robot = self.robot, robot
         self.problem = make_residual(robot, self.problem.mu)
         self.max_wrench = plausible_max_wrench(robot)
-        self._platform_changed()
+        # The branch watch and the equilibria it follows were the previous platform's.
+        if self.watch is not None:
+            self.watch.set_robot(robot)
+        self.found_equilibria = []
+        self._platform_changed(previous)
 
-    def _platform_changed(self):
-        """Hook: a subclass drops what it built for the previous platform."""
+    def _platform_changed(self, previous):
+        """Hook: a subclass drops what it built for the ``previous`` robot."""
 
     def reset(self):
         """Forget the warm start: the next solve is a cold start."""
@@ -631,8 +635,10 @@ class Estimator:
             low = result.taut & (np.minimum(result.tensions, result.exit_tensions) < bottom)
             i = int(np.argmax(high | low))
             key, bound = ('max', top[i]) if high[i] else ('min', bottom[i])
+            value = max(result.tensions[i], result.exit_tensions[i]) if high[i] else \
+                min(result.tensions[i], result.exit_tensions[i])
             result.refuse(f'implausible tension: {robot.cable_names[i]} at '
-                          f'{result.tensions[i]:.6g} N, robot.{key}_tension = {bound:.6g} N')
+                          f'{value:.6g} N, robot.{key}_tension = {bound:.6g} N')
             return
         # Stable when S K S is positive definite: its Cholesky factorization exists (the
         # margin, its smallest eigenvalue, is computed when it is asked for).

@@ -76,6 +76,8 @@ def pulley_span(dx, dy, dz, axis, radius):
     vn = rho - radius
     distance = math.hypot(vn, h)
     if not (rho > 0.0 and distance > radius):
+        if radius == 0.0 and distance > 0.0:
+            return _on_the_axis(dx, dy, dz, distance, axis)
         return (math.nan,) * 16
     nx, ny, nz = qx / rho, qy / rho, qz / rho
     span = math.sqrt((distance - radius) * (distance + radius))
@@ -86,6 +88,21 @@ def pulley_span(dx, dy, dz, axis, radius):
             cb * nx - sb * ax, cb * ny - sb * ay, cb * nz - sb * az,
             ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx,
             span, sb / rho, beta, nx, ny, nz)
+
+
+def _on_the_axis(dx, dy, dz, length, axis):
+    """A cable with no pulley whose attachment point lies on its (unused) axis: the fixed
+    exit point's geometry (u turns at 1 / l every way); the swivel has no angle (n NaN)."""
+    ux, uy, uz = dx / length, dy / length, dz / length
+    # Any two unit vectors normal to u, and to each other.
+    ax, ay, az = (1.0, 0.0, 0.0) if abs(ux) < 0.9 else (0.0, 1.0, 0.0)
+    wx, wy, wz = ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux
+    norm = math.sqrt(wx * wx + wy * wy + wz * wz)
+    wx, wy, wz = wx / norm, wy / norm, wz / norm
+    ex, ey, ez = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+    beta = math.acos(max(-1.0, min(1.0, ux * axis[0] + uy * axis[1] + uz * axis[2])))
+    return (length, ux, uy, uz, wx, wy, wz, ex, ey, ez, length, 1.0 / length, beta,
+            math.nan, math.nan, math.nan)
 
 
 def swivel_angle(normal, axis, reference):

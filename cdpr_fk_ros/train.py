@@ -47,6 +47,7 @@ import time
 import numpy as np
 from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
+from .bench import wrench_rows
 from .csvio import read_path_csv
 from .learned import LearnedSites
 from .methods import make_estimator
@@ -379,6 +380,12 @@ def main(argv=None):
     parser.add_argument('--out', required=True, help='weights file (.npz)')
     parser.add_argument('--max-seconds', type=float, default=300.0, help='s')
     parser.add_argument('--from-log', help='bench input CSV of lengths and wrenches')
+    parser.add_argument('--gravity', action='store_true',
+                        help="--from-log: no external wrench beyond the platform's weight "
+                             '(the wrench columns are ignored)')
+    parser.add_argument('--wrench-excludes-weight', action='store_true',
+                        help="--from-log: the wrench columns are the external wrench other "
+                             "than the platform's weight (as bench's)")
     parser.add_argument('--samples', type=int, default=1000,
                         help='workspace measurements to train on')
     parser.add_argument('--hidden', type=int, default=None,
@@ -408,7 +415,12 @@ def main(argv=None):
     solutions = multiple = None
     sampling = {}
     if args.from_log:
-        rows = read_path_csv(args.from_log, robot.m)
+        try:
+            rows = wrench_rows(robot, read_path_csv(args.from_log, robot.m), args.gravity,
+                               not args.wrench_excludes_weight)
+        except ValueError as error:
+            print(f'error: {error}', file=sys.stderr)
+            return 2
         inputs = np.array([np.concatenate([r.lengths, r.wrench]) for r in rows
                            if not r.error])
         workspace = {'log': args.from_log, 'rows': len(inputs)}

@@ -312,6 +312,8 @@ class UFKNNEstimator(Estimator):
         # Where the trainer met several equilibria (LearnedSites), and the learned cold
         # starts' counts (the node's diagnostics read them; see cdpr_fk_ros.learned).
         self.learned_sites = None
+        # The robot a learned map was trained for, once the platform has changed since.
+        self._learned_for = None
         self.learned_cold_starts = 0
         self.learned_fallbacks = 0
         self.learned_seed_checks = 0
@@ -377,7 +379,7 @@ class UFKNNEstimator(Estimator):
             solves are getting harder); the counters: ``solves``, ``segments`` (jumps
             treated as a new segment), ``anchors`` (re-anchorings of the warm network),
             ``learned_starts`` (cold starts from the learned map), ``learned_descents``
-            (of those, the ones the energy descent finished), ``learned_fallbacks`` (the
+            (of those, the ones that went on to the energy descent), ``learned_fallbacks`` (the
             ones that fell back to the seed search) and ``learned_seed_checks`` (the ones
             the seeds checked, where the trainer met several equilibria).
         """
@@ -413,7 +415,8 @@ class UFKNNEstimator(Estimator):
         if self.learned is not None:
             state = self.learned.state()
             self.learned_workspace = workspace or self.learned_workspace
-            extra = {'trained_for': np.array(robot_fingerprint(self.robot)),
+            trained_for = self._learned_for or robot_fingerprint(self.robot)
+            extra = {'trained_for': np.array(trained_for),
                      'workspace': np.array(self.learned_workspace)}
             if self.learned_sites is not None:
                 extra.update(self.learned_sites.arrays())
@@ -457,6 +460,7 @@ class UFKNNEstimator(Estimator):
             self.learned = self.net.copy()
             self.learned_workspace = workspace
             self.learned_sites = sites
+            self._learned_for = None
 
     # -- solving ----------------------------------------------------------------------
 
@@ -752,9 +756,13 @@ class UFKNNEstimator(Estimator):
         message = 'converged' if loss < self.loss_threshold else 'iteration budget exhausted'
         return self._finish(y, residual, iterations, message)
 
-    def _platform_changed(self):
-        """The recovery's LM estimator was built for the previous platform."""
+    def _platform_changed(self, previous):
+        """The recovery's LM estimator was built for the previous platform. A learned map
+        stays (its cold starts do not trust its tensions), and stays labelled with the
+        robot it was trained for, which a weights file written now still names."""
         self._lm = None
+        if self.learned is not None and self._learned_for is None:
+            self._learned_for = robot_fingerprint(previous)
 
     def _learned_start(self, target, x, iterations):
         """A cold start from the learned map (:mod:`cdpr_fk_ros.learned`).

@@ -164,7 +164,8 @@ def test_the_watch_keeps_to_its_share_and_starts_when_the_margin_falls(paper_rob
     estimator.solve(TOP_HEAVY_LENGTHS, wrench)
     assert estimator.watch.watch_time == spent
     # The margin trigger: never by period, but at the margin check after a cold start
-    # whose margin the warm branch's is below (margin_drop 2: below twice the reference).
+    # whose margin the warm branch's is below (margin_drop just above 1: any margin below
+    # the reference's).
     estimator = make_estimator('lm', robot)
     estimator.watch = BranchWatch(robot, estimator.problem.mu, period=10 ** 9,
                                   margin_every=4, margin_drop=1.0 + 1e-9, share=1e9)

@@ -291,11 +291,20 @@ def test_mixed_cables_round_trip_and_keep_their_own_limits(model):
             assert result.converged, result.message
             assert np.abs(result.pose - path.poses[i]).max() < 1e-6
             assert np.abs(result.tensions - path.tensions[i]).max() < 1e-4
-    # The limits are each cable's: the fourth cable's 200 N refuses what the others allow.
-    low = dataclasses.replace(robot, max_tension=np.array([400.0, 300.0, 500.0,
-                                                           0.9 * tensions[3]]))
-    result = make_estimator('lm', low).solve(path.lengths[0], path.wrenches[0])
-    assert not result.converged or np.abs(result.pose - path.poses[0]).max() > 1e-3
+    # The limits are each cable's: the fourth cable's, below its tension, refuses the truth
+    # that the others' limits allow; the answer is another equilibrium within every
+    # cable's limits, or none, saying which limit.
+    limit = 0.9 * tensions[3]
+    low = dataclasses.replace(robot, max_tension=np.array([400.0, 300.0, 500.0, limit]))
+    estimator = make_estimator('lm', low)
+    estimator.seed(np.concatenate([path.poses[0], path.tensions[0]]))
+    result = estimator.solve(path.lengths[0], path.wrenches[0])
+    if result.converged:
+        assert np.abs(result.pose - path.poses[0]).max() > 1e-3
+        assert np.all(np.maximum(result.tensions, result.exit_tensions)
+                      <= low.max_tension + 1e-9)
+    else:
+        assert 'robot.max_tension = ' in result.message, result.message
 
 
 @pytest.mark.parametrize('method', ['lm', 'ufknn'])
@@ -323,3 +332,19 @@ def test_a_payload_changes_mass_and_centre_of_mass_at_run_time_warm(method):
     with pytest.raises(RobotDescriptionError, match='robot.center_of_mass must have 3'):
         estimator.set_platform(center_of_mass=[0.0, 0.1])
     assert estimator.robot.platform_mass == heavy.platform_mass
+
+
+def test_the_trainer_reads_a_log_in_the_wrench_convention_of_the_bench(tmp_path):
+    from cdpr_fk_ros.train import main as train_main
+    params, _ = random_robot_parameters(4, 7)
+    params['robot.center_of_mass'] = [0.0, 0.01, -0.1]
+    yaml_file = write_robot_yaml(tmp_path / 'robot.yaml', params)
+    robot = robot_from_parameters(params)
+    path = sample_gravity_path(robot, 3, rng=np.random.default_rng(1))
+    log = tmp_path / 'log.csv'
+    write_path_csv(log, robot, path)
+    out = tmp_path / 'w.npz'
+    # Wrench columns with the weight at P cannot hold for this robot: refused, no file.
+    assert train_main(['--params', str(yaml_file), '--out', str(out), '--from-log',
+                       str(log), '--max-seconds', '1']) == 2
+    assert not out.exists()

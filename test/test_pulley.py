@@ -209,3 +209,17 @@ def test_a_spiral_over_pulleys_round_trips_warm_and_the_pulley_matters():
     tangent = tangent_points(robot, points)
     assert np.all(np.linalg.norm(tangent - robot.exit_points, axis=1) < 0.11)
     assert stability_margin(robot, path.poses[0], path.lengths[0]) > 0
+
+
+def test_a_cable_without_a_pulley_on_a_pulley_robot_may_hang_on_its_axis():
+    # Straight below its exit point (on the default vertical axis), a cable of radius 0
+    # keeps the fixed exit point's geometry; with a pulley it has no swivel angle (NaN).
+    d = (0.0, 0.0, -2.0)
+    cable = pulley_span(*d, (0.0, 0.0, 1.0), 0.0)
+    assert cable[0] == 2.0 and cable[1:4] == (0.0, 0.0, -1.0)
+    w, e = np.array(cable[4:7]), np.array(cable[7:10])
+    np.testing.assert_allclose(np.outer(w, w) / cable[10] + cable[11] * np.outer(e, e),
+                               (np.eye(3) - np.outer(cable[1:4], cable[1:4])) / 2.0,
+                               atol=1e-15)
+    assert np.isnan(cable[13:16]).all()
+    assert np.isnan(pulley_span(*d, (0.0, 0.0, 1.0), 0.03)[0])

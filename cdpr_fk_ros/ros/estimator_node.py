@@ -48,9 +48,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..kinematics import (attachment_positions, cable_vectors, check_weight_convention,
-                          statics_tensions)
-from ..pulley import pulley_cables
+from ..kinematics import attachment_positions, check_weight_convention, statics_tensions
+from ..pulley import pulley_cables, tangent_points
 from ..methods import make_estimator
 from ..robot import center_of_mass_value, noise_from_parameters, platform_mass_value
 from ..uncertainty import (solution_covariance, standard_deviations,
@@ -436,8 +435,10 @@ class EstimatorNode(Node):
         """Hook for subclasses and tests: called after each published solution."""
 
     def _markers(self, result, header_stamp):
-        exits = self.robot.exit_points
-        points = exits + cable_vectors(self.robot, result.pose)
+        points = attachment_positions(self.robot, result.pose)
+        # Straight from where each cable leaves: its exit point, or its pulley's tangent.
+        exits = tangent_points(self.robot, points) if self.robot.has_pulleys else \
+            self.robot.exit_points
         cables = Marker(ns=self.prefix + 'cables', id=0, type=Marker.LINE_LIST,
                         action=Marker.ADD)
         cables.header.frame_id = self.base_frame
