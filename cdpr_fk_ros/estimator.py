@@ -28,7 +28,7 @@ from .branches import BranchWatch
 from .equilibrium import euler_angles, potential_energy, relax, scale_stiffness
 from .kinematics import (applied_wrench, attachment_positions, elongated_lengths,
                          homogenized_wrench, rotation_matrix, wrench_matrix)
-from .pulley import swivel_angles
+from .pulley import swivel_angles, swivel_references
 from .residual import DEFAULT_MU, make_residual
 from .robot import center_of_mass_value, MAX_STRAIN, platform_mass_value
 
@@ -404,6 +404,8 @@ class Estimator:
         self._tension_limits = (robot.per_cable(robot.max_tension) * 2,
                                 robot.per_cable(robot.min_tension) * 2)
         self._admissibility = Admissibility(robot)
+        # Where each swivel angle is measured from (robot-fixed), as lists.
+        self._swivel_references = swivel_references(robot.pulley_axes).tolist()
         self.last = None
         self.taut = np.ones(robot.m, dtype=bool)
         self.stamp = None
@@ -527,7 +529,7 @@ class Estimator:
             self.taut = result.taut
             if self.robot.has_pulleys:
                 result.swivel_angles = swivel_angles(self.robot, attachment_positions(
-                    self.robot, result.pose))
+                    self.robot, result.pose), self._swivel_references)
         result.solve_time = time.perf_counter() - start
         if result.converged and self.watch is not None:
             self.watch.after(result, x, self.stamp, self.found_equilibria)

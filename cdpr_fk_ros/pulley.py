@@ -140,10 +140,12 @@ def tangent_points(robot, points):
         np.asarray(points, dtype=float), pulley_cables(robot, points))]).reshape(-1, 3)
 
 
-def swivel_angles(robot, points):
+def swivel_angles(robot, points, references=None):
     """gamma_i, each pulley's swivel angle, ndarray shape (m,), rad (NaN where B_i is on
-    the axis), for the attachment points B_i (m, 3)."""
-    references = swivel_references(robot.pulley_axes).tolist()
+    the axis), for the attachment points B_i (m, 3). ``references``: the robot's
+    :func:`swivel_references` as lists, when the caller keeps them (a per-message path)."""
+    if references is None:
+        references = swivel_references(robot.pulley_axes).tolist()
     return np.array([swivel_angle(cable[13:16], axis, reference) for cable, axis, reference
                      in zip(pulley_cables(robot, points), robot.pulley_axes.tolist(),
                             references)])
