@@ -60,3 +60,34 @@ def write_robot_yaml(path, params):
 def domain_id():
     """A ROS domain id of this test run's own (isolates concurrent runs)."""
     return int(os.environ.get('CDPR_TEST_DOMAIN_ID', 100 + os.getpid() % 100))
+
+
+def assert_jacobian_matches(problem, y, target):
+    """A residual's analytic Jacobian at y against central differences (steps 1e-6 of each
+    unknown, at least 1e-6), to 1e-7 of its largest entry; returns (residual, Jacobian)."""
+    residual, jac = problem.evaluate(y, target)
+    numeric = np.empty_like(jac)
+    for k in range(len(y)):
+        e = np.zeros(len(y))
+        e[k] = 1e-6 * max(1.0, abs(y[k]))
+        numeric[:, k] = (problem.residual(y + e, target) - problem.residual(y - e, target)) \
+            / (2 * e[k])
+    np.testing.assert_allclose(jac, numeric, atol=1e-7 * np.abs(jac).max())
+    return residual, jac
+
+
+def assert_path_solved(robot, path, methods=('lm', 'ufknn')):
+    """Each method, warm along ``path`` from a cold start, gives every waypoint's pose
+    within 1e-6 m / rad and tensions within 1e-4 N; returns {method: [SolveResult]}."""
+    from cdpr_fk_ros.methods import make_estimator
+    solved = {}
+    for method in methods:
+        estimator = make_estimator(method, robot)
+        solved[method] = []
+        for i in range(len(path)):
+            result = estimator.solve(path.lengths[i], path.wrenches[i])
+            assert result.converged, result.message
+            assert np.abs(result.pose - path.poses[i]).max() < 1e-6
+            assert np.abs(result.tensions - path.tensions[i]).max() < 1e-4
+            solved[method].append(result)
+    return solved

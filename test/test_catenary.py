@@ -14,7 +14,7 @@ from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
 from cdpr_fk_ros.residual import CatenaryResidual, GeometricoStaticResidual
 from cdpr_fk_ros.robot import RobotDescriptionError, robot_from_parameters
 
-from conftest import random_robot_parameters
+from conftest import assert_jacobian_matches, random_robot_parameters
 
 EA = 1.37e6
 
@@ -125,15 +125,8 @@ def test_catenary_residual_jacobian_and_measurement_change_match_finite_differen
                         rng.uniform(5, 20, 5), rng.uniform(-2, 30, 5)])
     x = np.concatenate([rng.uniform(1.5, 2.5, 5), [1.0, 2.0, -50.0, 0.3, -0.2, 0.1]])
     target = problem.target(x)
-    residual, jac = problem.evaluate(y, target)
+    residual, _ = assert_jacobian_matches(problem, y, target)
     np.testing.assert_allclose(residual, problem.residual(y, target), atol=1e-14)
-    numeric = np.empty_like(jac)
-    for k in range(len(y)):
-        e = np.zeros(len(y))
-        e[k] = 1e-6 * max(1.0, abs(y[k]))
-        numeric[:, k] = (problem.residual(y + e, target) - problem.residual(y - e, target)) \
-            / (2 * e[k])
-    np.testing.assert_allclose(jac, numeric, atol=1e-7 * np.abs(jac).max())
     moved = x + np.concatenate([np.full(5, 1e-6), np.full(6, 1e-5)])
     change = problem.measurement_change(problem.target(moved), target, y)
     exact = problem.residual(y, problem.target(moved)) - residual

@@ -18,7 +18,7 @@ from cdpr_fk_ros.pulley import swivel_angles
 from cdpr_fk_ros.residual import CatenaryResidual
 from cdpr_fk_ros.robot import robot_from_parameters, RobotDescriptionError
 
-from conftest import random_robot_parameters
+from conftest import assert_jacobian_matches, random_robot_parameters
 from test_pulley import pulley_robot
 
 CATENARY = {'robot.cable_model': 'catenary', 'robot.cable_mass_per_length': 0.3}
@@ -89,14 +89,7 @@ def test_the_residual_jacobian_stiffness_and_measurement_change_match_finite_dif
         [np.ones(6), rng.uniform(0.9, 1.1, 8)])
     x = np.concatenate([path.lengths[0], path.wrenches[0]])
     target = problem.target(x)
-    residual, jac = problem.evaluate(y, target)
-    numeric = np.empty_like(jac)
-    for k in range(len(y)):
-        e = np.zeros(len(y))
-        e[k] = 1e-6 * max(1.0, abs(y[k]))
-        numeric[:, k] = (problem.residual(y + e, target) - problem.residual(y - e, target)) \
-            / (2 * e[k])
-    np.testing.assert_allclose(jac, numeric, atol=1e-7 * np.abs(jac).max())
+    residual, jac = assert_jacobian_matches(problem, y, target)
     moved = x + np.concatenate([np.full(4, 1e-6), np.full(6, 1e-5)])
     change = problem.measurement_change(problem.target(moved), target, y)
     exact = problem.residual(y, problem.target(moved)) - residual

@@ -17,7 +17,8 @@ from cdpr_fk_ros.path import gravity_equilibrium, ground_truth_path, sample_grav
 from cdpr_fk_ros.residual import make_residual
 from cdpr_fk_ros.robot import robot_fingerprint, robot_from_parameters, RobotDescriptionError
 
-from conftest import random_robot_parameters, write_robot_yaml
+from conftest import (assert_jacobian_matches, assert_path_solved, random_robot_parameters,
+                      write_robot_yaml)
 
 
 def com_robot(m, seed, center, **extra):
@@ -25,16 +26,6 @@ def com_robot(m, seed, center, **extra):
     params['robot.center_of_mass'] = list(center)
     params.update(extra)
     return robot_from_parameters(params), height
-
-
-def finite_difference_jacobian(problem, y, target):
-    numeric = np.empty((len(problem.residual(y, target)), len(y)))
-    for k in range(len(y)):
-        e = np.zeros(len(y))
-        e[k] = 1e-6 * max(1.0, abs(y[k]))
-        numeric[:, k] = (problem.residual(y + e, target) - problem.residual(y - e, target)) \
-            / (2 * e[k])
-    return numeric
 
 
 def test_the_centre_of_mass_is_validated_and_defaults_to_p():
@@ -64,9 +55,7 @@ def test_the_residual_jacobian_has_the_weight_moment(model):
     y = np.concatenate([[0.1, -0.1, height - 1.5, 0.25, -0.3, 0.4], forces])
     x = np.concatenate([rng.uniform(1.5, 2.5, 5), robot.gravity_wrench()])
     target = problem.target(x)
-    residual, jac = problem.evaluate(y, target)
-    np.testing.assert_allclose(jac, finite_difference_jacobian(problem, y, target),
-                               atol=1e-7 * np.abs(jac).max())
+    residual, jac = assert_jacobian_matches(problem, y, target)
     # The statics rows are those of the weight at P plus its moment (R c) x (0, 0, -m g).
     at_p = make_residual(dataclasses.replace(robot, center_of_mass=np.zeros(3)))
     moment = weight_moment(robot, y[:6])
@@ -164,12 +153,7 @@ def test_a_spiral_with_a_centre_of_mass_round_trips_for_both_cable_models():
         poses = np.array([[0.1 * np.cos(a), 0.1 * np.sin(a), height - 1.5, 0.02, -0.03, 0.1]
                           for a in np.linspace(0, 2, 8)])
         path = ground_truth_path(robot, poses, np.full(4, 1.4 * robot.weight / 4))
-        estimator = make_estimator('ufknn', robot)
-        for i in range(len(path)):
-            result = estimator.solve(path.lengths[i], path.wrenches[i])
-            assert result.converged, result.message
-            assert np.abs(result.pose - path.poses[i]).max() < 1e-6
-            assert np.abs(result.tensions - path.tensions[i]).max() < 1e-4
+        assert_path_solved(robot, path, ('ufknn',))
 
 
 def test_a_centre_of_mass_high_above_the_attachment_points_is_unstable(paper_robot):
@@ -272,9 +256,7 @@ def test_mixed_cables_round_trip_and_keep_their_own_limits(model):
     y = np.concatenate([[0.1, -0.1, height - 1.5, 0.05, -0.04, 0.1], forces])
     x = np.concatenate([rng.uniform(1.5, 2.5, 4), robot.gravity_wrench()])
     target = problem.target(x)
-    _, jac = problem.evaluate(y, target)
-    np.testing.assert_allclose(jac, finite_difference_jacobian(problem, y, target),
-                               atol=1e-7 * np.abs(jac).max())
+    assert_jacobian_matches(problem, y, target)
     poses = np.array([[0.1 * np.cos(a), 0.1 * np.sin(a), height - 1.5, 0.02, -0.03, 0.1]
                       for a in np.linspace(0, 2, 6)])
     tensions = np.array([1.4, 1.0, 1.6, 1.2]) * robot.weight / 4
@@ -284,13 +266,7 @@ def test_mixed_cables_round_trip_and_keep_their_own_limits(model):
         robot, cable_young_modulus=70e9, cable_diameter=0.005,
         cable_mass_per_length=0.1 if model == 'catenary' else 0.0), poses, tensions)
     assert np.abs(path.lengths - uniform.lengths).max() > 1e-5
-    for method in ('lm', 'ufknn'):
-        estimator = make_estimator(method, robot)
-        for i in range(len(path)):
-            result = estimator.solve(path.lengths[i], path.wrenches[i])
-            assert result.converged, result.message
-            assert np.abs(result.pose - path.poses[i]).max() < 1e-6
-            assert np.abs(result.tensions - path.tensions[i]).max() < 1e-4
+    assert_path_solved(robot, path)
     # The limits are each cable's: the fourth cable's, below its tension, refuses the truth
     # that the others' limits allow; the answer is another equilibrium within every
     # cable's limits, or none, saying which limit.

@@ -15,7 +15,7 @@ from cdpr_fk_ros.pulley import pulley_span, swivel_angles, tangent_points
 from cdpr_fk_ros.residual import make_residual
 from cdpr_fk_ros.robot import robot_from_parameters, RobotDescriptionError
 
-from conftest import random_robot_parameters
+from conftest import assert_jacobian_matches, assert_path_solved, random_robot_parameters
 
 
 def pulley_robot(m, seed, center=(0.0, 0.0, 0.0), tilt=0.0, **extra):
@@ -126,14 +126,7 @@ def test_the_pulley_residual_jacobian_and_stiffness_match_finite_differences(til
     y = np.concatenate([[0.1, -0.1, height - 1.5, 0.1, -0.2, 0.3], rng.uniform(5, 20, 4)])
     x = np.concatenate([rng.uniform(1.5, 2.5, 4), robot.gravity_wrench()])
     target = problem.target(x)
-    residual, jac = problem.evaluate(y, target)
-    numeric = np.empty_like(jac)
-    for k in range(len(y)):
-        e = np.zeros(len(y))
-        e[k] = 1e-6 * max(1.0, abs(y[k]))
-        numeric[:, k] = (problem.residual(y + e, target) - problem.residual(y - e, target)) \
-            / (2 * e[k])
-    np.testing.assert_allclose(jac, numeric, atol=1e-7 * np.abs(jac).max())
+    residual, jac = assert_jacobian_matches(problem, y, target)
     # The stiffness, against the energy's Hessian (soft cables: every term shows).
     soft = dataclasses.replace(robot, cable_young_modulus=2e3 / (
         np.pi * robot.cable_diameter ** 2 / 4))
@@ -197,14 +190,8 @@ def test_a_spiral_over_pulleys_round_trips_warm_and_the_pulley_matters():
     # The arc and the moving tangent point change the lengths by millimetres.
     assert np.abs(ground_truth_path(fixed, poses, np.full(4, 1.4 * robot.weight / 4)).lengths
                   - path.lengths).max() > 1e-3
-    for method in ('lm', 'ufknn'):
-        estimator = make_estimator(method, robot)
-        for i in range(len(path)):
-            result = estimator.solve(path.lengths[i], path.wrenches[i])
-            assert result.converged, result.message
-            assert np.abs(result.pose - path.poses[i]).max() < 1e-6
-            assert np.abs(result.tensions - path.tensions[i]).max() < 1e-4
-            assert result.stability_margin > 0
+    for results in assert_path_solved(robot, path).values():
+        assert all(result.stability_margin > 0 for result in results)
     points = attachment_positions(robot, path.poses[0])
     tangent = tangent_points(robot, points)
     assert np.all(np.linalg.norm(tangent - robot.exit_points, axis=1) < 0.11)
