@@ -131,11 +131,7 @@ def wrench_matrix(robot, pose):
     pose = np.asarray(pose, dtype=float)
     rotation = rotation_matrix(*pose[3:6])
     arms = robot.attachment_points @ rotation.T
-    if robot.has_pulleys:
-        units = cable_units(robot, pose)
-    else:
-        vectors = pose[:3] + arms - robot.exit_points
-        units = vectors / np.linalg.norm(vectors, axis=1)[:, None]
+    units = cable_units(robot, pose)
     moments = np.cross(arms, units) / robot.characteristic_length
     return np.vstack([units.T, moments.T])
 

@@ -187,14 +187,12 @@ def gravity_equilibrium(robot, pose, taut):
     if not 1 <= n <= 6:
         raise ValueError(f'gravity_equilibrium needs 1 to 6 taut cables, got {n}')
     free = list(_FREED[:6 - n])
-    fixed_goal = homogenized_wrench(robot, robot.gravity_wrench())
 
     def unbalanced(z):
         s = pose.copy()
         s[free] = z[:len(free)]
         # The weight's moment about P turns with the platform (a centre of mass away from P).
-        goal = homogenized_wrench(robot, applied_wrench(robot, s, robot.gravity_wrench())) \
-            if robot.offset_mass else fixed_goal
+        goal = homogenized_wrench(robot, applied_wrench(robot, s, robot.gravity_wrench()))
         return (wrench_matrix(robot, s)[:, taut] @ z[len(free):] - goal) / robot.weight
 
     z0 = np.concatenate([pose[free], np.full(n, robot.weight / n)])
