@@ -1,0 +1,535 @@
+"""The robot's sensors beyond the winch encoders: their configuration and measurement models.
+
+Three optional sensors (each message may carry any of them, or none):
+
+* an **IMU** on the platform: its orientation (a unit quaternion, the IMU frame in the
+  IMU's own world frame, as ``sensor_msgs/Imu`` writes it), its specific force and its
+  angular rate (IMU frame);
+* **load cells**, one per cable, that read its tension at the exit end (at the winch or
+  pulley) or at the platform end (``loads.end``);
+* **swivel encoders**, one per swivel pulley, that read its swivel angle gamma_i
+  (:mod:`cdpr_fk_ros.pulley`).
+
+Frames. R is the platform's rotation in the base frame (the pose's Euler angles). The IMU
+frame's rotation in the platform frame is M (``robot.imu_orientation``), the IMU's world
+frame's rotation in the base frame is W (``imu.world_orientation``), so the IMU reads
+
+    R_imu = W^T R M.
+
+Each sensor row is a *whitened residual*, (predicted - measured) / sd, so that a solve
+over all of them is weighted least squares (:mod:`cdpr_fk_ros.fusion`):
+
+* IMU: rho = log(R_meas^T R_imu), the rotation vector (IMU frame) that takes the measured
+  orientation to the estimated one, whitened by the message's covariance or
+  ``noise.orientation_stddev``; with ``imu.use_yaw`` false, only its two components normal
+  to the world's vertical (the tilt) enter. Its derivative is taken to first order in rho
+  (the right Jacobian of SO(3) is the identity to within |rho| / 2, 0.4 % at 0.5 degrees);
+* load cell i: (T_i - load_i) / sd, T_i the model's tension at that end;
+* swivel encoder i: wrap(gamma_i - meas_i) / sd, wrapped to (-pi, pi].
+
+Every row comes with its derivatives with respect to the solver's unknowns y and the
+measurement x = [lengths; f; tau] (a sagging cable's exit-end tension depends on its
+length), so the fused solve, its covariance and its consistency test take them as they
+take the cable equations.
+"""
+
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+
+from .kinematics import rotation_and_derivatives, rotation_elements
+from .pulley import swivel_references
+from .robot import RobotDescriptionError
+
+IDENTITY_QUATERNION = (0.0, 0.0, 0.0, 1.0)
+LOAD_ENDS = ('exit', 'platform')
+
+#: The sensors' keys in the robot file (and the nodes' parameters of the same name):
+#: key -> (default, description with unit).
+SENSOR_KEYS = {
+    'robot.imu_orientation': (list(IDENTITY_QUATERNION), "the IMU frame's rotation in the "
+                              'platform frame, quaternion x, y, z, w (default identity)'),
+    'robot.imu_position': ([0.0, 0.0, 0.0], 'where the IMU sits, platform frame, m: x, y, z '
+                           '(default [0, 0, 0], P)'),
+    'robot.platform_inertia': ([], 'the platform\'s inertia about its centre of mass, '
+                               'platform frame, kg m^2: Ixx, Iyy, Izz, Ixy, Ixz, Iyz (default '
+                               'empty: no rotational inertial term)'),
+    'robot.swivel_names': ([], 'JointState names of the swivel encoders, one per cable, in '
+                           'cable order (default: each cable name with the suffix _swivel)'),
+    'imu.world_orientation': (list(IDENTITY_QUATERNION), "the rotation of the IMU's own world "
+                              'frame (ENU, or whatever its filter uses) in the base frame, '
+                              'quaternion x, y, z, w (default identity)'),
+    'imu.use_yaw': (True, 'use the IMU\'s yaw; false for an IMU without a magnetometer: only '
+                    'its tilt enters'),
+    'imu.use_acceleration': (False, "use the IMU's specific force (and, with "
+                             'robot.platform_inertia, its angular rate) for the platform\'s '
+                             'inertial wrench: quasi-dynamic statics'),
+    'loads.end': ('exit', 'where the load cells read the tension: exit (at the winch or '
+                  'pulley, the default) or platform'),
+    'noise.orientation_stddev': (math.radians(0.5), 'IMU orientation noise, rad, per axis: '
+                                 'one value or 3 (IMU frame; default 0.5 degrees), when the '
+                                 'message gives no covariance'),
+    'noise.acceleration_stddev': (0.05, 'IMU specific-force noise per axis, m/s^2 (default '
+                                  '0.05)'),
+    'noise.angular_velocity_stddev': (0.005, 'IMU angular-rate noise per axis, rad/s (default '
+                                      '0.005)'),
+    'noise.load_stddev': (0.5, 'load-cell noise, N: one value or one per cable (default 0.5)'),
+    'noise.swivel_stddev': (1e-3, 'swivel-encoder noise, rad: one value or one per cable '
+                            '(default 0.001)'),
+}
+
+
+def quaternion_matrix(q):
+    """Rotation matrix of a quaternion (x, y, z, w), ndarray (3, 3) (normalized first)."""
+    x, y, z, w = (float(v) for v in q)
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def matrix_quaternion(rotation):
+    """Quaternion (x, y, z, w) of a rotation matrix, w >= 0, ndarray (4,)."""
+    r = np.asarray(rotation, dtype=float)
+    trace = r[0, 0] + r[1, 1] + r[2, 2]
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(trace + 1.0)
+        q = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, s / 4]
+    else:
+        i = int(np.argmax(np.diag(r)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
+        q = [0.0] * 4
+        q[i] = s / 4
+        q[j] = (r[j, i] + r[i, j]) / s
+        q[k] = (r[k, i] + r[i, k]) / s
+        q[3] = (r[k, j] - r[j, k]) / s
+    q = np.array(q)
+    return -q if q[3] < 0 else q
+
+
+def rotation_vector(rotation):
+    """log of a rotation matrix: the rotation vector (axis times angle, rad), ndarray (3,)."""
+    r = np.asarray(rotation, dtype=float)
+    cos = max(-1.0, min(1.0, 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)))
+    angle = math.acos(cos)
+    vee = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    if angle < 1e-6:
+        return 0.5 * vee
+    if angle > math.pi - 1e-6:
+        # Near a half turn: the axis from the symmetric part.
+        axis = np.sqrt(np.maximum((np.diag(r) + 1.0) / 2.0, 0.0))
+        i = int(np.argmax(axis))
+        for j in range(3):
+            if j != i:
+                axis[j] = math.copysign(axis[j], r[i, j] + r[j, i])
+        return angle * axis / np.linalg.norm(axis)
+    return angle / (2.0 * math.sin(angle)) * vee
+
+
+def _vee(matrix):
+    return np.array([matrix[2, 1] - matrix[1, 2], matrix[0, 2] - matrix[2, 0],
+                     matrix[1, 0] - matrix[0, 1]]) / 2.0
+
+
+def _numbers(params, key, count, default, low=None):
+    value = params.get(key, default)
+    array = list(value) if isinstance(value, (list, tuple)) else [value]
+    if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in array) or \
+            not all(math.isfinite(v) for v in array):
+        raise RobotDescriptionError(f'{key} must be finite numbers, got {value!r}')
+    if len(array) not in count:
+        wanted = ' or '.join(str(c) for c in count)
+        raise RobotDescriptionError(f'{key} must have {wanted} values, got {len(array)}')
+    if low is not None and any(v < low for v in array):
+        raise RobotDescriptionError(f'{key} must be >= {low}, got {value!r}')
+    return np.asarray(array, dtype=float)
+
+
+def _quaternion(params, key):
+    q = _numbers(params, key, (4,), SENSOR_KEYS[key][0])
+    if abs(np.linalg.norm(q) - 1.0) > 1e-3:
+        raise RobotDescriptionError(
+            f'{key} must be a unit quaternion x, y, z, w, got {q.tolist()!r} '
+            f'(norm {np.linalg.norm(q):.6g})')
+    return quaternion_matrix(q)
+
+
+def _flag(params, key):
+    value = params.get(key, SENSOR_KEYS[key][0])
+    if not isinstance(value, bool):
+        raise RobotDescriptionError(f'{key} must be true or false, got {value!r}')
+    return value
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """The sensors' configuration (:data:`SENSOR_KEYS`).
+
+    Attributes
+    ----------
+    imu_rotation : ndarray, shape (3, 3)
+        M, the IMU frame's rotation in the platform frame.
+    imu_position : ndarray, shape (3,)
+        The IMU's position in the platform frame, m.
+    world_rotation : ndarray, shape (3, 3)
+        W, the IMU's world frame's rotation in the base frame.
+    use_yaw, use_acceleration : bool
+    load_end : str
+        'exit' or 'platform'.
+    platform_inertia : ndarray, shape (3, 3), or None
+        About the centre of mass, platform frame, kg m^2.
+    swivel_names : tuple of str, length m
+    orientation_stddev : ndarray, shape (3,)
+        rad, IMU frame.
+    acceleration_stddev, angular_velocity_stddev : float
+        m/s^2 and rad/s, per axis.
+    load_stddev, swivel_stddev : ndarray, shape (m,)
+        N and rad.
+    """
+
+    imu_rotation: np.ndarray
+    imu_position: np.ndarray
+    world_rotation: np.ndarray
+    use_yaw: bool
+    use_acceleration: bool
+    load_end: str
+    platform_inertia: object
+    swivel_names: tuple
+    orientation_stddev: np.ndarray
+    acceleration_stddev: float
+    angular_velocity_stddev: float
+    load_stddev: np.ndarray
+    swivel_stddev: np.ndarray
+
+
+def sensors_from_parameters(params, robot):
+    """The :class:`Sensors` of flat parameters (:data:`SENSOR_KEYS`; defaults for those
+    absent).
+
+    Raises
+    ------
+    RobotDescriptionError
+        Naming the key and the value.
+    """
+    m = robot.m
+    end = params.get('loads.end', 'exit')
+    if end not in LOAD_ENDS:
+        raise RobotDescriptionError(f'loads.end must be exit or platform, got {end!r}')
+    inertia = _numbers(params, 'robot.platform_inertia', (0, 6), [])
+    if inertia.size:
+        ixx, iyy, izz, ixy, ixz, iyz = inertia.tolist()
+        inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        if np.linalg.eigvalsh(inertia)[0] <= 0.0:
+            raise RobotDescriptionError(
+                f'robot.platform_inertia must be positive definite, got '
+                f'{params["robot.platform_inertia"]!r}')
+    else:
+        inertia = None
+    names = params.get('robot.swivel_names', [])
+    if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) and n
+                                                       for n in names):
+        raise RobotDescriptionError(f'robot.swivel_names must be names, got {names!r}')
+    if names and len(names) != m:
+        raise RobotDescriptionError(
+            f'robot.swivel_names must have m = {m} names, got {len(names)}')
+    if not names:
+        names = [f'{name}_swivel' for name in robot.cable_names]
+    return Sensors(
+        imu_rotation=_quaternion(params, 'robot.imu_orientation'),
+        imu_position=_numbers(params, 'robot.imu_position', (3,), [0.0] * 3),
+        world_rotation=_quaternion(params, 'imu.world_orientation'),
+        use_yaw=_flag(params, 'imu.use_yaw'),
+        use_acceleration=_flag(params, 'imu.use_acceleration'),
+        load_end=end,
+        platform_inertia=inertia,
+        swivel_names=tuple(names),
+        orientation_stddev=np.broadcast_to(_numbers(
+            params, 'noise.orientation_stddev', (1, 3),
+            SENSOR_KEYS['noise.orientation_stddev'][0], low=0.0), (3,)).copy(),
+        acceleration_stddev=float(_numbers(
+            params, 'noise.acceleration_stddev', (1,),
+            SENSOR_KEYS['noise.acceleration_stddev'][0], low=0.0)[0]),
+        angular_velocity_stddev=float(_numbers(
+            params, 'noise.angular_velocity_stddev', (1,),
+            SENSOR_KEYS['noise.angular_velocity_stddev'][0], low=0.0)[0]),
+        load_stddev=np.broadcast_to(_numbers(
+            params, 'noise.load_stddev', (1, m), SENSOR_KEYS['noise.load_stddev'][0],
+            low=0.0), (m,)).copy(),
+        swivel_stddev=np.broadcast_to(_numbers(
+            params, 'noise.swivel_stddev', (1, m), SENSOR_KEYS['noise.swivel_stddev'][0],
+            low=0.0), (m,)).copy())
+
+
+@dataclass
+class Readings:
+    """One message's optional measurements; None (or NaN entries) where absent.
+
+    Attributes
+    ----------
+    imu_quaternion : array_like, shape (4,), or None
+        The IMU frame in its world frame, x, y, z, w.
+    imu_covariance : array_like, shape (3, 3), or None
+        Of the orientation, rad^2, IMU frame; None: ``noise.orientation_stddev``.
+    specific_force : array_like, shape (3,), or None
+        m/s^2, IMU frame (what an accelerometer reads: a - g; +g up at rest).
+    angular_velocity : array_like, shape (3,), or None
+        rad/s, IMU frame.
+    loads : array_like, shape (m,), or None
+        Load cells, N, in cable order; NaN: no reading for that cable.
+    swivels : array_like, shape (m,), or None
+        Swivel encoders, rad, in cable order; NaN: no reading.
+    """
+
+    imu_quaternion: object = None
+    imu_covariance: object = None
+    specific_force: object = None
+    angular_velocity: object = None
+    loads: object = None
+    swivels: object = None
+
+    def empty(self):
+        """True when no row-giving sensor (IMU orientation, load, swivel) is present."""
+        return self.imu_quaternion is None and not _present(self.loads) and \
+            not _present(self.swivels)
+
+
+def _present(values):
+    return values is not None and bool(np.isfinite(np.asarray(values, dtype=float)).any())
+
+
+@dataclass
+class SensorRows:
+    """Whitened residual rows of the optional sensors at one solution.
+
+    Attributes
+    ----------
+    values : ndarray, shape (k,)
+        (predicted - measured) / sd.
+    jac_y : ndarray, shape (k, n)
+        d values / dy (the solver's unknowns).
+    jac_x : ndarray, shape (k, m + 6)
+        d values / dx (the measurement [lengths; f; tau]).
+    groups : list of (str, list of int)
+        Per measurement, its bench column name (``imu``, ``load_3``, ``meas_swivel_1``) and
+        its rows: the units a fault is ascribed to.
+    """
+
+    values: np.ndarray
+    jac_y: np.ndarray
+    jac_x: np.ndarray
+    groups: list = field(default_factory=list)
+
+
+def _whitener(covariance):
+    """L^-1 for covariance = L L^T (the rows it whitens), or ValueError."""
+    covariance = np.asarray(covariance, dtype=float)
+    k = len(covariance)
+    if covariance.shape != (k, k) or not np.isfinite(covariance).all():
+        raise ValueError(f'imu_covariance must be a finite 3 x 3 matrix, got {covariance!r}')
+    try:
+        return np.linalg.inv(np.linalg.cholesky(0.5 * (covariance + covariance.T)))
+    except np.linalg.LinAlgError:
+        raise ValueError('imu_covariance must be positive definite, got '
+                         f'{covariance.tolist()!r}') from None
+
+
+def _tilt_basis(vertical):
+    """Two unit vectors normal to ``vertical`` (unit, shape (3,)), rows of (2, 3)."""
+    helper = np.eye(3)[int(np.argmin(np.abs(vertical)))]
+    u1 = np.cross(vertical, helper)
+    u1 /= np.linalg.norm(u1)
+    return np.array([u1, np.cross(vertical, u1)])
+
+
+class SensorModel:
+    """Whitened residual rows of a message's optional sensors (see the module docstring).
+
+    Parameters
+    ----------
+    robot : Robot
+    sensors : Sensors
+    """
+
+    def __init__(self, robot, sensors):
+        self.robot = robot
+        self.sensors = sensors
+        self.m = robot.m
+        self._references = swivel_references(robot.pulley_axes)
+        self._orientation_whitener = np.diag(1.0 / np.where(
+            sensors.orientation_stddev > 0, sensors.orientation_stddev, np.inf))
+
+    def validate(self, readings):
+        """Refuse readings of the wrong shape or value, naming the field.
+
+        Raises
+        ------
+        ValueError
+        """
+        m = self.m
+        if readings.imu_quaternion is not None:
+            q = np.asarray(readings.imu_quaternion, dtype=float)
+            if q.shape != (4,) or not np.isfinite(q).all() or \
+                    abs(np.linalg.norm(q) - 1.0) > 1e-2:
+                raise ValueError(f'imu orientation must be a unit quaternion x, y, z, w, got '
+                                 f'{q.tolist()!r}')
+            if (self.sensors.orientation_stddev <= 0).any() and \
+                    readings.imu_covariance is None:
+                raise ValueError('noise.orientation_stddev must be > 0 to use an IMU '
+                                 'orientation without a covariance')
+        for name, values, sd in (('loads', readings.loads, self.sensors.load_stddev),
+                                 ('swivels', readings.swivels, self.sensors.swivel_stddev)):
+            if values is None:
+                continue
+            values = np.asarray(values, dtype=float)
+            if values.shape != (m,):
+                raise ValueError(f'{name} must have m = {m} values, got shape {values.shape}')
+            if np.isinf(values).any():
+                raise ValueError(f'{name} must be finite or NaN (absent), got '
+                                 f'{values.tolist()!r}')
+            given = np.isfinite(values)
+            if (sd[given] <= 0).any():
+                raise ValueError(f'noise.{name[:-1]}_stddev must be > 0 for a {name[:-1]} '
+                                 'reading')
+        if _present(readings.swivels) and not self.robot.has_pulleys:
+            raise ValueError('swivel readings need a robot with swivel pulleys '
+                             '(robot.pulley_radius > 0)')
+
+    def imu_prediction(self, pose):
+        """R_imu = W^T R M: the IMU frame in its world frame at the pose, ndarray (3, 3)."""
+        rotation = np.array(rotation_elements(*np.asarray(pose, dtype=float)[3:6])).reshape(3, 3)
+        return self.sensors.world_rotation.T @ rotation @ self.sensors.imu_rotation
+
+    def rows(self, problem, y, x, readings):
+        """The whitened rows of ``readings`` at the solution y of the measurement x.
+
+        Parameters
+        ----------
+        problem : GeometricoStaticResidual or CatenaryResidual
+            Gives the tensions at both ends.
+        y : ndarray, shape (n,)
+        x : ndarray, shape (m + 6,)
+        readings : Readings
+
+        Returns
+        -------
+        SensorRows
+        """
+        n = len(y)
+        m = self.m
+        values, jac_y, jac_x, groups = [], [], [], []
+
+        def add(name, rows, dy, dx):
+            start = len(values)
+            values.extend(rows)
+            jac_y.extend(dy)
+            jac_x.extend(dx)
+            groups.append((name, list(range(start, len(values)))))
+
+        if readings.imu_quaternion is not None:
+            add('imu', *self._imu_rows(y, readings))
+        if _present(readings.loads):
+            platform, exit_end = problem.tensions(y, x)
+            model = platform if self.sensors.load_end == 'platform' or \
+                self.robot.cable_model != 'catenary' else exit_end
+            loads = np.asarray(readings.loads, dtype=float)
+            for i in np.flatnonzero(np.isfinite(loads)).tolist():
+                sd = self.sensors.load_stddev[i]
+                dy, dx = self._load_derivatives(problem, y, x, i)
+                add(f'load_{i + 1}', [(model[i] - loads[i]) / sd], [dy / sd], [dx / sd])
+        if _present(readings.swivels):
+            for i, value, dy in self._swivel_rows(y, readings.swivels):
+                sd = self.sensors.swivel_stddev[i]
+                add(f'meas_swivel_{i + 1}', [value / sd], [dy / sd], [np.zeros(m + 6)])
+        return SensorRows(np.array(values, dtype=float),
+                          np.array(jac_y, dtype=float).reshape(-1, n),
+                          np.array(jac_x, dtype=float).reshape(-1, m + 6), groups)
+
+    def _imu_rows(self, y, readings):
+        n = len(y)
+        measured = quaternion_matrix(readings.imu_quaternion)
+        turns = rotation_and_derivatives(*y[3:6])
+        rotation = turns[0]
+        predicted = self.sensors.world_rotation.T @ rotation @ self.sensors.imu_rotation
+        rho = rotation_vector(measured.T @ predicted)
+        # d rho / d angle_j: the IMU-frame rotation that the angle's change makes,
+        # M^T vee(R^T dR/dangle_j) (first order in rho).
+        dangle = np.array([self.sensors.imu_rotation.T @ _vee(rotation.T @ turn)
+                           for turn in turns[1:]]).T
+        whitener = self._orientation_whitener if readings.imu_covariance is None else \
+            _whitener(readings.imu_covariance)
+        if not self.sensors.use_yaw:
+            # The world's vertical in the IMU frame; only rotations normal to it (tilt).
+            basis = _tilt_basis(predicted[2])
+            covariance = np.linalg.inv(whitener.T @ whitener)
+            whitener = _whitener(basis @ covariance @ basis.T) @ basis
+        rows = whitener @ rho
+        dy = np.zeros((len(rows), n))
+        dy[:, 3:6] = whitener @ dangle
+        return rows.tolist(), dy, np.zeros((len(rows), self.m + 6))
+
+    def _load_derivatives(self, problem, y, x, i):
+        """d T_i / dy and d T_i / dx of cable i's tension at the load cell's end."""
+        n, m = len(y), self.m
+        dy, dx = np.zeros(n), np.zeros(m + 6)
+        if self.robot.cable_model != 'catenary':
+            dy[6 + i] = 1.0
+            return dy, dx
+        h, v = float(y[6 + i]), float(y[6 + m + i])
+        platform = self.sensors.load_end == 'platform'
+        if platform or not self.robot.has_pulleys or \
+                self.robot.per_cable(self.robot.pulley_radius)[i] == 0.0:
+            weight = 0.0 if platform else self.robot.per_cable(self.robot.cable_weight)[i]
+            vertical = v + weight * float(x[i])
+            tension = math.hypot(h, vertical)
+            dy[6 + i], dy[6 + m + i] = h / tension, vertical / tension
+            dx[i] = weight * vertical / tension
+            return dy, dx
+        # Over a swivel pulley the exit-end tension is the one at the tangent point: its
+        # derivatives by central differences in (H, V, L0), three of its own values each.
+        for column, (index, target) in enumerate(((6 + i, dy), (6 + m + i, dy), (i, dx))):
+            step = 1e-6 * max(1.0, abs(float((y if column < 2 else x)[index])))
+            values = []
+            for sign in (1.0, -1.0):
+                yy, xx = y.copy(), x.copy()
+                if column < 2:
+                    yy[index] += sign * step
+                else:
+                    xx[index] += sign * step
+                values.append(problem.tensions(yy, xx)[1][i])
+            target[index] = (values[0] - values[1]) / (2.0 * step)
+        return dy, dx
+
+    def _swivel_rows(self, y, measured):
+        """(cable, wrapped predicted - measured, d gamma / dy) per swivel reading."""
+        n = len(y)
+        turns = rotation_and_derivatives(*y[3:6])
+        rotation = turns[0]
+        b = self.robot.attachment_points
+        d = y[:3] + b @ rotation.T - self.robot.exit_points
+        out = []
+        measured = np.asarray(measured, dtype=float)
+        for i in np.flatnonzero(np.isfinite(measured)).tolist():
+            axis = self.robot.pulley_axes[i]
+            q = d[i] - (d[i] @ axis) * axis
+            rho = float(np.linalg.norm(q))
+            normal = q / rho
+            reference = self._references[i]
+            gamma = math.atan2(float(np.cross(reference, normal) @ axis),
+                               float(reference @ normal))
+            value = (gamma - measured[i] + math.pi) % (2.0 * math.pi) - math.pi
+            # d gamma / dB = (a x n) / rho; dB/ds: the identity, then dR/dangle b_i.
+            gradient = np.cross(axis, normal) / rho
+            dy = np.zeros(n)
+            dy[:3] = gradient
+            dy[3:6] = [gradient @ (turn @ b[i]) for turn in turns[1:]]
+            out.append((i, value, dy))
+        return out
+
+
+def sensor_model(params, robot):
+    """The :class:`SensorModel` of flat parameters (:func:`sensors_from_parameters`)."""
+    return SensorModel(robot, sensors_from_parameters(params, robot))
