@@ -26,10 +26,12 @@ from scipy.linalg.lapack import dpotrf
 from .admissibility import Admissibility
 from .branches import BranchWatch
 from .equilibrium import euler_angles, potential_energy, relax, scale_stiffness
+from .fusion import Fusion
 from .kinematics import (applied_wrench, attachment_positions, elongated_lengths,
                          homogenized_wrench, rotation_matrix, wrench_matrix)
 from .pulley import swivel_angles, swivel_references
 from .residual import DEFAULT_MU, make_residual
+from .sensors import SensorModel
 from .robot import center_of_mass_value, MAX_STRAIN, platform_mass_value
 
 #: A slack cable whose ends are farther apart than its length by more than this (m) must
@@ -156,6 +158,10 @@ class SolveResult:
     inadmissible : Inadmissible, or None
         A stable equilibrium that is not a pose the robot can take: which geometric check
         failed, and the cables (:mod:`cdpr_fk_ros.admissibility`).
+    fusion : FusionResult, or None
+        With optional sensors (:mod:`cdpr_fk_ros.fusion`): the weighted solve's chi^2, its
+        degrees of freedom and p-value, the suspect measurement and the covariance; the
+        pose and tensions are then the fused estimate. None without sensor rows.
     """
 
     pose: np.ndarray
@@ -181,6 +187,7 @@ class SolveResult:
     predicted: object = None
     swivel_angles: object = None
     inadmissible: object = None
+    fusion: object = None
 
     def __post_init__(self):
         if self.exit_tensions is None:
@@ -414,6 +421,15 @@ class Estimator:
         #: The equilibria the last cold start's search found, [(solution, taut)], lowest
         #: energy first: the branches the watch follows.
         self.found_equilibria = []
+        #: The fused solve of optional sensors (:meth:`set_fusion`); None: none.
+        self.fusion = None
+
+    def set_fusion(self, sensor_model, measurement_covariance):
+        """Fuse optional sensors (:mod:`cdpr_fk_ros.sensors`) with the measurement, whose
+        covariance (shape (m + 6, m + 6); zero for inputs held exact) weighs it; None for
+        ``sensor_model``: no fusion."""
+        self.fusion = None if sensor_model is None else Fusion(sensor_model,
+                                                               measurement_covariance)
 
     def set_platform(self, mass=None, center_of_mass=None):
         """Change the platform's mass (kg) and centre of mass (platform frame, m, shape
@@ -437,15 +453,20 @@ class Estimator:
         if self.watch is not None:
             self.watch.set_robot(robot)
         self.found_equilibria = []
+        if self.fusion is not None:
+            self.fusion.model = SensorModel(robot, self.fusion.model.sensors)
         self._platform_changed(previous)
 
     def _platform_changed(self, previous):
         """Hook: a subclass drops what it built for the ``previous`` robot."""
 
     def reset(self):
-        """Forget the warm start: the next solve is a cold start."""
+        """Forget the warm start: the next solve is a cold start (and the fused solve's
+        evidence of past rows)."""
         self.last = None
         self.taut = np.ones(self.robot.m, dtype=bool)
+        if self.fusion is not None:
+            self.fusion.reset()
 
     def seed(self, y):
         """Warm-start from a known solution y = [s; t], shape (6 + m,); t_i = 0: slack."""
@@ -453,7 +474,7 @@ class Estimator:
         self.last = self.problem.unknowns(y[:6], y[6:])
         self.taut = y[6:] > 0.0
 
-    def solve(self, lengths, wrench, stamp=None):
+    def solve(self, lengths, wrench, stamp=None, readings=None):
         """Solve one measurement, warm-started from the previous good solution.
 
         Parameters
@@ -469,6 +490,11 @@ class Estimator:
             Time of the measurement, s. A warm start's predictor extrapolates at the true
             times, so skipped measurements are a gap, not one step; without stamps the
             measurements are taken as evenly spaced.
+        readings : Readings, optional
+            The optional sensors' readings for this measurement (:mod:`cdpr_fk_ros.sensors`):
+            with :meth:`set_fusion`, the result is the weighted solve over all of them
+            (:mod:`cdpr_fk_ros.fusion`), from the square solve of lengths and wrench, which
+            the warm start follows.
 
         Returns
         -------
@@ -480,7 +506,9 @@ class Estimator:
         try:
             x = check_measurement(self.robot, lengths, wrench, self.max_length,
                                   self.max_wrench)
-        except MeasurementError as error:
+            if readings is not None and self.fusion is not None:
+                self.fusion.model.validate(readings)
+        except (MeasurementError, ValueError) as error:
             return SolveResult.failed(self.robot.m, str(error))
         lengths = x[:self.robot.m]
         # Cables all at least half the widest span long reach across every pair of exit
@@ -530,10 +558,34 @@ class Estimator:
             if self.robot.has_pulleys:
                 result.swivel_angles = swivel_angles(self.robot, attachment_positions(
                     self.robot, result.pose), self._swivel_references)
-        result.solve_time = time.perf_counter() - start
         if result.converged and self.watch is not None:
             self.watch.after(result, x, self.stamp, self.found_equilibria)
+        if result.converged and readings is not None and self.fusion is not None and \
+                not readings.empty():
+            self._fuse(result, x, readings)
+        result.solve_time = time.perf_counter() - start
         return result
+
+    def _fuse(self, result, x, readings):
+        """Replace a converged square result by the fused estimate, checked again."""
+        y, inputs, info = self.fusion.fuse(self.problem, result.solution, result.taut, x,
+                                           readings, self.loss_threshold)
+        if info is None:
+            result.refuse('the fused solve failed: the cable equations could not be '
+                          'solved at the fused inputs')
+            return
+        target = self.problem.target(inputs)
+        residual = self.problem.residual(y, target)
+        result.loss = float(residual @ residual)
+        result.solution = y
+        result.pose = y[:6].copy()
+        result.tensions, result.exit_tensions = self.problem.tensions(y, inputs)
+        result.fusion = info
+        result.scaled_stiffness = result.inadmissible = None
+        self._check(result, inputs)
+        if result.converged and self.robot.has_pulleys:
+            result.swivel_angles = swivel_angles(self.robot, attachment_positions(
+                self.robot, result.pose), self._swivel_references)
 
     def _solved(self, y, loss):
         """The solver's own test: loss at most the threshold, every unknown finite."""

@@ -353,8 +353,8 @@ class UFKNNEstimator(Estimator):
         self._new_segment = False
         self._saturated = 0.0
 
-    def solve(self, lengths, wrench, stamp=None):
-        result = super().solve(lengths, wrench, stamp)
+    def solve(self, lengths, wrench, stamp=None, readings=None):
+        result = super().solve(lengths, wrench, stamp, readings)
         if not result.input_error:
             self.counters['solves'] += 1
             for k, solves in enumerate((RECENT_SOLVES, BASELINE_SOLVES)):

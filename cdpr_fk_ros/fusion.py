@@ -1,0 +1,282 @@
+"""Every sensor in one weighted solve, and a consistency test that names the faulty one.
+
+**The estimate.** The cable equations r(y, x) = 0 (:mod:`cdpr_fk_ros.residual`) fix the
+solver's unknowns y (pose and tensions) from the measurement x = [lengths; f; tau]: with
+lengths and a wrench alone the problem is square, and its solution is the estimators'.
+Optional sensors (an IMU's orientation, load cells, swivel encoders:
+:mod:`cdpr_fk_ros.sensors`) add rows h(y, x) that the same y must explain. The fused
+estimate is the weighted least-squares one over the *true* inputs x:
+
+    minimize  |L^-1 (x_S - x_hat_S)|^2 + |(h(y(x), x) - z) / sd|^2,   r(y(x), x) = 0,
+
+with x_hat the measured inputs, Sigma_S = L L^T the covariance of those with noise (the
+lengths; the wrench from a sensor), and the others held exact (a wrench that is gravity
+alone stays a hard equation, as in the square solve). Every candidate x is solved exactly
+by the cable model, so the estimate satisfies the model's equations, slack cables and all,
+and with no extra sensor it is the square solve's, to the last bit (nothing is done).
+
+It is found by Gauss-Newton on x_S, starting from the square solution (the warm-started
+UFKNN or LM solve of the measured inputs): per step, dy/dx = -(dr/dy)^-1 dr/dx (the
+implicit function theorem, as :mod:`cdpr_fk_ros.uncertainty` uses it), the whitened
+Jacobian A = [L^-1; (dh/dy dy/dx + dh/dx) / sd], the step from A's least squares, and y
+re-solved by Newton on r at the new inputs from its first-order prediction. The active set
+of taut cables is the square solve's.
+
+**What it reports** (:class:`FusionResult`): the weighted cost chi^2 = |rho|^2 at the
+estimate with its degrees of freedom (the sensor rows: each soft input adds a row and an
+unknown) and its p-value; the covariance (A^T A)^-1 of x_S mapped through dy/dx; the paper's
+loss (Eq. 10) stays that of the cable equations at the fused inputs. A square problem has
+no chi^2: it is NaN with 0 degrees of freedom.
+
+**Which measurement is wrong.** A fault in measurement g (its rows d_g) biases rho by
+P d_g b, P = I - A (A^T A)^-1 A^T the projection on what the estimate cannot absorb. Its
+generalized likelihood ratio is T_g = s_g^T M_g^-1 s_g with s_g = d_g^T P rho and
+M_g = d_g^T P d_g. One row rarely tells (a 5 mm slip of one cable is mimicked by faults of
+other measurements), so the evidence is summed over the last SUSPECT_WINDOW rows, one
+common bias per candidate: s_g and M_g are sums over the window, and as the geometry
+changes along a path only the right candidate explains every row. The candidates are
+ranked by T_g less their number of rows (their expected T without a fault); the best is
+named alone when it leads the next by NAMING_MARGIN (a likelihood ratio of 1000), else
+every candidate within that margin is listed (joined by ``;``). A row names a suspect only
+when it raises the alarm, p < ALARM_P.
+"""
+
+from collections import deque
+import copy
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+from scipy.stats import chi2 as chi2_distribution
+
+from .csvio import WRENCH_COLUMNS, length_columns
+
+#: A row raises the alarm when its chi^2 p-value is below this.
+ALARM_P = 1e-3
+#: Rows of evidence summed to name a persistent fault.
+SUSPECT_WINDOW = 50
+#: The lead, in 2 log(likelihood ratio), of a candidate named alone: 2 ln 1000.
+NAMING_MARGIN = 2.0 * math.log(1000.0)
+#: Gauss-Newton steps at most; it stops when no input moves by more than STEP_TOLERANCE
+#: of its standard deviation.
+MAX_STEPS = 6
+STEP_TOLERANCE = 1e-6
+#: Newton steps at most to re-solve the cable equations at new inputs.
+MAX_NEWTON = 6
+
+
+@dataclass
+class FusionResult:
+    """The fused solve's consistency and uncertainty (see the module docstring).
+
+    Attributes
+    ----------
+    chi2 : float
+        Weighted cost |rho|^2 at the estimate; NaN when ``dof`` is 0.
+    dof : int
+        Degrees of freedom: the sensor rows.
+    p : float
+        P(chi^2_dof >= chi2); NaN when ``dof`` is 0.
+    alarm : bool
+        p < ALARM_P.
+    suspect : str
+        Bench column names of the measurement(s) the alarm is ascribed to, ``;``-joined;
+        '' without an alarm.
+    inputs : ndarray, shape (m + 6,)
+        The fused estimate of the true inputs x.
+    covariance : ndarray, shape (6 + m, 6 + m)
+        Of the reported [pose; tensions].
+    residuals : dict
+        Measurement name -> its whitened residual(s) at the estimate (tuple of floats).
+    steps : int
+        Gauss-Newton steps taken.
+    """
+
+    chi2: float
+    dof: int
+    p: float
+    alarm: bool
+    suspect: str
+    inputs: np.ndarray
+    covariance: np.ndarray
+    residuals: dict = field(default_factory=dict)
+    steps: int = 0
+
+
+def _measurement_jacobian(problem, x, y, target):
+    """dr/dx, shape (rows, m + 6) (the residual is linear in its target)."""
+    k = len(x)
+    moved = np.array([problem.target(x + e) for e in np.eye(k)])
+    return problem.measurement_change(moved, np.broadcast_to(target, moved.shape),
+                                      np.broadcast_to(y, (k, len(y)))).T
+
+
+class FaultTracker:
+    """The evidence for one common bias per measurement over the last ``window`` rows."""
+
+    def __init__(self, window=SUSPECT_WINDOW):
+        self.window = int(window)
+        self._rows = deque(maxlen=self.window)
+
+    def reset(self):
+        """Forget the evidence (a new segment, another robot)."""
+        self._rows.clear()
+
+    def add(self, evidence):
+        """Keep one row's {name: (s_g, M_g)}."""
+        self._rows.append(evidence)
+
+    def scores(self):
+        """{name: T_g - rows_g} over the window, best first (list of (name, score))."""
+        sums = {}
+        for evidence in self._rows:
+            for name, (s, m) in evidence.items():
+                if name in sums:
+                    sums[name][0] += s
+                    sums[name][1] += m
+                else:
+                    sums[name] = [s.copy(), m.copy()]
+        scores = []
+        for name, (s, m) in sums.items():
+            t = float(s @ np.linalg.pinv(m, rcond=1e-9, hermitian=True) @ s)
+            scores.append((name, t - len(s)))
+        return sorted(scores, key=lambda item: -item[1])
+
+    def suspect(self):
+        """The named candidate, or the candidates within NAMING_MARGIN of the best."""
+        scores = self.scores()
+        if not scores:
+            return ''
+        best = scores[0][1]
+        if len(scores) == 1 or best - scores[1][1] >= NAMING_MARGIN:
+            return scores[0][0]
+        return ';'.join(name for name, score in scores if score >= best - NAMING_MARGIN)
+
+
+class Fusion:
+    """The fused solve of one estimator (see the module docstring).
+
+    Parameters
+    ----------
+    sensor_model : SensorModel
+    measurement_covariance : ndarray, shape (m + 6, m + 6)
+        Of the measured inputs [lengths; f; tau]; zero rows and columns for inputs held
+        exact (a wrench that is gravity's).
+    window : int
+        Rows of evidence for naming a persistent fault.
+    """
+
+    def __init__(self, sensor_model, measurement_covariance, window=SUSPECT_WINDOW):
+        self.model = sensor_model
+        m = sensor_model.m
+        covariance = np.asarray(measurement_covariance, dtype=float)
+        if covariance.shape != (m + 6, m + 6) or not np.isfinite(covariance).all():
+            raise ValueError(f'measurement_covariance must be a finite {m + 6} x {m + 6} '
+                             f'matrix, got shape {covariance.shape}')
+        self.soft = np.flatnonzero(np.diag(covariance) > 0.0)
+        block = covariance[np.ix_(self.soft, self.soft)]
+        try:
+            self._whitener = np.linalg.inv(np.linalg.cholesky(0.5 * (block + block.T)))
+        except np.linalg.LinAlgError:
+            raise ValueError('measurement_covariance must be positive definite on the '
+                             'inputs with noise') from None
+        self.names = [(length_columns(m) + list(WRENCH_COLUMNS))[i] for i in self.soft]
+        self.tracker = FaultTracker(window)
+
+    def reset(self):
+        """Forget the evidence of past rows."""
+        self.tracker.reset()
+
+    def fuse(self, problem, solution, taut, x, readings, loss_threshold=1e-14):
+        """The fused estimate for one message, from the square solution.
+
+        Parameters
+        ----------
+        problem : GeometricoStaticResidual or CatenaryResidual
+            The estimator's; not changed (a copy holds the active set).
+        solution : ndarray, shape (n,)
+            The square solve's unknowns y for the measured x.
+        taut : ndarray of bool, shape (m,)
+        x : ndarray, shape (m + 6,)
+            The measured inputs.
+        readings : Readings
+        loss_threshold : float
+            The cable equations hold when their loss |r|^2 is at most this.
+
+        Returns
+        -------
+        y : ndarray, shape (n,)
+            The fused unknowns (NaN if the cable equations could not be re-solved).
+        inputs : ndarray, shape (m + 6,)
+        info : FusionResult
+        """
+        problem = copy.copy(problem)
+        problem.set_taut(taut)
+        soft = self.soft
+        y, inputs = np.array(solution, dtype=float), np.array(x, dtype=float)
+        steps = 0
+        while True:
+            y = self._resolve(problem, y, inputs, loss_threshold)
+            if y is None:
+                return None, inputs, None
+            target = problem.target(inputs)
+            _, jacobian = problem.evaluate(y, target)
+            dy_dx = -np.linalg.solve(jacobian, _measurement_jacobian(problem, inputs, y,
+                                                                     target))
+            rows = self.model.rows(problem, y, inputs, readings)
+            sensor_a = (rows.jac_y @ dy_dx + rows.jac_x)[:, soft]
+            a = np.vstack([self._whitener, sensor_a])
+            rho = np.concatenate([self._whitener @ (inputs[soft] - x[soft]), rows.values])
+            step = np.linalg.lstsq(a, -rho, rcond=None)[0]
+            if steps >= MAX_STEPS or \
+                    np.abs(self._whitener @ step).max(initial=0.0) <= STEP_TOLERANCE:
+                break
+            inputs[soft] += step
+            y = y + dy_dx[:, soft] @ step
+            steps += 1
+        return y, inputs, self._result(problem, y, inputs, dy_dx, a, rho, rows, steps)
+
+    def _resolve(self, problem, y, inputs, loss_threshold):
+        """y solving the cable equations at ``inputs`` by Newton from y, or None."""
+        target = problem.target(inputs)
+        for _ in range(MAX_NEWTON + 1):
+            residual, jacobian = problem.evaluate(y, target)
+            if not np.isfinite(residual).all():
+                return None
+            if float(residual @ residual) <= loss_threshold:
+                return y
+            try:
+                y = y - np.linalg.solve(jacobian, residual)
+            except np.linalg.LinAlgError:
+                return None
+        return None
+
+    def _result(self, problem, y, inputs, dy_dx, a, rho, rows, steps):
+        soft = self.soft
+        k = len(rows.values)
+        information = a.T @ a
+        inverse = np.linalg.inv(information)
+        propagate = dy_dx[:, soft]
+        covariance = propagate @ inverse @ propagate.T
+        d = problem.report_jacobian(y)
+        covariance = d @ covariance @ d.T
+        covariance = 0.5 * (covariance + covariance.T)
+        chi2 = float(rho @ rho)
+        dof = k
+        p = float(chi2_distribution.sf(chi2, dof)) if dof > 0 else math.nan
+        if dof == 0:
+            chi2 = math.nan
+        # Every measurement's rows: the soft inputs first, then the sensors'.
+        groups = [(name, [i]) for i, name in enumerate(self.names)] + [
+            (name, [len(soft) + j for j in index]) for name, index in rows.groups]
+        projection = np.eye(len(rho)) - a @ inverse @ a.T
+        projected = projection @ rho
+        evidence = {name: (projected[index], projection[np.ix_(index, index)])
+                    for name, index in groups}
+        alarm = dof > 0 and p < ALARM_P
+        if dof > 0:
+            self.tracker.add(evidence)
+        suspect = self.tracker.suspect() if alarm else ''
+        residuals = {name: tuple(rho[index].tolist()) for name, index in groups}
+        return FusionResult(chi2, dof, p, alarm, suspect, inputs.copy(), covariance,
+                            residuals, steps)
