@@ -53,8 +53,10 @@ from .csvio import WRENCH_COLUMNS, length_columns
 
 #: A row raises the alarm when its chi^2 p-value is below this.
 ALARM_P = 1e-3
-#: Rows of evidence summed to name a persistent fault.
+#: Rows of evidence summed to name a persistent fault, at most.
 SUSPECT_WINDOW = 50
+#: The numbers of recent rows over which a fault that began among them is judged.
+SUFFIXES = (1, 2, 3, 5, 8, 12, 18, 27, 40, 50)
 #: The lead, in 2 log(likelihood ratio), of a candidate named alone: 2 ln 1000.
 NAMING_MARGIN = 2.0 * math.log(1000.0)
 #: Gauss-Newton steps at most; it stops when no input moves by more than STEP_TOLERANCE
@@ -112,45 +114,97 @@ def _measurement_jacobian(problem, x, y, target):
 
 
 class FaultTracker:
-    """The evidence for one common bias per measurement over the last ``window`` rows."""
+    """The evidence for one common bias per measurement over the last ``window`` rows.
 
-    def __init__(self, window=SUSPECT_WINDOW):
+    Each row's evidence is P rho and P, on the measurements' rows (``channels``: every row
+    that a message can have, by name). Summed over the rows since a fault began, they give,
+    for a set G of candidate measurements, the likelihood ratio T_G = s_G^T M_GG^+ s_G of a
+    common bias in each (see the module docstring). A fault begins at an unknown row: the
+    sums are taken over the last k rows for k in :data:`SUFFIXES` (up to the window), and
+    the k where a single candidate explains most is the one judged.
+
+    Parameters
+    ----------
+    channels : list of str
+        Every measurement row a message can carry, in a fixed order.
+    candidates : dict
+        Measurement name -> indices of its channels.
+    window : int
+    """
+
+    def __init__(self, channels, candidates, window=SUSPECT_WINDOW):
         self.window = int(window)
+        self.channels = {name: i for i, name in enumerate(channels)}
+        self.candidates = {name: np.array(index) for name, index in candidates.items()}
+        self._single = [(name, int(index[0])) for name, index in self.candidates.items()
+                        if len(index) == 1]
         self._rows = deque(maxlen=self.window)
+        self._size = len(channels)
 
     def reset(self):
         """Forget the evidence (a new segment, another robot)."""
         self._rows.clear()
 
-    def add(self, evidence):
-        """Keep one row's {name: (s_g, M_g)}."""
-        self._rows.append(evidence)
+    def add(self, channels, projected, projection):
+        """Keep one row's evidence: ``projected`` (P rho) and ``projection`` (P) on its
+        ``channels`` (names, in the order of its rows)."""
+        index = np.array([self.channels[name] for name in channels], dtype=int)
+        s = np.zeros(self._size)
+        m = np.zeros((self._size, self._size))
+        s[index] = projected
+        m[np.ix_(index, index)] = projection
+        self._rows.append((s, m))
+
+    @staticmethod
+    def _ratio(s, m, index):
+        s, m = s[index], m[np.ix_(index, index)]
+        return float(s @ np.linalg.pinv(m, rcond=1e-9, hermitian=True) @ s)
+
+    def _evidence(self):
+        """(s, M) summed over the suffix whose best single candidate scores highest, and
+        the candidates' scores there [(name, T_g - its rows)], best first."""
+        if not self._rows:
+            return None, None, []
+        rows = list(self._rows)[::-1]
+        sums = np.cumsum(np.array([s for s, _ in rows]), axis=0)
+        informations = np.cumsum(np.array([m for _, m in rows]), axis=0)
+        best = None
+        for k in SUFFIXES:
+            if k > len(rows):
+                k = len(rows)
+            s, m = sums[k - 1], informations[k - 1]
+            diagonal = np.diag(m)
+            scores = [(name, s[i] * s[i] / diagonal[i] - 1.0)
+                      for name, i in self._single if diagonal[i] > 0.0]
+            scores += [(name, self._ratio(s, m, index) - len(index))
+                       for name, index in self.candidates.items()
+                       if len(index) > 1 and (diagonal[index] > 0.0).any()]
+            scores.sort(key=lambda item: -item[1])
+            if scores and (best is None or scores[0][1] > best[2][0][1]):
+                best = (s, m, scores)
+            if k == len(rows):
+                break
+        return best if best is not None else (None, None, [])
 
     def scores(self):
-        """{name: T_g - rows_g} over the window, best first (list of (name, score))."""
-        sums = {}
-        for evidence in self._rows:
-            for name, (s, m) in evidence.items():
-                if name in sums:
-                    sums[name][0] += s
-                    sums[name][1] += m
-                else:
-                    sums[name] = [s.copy(), m.copy()]
-        scores = []
-        for name, (s, m) in sums.items():
-            t = float(s @ np.linalg.pinv(m, rcond=1e-9, hermitian=True) @ s)
-            scores.append((name, t - len(s)))
-        return sorted(scores, key=lambda item: -item[1])
+        """[(name, T_g - its rows)], best first, over the judged suffix."""
+        return self._evidence()[2]
 
     def suspect(self):
-        """The named candidate, or the candidates within NAMING_MARGIN of the best."""
-        scores = self.scores()
+        """The best candidate alone when it is separated from every other: for each other
+        h, adding the best to h explains the judged rows better by NAMING_MARGIN
+        (T_{best,h} - T_h); else the best and those not yet separated from it, best first."""
+        s, m, scores = self._evidence()
         if not scores:
             return ''
-        best = scores[0][1]
-        if len(scores) == 1 or best - scores[1][1] >= NAMING_MARGIN:
-            return scores[0][0]
-        return ';'.join(name for name, score in scores if score >= best - NAMING_MARGIN)
+        best = scores[0][0]
+        tied = []
+        for name, score in scores[1:]:
+            index = np.concatenate([self.candidates[best], self.candidates[name]])
+            if self._ratio(s, m, index) - (score + len(self.candidates[name])) < \
+                    NAMING_MARGIN:
+                tied.append(name)
+        return ';'.join([best] + tied)
 
 
 class Fusion:
@@ -181,7 +235,15 @@ class Fusion:
             raise ValueError('measurement_covariance must be positive definite on the '
                              'inputs with noise') from None
         self.names = [(length_columns(m) + list(WRENCH_COLUMNS))[i] for i in self.soft]
-        self.tracker = FaultTracker(window)
+        # Every measurement row a message can carry, and each measurement's rows.
+        sensor_rows = [('imu', ['imu.x', 'imu.y', 'imu.z'])] + [
+            (f'{kind}_{i + 1}', [f'{kind}_{i + 1}']) for kind in ('load', 'meas_swivel')
+            for i in range(m)]
+        channels = self.names + [c for _, rows in sensor_rows for c in rows]
+        candidates = {name: [i] for i, name in enumerate(self.names)}
+        for name, rows in sensor_rows:
+            candidates[name] = [channels.index(c) for c in rows]
+        self.tracker = FaultTracker(channels, candidates, window)
 
     def reset(self):
         """Forget the evidence of past rows."""
@@ -270,12 +332,14 @@ class Fusion:
         groups = [(name, [i]) for i, name in enumerate(self.names)] + [
             (name, [len(soft) + j for j in index]) for name, index in rows.groups]
         projection = np.eye(len(rho)) - a @ inverse @ a.T
-        projected = projection @ rho
-        evidence = {name: (projected[index], projection[np.ix_(index, index)])
-                    for name, index in groups}
         alarm = dof > 0 and p < ALARM_P
         if dof > 0:
-            self.tracker.add(evidence)
+            # The rows by channel: an IMU's are its axes (its tilt's two, the first two).
+            channels = list(self.names)
+            for name, index in rows.groups:
+                channels += ['imu.x', 'imu.y', 'imu.z'][:len(index)] if name == 'imu' \
+                    else [name]
+            self.tracker.add(channels, projection @ rho, projection)
         suspect = self.tracker.suspect() if alarm else ''
         residuals = {name: tuple(rho[index].tolist()) for name, index in groups}
         return FusionResult(chi2, dof, p, alarm, suspect, inputs.copy(), covariance,
