@@ -14,6 +14,12 @@ Each solved row also carries its uncertainty (columns ``sd_*``): first-order pro
 of the noise that the robot file declares (``noise.*``; ``--wrench-known`` for a wrench
 that is gravity's, exact) through the solved equations.
 
+A file with sensor columns (``imu_q*``, ``load_*``, ``meas_swivel_*``: :mod:`cdpr_fk_ros.csvio`)
+is solved with them (:mod:`cdpr_fk_ros.fusion`, the robot file's sensor keys,
+:mod:`cdpr_fk_ros.sensors`): each row's estimate is the weighted solve over every sensor,
+its ``sd_*`` are that solve's, and the columns ``chi2``, ``chi2_dof``, ``chi2_p`` and
+``suspect`` carry its consistency test.
+
 The wrench columns include the platform's weight as a force at P (the paper's w_e) unless
 ``--wrench-excludes-weight``: then they are the external wrench other than the weight, and
 the model adds the weight at ``robot.center_of_mass``. A robot whose centre of mass is away
@@ -28,6 +34,7 @@ the ratio of the warm solves' time with it to without it.
 
 import argparse
 import dataclasses
+import math
 import sys
 import time
 
@@ -36,10 +43,12 @@ import numpy as np
 from .csvio import (CsvFormatError, POSE_COLUMNS, read_path_csv, tension_columns,
                     write_results_csv)
 from .estimator import SolveResult
+from .fusion import ALARM_P
 from .kinematics import attachment_positions, check_weight_convention, wrench_input
 from .pulley import swivel_angles
 from .methods import METHODS, make_estimator
 from .robot import noise_from_parameters, RobotDescriptionError, load_robot_file
+from .sensors import sensor_model
 from .uncertainty import solution_covariance, standard_deviations
 
 
@@ -72,13 +81,15 @@ def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False,
         if row.error:
             result = SolveResult.failed(m, row.error)
         else:
-            result = estimator.solve(row.lengths, row.wrench)
+            result = estimator.solve(row.lengths, row.wrench, readings=row.readings)
         if result.prediction is not None and not row.error:
             x = np.concatenate([row.lengths, row.wrench])
             result.predicted = np.concatenate([
                 result.prediction[:6],
                 estimator.problem.tensions(result.prediction, x)[0]])
-        if covariance is not None and result.converged:
+        if result.fusion is not None and result.converged:
+            result.covariance = result.fusion.covariance     # paid in the solve
+        elif covariance is not None and result.converged:
             start = time.perf_counter()
             result.covariance = solution_covariance(
                 estimator.problem, result, np.concatenate([row.lengths, row.wrench]),
@@ -186,6 +197,9 @@ def main(argv=None):
         estimator = make_estimator(args.method, robot, params)
         rows = read_path_csv(args.path, robot.m)
         rows = wrench_rows(robot, rows, args.gravity, not args.wrench_excludes_weight)
+        measurement_covariance = noise.covariance(args.wrench_known or args.gravity)
+        if any(row.readings is not None for row in rows):
+            estimator.set_fusion(sensor_model(params, robot), measurement_covariance)
     except (RobotDescriptionError, CsvFormatError, ValueError) as error:
         return fail(error)
     if (args.weights_in or args.weights_out) and not hasattr(estimator, 'save'):
@@ -198,8 +212,7 @@ def main(argv=None):
 
     results = run_path(estimator, rows, args.init_from_truth,
                        warn=lambda message: print(f'warning: {message}', file=sys.stderr),
-                       cold=args.cold,
-                       covariance=noise.covariance(args.wrench_known or args.gravity))
+                       cold=args.cold, covariance=measurement_covariance)
     write_results_csv(args.out, robot.m, results)
     if args.weights_out and estimator.trained:
         estimator.save(args.weights_out)
@@ -234,6 +247,20 @@ def main(argv=None):
                 f'{name} {value:.3f}' for name, value in zip(names, rms)))
             print('z-score largest |z|: ' + ', '.join(
                 f'{name} {value:.3g}' for name, value in zip(names, np.abs(z).max(axis=0))))
+    fused = [r.fusion for r in results if r.converged and r.fusion is not None]
+    if fused:
+        tested = [f for f in fused if f.dof > 0]
+        alarms = [f for f in tested if f.alarm]
+        named = {}
+        for f in alarms:
+            named[f.suspect] = named.get(f.suspect, 0) + 1
+        print(f'fused rows: {len(fused)}; with a chi2 test: {len(tested)} (dof '
+              f'{min(f.dof for f in tested) if tested else 0}-'
+              f'{max(f.dof for f in tested) if tested else 0}), mean chi2 / dof '
+              f'{np.mean([f.chi2 / f.dof for f in tested]) if tested else math.nan:.3f}; '
+              f'alarms (p < {ALARM_P:g}): {len(alarms)}' + (
+                  '; suspects: ' + ', '.join(f'{name} x{count}' for name, count in sorted(
+                      named.items(), key=lambda item: -item[1])[:5]) if named else ''))
     watch = estimator.watch
     if watch is not None and watch.solve_time > 0.0:
         above = sum(bool(r.branch_excess > 0.0) for r in results)

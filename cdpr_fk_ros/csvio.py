@@ -6,13 +6,18 @@ Input (header row, comma separated; extra columns are ignored):
 * ``fx,fy,fz,tx,ty,tz``: external wrench on the platform at P, base frame, N and N m;
 * optional ground truth ``x,y,z,roll,pitch,yaw,t_1..t_m`` (m, rad, N; tensions at the
   platform), and ``te_1..te_m`` (N, tensions at the exit points; the same as ``t_i`` for
-  straight cables, taken as such when absent).
+  straight cables, taken as such when absent);
+* optional sensors (:mod:`cdpr_fk_ros.sensors`; an empty or NaN cell: no reading in that
+  row): ``imu_qx,imu_qy,imu_qz,imu_qw`` (the IMU frame in its world frame, as ROS writes
+  it), ``imu_wx,imu_wy,imu_wz`` (rad/s, IMU frame), ``imu_ax,imu_ay,imu_az`` (specific
+  force, m/s^2, IMU frame), ``load_1..load_m`` (load cells, N), ``meas_swivel_1..
+  meas_swivel_m`` (swivel encoders, rad).
 
 Output, one row per input row, in order:
 ``x,y,z,roll,pitch,yaw,t_1..t_m,te_1..te_m,solve_time_s,iterations,loss,converged,slack,
 stability_margin,solutions,solutions_complete,energy_gap,branch_excess,sd_x,sd_y,sd_z,
 sd_roll,sd_pitch,sd_yaw,sd_t_1..sd_t_m,p_x,p_y,p_z,p_roll,p_pitch,p_yaw,p_t_1..p_t_m,
-swivel_1..swivel_m``:
+swivel_1..swivel_m,chi2,chi2_dof,chi2_p,suspect``:
 ``slack`` lists the slack cables' 1-based indices joined by ``;`` (empty if none),
 ``stability_margin`` is in N/m (NaN when not computed) and
 ``solutions`` counts the distinct stable, plausible equilibria found, ``solutions_complete``
@@ -23,7 +28,11 @@ the lowest equilibrium at the last branch watch (J, NaN before one; see
 value, in its unit, from the declared noise (:mod:`cdpr_fk_ros.uncertainty`), NaN for a
 row not solved; ``p_*`` are what the UFKNN network itself output for the row before any
 update there (NaN for lm); ``swivel_1..swivel_m`` are the swivel pulleys' angles, rad
-(:func:`cdpr_fk_ros.pulley.swivel_angles`; NaN without pulleys or for a row not solved).
+(:func:`cdpr_fk_ros.pulley.swivel_angles`; NaN without pulleys or for a row not solved);
+``chi2``, ``chi2_dof`` and ``chi2_p`` are the fused solve's consistency test and
+``suspect`` the measurement(s) an alarm is ascribed to, by these input column names
+(:mod:`cdpr_fk_ros.fusion`; NaN, 0 and empty without sensor rows: a square problem has no
+chi^2).
 """
 
 import csv
@@ -32,8 +41,14 @@ import math
 
 import numpy as np
 
+from .sensors import Readings
+
 WRENCH_COLUMNS = ('fx', 'fy', 'fz', 'tx', 'ty', 'tz')
 POSE_COLUMNS = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
+IMU_QUATERNION_COLUMNS = ('imu_qx', 'imu_qy', 'imu_qz', 'imu_qw')
+IMU_RATE_COLUMNS = ('imu_wx', 'imu_wy', 'imu_wz')
+IMU_FORCE_COLUMNS = ('imu_ax', 'imu_ay', 'imu_az')
+FUSION_COLUMNS = ('chi2', 'chi2_dof', 'chi2_p', 'suspect')
 
 
 class CsvFormatError(ValueError):
@@ -61,12 +76,47 @@ def output_columns(m):
         'solve_time_s', 'iterations', 'loss', 'converged', 'slack', 'stability_margin',
         'solutions', 'solutions_complete', 'energy_gap', 'branch_excess'] + [
         f'sd_{name}' for name in list(POSE_COLUMNS) + tension_columns(m)] + [
-        f'p_{name}' for name in list(POSE_COLUMNS) + tension_columns(m)] + swivel_columns(m)
+        f'p_{name}' for name in list(POSE_COLUMNS) + tension_columns(m)] + swivel_columns(m) + \
+        list(FUSION_COLUMNS)
 
 
 def swivel_columns(m):
     """``swivel_1..swivel_m``."""
     return [f'swivel_{i + 1}' for i in range(m)]
+
+
+def load_columns(m):
+    """``load_1..load_m``."""
+    return [f'load_{i + 1}' for i in range(m)]
+
+
+def meas_swivel_columns(m):
+    """``meas_swivel_1..meas_swivel_m``."""
+    return [f'meas_swivel_{i + 1}' for i in range(m)]
+
+
+def sensor_columns(m):
+    """Every optional sensor input column, in order."""
+    return (list(IMU_QUATERNION_COLUMNS) + list(IMU_RATE_COLUMNS) + list(IMU_FORCE_COLUMNS)
+            + load_columns(m) + meas_swivel_columns(m))
+
+
+def readings_from_values(values, m):
+    """The :class:`~cdpr_fk_ros.sensors.Readings` of one row's values (column name ->
+    float, NaN where empty), or None when the row has none."""
+    def group(names):
+        array = np.array([values.get(name, math.nan) for name in names])
+        return array if np.isfinite(array).any() else None
+
+    quaternion = group(IMU_QUATERNION_COLUMNS)
+    if quaternion is not None and not np.isfinite(quaternion).all():
+        quaternion = None
+    readings = Readings(imu_quaternion=quaternion, angular_velocity=group(IMU_RATE_COLUMNS),
+                        specific_force=group(IMU_FORCE_COLUMNS), loads=group(load_columns(m)),
+                        swivels=group(meas_swivel_columns(m)))
+    return None if all(v is None for v in (quaternion, readings.angular_velocity,
+                                           readings.specific_force, readings.loads,
+                                           readings.swivels)) else readings
 
 
 @dataclass
@@ -83,6 +133,8 @@ class PathRow:
         Exit-end tensions (``te_i``, or ``t_i`` when the file has none) with ``truth``.
     error : str
         Empty for a readable row; otherwise why the row cannot be used.
+    readings : Readings, or None
+        The row's optional sensors (:mod:`cdpr_fk_ros.sensors`); None: none.
     """
 
     lengths: np.ndarray
@@ -90,6 +142,7 @@ class PathRow:
     truth: object = None
     error: str = ''
     exit_truth: object = None
+    readings: object = None
 
 
 def _number(text):
@@ -136,6 +189,7 @@ def read_path_csv(filename, m):
     index = {name: i for i, name in enumerate(header)}
     truth_names = list(POSE_COLUMNS) + tension_columns(m)
     has_truth = all(name in index for name in truth_names)
+    sensors = any(name in index for name in sensor_columns(m))
     exit_names = exit_tension_columns(m)
     if not all(name in index for name in exit_names):
         exit_names = tension_columns(m)
@@ -149,13 +203,14 @@ def read_path_csv(filename, m):
                                   f'{len(header)}'))
             continue
         values = {name: _number(row[i]) for name, i in index.items()}
+        readings = readings_from_values(values, m) if sensors else None
         lengths = np.array([values[name] for name in length_columns(m)])
         wrench = np.array([values[name] for name in WRENCH_COLUMNS])
         truth = np.array([values[name] for name in truth_names]) if has_truth else None
         exit_truth = np.array([values[name] for name in exit_names]) if has_truth else None
         bad = [name for name in required if not math.isfinite(values[name])]
         error = f'line {number}: not a finite number in {", ".join(bad)}' if bad else ''
-        parsed.append(PathRow(lengths, wrench, truth, error, exit_truth))
+        parsed.append(PathRow(lengths, wrench, truth, error, exit_truth, readings))
     return parsed
 
 
@@ -191,17 +246,25 @@ def write_results_csv(filename, m, results):
                 repr(float(v)) for v in (np.full(6 + m, np.nan) if result.predicted is None
                                          else result.predicted)] + [
                 repr(float(v)) for v in (np.full(m, np.nan) if result.swivel_angles is None
-                                         else result.swivel_angles)])
+                                         else result.swivel_angles)] + _fusion_cells(result))
+
+
+def _fusion_cells(result):
+    fusion = result.fusion
+    if fusion is None:
+        return [repr(math.nan), 0, repr(math.nan), '']
+    return [repr(float(fusion.chi2)), int(fusion.dof), repr(float(fusion.p)), fusion.suspect]
 
 
 def read_results_csv(filename):
     """Read a bench output file into a dict of column name -> ndarray.
 
-    The ``slack`` column stays text (an ndarray of str); every other column is float.
+    The ``slack`` and ``suspect`` columns stay text (ndarrays of str); every other column
+    is float.
     """
     with open(filename, newline='', encoding='utf-8') as stream:
         rows = list(csv.reader(stream))
     header = rows[0]
     columns = list(zip(*rows[1:])) if len(rows) > 1 else [()] * len(header)
-    return {name: np.array(values, dtype=str if name == 'slack' else float)
+    return {name: np.array(values, dtype=str if name in ('slack', 'suspect') else float)
             for name, values in zip(header, columns)}

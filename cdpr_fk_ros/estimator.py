@@ -568,15 +568,12 @@ class Estimator:
 
     def _fuse(self, result, x, readings):
         """Replace a converged square result by the fused estimate, checked again."""
-        y, inputs, info = self.fusion.fuse(self.problem, result.solution, result.taut, x,
-                                           readings, self.loss_threshold)
+        y, inputs, info, result.loss = self.fusion.fuse(
+            self.problem, result.solution, result.taut, x, readings, self.loss_threshold)
         if info is None:
             result.refuse('the fused solve failed: the cable equations could not be '
                           'solved at the fused inputs')
             return
-        target = self.problem.target(inputs)
-        residual = self.problem.residual(y, target)
-        result.loss = float(residual @ residual)
         result.solution = y
         result.pose = y[:6].copy()
         result.tensions, result.exit_tensions = self.problem.tensions(y, inputs)

@@ -47,7 +47,8 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
-from scipy.stats import chi2 as chi2_distribution
+from scipy.linalg.lapack import dgesv
+from scipy.special import chdtrc
 
 from .csvio import WRENCH_COLUMNS, length_columns
 
@@ -65,6 +66,10 @@ MAX_STEPS = 6
 STEP_TOLERANCE = 1e-6
 #: Newton steps at most to re-solve the cable equations at new inputs.
 MAX_NEWTON = 6
+#: A step that moved no input by more than this many standard deviations is the last:
+#: the problem is linear enough over it that a further step would move them by a small
+#: fraction of that (the rows and the covariance are evaluated at its end).
+LINEAR_STEP = 1.0
 
 
 @dataclass
@@ -108,8 +113,9 @@ class FusionResult:
 def _measurement_jacobian(problem, x, y, target):
     """dr/dx, shape (rows, m + 6) (the residual is linear in its target)."""
     k = len(x)
-    moved = np.array([problem.target(x + e) for e in np.eye(k)])
-    return problem.measurement_change(moved, np.broadcast_to(target, moved.shape),
+    old = np.broadcast_to(target, (k, k))
+    # The target is linear in x: each unit change moves it by the scale of its entry.
+    return problem.measurement_change(old + np.diag(problem.target(np.ones(k))), old,
                                       np.broadcast_to(y, (k, len(y)))).T
 
 
@@ -268,49 +274,54 @@ class Fusion:
         Returns
         -------
         y : ndarray, shape (n,)
-            The fused unknowns (NaN if the cable equations could not be re-solved).
+            The fused unknowns (None if the cable equations could not be re-solved).
         inputs : ndarray, shape (m + 6,)
-        info : FusionResult
+        info : FusionResult, or None
+        loss : float
+            The cable equations' loss at (y, inputs).
         """
         problem = copy.copy(problem)
         problem.set_taut(taut)
         soft = self.soft
         y, inputs = np.array(solution, dtype=float), np.array(x, dtype=float)
-        steps = 0
+        steps, last = 0, math.inf
         while True:
-            y = self._resolve(problem, y, inputs, loss_threshold)
-            if y is None:
-                return None, inputs, None
+            solved = self._resolve(problem, y, inputs, loss_threshold)
+            if solved is None:
+                return None, inputs, None, math.nan
+            y, loss, jacobian = solved
             target = problem.target(inputs)
-            _, jacobian = problem.evaluate(y, target)
-            dy_dx = -np.linalg.solve(jacobian, _measurement_jacobian(problem, inputs, y,
-                                                                     target))
+            dy_dx = -dgesv(jacobian, _measurement_jacobian(problem, inputs, y, target))[2]
             rows = self.model.rows(problem, y, inputs, readings)
-            sensor_a = (rows.jac_y @ dy_dx + rows.jac_x)[:, soft]
-            a = np.vstack([self._whitener, sensor_a])
+            a = np.vstack([self._whitener, (rows.jac_y @ dy_dx + rows.jac_x)[:, soft]])
             rho = np.concatenate([self._whitener @ (inputs[soft] - x[soft]), rows.values])
-            step = np.linalg.lstsq(a, -rho, rcond=None)[0]
-            if steps >= MAX_STEPS or \
-                    np.abs(self._whitener @ step).max(initial=0.0) <= STEP_TOLERANCE:
+            if steps and last <= LINEAR_STEP:
+                break
+            step = -np.linalg.solve(a.T @ a, a.T @ rho)
+            last = np.abs(self._whitener @ step).max(initial=0.0)
+            if steps >= MAX_STEPS or last <= STEP_TOLERANCE:
                 break
             inputs[soft] += step
             y = y + dy_dx[:, soft] @ step
             steps += 1
-        return y, inputs, self._result(problem, y, inputs, dy_dx, a, rho, rows, steps)
+        info = self._result(problem, y, inputs, dy_dx, a, rho, rows, steps)
+        return y, inputs, info, loss
 
     def _resolve(self, problem, y, inputs, loss_threshold):
-        """y solving the cable equations at ``inputs`` by Newton from y, or None."""
+        """(y, loss, dr/dy) solving the cable equations at ``inputs`` by Newton from y, or
+        None."""
         target = problem.target(inputs)
         for _ in range(MAX_NEWTON + 1):
             residual, jacobian = problem.evaluate(y, target)
             if not np.isfinite(residual).all():
                 return None
-            if float(residual @ residual) <= loss_threshold:
-                return y
-            try:
-                y = y - np.linalg.solve(jacobian, residual)
-            except np.linalg.LinAlgError:
+            loss = float(residual @ residual)
+            if loss <= loss_threshold:
+                return y, loss, jacobian
+            lu, _, step, info = dgesv(jacobian, residual)
+            if info != 0:
                 return None
+            y = y - step
         return None
 
     def _result(self, problem, y, inputs, dy_dx, a, rho, rows, steps):
@@ -325,7 +336,7 @@ class Fusion:
         covariance = 0.5 * (covariance + covariance.T)
         chi2 = float(rho @ rho)
         dof = k
-        p = float(chi2_distribution.sf(chi2, dof)) if dof > 0 else math.nan
+        p = float(chdtrc(dof, chi2)) if dof > 0 else math.nan
         if dof == 0:
             chi2 = math.nan
         # Every measurement's rows: the soft inputs first, then the sensors'.

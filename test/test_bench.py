@@ -29,8 +29,12 @@ def test_path_then_bench_reproduces_ground_truth_for_each_method(tmp_path):
         assert '30/30 rows converged' in done.stdout
         result = read_results_csv(out)
         columns = list(result)
-        assert columns[-4:] == ['swivel_1', 'swivel_2', 'swivel_3', 'swivel_4']
+        assert columns[-8:] == ['swivel_1', 'swivel_2', 'swivel_3', 'swivel_4', 'chi2',
+                                'chi2_dof', 'chi2_p', 'suspect']
         assert np.isnan(result['swivel_1']).all()            # the paper robot has no pulleys
+        # No sensor columns: a square problem, no chi^2 (NaN, 0 dof, no suspect).
+        assert np.isnan(result['chi2']).all() and (result['chi2_dof'] == 0).all()
+        assert (result['suspect'] == '').all()
         start = columns.index('solve_time_s')
         assert columns[start:start + 30] == [
             'solve_time_s', 'iterations', 'loss', 'converged', 'slack', 'stability_margin',
