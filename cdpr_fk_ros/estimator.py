@@ -568,7 +568,7 @@ class Estimator:
 
     def _fuse(self, result, x, readings):
         """Replace a converged square result by the fused estimate, checked again."""
-        y, inputs, info, result.loss = self.fusion.fuse(
+        y, inputs, info, result.loss, taut = self.fusion.fuse(
             self.problem, result.solution, result.taut, x, readings, self.loss_threshold)
         if info is None:
             result.refuse('the fused solve failed: the cable equations could not be '
@@ -576,6 +576,7 @@ class Estimator:
             return
         result.solution = y
         result.pose = y[:6].copy()
+        result.taut = taut
         result.tensions, result.exit_tensions = self.problem.tensions(y, inputs)
         result.fusion = info
         result.scaled_stiffness = result.inadmissible = None

@@ -20,11 +20,17 @@ UFKNN or LM solve of the measured inputs): per step, dy/dx = -(dr/dy)^-1 dr/dx (
 implicit function theorem, as :mod:`cdpr_fk_ros.uncertainty` uses it), the whitened
 Jacobian A = [L^-1; (dh/dy dy/dx + dh/dx) / sd], the step from A's least squares, and y
 re-solved by Newton on r at the new inputs from its first-order prediction. The active set
-of taut cables is the square solve's.
+of taut cables is the square solve's. When that estimate raises the alarm, a second start
+is tried: the last message's fused estimate, its active set and its inputs' correction
+(a persistent fault, such as a slipped encoder, can move the square solve of the faulty
+inputs to another branch, or make slack a cable that a load cell sees pull); the one with
+the lower chi^2 is kept.
 
 **What it reports** (:class:`FusionResult`): the weighted cost chi^2 = |rho|^2 at the
 estimate with its degrees of freedom (the sensor rows: each soft input adds a row and an
-unknown) and its p-value; the covariance (A^T A)^-1 of x_S mapped through dy/dx; the paper's
+unknown) and its p-value; the covariance (A^T A)^-1 of x_S, the inputs' posterior, mapped
+through the model as the square solve's measurement covariance is (near the slack
+boundary too: :mod:`cdpr_fk_ros.uncertainty`); the paper's
 loss (Eq. 10) stays that of the cable equations at the fused inputs. A square problem has
 no chi^2: it is NaN with 0 degrees of freedom.
 
@@ -45,12 +51,14 @@ from collections import deque
 import copy
 from dataclasses import dataclass, field
 import math
+from types import SimpleNamespace
 
 import numpy as np
 from scipy.linalg.lapack import dgesv
 from scipy.special import chdtrc
 
 from .csvio import WRENCH_COLUMNS, length_columns
+from .uncertainty import solution_covariance
 
 #: A row raises the alarm when its chi^2 p-value is below this.
 ALARM_P = 1e-3
@@ -93,6 +101,8 @@ class FusionResult:
         The fused estimate of the true inputs x.
     covariance : ndarray, shape (6 + m, 6 + m)
         Of the reported [pose; tensions].
+    input_covariance : ndarray, shape (m + 6, m + 6)
+        Of ``inputs`` (zero for those held exact).
     residuals : dict
         Measurement name -> its whitened residual(s) at the estimate (tuple of floats).
     steps : int
@@ -106,6 +116,7 @@ class FusionResult:
     suspect: str
     inputs: np.ndarray
     covariance: np.ndarray
+    input_covariance: np.ndarray
     residuals: dict = field(default_factory=dict)
     steps: int = 0
 
@@ -250,10 +261,13 @@ class Fusion:
         for name, rows in sensor_rows:
             candidates[name] = [channels.index(c) for c in rows]
         self.tracker = FaultTracker(channels, candidates, window)
+        # The last fused estimate: (y, its soft inputs' correction, active set), or None.
+        self._carry = None
 
     def reset(self):
-        """Forget the evidence of past rows."""
+        """Forget the evidence of past rows and the last estimate."""
         self.tracker.reset()
+        self._carry = None
 
     def fuse(self, problem, solution, taut, x, readings, loss_threshold=1e-14):
         """The fused estimate for one message, from the square solution.
@@ -279,16 +293,47 @@ class Fusion:
         info : FusionResult, or None
         loss : float
             The cable equations' loss at (y, inputs).
+        taut : ndarray of bool, shape (m,)
+            The active set of the estimate: the square solve's, or the last message's when
+            its estimate explains the readings better.
         """
-        problem = copy.copy(problem)
+        base = problem
+        problem = copy.copy(base)
         problem.set_taut(taut)
         soft = self.soft
-        y, inputs = np.array(solution, dtype=float), np.array(x, dtype=float)
+        found = self._descend(problem, solution, x, x, readings, loss_threshold)
+        carry, self._carry = self._carry, None
+        if (found is None or found[9] < ALARM_P) and carry is not None:
+            # A persistent fault: from the last message's fused estimate, with its active
+            # set and its inputs' correction carried over (the square solve of faulty
+            # inputs may have left the branch that the true inputs' solution follows, or
+            # made a cable slack that a load cell sees pull).
+            start = np.array(x, dtype=float)
+            start[soft] += carry[1]
+            other_problem = copy.copy(base)
+            other_problem.set_taut(carry[2])
+            other = self._descend(other_problem, carry[0], start, x, readings,
+                                  loss_threshold)
+            if other is not None and (found is None or other[8] < found[8]):
+                found, problem, taut = other, other_problem, carry[2]
+        if found is None:
+            return None, np.array(x, dtype=float), None, math.nan, taut
+        y, inputs, loss, dy_dx, a, rho, rows, steps = found[:8]
+        self._carry = (y, inputs[soft] - x[soft], np.array(taut))
+        info = self._result(problem, y, taut, inputs, a, rho, rows, steps)
+        return y, inputs, info, loss, np.array(taut)
+
+    def _descend(self, problem, solution, start, x, readings, loss_threshold):
+        """Gauss-Newton over the soft inputs from ``start`` (y ``solution`` near its
+        root): (y, inputs, loss, dy/dx, A, rho, rows, steps, chi2, p), or None when the
+        cable equations could not be solved along the way."""
+        soft = self.soft
+        y, inputs = np.array(solution, dtype=float), np.array(start, dtype=float)
         steps, last = 0, math.inf
         while True:
             solved = self._resolve(problem, y, inputs, loss_threshold)
             if solved is None:
-                return None, inputs, None, math.nan
+                return None
             y, loss, jacobian = solved
             target = problem.target(inputs)
             dy_dx = -dgesv(jacobian, _measurement_jacobian(problem, inputs, y, target))[2]
@@ -304,8 +349,10 @@ class Fusion:
             inputs[soft] += step
             y = y + dy_dx[:, soft] @ step
             steps += 1
-        info = self._result(problem, y, inputs, dy_dx, a, rho, rows, steps)
-        return y, inputs, info, loss
+        chi2 = float(rho @ rho)
+        dof = len(rows.values)
+        return (y, inputs, loss, dy_dx, a, rho, rows, steps, chi2,
+                float(chdtrc(dof, chi2)) if dof else math.nan)
 
     def _resolve(self, problem, y, inputs, loss_threshold):
         """(y, loss, dr/dy) solving the cable equations at ``inputs`` by Newton from y, or
@@ -324,16 +371,18 @@ class Fusion:
             y = y - step
         return None
 
-    def _result(self, problem, y, inputs, dy_dx, a, rho, rows, steps):
+    def _result(self, problem, y, taut, inputs, a, rho, rows, steps):
         soft = self.soft
         k = len(rows.values)
         information = a.T @ a
         inverse = np.linalg.inv(information)
-        propagate = dy_dx[:, soft]
-        covariance = propagate @ inverse @ propagate.T
-        d = problem.report_jacobian(y)
-        covariance = d @ covariance @ d.T
-        covariance = 0.5 * (covariance + covariance.T)
+        # The inputs' posterior; [pose; tensions]' covariance follows from it through the
+        # model as the square solve's does from the measurement's, slack boundary and all
+        # (:func:`cdpr_fk_ros.uncertainty.solution_covariance`).
+        input_covariance = np.zeros((len(inputs), len(inputs)))
+        input_covariance[np.ix_(soft, soft)] = 0.5 * (inverse + inverse.T)
+        covariance = solution_covariance(problem, SimpleNamespace(solution=y, taut=taut),
+                                         inputs, input_covariance)
         chi2 = float(rho @ rho)
         dof = k
         p = float(chdtrc(dof, chi2)) if dof > 0 else math.nan
@@ -354,4 +403,4 @@ class Fusion:
         suspect = self.tracker.suspect() if alarm else ''
         residuals = {name: tuple(rho[index].tolist()) for name, index in groups}
         return FusionResult(chi2, dof, p, alarm, suspect, inputs.copy(), covariance,
-                            residuals, steps)
+                            input_covariance, residuals, steps)

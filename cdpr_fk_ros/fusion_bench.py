@@ -1,0 +1,235 @@
+"""The sensor-fusion acceptance bench, on robots that no test contains.
+
+    python -m cdpr_fk_ros.fusion_bench [--robots 3] [--rows 400] [--seed 2026]
+
+Each robot is drawn at random (a ring of exit points, 4 or 6 cables, 2-10 kg; seeds of
+their own). Its data are drawn independently of the estimator: stable equilibria under
+gravity (:func:`cdpr_fk_ros.path.sample_gravity_path`, or the equilibria along a spiral for
+the slip), then noise at the acceptance's levels: lengths 0.2 mm, IMU orientation 0.5
+degrees per axis (a random rotation applied to the truth's), load cells 0.5 N at the exit
+ends. It prints, per robot:
+
+* **calibration**: for each sensor set (lengths alone; with IMU; with loads; with both),
+  the RMS of z = (estimate - truth) / sd of every pose component and tension, over
+  independent rows (each warm-started at its truth: the uncertainty is tested, not the
+  cold start), and the median sd of position and orientation;
+* **false alarms**: rows below p = 0.001 out of the clean rows (both sensors);
+* **slip**: along a spiral, one cable's encoder reads 5 mm long from row k on: the rows
+  until chi2_p < 0.001, and the share of rows from k + 50 on whose ``suspect`` names that
+  cable's length alone.
+"""
+
+import argparse
+import math
+import sys
+import time
+
+import numpy as np
+
+from .fusion import ALARM_P, SUSPECT_WINDOW
+from .methods import make_estimator
+from .path import gravity_path, sample_gravity_path
+from .robot import noise_from_parameters, robot_from_parameters
+from .sensors import matrix_quaternion, Readings, sensor_model
+from .uncertainty import solution_covariance
+
+LENGTH_SD = 2e-4
+IMU_SD = math.radians(0.5)
+LOAD_SD = 0.5
+SLIP = 5e-3
+SETS = ('lengths', 'imu', 'loads', 'both')
+
+
+def bench_robot_parameters(m, seed):
+    """A suspended robot that no test contains: exit points on a ring at the top, at
+    heights that vary, attachment points on a smaller ring, both with their own scatter."""
+    rng = np.random.default_rng(10_000 + seed)
+    angles = np.linspace(0, 2 * np.pi, m, endpoint=False) + rng.uniform(-0.15, 0.15, m)
+    radius = rng.uniform(1.8, 4.0)
+    height = rng.uniform(2.5, 5.0)
+    exits = np.column_stack([radius * np.cos(angles) * rng.uniform(0.8, 1.2, m),
+                             radius * np.sin(angles), height + rng.uniform(-0.1, 0.1, m)])
+    size = rng.uniform(0.15, 0.4)
+    turned = angles + rng.normal(0.0, 0.05, m)
+    # Above P, as platforms that hang below their attachment points are built.
+    attach = np.column_stack([size * np.cos(turned), size * np.sin(turned),
+                              rng.uniform(0.05, 0.15) + rng.uniform(-0.02, 0.02, m)])
+    return {
+        'robot.cable_names': [f'winch_{i}' for i in range(m)],
+        'robot.exit_points': exits.ravel().tolist(),
+        'robot.attachment_points': attach.ravel().tolist(),
+        'robot.platform_mass': float(rng.uniform(2.0, 10.0)),
+        'robot.cable_young_modulus': float(rng.uniform(20e9, 120e9)),
+        'robot.cable_diameter': float(rng.uniform(0.002, 0.006)),
+        'noise.length_stddev': LENGTH_SD,
+        'noise.orientation_stddev': IMU_SD,
+        'noise.load_stddev': LOAD_SD,
+    }
+
+
+def _rotation(vector):
+    angle = float(np.linalg.norm(vector))
+    if angle == 0.0:
+        return np.eye(3)
+    k = vector / angle
+    cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * cross + (1.0 - math.cos(angle)) * cross @ cross
+
+
+def noisy_rows(model, path, rng):
+    """Per waypoint (lengths, IMU quaternion, loads), the noise drawn at the bench's levels."""
+    rows = []
+    for pose, lengths, exit_tensions in zip(path.poses, path.lengths, path.exit_tensions):
+        turn = _rotation(rng.normal(0.0, IMU_SD, 3))
+        rows.append((lengths + rng.normal(0.0, LENGTH_SD, len(lengths)),
+                     matrix_quaternion(model.imu_prediction(pose) @ turn),
+                     exit_tensions + rng.normal(0.0, LOAD_SD, len(lengths))))
+    return rows
+
+
+def _readings(kind, quaternion, loads):
+    return Readings(imu_quaternion=quaternion if kind in ('imu', 'both') else None,
+                    loads=loads if kind in ('loads', 'both') else None)
+
+
+def calibration(robot, params, path, rows, method):
+    """Per sensor set: (z RMS per value, median position sd m, median orientation sd rad,
+    alarms, rows used)."""
+    noise = noise_from_parameters(params, robot)
+    covariance = noise.covariance(wrench_known=True)
+    model = sensor_model(params, robot)
+    wrench = robot.gravity_wrench()
+    out = {}
+    for kind in SETS:
+        estimator = make_estimator(method, robot, params)
+        estimator.set_fusion(model, covariance)
+        z, position, orientation, alarms = [], [], [], 0
+        for truth_pose, truth_t, (lengths, quaternion, loads) in zip(
+                path.poses, path.tensions, rows):
+            # Seeded at the truth: this is the uncertainty's test, not the cold start's.
+            estimator.seed(np.concatenate([truth_pose, truth_t]))
+            result = estimator.solve(lengths, wrench, readings=_readings(kind, quaternion,
+                                                                         loads))
+            if not result.converged:
+                continue
+            if result.fusion is not None:
+                cov = result.fusion.covariance
+                alarms += bool(result.fusion.alarm)
+            else:
+                cov = solution_covariance(estimator.problem, result,
+                                          np.concatenate([lengths, wrench]), covariance)
+            sd = np.sqrt(np.diag(cov))
+            z.append((result.y - np.concatenate([truth_pose, truth_t])) / sd)
+            position.append(sd[:3].max())
+            orientation.append(sd[3:6].max())
+        z = np.array(z)
+        out[kind] = (np.sqrt((z ** 2).mean(axis=0)), float(np.median(position)),
+                     float(np.median(orientation)), alarms, len(z))
+    return out
+
+
+def spiral_path(robot, count):
+    """Gravity equilibria along a spiral about the workspace's middle (2 turns, count
+    waypoints, from 0.3 to 0.6 of the lowest exit point's height), every cable taut.
+
+    Each waypoint keeps its x, y and z; its yaw is the one nearest the previous waypoint's,
+    on a 0.02 rad grid within +/-0.6 rad, at which a stable equilibrium exists (statics fix
+    roll, pitch and the tensions: :func:`cdpr_fk_ros.path.gravity_path`); a waypoint with
+    none is left out.
+    """
+    centre = robot.exit_points[:, :2].mean(axis=0)
+    reach = np.linalg.norm(robot.exit_points[:, :2] - centre, axis=1).min()
+    low = robot.exit_points[:, 2].min()
+    grid = np.linspace(-0.6, 0.6, 61)
+    poses, yaw = [], 0.0
+    for s in np.linspace(0.0, 1.0, count):
+        pose = np.array([centre[0] + 0.15 * reach * math.cos(4 * math.pi * s),
+                         centre[1] + 0.15 * reach * math.sin(4 * math.pi * s),
+                         low * (0.3 + 0.3 * s), 0.0, 0.0, 0.0])
+        for candidate in grid[np.argsort(np.abs(grid - yaw))]:
+            pose[5] = candidate
+            try:
+                gravity_path(robot, [pose])
+            except ValueError:
+                continue
+            yaw = candidate
+            poses.append(pose.copy())
+            break
+    return gravity_path(robot, poses)
+
+
+def slip(robot, params, path, rows, cable, start, method):
+    """(rows until the alarm, share of rows from start + SUSPECT_WINDOW named l_cable
+    alone, alarms before the slip)."""
+    noise = noise_from_parameters(params, robot)
+    estimator = make_estimator(method, robot, params)
+    estimator.set_fusion(sensor_model(params, robot), noise.covariance(wrench_known=True))
+    wrench = robot.gravity_wrench()
+    first, named, counted, before = None, 0, 0, 0
+    for k, (lengths, quaternion, loads) in enumerate(rows):
+        lengths = lengths.copy()
+        if k >= start:
+            lengths[cable] += SLIP
+        result = estimator.solve(lengths, wrench, readings=_readings('both', quaternion,
+                                                                     loads))
+        fusion = result.fusion
+        alarm = fusion is not None and fusion.alarm
+        if k < start:
+            before += alarm
+        elif first is None and alarm:
+            first = k - start
+        if k >= start + SUSPECT_WINDOW:
+            counted += 1
+            named += fusion is not None and fusion.suspect == f'l_{cable + 1}'
+    return first, named / max(counted, 1), before
+
+
+def main(argv=None):
+    """Command line; see the module docstring."""
+    parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.fusion_bench',
+                                     description=__doc__.split('\n\n')[0])
+    parser.add_argument('--robots', type=int, default=3)
+    parser.add_argument('--first', type=int, default=1, help='number of the first robot')
+    parser.add_argument('--rows', type=int, default=400, help='calibration rows per robot')
+    parser.add_argument('--spiral', type=int, default=200, help='slip path waypoints')
+    parser.add_argument('--seed', type=int, default=2026)
+    parser.add_argument('--method', default='ufknn')
+    args = parser.parse_args(argv)
+    rng = np.random.default_rng(args.seed)
+    start_time = time.perf_counter()
+    for number in range(args.first - 1, args.first - 1 + args.robots):
+        m = 6 if number % 3 == 2 else 4
+        params = bench_robot_parameters(m, args.seed + number)
+        robot = robot_from_parameters(params)
+        model = sensor_model(params, robot)
+        path = sample_gravity_path(robot, args.rows, rng=rng)
+        rows = noisy_rows(model, path, rng)
+        print(f'robot {number + 1}: m = {m}, {robot.platform_mass:.2f} kg, exit points up to '
+              f'{np.abs(robot.exit_points[:, :2]).max():.2f} m out, '
+              f'{robot.exit_points[:, 2].min():.2f}-{robot.exit_points[:, 2].max():.2f} m '
+              f'high; {len(path)} random gravity equilibria')
+        for kind, (rms, position, orientation, alarms, used) in calibration(
+                robot, params, path, rows, args.method).items():
+            print(f'  {kind:8s} z RMS {rms.min():.3f}-{rms.max():.3f} (pose '
+                  + ' '.join(f'{v:.2f}' for v in rms[:6]) + '; tensions '
+                  + ' '.join(f'{v:.2f}' for v in rms[6:]) + f') over {used} rows; sd '
+                  f'position {position * 1e3:.3f} mm, orientation '
+                  f'{math.degrees(orientation):.4f} deg'
+                  + (f'; alarms {alarms}/{used} (p < {ALARM_P:g})' if kind != 'lengths'
+                     else ''))
+        spiral = spiral_path(robot, args.spiral)
+        spiral_rows = noisy_rows(model, spiral, rng)
+        start = len(spiral) // 4
+        for cable in range(0, m, max(1, m // 4)):
+            first, share, before = slip(robot, params, spiral, spiral_rows, cable, start,
+                                        args.method)
+            print(f'  slip of l_{cable + 1} (+{SLIP * 1e3:g} mm from row {start} of '
+                  f'{len(spiral)}): alarm after {first} rows; named alone on '
+                  f'{100 * share:.0f} % of rows from {SUSPECT_WINDOW} rows after; '
+                  f'alarms before the slip {before}/{start}')
+    print(f'total {time.perf_counter() - start_time:.0f} s')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
