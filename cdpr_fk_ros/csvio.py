@@ -6,7 +6,19 @@ Input (header row, comma separated; extra columns are ignored):
 * ``fx,fy,fz,tx,ty,tz``: external wrench on the platform at P, base frame, N and N m;
 * optional ground truth ``x,y,z,roll,pitch,yaw,t_1..t_m`` (m, rad, N; tensions at the
   platform), and ``te_1..te_m`` (N, tensions at the exit points; the same as ``t_i`` for
-  straight cables, taken as such when absent).
+  straight cables, taken as such when absent);
+* optional ``time`` (s, a timed path: ``path --moving``);
+* optional simulated or logged sensors (:func:`sensor_columns`, read by
+  :func:`read_sensor_columns`), each group whole or absent:
+
+  - ``imu_qx,imu_qy,imu_qz,imu_qw``: the IMU's orientation, the IMU frame in the IMU's world
+    frame (W^T R M of :mod:`cdpr_fk_ros.sensors`), as ``sensor_msgs/Imu`` writes it;
+  - ``imu_wx,imu_wy,imu_wz``: its angular rate (gyro), rad/s, IMU frame;
+  - ``imu_ax,imu_ay,imu_az``: its specific force a - g_vec, m/s^2, IMU frame (+9.81 up at
+    rest);
+  - ``load_1..load_m``: load cells, N, at the exit end (or the platform end with
+    ``loads.end: platform``);
+  - ``meas_swivel_1..meas_swivel_m``: swivel encoders, rad (robots with swivel pulleys).
 
 Output, one row per input row, in order:
 ``x,y,z,roll,pitch,yaw,t_1..t_m,te_1..te_m,solve_time_s,iterations,loss,converged,slack,
@@ -32,8 +44,17 @@ import math
 
 import numpy as np
 
+from .sensors import Readings
+
 WRENCH_COLUMNS = ('fx', 'fy', 'fz', 'tx', 'ty', 'tz')
 POSE_COLUMNS = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
+TIME_COLUMN = 'time'
+#: The IMU's columns: orientation (x, y, z, w), angular rate (rad/s), specific force (m/s^2).
+IMU_ORIENTATION_COLUMNS = ('imu_qx', 'imu_qy', 'imu_qz', 'imu_qw')
+IMU_RATE_COLUMNS = ('imu_wx', 'imu_wy', 'imu_wz')
+IMU_FORCE_COLUMNS = ('imu_ax', 'imu_ay', 'imu_az')
+#: The sensors a path can carry, as ``path --sensors`` names them.
+SENSOR_KINDS = ('imu', 'loads', 'swivels')
 
 
 class CsvFormatError(ValueError):
@@ -53,6 +74,27 @@ def tension_columns(m):
 def exit_tension_columns(m):
     """``te_1..te_m``."""
     return [f'te_{i + 1}' for i in range(m)]
+
+
+def load_columns(m):
+    """``load_1..load_m``."""
+    return [f'load_{i + 1}' for i in range(m)]
+
+
+def measured_swivel_columns(m):
+    """``meas_swivel_1..meas_swivel_m``."""
+    return [f'meas_swivel_{i + 1}' for i in range(m)]
+
+
+def sensor_columns(m, kinds=SENSOR_KINDS):
+    """The columns of the sensors ``kinds`` (a subset of :data:`SENSOR_KINDS`), in order."""
+    unknown = [kind for kind in kinds if kind not in SENSOR_KINDS]
+    if unknown:
+        raise ValueError(f'unknown sensor(s) {", ".join(unknown)}: choose among '
+                         f'{", ".join(SENSOR_KINDS)}')
+    columns = {'imu': list(IMU_ORIENTATION_COLUMNS + IMU_RATE_COLUMNS + IMU_FORCE_COLUMNS),
+               'loads': load_columns(m), 'swivels': measured_swivel_columns(m)}
+    return [name for kind in SENSOR_KINDS if kind in kinds for name in columns[kind]]
 
 
 def output_columns(m):
@@ -159,13 +201,104 @@ def read_path_csv(filename, m):
     return parsed
 
 
+@dataclass
+class SensorColumns:
+    """A path file's optional columns (:func:`read_sensor_columns`), one row per line;
+    each None when its columns are absent, NaN where a field is not a number.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n,), or None
+        s.
+    imu_quaternion : ndarray, shape (n, 4), or None
+        x, y, z, w.
+    angular_velocity, specific_force : ndarray, shape (n, 3), or None
+        rad/s and m/s^2, IMU frame.
+    loads, swivels : ndarray, shape (n, m), or None
+        N and rad.
+    """
+
+    time: object = None
+    imu_quaternion: object = None
+    angular_velocity: object = None
+    specific_force: object = None
+    loads: object = None
+    swivels: object = None
+
+    def readings(self, i):
+        """Row i as :class:`~cdpr_fk_ros.sensors.Readings` (an orientation with NaN: None)."""
+        def row(values):
+            return None if values is None else values[i]
+        quaternion = row(self.imu_quaternion)
+        if quaternion is not None and not np.isfinite(quaternion).all():
+            quaternion = None
+        return Readings(imu_quaternion=quaternion, specific_force=row(self.specific_force),
+                        angular_velocity=row(self.angular_velocity), loads=row(self.loads),
+                        swivels=row(self.swivels))
+
+
+def read_sensor_columns(filename, m):
+    """Read a path file's ``time`` and sensor columns (see the module docstring).
+
+    Rows as :func:`read_path_csv` returns them (a row with the wrong number of fields is
+    all NaN).
+
+    Returns
+    -------
+    SensorColumns
+
+    Raises
+    ------
+    CsvFormatError
+        Unreadable file, or a group of columns in part (``imu_qx`` without ``imu_qw``).
+    """
+    header, rows = _read_table(filename)
+    index = {name: i for i, name in enumerate(header)}
+    groups = {'time': [TIME_COLUMN], 'imu_quaternion': list(IMU_ORIENTATION_COLUMNS),
+              'angular_velocity': list(IMU_RATE_COLUMNS),
+              'specific_force': list(IMU_FORCE_COLUMNS), 'loads': load_columns(m),
+              'swivels': measured_swivel_columns(m)}
+    out = {}
+    for field_name, names in groups.items():
+        present = [name for name in names if name in index]
+        if not present:
+            continue
+        if len(present) != len(names):
+            missing = [name for name in names if name not in index]
+            raise CsvFormatError(f'{filename} has {", ".join(present)} but lacks '
+                                 f'{", ".join(missing)}')
+        table = np.array([[_number(row[index[name]]) if len(row) == len(header) else math.nan
+                           for name in names] for row in rows]).reshape(len(rows), len(names))
+        out[field_name] = table[:, 0] if field_name == 'time' else table
+    return SensorColumns(**out)
+
+
+def _read_table(filename):
+    """(header, non-empty rows) of a CSV file, or CsvFormatError."""
+    try:
+        with open(filename, newline='', encoding='utf-8') as stream:
+            rows = list(csv.reader(stream))
+    except (OSError, UnicodeDecodeError, csv.Error) as error:
+        raise CsvFormatError(f'cannot read {filename}: {error}') from None
+    if not rows:
+        raise CsvFormatError(f'{filename} is empty: expected a header row')
+    return [name.strip() for name in rows[0]], [row for row in rows[1:] if row]
+
+
 def write_path_csv(filename, robot, path):
-    """Write a :class:`~cdpr_fk_ros.path.GroundTruthPath` in the input format, with truth."""
+    """Write a :class:`~cdpr_fk_ros.path.GroundTruthPath` in the input format, with truth,
+    then ``time`` for a timed path and its sensor columns."""
     m = robot.m
     header = (length_columns(m) + list(WRENCH_COLUMNS) + list(POSE_COLUMNS)
               + tension_columns(m) + exit_tension_columns(m))
-    table = np.hstack([path.lengths, path.wrenches, path.poses, path.tensions,
-                       path.exit_tensions])
+    table = [path.lengths, path.wrenches, path.poses, path.tensions, path.exit_tensions]
+    if path.motion is not None:
+        header.append(TIME_COLUMN)
+        table.append(path.motion.time[:, None])
+    header += list(path.sensor_columns)
+    table += [np.asarray(values, dtype=float)[:, None]
+              for values in path.sensor_columns.values()]
+    table = np.hstack(table)
     with open(filename, 'w', newline='', encoding='utf-8') as stream:
         writer = csv.writer(stream)
         writer.writerow(header)

@@ -64,7 +64,7 @@ def point_acceleration(acceleration, arm, angular_velocity, angular_acceleration
     at omega (rad/s) with alpha (rad/s^2), all base frame, ndarray (3,)."""
     omega = np.asarray(angular_velocity, dtype=float)
     return (np.asarray(acceleration, dtype=float)
-            + np.cross(angular_acceleration, arm) + np.cross(omega, np.cross(omega, arm)))
+            + _cross(angular_acceleration, arm) + _cross(omega, _cross(omega, arm)))
 
 
 def body_inertia(rotation, inertia):
@@ -94,15 +94,22 @@ def motion_wrench(robot, pose, acceleration, angular_velocity=None,
     """
     rotation = rotation_matrix(*np.asarray(pose, dtype=float)[3:6])
     force = -robot.platform_mass * np.asarray(acceleration, dtype=float)
-    moment = np.cross(rotation @ robot.center_of_mass, force)
+    moment = _cross(rotation @ robot.center_of_mass, force)
     if inertia is not None:
         inertia_b = body_inertia(rotation, inertia)
         omega = np.zeros(3) if angular_velocity is None else \
             np.asarray(angular_velocity, dtype=float)
         alpha = np.zeros(3) if angular_acceleration is None else \
             np.asarray(angular_acceleration, dtype=float)
-        moment = moment - inertia_b @ alpha - np.cross(omega, inertia_b @ omega)
+        moment = moment - inertia_b @ alpha - _cross(omega, inertia_b @ omega)
     return np.concatenate([force, moment])
+
+
+def _cross(a, b):
+    """a x b of two 3-vectors, ndarray (3,) (np.cross costs 20 times as much)."""
+    a0, a1, a2 = (float(v) for v in a)
+    b0, b1, b2 = (float(v) for v in b)
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def _cross_matrix(v):

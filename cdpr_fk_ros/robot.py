@@ -335,8 +335,12 @@ def robot_from_parameters(params):
     RobotDescriptionError
         Naming the offending key and value.
     """
+    # The sensors' robot.* keys (robot.imu_orientation, ...) belong to sensors.py, which
+    # imports this module.
+    from .sensors import SENSOR_KEYS
     unknown = sorted(key for key in params if isinstance(key, str)
-                     and key.startswith('robot.') and key not in ROBOT_KEYS)
+                     and key.startswith('robot.') and key not in ROBOT_KEYS
+                     and key not in SENSOR_KEYS)
     if unknown:
         raise RobotDescriptionError(
             f'unknown key {unknown[0]} (known robot keys: {", ".join(ROBOT_KEYS)})')

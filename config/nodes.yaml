@@ -137,5 +137,16 @@ winch_sim:
     #   force at P; false: the external wrench other than the weight (required with
     #   robot.center_of_mass away from P) (read-only)
     wrench_includes_weight: true
+    # publish imu (sensor_msgs/Imu) from path_file's imu_* columns, when it has them (read-
+    #   only)
+    publish_imu: true
+    # publish cable_loads (JointState effort, N) from path_file's load_* columns, when it has
+    #   them (read-only)
+    publish_loads: true
+    # publish swivel_encoders (JointState position, rad, names robot.swivel_names) from
+    #   path_file's meas_swivel_* columns, when it has them (read-only)
+    publish_swivels: true
+    # frame_id of the imu messages: the IMU frame (read-only)
+    imu_frame: "cdpr_imu"
     # frame_id of every output: the base frame F_b (read-only)
     base_frame: "cdpr_base"

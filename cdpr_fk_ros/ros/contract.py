@@ -11,7 +11,12 @@ Inputs of an estimator (best effort, keep-last ``input_depth``):
 - ``wrench`` (geometry_msgs/WrenchStamped): external wrench on the platform at P, base
   frame, N and N m;
 - ``initial_pose`` (geometry_msgs/PoseWithCovarianceStamped, RViz's "2D Pose Estimate"
-  type): a pose to start the next solve from.
+  type): a pose to start the next solve from;
+- the optional sensors (:mod:`cdpr_fk_ros.sensors`), which winch_sim simulates: ``imu``
+  (sensor_msgs/Imu: the IMU frame in its world frame, its rate, rad/s, and specific force,
+  m/s^2, IMU frame), ``cable_loads`` (sensor_msgs/JointState, ``name`` = cable names,
+  ``effort`` = load cells, N) and ``swivel_encoders`` (sensor_msgs/JointState, ``name`` =
+  ``robot.swivel_names``, ``position`` = swivel angles, rad).
 
 Outputs of an estimator (reliable, keep-last 10), ``<prefix>`` being ``''`` for fk_node and
 ``'lm/'`` for the LM baseline; every one carries the JointState's stamp:
@@ -48,6 +53,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from ..methods import METHODS, SETTINGS
 from ..path import PAPER_SPIRAL
 from ..robot import NOISE_KEYS, ROBOT_KEYS, robot_from_parameters
+from ..sensors import SENSOR_KEYS, sensors_from_parameters
 from .scheduler import WRENCH_SOURCES
 
 # -- topics -------------------------------------------------------------------------------
@@ -55,6 +61,9 @@ from .scheduler import WRENCH_SOURCES
 JOINT_STATES = 'joint_states'
 WRENCH = 'wrench'
 INITIAL_POSE = 'initial_pose'
+IMU = 'imu'
+CABLE_LOADS = 'cable_loads'
+SWIVEL_ENCODERS = 'swivel_encoders'
 POSE = 'pose'
 POSE_WITH_COVARIANCE = 'pose_with_covariance'
 CABLE_TENSIONS = 'cable_tensions'
@@ -250,6 +259,14 @@ SIMULATOR_PARAMETERS = {
                                     "columns) include the platform's weight as a force at P; "
                                     'false: the external wrench other than the weight '
                                     '(required with robot.center_of_mass away from P)'),
+    'publish_imu': Param(True, "publish imu (sensor_msgs/Imu) from path_file's imu_* "
+                         'columns, when it has them'),
+    'publish_loads': Param(True, "publish cable_loads (JointState effort, N) from path_file's "
+                           'load_* columns, when it has them'),
+    'publish_swivels': Param(True, 'publish swivel_encoders (JointState position, rad, names '
+                             "robot.swivel_names) from path_file's meas_swivel_* columns, "
+                             'when it has them'),
+    'imu_frame': Param('cdpr_imu', 'frame_id of the imu messages: the IMU frame'),
     'base_frame': ESTIMATOR_PARAMETERS['base_frame'],
 }
 
@@ -293,7 +310,7 @@ def declare_robot(node):
     # rclpy ignores an override nobody declares: a misspelt robot key would fall back to
     # its default unseen. Hand every robot.* override to the loader, which refuses it.
     values = {key: None for key in getattr(node, '_parameter_overrides', {})
-              if key.startswith('robot.') and key not in ROBOT_KEYS}
+              if key.startswith('robot.') and key not in ROBOT_KEYS and key not in SENSOR_KEYS}
     for key, (_, description) in list(ROBOT_KEYS.items()) + list(NOISE_KEYS.items()):
         descriptor = ParameterDescriptor(description=description,
                                          read_only=key not in LIVE_ROBOT_KEYS,
@@ -303,6 +320,31 @@ def declare_robot(node):
             # Arrays come back as array.array or list: the validation takes lists.
             values[key] = value if isinstance(value, (str, bool, int, float)) else list(value)
     return robot_from_parameters(values), values
+
+
+def declare_sensors(node, robot):
+    """Declare the sensors' keys of the robot file (:data:`~cdpr_fk_ros.sensors.SENSOR_KEYS`)
+    that ``declare_robot`` does not, read-only.
+
+    Returns
+    -------
+    Sensors
+
+    Raises
+    ------
+    RobotDescriptionError
+        Naming the key and value.
+    """
+    values = {}
+    for key, (_, description) in SENSOR_KEYS.items():
+        if node.has_parameter(key):
+            value = node.get_parameter(key).value
+        else:
+            value = node.declare_parameter(key, None, ParameterDescriptor(
+                description=description, read_only=True, dynamic_typing=True)).value
+        if value is not None:
+            values[key] = value if isinstance(value, (str, bool, int, float)) else list(value)
+    return sensors_from_parameters(values, robot)
 
 
 def declare_settings(node):

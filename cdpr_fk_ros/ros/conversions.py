@@ -20,7 +20,7 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.serialization import deserialize_message
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 
 # CDR encapsulation header of plain little-endian data (its kind, then two option bytes);
 # offsets align from after it.
@@ -109,6 +109,34 @@ def wrench_to_msg(wrench, stamp, frame_id):
     msg.header.frame_id = frame_id
     f, t = msg.wrench.force, msg.wrench.torque
     f.x, f.y, f.z, t.x, t.y, t.z = (float(v) for v in wrench)
+    return msg
+
+
+def imu_to_msg(quaternion, angular_velocity, specific_force, stddevs, stamp, frame_id):
+    """An IMU's readings -> sensor_msgs/Imu.
+
+    Parameters
+    ----------
+    quaternion : array_like, shape (4,)
+        The IMU frame in its world frame, x, y, z, w.
+    angular_velocity, specific_force : array_like, shape (3,)
+        rad/s and m/s^2 (a - g: +g up at rest), IMU frame.
+    stddevs : (array_like, float, float)
+        The orientation's (3 values, rad), the rate's (rad/s) and the specific force's
+        (m/s^2) standard deviations per axis: the covariances' diagonals.
+    """
+    msg = Imu()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+    o.x, o.y, o.z, o.w = (float(v) for v in quaternion)
+    w.x, w.y, w.z = (float(v) for v in angular_velocity)
+    a.x, a.y, a.z = (float(v) for v in specific_force)
+    orientation, rate, force = stddevs
+    msg.orientation_covariance = np.diag(np.square(np.broadcast_to(
+        np.asarray(orientation, dtype=float), (3,)))).ravel().tolist()
+    msg.angular_velocity_covariance = (np.eye(3) * float(rate) ** 2).ravel().tolist()
+    msg.linear_acceleration_covariance = (np.eye(3) * float(force) ** 2).ravel().tolist()
     return msg
 
 

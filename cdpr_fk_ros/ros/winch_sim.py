@@ -17,6 +17,18 @@ the ground truth laid out as an estimator's outputs: ``ground_truth/pose``,
 ``ground_truth/cable_exit_tensions`` (JointState effort, N; for a catenary robot the sagging
 robot's, from its inverse kinematics); after the last waypoint of a path played once,
 ``path_complete`` (std_msgs/UInt32: number of waypoints).
+
+A ``path_file`` with sensor columns (``python -m cdpr_fk_ros.path --sensors imu,loads,swivels``,
+:mod:`cdpr_fk_ros.csvio`) is also played as those sensors, each row with its JointState's
+stamp: ``imu`` (sensor_msgs/Imu: orientation, the covariances' diagonals from
+``noise.orientation_stddev``, ``noise.angular_velocity_stddev`` and
+``noise.acceleration_stddev``, angular velocity, linear acceleration = the specific force;
+``frame_id`` = ``imu_frame``), ``cable_loads`` (JointState, ``effort`` = loads, N, names =
+the cable names) and ``swivel_encoders`` (JointState, ``position`` = swivel angles, rad,
+names = ``robot.swivel_names``); ``publish_imu``, ``publish_loads`` and ``publish_swivels``
+turn them off. A timed path (a ``time`` column: ``path --moving``) is stamped by its times
+(plus a whole path's duration per pass) rather than by 1 / ``rate``; ``rate`` still sets
+how fast it is played (1 / its time step: real time).
 """
 
 import sys
@@ -25,14 +37,14 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 import numpy as np
 from rclpy.duration import Duration
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import UInt32
 
-from ..csvio import read_path_csv
+from ..csvio import read_path_csv, read_sensor_columns, SensorColumns
 from ..kinematics import check_weight_convention, wrench_input
 from ..path import GroundTruthPath, default_tensions, ground_truth_path, spiral
 from . import contract
-from .conversions import pose_to_msg, wrench_to_msg
+from .conversions import imu_to_msg, pose_to_msg, wrench_to_msg
 from .runner import run_node
 
 
@@ -47,9 +59,13 @@ class WinchSim(Node):
         self.wait_for, self.base_frame = p['wait_for_subscribers'], p['base_frame']
         self.includes_weight = p['wrench_includes_weight']
         check_weight_convention(self.robot, self.includes_weight)
+        self.sensors = contract.declare_sensors(self, self.robot)
+        self.imu_frame = p['imu_frame']
         path_file, tensions = p['path_file'], p['spiral.tensions']
+        self.columns = SensorColumns()
         if path_file:
             self.path = self._read_path(path_file)
+            self.columns = read_sensor_columns(path_file, self.robot.m)
         else:
             tensions = np.array(tensions, dtype=float)
             if tensions.shape == (1,) and tensions[0] == 0.0:
@@ -73,6 +89,14 @@ class WinchSim(Node):
         self.tensions_pub = publisher(JointState, truth + contract.CABLE_TENSIONS)
         self.exit_tensions_pub = publisher(JointState, truth + contract.CABLE_EXIT_TENSIONS)
         self.complete_pub = publisher(UInt32, contract.PATH_COMPLETE)
+        columns = self.columns
+        has_imu = columns.imu_quaternion is not None and \
+            columns.angular_velocity is not None and columns.specific_force is not None
+        self.imu_pub = publisher(Imu, contract.IMU) if p['publish_imu'] and has_imu else None
+        self.loads_pub = publisher(JointState, contract.CABLE_LOADS) \
+            if p['publish_loads'] and columns.loads is not None else None
+        self.swivel_pub = publisher(JointState, contract.SWIVEL_ENCODERS) \
+            if p['publish_swivels'] and columns.swivels is not None else None
         self.start = None
         self.timer = self.create_timer(1.0 / self.rate, self._tick)
 
@@ -97,9 +121,7 @@ class WinchSim(Node):
                 return
             self.start = self.get_clock().now()
         i = self.index % len(self.path)
-        # Stamps advance by exactly 1 / rate per waypoint: repeatable pairing downstream.
-        stamp = (self.start + Duration(nanoseconds=int(round(self.index * 1e9 / self.rate)))
-                 ).to_msg()
+        stamp = (self.start + Duration(nanoseconds=self._offset_ns(self.index))).to_msg()
         lengths = self.path.lengths[i]
         if self.noise > 0:
             lengths = lengths + self.rng.normal(0.0, self.noise, lengths.shape)
@@ -118,11 +140,44 @@ class WinchSim(Node):
             msg = JointState(name=list(self.robot.cable_names), effort=values.tolist())
             msg.header = joints.header
             pub.publish(msg)
+        self._publish_sensors(i, joints.header)
         self.index += 1
         if self.index == len(self.path) and not self.loop:
             self.done = True
             self.complete_pub.publish(UInt32(data=len(self.path)))
             self.get_logger().info(f'path of {len(self.path)} waypoints played')
+
+    def _offset_ns(self, index):
+        """The stamp of the index-th waypoint played, ns after the start: exactly index /
+        rate (repeatable pairing downstream), or a timed path's own times."""
+        times = self.columns.time
+        if times is None:
+            return int(round(index * 1e9 / self.rate))
+        count = len(times)
+        step = (times[-1] - times[0]) / (count - 1) if count > 1 else 1.0 / self.rate
+        passes, i = divmod(index, count)
+        return int(round((passes * (times[-1] - times[0] + step) + times[i] - times[0]) * 1e9))
+
+    def _publish_sensors(self, i, header):
+        """Row i's sensor columns, stamped as its JointState."""
+        columns, sensors = self.columns, self.sensors
+        if self.imu_pub is not None:
+            self.imu_pub.publish(imu_to_msg(
+                columns.imu_quaternion[i], columns.angular_velocity[i],
+                columns.specific_force[i], (sensors.orientation_stddev,
+                                            sensors.angular_velocity_stddev,
+                                            sensors.acceleration_stddev),
+                header.stamp, self.imu_frame))
+        if self.loads_pub is not None:
+            msg = JointState(name=list(self.robot.cable_names),
+                             effort=[float(v) for v in columns.loads[i]])
+            msg.header = header
+            self.loads_pub.publish(msg)
+        if self.swivel_pub is not None:
+            msg = JointState(name=list(sensors.swivel_names),
+                             position=[float(v) for v in columns.swivels[i]])
+            msg.header = header
+            self.swivel_pub.publish(msg)
 
 
 def main(args=None):
