@@ -390,7 +390,7 @@ def moving_path(robot, sensors, peak_acceleration, center=PAPER_SPIRAL['center']
     the tensions with the inertial wrench added (:func:`cdpr_fk_ros.dynamics.motion_wrench`:
     -m a_G at the centre of mass, and -(I_b alpha + omega x I_b omega) with
     ``sensors.platform_inertia``). The platform's omega and alpha are central differences of
-    the solved orientations over at least :data:`RATE_SPAN` (second order in it: 0.2 % of
+    the solved orientations over at least :data:`RATE_SPAN` (second order in it: 0.1-0.3 % of
     the rates on the reference spiral at 1 m/s^2); when the statics depend on them (a
     centre of mass away from P, or an inertia) the solve is repeated with new rates
     (Anderson mixing) until the orientations' rates are those the statics used, to 1e-9
