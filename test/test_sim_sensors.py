@@ -244,3 +244,30 @@ def test_winch_sim_publishes_the_imu_and_the_loads_of_a_path_file(tmp_path, doma
         k = joints[stamp_ns(msg.header.stamp)]
         assert list(msg.name) == list(robot.cable_names)
         assert np.allclose(msg.effort, columns.loads[k])
+    # A timed path is stamped with its times.
+    stamps = np.array(sorted(joints))
+    assert np.abs(np.diff(stamps) - columns.time[1] * 1e9).max() <= 1
+
+
+def test_winch_sim_publishes_the_swivel_encoders(tmp_path, domain_id):
+    names = ['s1', 's2', 's3', 's4']
+    yaml, params = robot_yaml(tmp_path, PULLEYS_YAML, **{'robot.swivel_names': names})
+    robot = robot_from_parameters(params)
+    out = run_path(tmp_path, yaml, '--waypoints', '10', '--sensors', 'swivels')
+    columns = read_sensor_columns(out, robot.m)
+    with ros_context(domain_id) as (context, executor):
+        sim = WinchSim(context=context, parameter_overrides=overrides(
+            yaml, path_file=str(out), rate=200.0, wait_for_subscribers=1))
+        probe = Node('probe', context=context)
+        got = []
+        probe.create_subscription(JointState, contract.SWIVEL_ENCODERS, got.append,
+                                  contract.SIMULATOR_QOS)
+        probe.create_subscription(JointState, contract.JOINT_STATES, lambda m: None,
+                                  contract.SIMULATOR_QOS)
+        for node in (sim, probe):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: len(got) >= 10, 20.0)
+    assert sim.imu_pub is None and sim.loads_pub is None
+    for k, msg in enumerate(got):
+        assert list(msg.name) == names
+        assert np.allclose(msg.position, columns.swivels[k])
