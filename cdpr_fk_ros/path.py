@@ -393,7 +393,7 @@ def moving_path(robot, sensors, peak_acceleration, center=PAPER_SPIRAL['center']
     the solved orientations over at least :data:`RATE_SPAN` (second order in it: 0.1-0.3 % of
     the rates on the reference spiral at 1 m/s^2); when the statics depend on them (a
     centre of mass away from P, or an inertia) the solve is repeated with new rates
-    (Anderson mixing) until the orientations' rates are those the statics used, to 1e-9
+    (Anderson mixing) until the orientations' rates are those the statics used, to 1e-7
     (relative). The differences' span of waypoints is solved beyond each end, then dropped.
 
     Parameters
@@ -454,7 +454,7 @@ def moving_path(robot, sensors, peak_acceleration, center=PAPER_SPIRAL['center']
             break
         image = np.concatenate(_rates(poses, dt, stride)).ravel()
         change = np.abs(image - rates).max()
-        if change <= 1e-9 * (1.0 + np.abs(image).max()):
+        if change <= 1e-7 * (1.0 + np.abs(image).max()):
             break
         rates, guesses = _anderson_step(history, rates, image), poses
     else:
