@@ -133,6 +133,9 @@ class WinchSim(Node):
         if not self.includes_weight:
             wrench = wrench - self.robot.gravity_wrench()
         self.wrench_pub.publish(wrench_to_msg(wrench, stamp, self.base_frame))
+        # Like the wrench, before the JointState: a node that pairs at the JointState has
+        # them.
+        self._publish_sensors(i, joints.header)
         self.joint_pub.publish(joints)
         self.pose_pub.publish(pose_to_msg(self.path.poses[i], stamp, self.base_frame))
         for pub, values in ((self.tensions_pub, self.path.tensions[i]),
@@ -140,7 +143,6 @@ class WinchSim(Node):
             msg = JointState(name=list(self.robot.cable_names), effort=values.tolist())
             msg.header = joints.header
             pub.publish(msg)
-        self._publish_sensors(i, joints.header)
         self.index += 1
         if self.index == len(self.path) and not self.loop:
             self.done = True
