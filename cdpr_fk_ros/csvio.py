@@ -6,7 +6,16 @@ Input (header row, comma separated; extra columns are ignored):
 * ``fx,fy,fz,tx,ty,tz``: external wrench on the platform at P, base frame, N and N m;
 * optional ground truth ``x,y,z,roll,pitch,yaw,t_1..t_m`` (m, rad, N; tensions at the
   platform), and ``te_1..te_m`` (N, tensions at the exit points; the same as ``t_i`` for
-  straight cables, taken as such when absent).
+  straight cables, taken as such when absent);
+* optional sensors (:func:`sensor_columns`): the IMU ``imu_qx,imu_qy,imu_qz,imu_qw`` (its
+  frame in its world frame, quaternion x, y, z, w), ``imu_wx,imu_wy,imu_wz`` (angular
+  rate, rad/s, IMU frame) and ``imu_ax,imu_ay,imu_az`` (specific force, m/s^2, IMU frame);
+  the load cells ``load_1..load_m`` (N); the swivel encoders
+  ``meas_swivel_1..meas_swivel_m`` (rad); an empty cell: no reading.
+
+A calibration log (fk_node's ``log_file``) is input rows: :func:`log_columns`, the lengths
+as the encoders read them, the wrench used, ``time`` (the JointState's stamp, s) and the
+sensors.
 
 Output, one row per input row, in order:
 ``x,y,z,roll,pitch,yaw,t_1..t_m,te_1..te_m,solve_time_s,iterations,loss,converged,slack,
@@ -62,6 +71,31 @@ def output_columns(m):
         'solutions', 'solutions_complete', 'energy_gap', 'branch_excess'] + [
         f'sd_{name}' for name in list(POSE_COLUMNS) + tension_columns(m)] + [
         f'p_{name}' for name in list(POSE_COLUMNS) + tension_columns(m)] + swivel_columns(m)
+
+
+IMU_COLUMNS = ('imu_qx', 'imu_qy', 'imu_qz', 'imu_qw', 'imu_wx', 'imu_wy', 'imu_wz',
+               'imu_ax', 'imu_ay', 'imu_az')
+TIME_COLUMN = 'time'
+
+
+def load_columns(m):
+    """``load_1..load_m``."""
+    return [f'load_{i + 1}' for i in range(m)]
+
+
+def meas_swivel_columns(m):
+    """``meas_swivel_1..meas_swivel_m``."""
+    return [f'meas_swivel_{i + 1}' for i in range(m)]
+
+
+def sensor_columns(m):
+    """The optional sensors' input columns: IMU, load cells, swivel encoders."""
+    return list(IMU_COLUMNS) + load_columns(m) + meas_swivel_columns(m)
+
+
+def log_columns(m):
+    """Columns of a calibration log: ``l_1..l_m, fx..tz, time``, then :func:`sensor_columns`."""
+    return length_columns(m) + list(WRENCH_COLUMNS) + [TIME_COLUMN] + sensor_columns(m)
 
 
 def swivel_columns(m):

@@ -140,7 +140,8 @@ def test_serialized_inputs_are_read_from_their_bytes_as_rclpy_reads_them(frame_i
     with monkeypatch.context() as patch:
         patch.setattr(conversions, 'deserialize_message', None)
         read = (reader.read_serialized(joints), conversions.read_serialized_wrench(wrench))
-    (stamp, lengths), (wrench_stamp, wrench) = read
+    (stamp, lengths, swivels), (wrench_stamp, wrench) = read
+    assert swivels is None
     assert stamp_ns(stamp) == expected[0][0] and np.array_equal(lengths, expected[0][1])
     assert wrench_stamp == expected[1][0] and np.array_equal(wrench, expected[1][1])
 
@@ -149,7 +150,8 @@ def test_serialized_joint_states_of_another_layout_are_read_by_name_with_the_sam
     names = ('cable_1', 'c2', 'third', 'x4')
     reader = JointStateReader(names)
     shuffled = _joint_state(names[::-1], [4.0, 3.0, 2.0, 1.0], 'f')
-    stamp, lengths = reader.read_serialized(serialize_message(shuffled))
+    stamp, lengths, swivels = reader.read_serialized(serialize_message(shuffled))
+    assert swivels is None
     assert stamp_ns(stamp) == 1234_000_567_890 and lengths.tolist() == [1.0, 2.0, 3.0, 4.0]
     for bad in (_joint_state(names[:3], [1.0, 2.0, 3.0]),
                 _joint_state(names + ('extra',), [1.0] * 5),

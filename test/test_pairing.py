@@ -30,7 +30,7 @@ def test_waiting_is_bounded_and_expires_oldest_first():
     assert len(pairing) == 1
     for stamp in range(10):
         pairing.add_wrench(stamp, stamp, 0)
-    assert len(pairing._wrench_stamps) == 2 and pairing.latest() == (9, 9)
+    assert len(pairing.wrenches) == 2 and pairing.latest() == (9, 9)
 
 
 def test_the_nearest_wrench_within_tolerance_is_paired():
@@ -48,4 +48,4 @@ def test_a_wrench_older_than_every_one_kept_still_completes_its_joint_state():
     pairing.add_wrench(11, 'w11', 0)
     assert pairing.add_joint_state(5, 'j', 0) == (None, [])
     assert pairing.add_wrench(5, 'w5', 0) == [(5, 'j', 'w5')]
-    assert pairing.latest() == (11, 'w11') and sorted(pairing._wrenches) == [10, 11]
+    assert pairing.latest() == (11, 'w11') and pairing.wrenches.stamps == [10, 11]

@@ -11,7 +11,14 @@ Inputs of an estimator (best effort, keep-last ``input_depth``):
 - ``wrench`` (geometry_msgs/WrenchStamped): external wrench on the platform at P, base
   frame, N and N m;
 - ``initial_pose`` (geometry_msgs/PoseWithCovarianceStamped, RViz's "2D Pose Estimate"
-  type): a pose to start the next solve from.
+  type): a pose to start the next solve from;
+- the optional sensors, each paired with the JointState by stamp (``<sensor>.pairing``,
+  ``<sensor>.stamp_tolerance``) and left out of a solve when none is paired: ``imu``
+  (sensor_msgs/Imu: orientation, angular velocity, specific force, IMU frame),
+  ``cable_loads`` (sensor_msgs/JointState: ``effort`` = each named cable's measured
+  tension, N, any subset of the cable names) and ``swivel_encoders`` (sensor_msgs/JointState:
+  ``position`` = swivel angles, rad, named by ``robot.swivel_names``; the driver's
+  ``joint_states`` may carry them too).
 
 Outputs of an estimator (reliable, keep-last 10), ``<prefix>`` being ``''`` for fk_node and
 ``'lm/'`` for the LM baseline; every one carries the JointState's stamp:
@@ -45,9 +52,12 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from ..csvio import length_columns, load_columns, meas_swivel_columns, WRENCH_COLUMNS
 from ..methods import METHODS, SETTINGS
 from ..path import PAPER_SPIRAL
 from ..robot import NOISE_KEYS, ROBOT_KEYS, robot_from_parameters
+from ..sensors import SENSOR_KEYS
+from .pairing import SENSOR_PAIRINGS
 from .scheduler import WRENCH_SOURCES
 
 # -- topics -------------------------------------------------------------------------------
@@ -55,6 +65,12 @@ from .scheduler import WRENCH_SOURCES
 JOINT_STATES = 'joint_states'
 WRENCH = 'wrench'
 INITIAL_POSE = 'initial_pose'
+IMU = 'imu'
+CABLE_LOADS = 'cable_loads'
+SWIVEL_ENCODERS = 'swivel_encoders'
+#: Each optional sensor: its parameter prefix (``<kind>.pairing``, ``<kind>.stamp_tolerance``)
+#: and its topic.
+SENSOR_TOPICS = {'imu': IMU, 'loads': CABLE_LOADS, 'swivels': SWIVEL_ENCODERS}
 POSE = 'pose'
 POSE_WITH_COVARIANCE = 'pose_with_covariance'
 CABLE_TENSIONS = 'cable_tensions'
@@ -104,15 +120,43 @@ RECORDER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 #: (else it is a lower bound); the energy gap between the lowest two, J (NaN: fewer found);
 #: how far the warm branch was above the lowest equilibrium at the last branch watch, J (0:
 #: the lowest; NaN: none yet); 1 for a cold start; JointStates skipped as stale since the
-#: previous solve. See ``SolveResult`` in :mod:`cdpr_fk_ros.estimator`.
+#: previous solve; the consistency test of a solve with redundant measurements
+#: (:mod:`cdpr_fk_ros.fusion`): the normalized residual chi^2, its degrees of freedom and
+#: p-value (NaN, 0, NaN for a square problem: no chi^2), and the suspect measurements as a
+#: bit mask over :func:`measurement_names` (:func:`suspect_code`; 0: no alarm). See
+#: ``SolveResult`` in :mod:`cdpr_fk_ros.estimator`.
 SOLVE_INFO_FIELDS = ('stamp_sec', 'stamp_nanosec', 'solve_time_s', 'iterations', 'loss',
                      'converged', 'stability_margin', 'solutions',
                      'solutions_complete', 'energy_gap', 'branch_excess',
-                     'cold_start', 'skipped_stale')
+                     'cold_start', 'skipped_stale', 'chi2', 'chi2_dof', 'chi2_p', 'suspect')
 #: ``comparison/errors``: for each estimator, position (m, norm), orientation (rad, largest
 #: Euler angle), tension (N, largest) error against the ground truth, and its solve time.
 COMPARISON_FIELDS = tuple(f'{method}_{what}' for method in PREFIXES for what in (
     'position_m', 'orientation_rad', 'tension_N', 'solve_time_s'))
+
+
+def measurement_names(m):
+    """Every measurement a fault can be ascribed to, by bench column name, in the order of
+    ``solve_info``'s ``suspect`` bits: ``l_1..l_m, fx, fy, fz, tx, ty, tz, imu,
+    load_1..load_m, meas_swivel_1..meas_swivel_m``, then ``other`` (a name not listed)."""
+    return tuple(length_columns(m) + list(WRENCH_COLUMNS) + ['imu'] + load_columns(m)
+                 + meas_swivel_columns(m) + ['other'])
+
+
+def suspect_code(suspect, m):
+    """``suspect`` text (names joined by ``;``, '' for none) -> ``solve_info``'s bit mask,
+    a float: bit k set for :func:`measurement_names` ``(m)[k]`` (exact up to 52 names)."""
+    names = measurement_names(m)
+    code = 0
+    for name in filter(None, suspect.split(';')):
+        code |= 1 << (names.index(name) if name in names else len(names) - 1)
+    return float(code)
+
+
+def suspect_names(code, m):
+    """``solve_info``'s ``suspect`` bit mask -> the names, a list (:func:`suspect_code`)."""
+    code = int(code)
+    return [name for k, name in enumerate(measurement_names(m)) if code >> k & 1]
 
 
 def array_msg(values, label):
@@ -217,6 +261,21 @@ ESTIMATOR_PARAMETERS = {
     'diagnostics.max_orientation_stddev': Param(
         0.02, 'diagnostics WARN when the orientation standard deviation (largest axis) '
         'exceeds this, rad', read_only=False, low=0.0, high=10.0),
+    **{f'{kind}.{key}': param for kind, topic in SENSOR_TOPICS.items() for key, param in (
+        ('pairing', Param('stamped', f'how a {topic} message is paired with a JointState: '
+                          'stamped: the one whose stamp is nearest, within '
+                          f'{kind}.stamp_tolerance; latest: the one received last, if it '
+                          f'arrived within {kind}.stamp_tolerance of the JointState (steady '
+                          'clock: stamps on another clock); off: not subscribed',
+                          choices=SENSOR_PAIRINGS)),
+        ('stamp_tolerance', Param(1e-3, f'largest |{topic} stamp - JointState stamp| paired '
+                                  '(latest: |difference of arrival|), s; none within it: '
+                                  'the solve goes without', read_only=False, low=0.0,
+                                  high=10.0)))},
+    'log_file': Param('', 'calibration log: append the bench input columns (lengths as '
+                      'received, the wrench used, time and every sensor paired) of every '
+                      'log_every-th solved JointState to this CSV file; empty: no log'),
+    'log_every': Param(1, 'log one solved JointState in this many', low=1, high=10 ** 6),
 }
 
 #: The comparison recorder's.
@@ -275,15 +334,16 @@ LIVE_ROBOT_KEYS = ('robot.platform_mass', 'robot.center_of_mass')
 
 
 def declare_robot(node):
-    """Declare the robot file's parameters (``robot.*``, ``noise.*``), read-only but for
-    :data:`LIVE_ROBOT_KEYS`.
+    """Declare the robot file's parameters (``robot.*``, ``noise.*`` and the sensors' keys,
+    :data:`~cdpr_fk_ros.sensors.SENSOR_KEYS`), read-only but for :data:`LIVE_ROBOT_KEYS`.
 
     Returns
     -------
     robot : Robot
     values : dict
         The flat values given (``noise.*`` among them, for
-        :func:`~cdpr_fk_ros.robot.noise_from_parameters`).
+        :func:`~cdpr_fk_ros.robot.noise_from_parameters`, and the sensors' keys, for
+        :func:`~cdpr_fk_ros.sensors.sensor_model`).
 
     Raises
     ------
@@ -293,8 +353,11 @@ def declare_robot(node):
     # rclpy ignores an override nobody declares: a misspelt robot key would fall back to
     # its default unseen. Hand every robot.* override to the loader, which refuses it.
     values = {key: None for key in getattr(node, '_parameter_overrides', {})
-              if key.startswith('robot.') and key not in ROBOT_KEYS}
-    for key, (_, description) in list(ROBOT_KEYS.items()) + list(NOISE_KEYS.items()):
+              if key.startswith('robot.') and key not in ROBOT_KEYS
+              and key not in SENSOR_KEYS}
+    for key, (_, description) in list(ROBOT_KEYS.items()) + list(NOISE_KEYS.items()) + [
+            (key, (None, description)) for key, (_, description) in SENSOR_KEYS.items()
+            if key not in ROBOT_KEYS and key not in NOISE_KEYS]:
         descriptor = ParameterDescriptor(description=description,
                                          read_only=key not in LIVE_ROBOT_KEYS,
                                          dynamic_typing=True)
@@ -302,7 +365,9 @@ def declare_robot(node):
         if value is not None:
             # Arrays come back as array.array or list: the validation takes lists.
             values[key] = value if isinstance(value, (str, bool, int, float)) else list(value)
-    return robot_from_parameters(values), values
+    # The sensors' keys are read by sensors.sensor_model, not by the robot's loader.
+    return robot_from_parameters({key: value for key, value in values.items()
+                                  if key not in SENSOR_KEYS or key in ROBOT_KEYS}), values
 
 
 def declare_settings(node):

@@ -10,7 +10,16 @@ read them here: :func:`read_serialized_wrench` and :meth:`JointStateReader.read_
 parse the CDR bytes of the usual layout (little endian, the robot's cable names in order)
 directly, and hand anything else to rclpy's deserializer and the message readers, so the
 result and the errors are the same either way. That skips building a Python message per
-input, most of what an input costs the node.
+input, most of what an input costs the node. The IMU is read from its bytes the same way
+(:func:`read_serialized_imu`; its layout has no sequence, so every little-endian message
+is).
+
+The optional sensors become a :class:`~cdpr_fk_ros.sensors.Readings`: the IMU's orientation,
+its covariance, angular rate and specific force (:func:`imu_readings`), and the load cells'
+and swivel encoders' values in cable order with NaN where a cable has none
+(:class:`NamedReader`). A field the ROS convention marks as absent (covariance[0] = -1) is
+left out; a value that is not finite, a name that is unknown or repeated, or counts that
+differ raise ValueError naming the topic and the field.
 """
 
 import math
@@ -20,7 +29,9 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.serialization import deserialize_message
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
+
+from ..sensors import Readings
 
 # CDR encapsulation header of plain little-endian data (its kind, then two option bytes);
 # offsets align from after it.
@@ -31,6 +42,9 @@ _COUNT = struct.Struct('<I')
 _WRENCH = struct.Struct('<6d')
 _STAMP = struct.Struct('<iI')
 _POSE = struct.Struct('<7d')
+#: sensor_msgs/Imu after its header: orientation (4), its covariance (9), angular velocity
+#: (3), its covariance (9), linear acceleration (3), its covariance (9).
+_IMU = struct.Struct('<37d')
 
 
 def stamp_ns(stamp):
@@ -144,6 +158,126 @@ def read_serialized_wrench(data):
     return stamp_ns(msg.header.stamp), msg_to_wrench(msg)
 
 
+def imu_readings(orientation, orientation_covariance, angular_velocity,
+                 angular_velocity_covariance, linear_acceleration,
+                 linear_acceleration_covariance):
+    """The fields of a sensor_msgs/Imu (sequences of floats) -> :class:`Readings`.
+
+    A field whose covariance starts with -1 is absent (the ROS convention) and left None;
+    an all-zero orientation covariance ("unknown") leaves ``imu_covariance`` None, so the
+    robot file's ``noise.orientation_stddev`` is used. ``linear_acceleration`` is the
+    specific force, m/s^2, and ``angular_velocity`` rad/s, both in the IMU frame.
+
+    Raises
+    ------
+    ValueError
+        Naming the field, for a value that is not finite or an orientation covariance that
+        is not symmetric positive definite.
+    """
+    def field(name, values, covariance):
+        if covariance[0] == -1.0:
+            return None
+        if not all(map(math.isfinite, values)):
+            raise ValueError(f'imu {name} not finite: {list(values)}')
+        return np.array(values, dtype=float)
+
+    quaternion = field('orientation', orientation, orientation_covariance)
+    covariance = None
+    if quaternion is not None and any(orientation_covariance):
+        covariance = np.array(orientation_covariance, dtype=float).reshape(3, 3)
+        if not np.isfinite(covariance).all() or \
+                np.abs(covariance - covariance.T).max() > 1e-9 * np.abs(covariance).max():
+            raise ValueError('imu orientation_covariance must be finite and symmetric, got '
+                             f'{covariance.ravel().tolist()}')
+        try:
+            np.linalg.cholesky(covariance)
+        except np.linalg.LinAlgError:
+            raise ValueError('imu orientation_covariance must be positive definite, got '
+                             f'{covariance.ravel().tolist()}') from None
+    return Readings(imu_quaternion=quaternion, imu_covariance=covariance,
+                    angular_velocity=field('angular_velocity', angular_velocity,
+                                           angular_velocity_covariance),
+                    specific_force=field('linear_acceleration', linear_acceleration,
+                                         linear_acceleration_covariance))
+
+
+def msg_imu_readings(msg):
+    """sensor_msgs/Imu -> :class:`Readings` (:func:`imu_readings`)."""
+    o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+    return imu_readings((o.x, o.y, o.z, o.w), tuple(msg.orientation_covariance),
+                        (w.x, w.y, w.z), tuple(msg.angular_velocity_covariance),
+                        (a.x, a.y, a.z), tuple(msg.linear_acceleration_covariance))
+
+
+def read_serialized_imu(data):
+    """Serialized sensor_msgs/Imu -> (stamp, int ns; :class:`Readings`).
+
+    Raises
+    ------
+    ValueError
+        As :func:`imu_readings`.
+    """
+    if data[:2] == _CDR_LE and len(data) >= 16:
+        sec, nanosec, offset = _after_header(data)
+        offset = _align(offset, 8)
+        if offset + _IMU.size <= len(data):
+            v = _IMU.unpack_from(data, offset)
+            return (sec * 1_000_000_000 + nanosec,
+                    imu_readings(v[0:4], v[4:13], v[13:16], v[16:25], v[25:28], v[28:37]))
+    msg = deserialize_message(data, Imu)
+    return stamp_ns(msg.header.stamp), msg_imu_readings(msg)
+
+
+class NamedReader:
+    """One field of a sensor_msgs/JointState read by name, any subset of ``names``, in
+    their order, NaN for a name the message lacks (the load cells' ``effort``, the swivel
+    encoders' ``position``).
+
+    Parameters
+    ----------
+    names : sequence of str
+        The names in robot (cable) order.
+    topic, field : str
+        For the error messages (``cable_loads``, ``effort``).
+    """
+
+    def __init__(self, names, topic, field):
+        self.names = tuple(names)
+        self.topic = topic
+        self.field = field
+        self._index = {name: i for i, name in enumerate(self.names)}
+
+    def read(self, names, values):
+        """Names and values of one message -> ndarray shape (len(self.names),), NaN absent.
+
+        Raises
+        ------
+        ValueError
+            Naming the topic and field: counts that differ, unknown or repeated names,
+            values that are not finite.
+        """
+        names, values = list(names), list(values)
+        if len(names) != len(values):
+            raise ValueError(f'{self.topic} has {len(names)} names but {len(values)} '
+                             f'{self.field} values')
+        out = np.full(len(self.names), np.nan)
+        for name, value in zip(names, values):
+            i = self._index.get(name)
+            if i is None:
+                raise ValueError(f'{self.topic} has unknown name {name!r}; expected some of '
+                                 f'{list(self.names)}')
+            if not math.isnan(out[i]):
+                raise ValueError(f'{self.topic} names {name!r} more than once')
+            if not math.isfinite(value):
+                raise ValueError(f'{self.topic} {self.field} of {name!r} not finite: {value}')
+            out[i] = value
+        return out
+
+    def read_msg(self, msg):
+        """A sensor_msgs/JointState -> its ``field`` by name (:meth:`read`)."""
+        return self.read(msg.name, getattr(msg, self.field))
+
+
 def euler_rate_matrix(roll, pitch, yaw):
     """E with omega = E d(roll, pitch, yaw): small Euler changes as a rotation about the
     fixed axes, ndarray shape (3, 3).
@@ -170,15 +304,21 @@ def ros_pose_covariance(pose, covariance):
 
 
 class JointStateReader:
-    """Reads the cable lengths of a sensor_msgs/JointState by name, in robot order.
+    """Reads the cable lengths of a sensor_msgs/JointState by name, in robot order, and the
+    swivel encoders' angles when the driver's message carries them too.
 
     Parameters
     ----------
     cable_names : sequence of str
         ``robot.cable_names``.
+    swivel_names : sequence of str, optional
+        ``robot.swivel_names`` (:mod:`cdpr_fk_ros.sensors`): entries of these names are
+        swivel angles, rad, not lengths; any subset may be present.
     """
 
-    def __init__(self, cable_names):
+    def __init__(self, cable_names, swivel_names=()):
+        self.swivels = NamedReader(swivel_names, 'joint_states', 'position') \
+            if swivel_names else None
         self.names = tuple(cable_names)
         self._names = list(self.names)
         self._index = {name: i for i, name in enumerate(self.names)}
@@ -188,16 +328,17 @@ class JointStateReader:
         self._positions = struct.Struct(f'<{len(self.names)}d')
 
     def read_serialized(self, data):
-        """Serialized sensor_msgs/JointState -> (builtin_interfaces/Time, lengths (m,)).
+        """Serialized sensor_msgs/JointState -> (builtin_interfaces/Time, lengths (m,),
+        swivel angles (m,) or None).
 
         The usual layout (little endian, the robot's names in robot order, one position
         each) is read from the bytes; anything else is deserialized and read by name with
-        :meth:`lengths`, so the result and the errors are the same.
+        :meth:`read`, so the result and the errors are the same.
 
         Raises
         ------
         ValueError
-            As :meth:`lengths`.
+            As :meth:`read`.
         """
         lengths = None
         if data[:2] == _CDR_LE and len(data) >= 16:
@@ -205,8 +346,30 @@ class JointStateReader:
             lengths = self._read_positions(data, _align(offset, 4))
         if lengths is None:
             msg = deserialize_message(data, JointState)
-            return msg.header.stamp, self.lengths(msg)
-        return Time(sec=sec, nanosec=nanosec), lengths
+            return (msg.header.stamp, *self.read(msg))
+        return Time(sec=sec, nanosec=nanosec), lengths, None
+
+    def read(self, msg):
+        """Lengths (m,) and swivel angles ((m,) with NaN where absent, or None when the
+        message has none) of a JointState.
+
+        Raises
+        ------
+        ValueError
+            As :meth:`lengths`, and :meth:`NamedReader.read` for the swivel entries.
+        """
+        swivels = self.swivels
+        if swivels is None or not any(name in swivels._index for name in msg.name):
+            return self.lengths(msg), None
+        names, positions = list(msg.name), list(msg.position)
+        if len(names) != len(positions):
+            raise ValueError(f'joint_states has {len(names)} names but {len(positions)} '
+                             'positions')
+        cables = [i for i, name in enumerate(names) if name not in swivels._index]
+        others = [i for i in range(len(names)) if i not in cables]
+        return (self._by_name([names[i] for i in cables], [positions[i] for i in cables],
+                              'positions'),
+                swivels.read([names[i] for i in others], [positions[i] for i in others]))
 
     def _read_positions(self, data, offset):
         """The positions after the names at ``offset``, or None if they are not the usual."""
@@ -246,7 +409,9 @@ class JointStateReader:
         ValueError
             Naming the problem: count, unknown, missing or duplicated names.
         """
-        names = msg.name
+        return self._by_name(msg.name, values, what)
+
+    def _by_name(self, names, values, what):
         if names == self._names and len(values) == len(names):
             return np.array(values, dtype=float)       # the usual case: robot order
         names, values = list(names), list(values)

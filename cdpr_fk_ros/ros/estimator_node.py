@@ -23,6 +23,16 @@ takes the message: Jazzy's rclpy has the rmw's ``received_timestamp`` (message i
 for a callback taking two arguments, which its events executor does not support, and that
 timestamp is the system clock's, not the steady clock's.
 
+Optional sensors (``imu``, ``cable_loads``, ``swivel_encoders``, and swivel entries of
+``joint_states``): each message is converted, validated by the sensor model and kept by the
+scheduler, which pairs the readings with a JointState when it hands it out for its solve
+(:class:`~cdpr_fk_ros.ros.pairing.SensorPairing`); a sensor with no reading paired is left
+out of that solve, never waited for. The solve is the estimator's fused one
+(:meth:`~cdpr_fk_ros.estimator.Estimator.set_fusion`, configured at build); its chi^2 test
+goes to ``solve_info`` and the diagnostics. With ``log_file`` set, every ``log_every``-th
+solved measurement is appended to a calibration log (:mod:`.recording`), flushed once a
+second and at shutdown.
+
 A message that is rejected, or whose solve does not converge, publishes no pose: it is
 counted, logged (throttled) and shown in diagnostics, and ``solve_info`` carries converged
 = 0 for a failed solve. Outputs that nobody subscribes to are not built; the covariance is
@@ -43,7 +53,7 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
@@ -51,12 +61,16 @@ from visualization_msgs.msg import Marker, MarkerArray
 from ..kinematics import attachment_positions, check_weight_convention, statics_tensions
 from ..pulley import pulley_cables, tangent_points
 from ..methods import make_estimator
+from ..motion import second_difference_acceleration
 from ..robot import center_of_mass_value, noise_from_parameters, platform_mass_value
+from ..sensors import Readings, sensor_model
 from ..uncertainty import (solution_covariance, standard_deviations,
                            undetermined_tensions)
 from . import contract
-from .conversions import (fill_pose, JointStateReader, msg_to_pose, PoseStampedWriter,
-                          read_serialized_wrench, ros_pose_covariance, stamp_ns)
+from .conversions import (fill_pose, JointStateReader, msg_to_pose, NamedReader,
+                          PoseStampedWriter, read_serialized_imu, read_serialized_wrench,
+                          ros_pose_covariance, stamp_ns)
+from .recording import CalibrationLog
 from .scheduler import Scheduler
 
 _NUMBERS = re.compile(r'[-+]?[0-9][0-9.e+-]*|nan|inf')
@@ -64,6 +78,8 @@ _NUMBERS = re.compile(r'[-+]?[0-9][0-9.e+-]*|nan|inf')
 #: the scheduler's, and the node's own.
 _SCHEDULING = ('wrench_source', 'stamp_tolerance', 'wrench_timeout', 'max_age')
 _LIVE = ('diagnostics.max_position_stddev', 'diagnostics.max_orientation_stddev')
+#: How often the calibration log is handed to the operating system, s (steady clock).
+LOG_FLUSH_PERIOD = 1.0
 
 
 class EstimatorNode(Node):
@@ -91,6 +107,8 @@ class EstimatorNode(Node):
         publishers, subscriptions, timers and services (:mod:`.managed` undoes it)."""
         self.robot, robot_values = contract.declare_robot(self)
         self.noise = noise_from_parameters(robot_values, self.robot)
+        self.robot_values = robot_values
+        self.sensor_model = sensor_model(robot_values, self.robot)
         table = dict(contract.ESTIMATOR_PARAMETERS)
         table['estimator.method'] = dataclasses.replace(table['estimator.method'],
                                                         default=default_method)
@@ -104,8 +122,16 @@ class EstimatorNode(Node):
         for key in _LIVE:
             setattr(self, key.replace('.', '_'), params[key])
         depth = params['input_depth']
+        # Swivel encoders exist on swivel pulleys only: without, no subscription, and the
+        # swivel entries of joint_states are read but not used.
+        self.sensor_kinds = tuple(
+            kind for kind in contract.SENSOR_TOPICS if params[f'{kind}.pairing'] != 'off'
+            and (kind != 'swivels' or self.robot.has_pulleys))
         self.scheduler = Scheduler(depth, self.robot.gravity_wrench(),
                                    warn=self._warn,
+                                   sensors={kind: (params[f'{kind}.pairing'],
+                                                   params[f'{kind}.stamp_tolerance'])
+                                            for kind in self.sensor_kinds},
                                    **{key: params[key] for key in _SCHEDULING})
         self.counts = self.scheduler.counts      # the node counts its own kinds there too
         self.wrench_includes_weight = params['wrench_includes_weight']
@@ -115,8 +141,21 @@ class EstimatorNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self._load_weights()
+        self._set_fusion()
 
-        self.reader = JointStateReader(self.robot.cable_names)
+        swivel_names = self.sensor_model.sensors.swivel_names
+        self.reader = JointStateReader(self.robot.cable_names, swivel_names)
+        self.load_reader = NamedReader(self.robot.cable_names, contract.CABLE_LOADS, 'effort')
+        self.swivel_reader = NamedReader(swivel_names, contract.SWIVEL_ENCODERS, 'position')
+        self.log = CalibrationLog(params['log_file'], self.robot.m) \
+            if params['log_file'] else None
+        self.log_every = params['log_every']
+        self.logged = 0                 # measurements that could be logged, so far
+        # The last three solved positions (stamp ns, m): how far from quasi-static.
+        self.positions = collections.deque(maxlen=3)
+        self.last_readings = None
+        self.last_sensor_rejection = ''
+
         self.last_result = None
         self.last_x = None
         self.cold_start_solutions = 0
@@ -166,15 +205,43 @@ class EstimatorNode(Node):
                                  contract.input_qos(depth), raw=True)
         self.create_subscription(PoseWithCovarianceStamped, contract.INITIAL_POSE,
                                  self._on_initial_pose, contract.OUTPUT_QOS)
+        for kind, callback in (('imu', self._on_imu), ('loads', self._on_loads),
+                               ('swivels', self._on_swivels)):
+            if kind in self.sensor_kinds:
+                # The IMU serialized, read from its bytes as the JointState is.
+                self.create_subscription(Imu if kind == 'imu' else JointState,
+                                         contract.SENSOR_TOPICS[kind], callback,
+                                         contract.input_qos(depth), raw=kind == 'imu')
         self.create_service(Trigger, contract.RESET, self._on_reset)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._scheduled = False
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.create_timer(0.05, self._expire, clock=steady)
+        if self.log is not None:
+            self.create_timer(LOG_FLUSH_PERIOD, self.log.flush, clock=steady)
 
         self.get_logger().info(
             f'{self.estimator.method} estimator for {self.robot.m} cables '
-            f'{list(self.robot.cable_names)}; wrench source {self.scheduler.wrench_source}')
+            f'{list(self.robot.cable_names)}; wrench source {self.scheduler.wrench_source}; '
+            f'sensors {", ".join(contract.SENSOR_TOPICS[k] for k in self.sensor_kinds) or "none"}'
+            + (f'; logging to {self.log.path}' if self.log is not None else ''))
+
+    def _set_fusion(self):
+        """Give the estimator the sensor model and the noise of the measurement x (the
+        wrench exact with ``wrench_source`` gravity)."""
+        self.estimator.set_fusion(self.sensor_model, self.noise.covariance(
+            wrench_known=self.scheduler.wrench_source == 'gravity'))
+
+    def close_log(self):
+        """Flush and close the calibration log, if any."""
+        if getattr(self, 'log', None) is not None:
+            self.log.close()
+            self.get_logger().info(f'{self.log.rows} rows logged to {self.log.path}')
+            self.log = None
+
+    def destroy_node(self):
+        self.close_log()
+        return super().destroy_node()
 
     def _messages(self):
         """The output messages, built once and filled per solve (rclpy serializes on
@@ -215,11 +282,19 @@ class EstimatorNode(Node):
                 setattr(self.scheduler, name, value)
             elif name in _LIVE:
                 setattr(self, name.replace('.', '_'), value)
-        if any(name in contract.LIVE_ROBOT_KEYS for name in new):
+            elif name.endswith('.stamp_tolerance') and \
+                    name.split('.')[0] in self.scheduler.sensors:
+                self.scheduler.sensors[name.split('.')[0]].tolerance = value
+        platform = any(name in contract.LIVE_ROBOT_KEYS for name in new)
+        if platform:
             robot = self._platform(new)
             self.estimator.set_platform(robot.platform_mass, robot.center_of_mass)
             self.robot = self.estimator.robot
             self.scheduler.gravity_wrench = self.robot.gravity_wrench()
+            self.sensor_model = sensor_model(self.robot_values, self.robot)
+        if platform or 'wrench_source' in new:
+            self._set_fusion()
+        if platform:
             self.get_logger().info(
                 f'platform now {self.robot.platform_mass:g} kg, centre of mass '
                 f'{self.robot.center_of_mass.tolist()} m (warm start kept)')
@@ -284,12 +359,67 @@ class EstimatorNode(Node):
             self.counts['ignored inactive'] += 1
             return
         try:
-            header_stamp, lengths = self.reader.read_serialized(data)
+            header_stamp, lengths, swivels = self.reader.read_serialized(data)
         except ValueError as error:
             self.scheduler.unreadable(f'joint_states rejected: {error}')
             return
-        if self.scheduler.joint_state(stamp_ns(header_stamp), header_stamp, lengths, arrival):
+        if swivels is not None and 'swivels' not in self.sensor_kinds:
+            swivels = None
+            self.counts['swivels ignored'] += 1
+        if self.scheduler.joint_state(stamp_ns(header_stamp), header_stamp, lengths, arrival,
+                                      swivels):
             self._schedule()
+
+    def _sensor(self, kind, stamp, arrival, readings, value):
+        """Validate one optional sensor's message (``readings`` for the sensor model) and
+        hand ``value`` to the scheduler; a bad one is counted and logged, naming why."""
+        try:
+            self.sensor_model.validate(readings)
+        except ValueError as error:
+            self._reject_sensor(kind, error)
+            return
+        self.scheduler.sensor(kind, stamp, arrival, value)
+
+    def _reject_sensor(self, kind, error):
+        self.counts[kind + ' rejected'] += 1
+        self.counts['sensor rejected'] += 1
+        self.last_sensor_rejection = f'{contract.SENSOR_TOPICS[kind]} rejected: {error}'
+        self._warn(self.last_sensor_rejection)
+
+    def _on_imu(self, data):
+        arrival = time.monotonic_ns()
+        if not self.active:
+            return
+        try:
+            stamp, readings = read_serialized_imu(data)
+        except ValueError as error:
+            self._reject_sensor('imu', error)
+            return
+        self._sensor('imu', stamp, arrival, readings, readings)
+
+    def _on_loads(self, msg):
+        arrival = time.monotonic_ns()
+        if not self.active:
+            return
+        try:
+            loads = self.load_reader.read_msg(msg)
+        except ValueError as error:
+            self._reject_sensor('loads', error)
+            return
+        self._sensor('loads', stamp_ns(msg.header.stamp), arrival, Readings(loads=loads),
+                     loads)
+
+    def _on_swivels(self, msg):
+        arrival = time.monotonic_ns()
+        if not self.active:
+            return
+        try:
+            swivels = self.swivel_reader.read_msg(msg)
+        except ValueError as error:
+            self._reject_sensor('swivels', error)
+            return
+        self._sensor('swivels', stamp_ns(msg.header.stamp), arrival,
+                     Readings(swivels=swivels), swivels)
 
     def _expire(self):
         """Reject the JointStates that waited ``wrench_timeout`` for their wrench."""
@@ -338,14 +468,44 @@ class EstimatorNode(Node):
         elif self.estimator.watch is not None:
             self.estimator.watch.step()
 
+    @staticmethod
+    def readings(measurement):
+        """The optional sensors paired with ``measurement`` as one
+        :class:`~cdpr_fk_ros.sensors.Readings`, or None when it has none. Swivel angles
+        the JointState carried win over the ``swivel_encoders`` paired with it."""
+        sensors = measurement.sensors or {}
+        imu, loads, swivels = sensors.get('imu'), sensors.get('loads'), sensors.get('swivels')
+        own = measurement.swivels
+        if own is not None:
+            swivels = own if swivels is None else np.where(np.isnan(own), swivels, own)
+        if imu is None and loads is None and swivels is None:
+            return None
+        readings = Readings(loads=loads, swivels=swivels)
+        if imu is not None:
+            readings.imu_quaternion = imu.imu_quaternion
+            readings.imu_covariance = imu.imu_covariance
+            readings.specific_force = imu.specific_force
+            readings.angular_velocity = imu.angular_velocity
+        return readings
+
     def _solve(self, measurement):
         lengths, wrench = measurement.lengths, measurement.wrench
-        result = self.estimator.solve(lengths, wrench, measurement.time * 1e-9)
+        readings = self.readings(measurement)
+        result = self.estimator.solve(lengths, wrench, measurement.time * 1e-9,
+                                      readings=readings)
         if result.input_error:
             self.scheduler.reject('measurement', f'joint_states rejected: {result.message}')
             return
+        if self.log is not None:
+            if self.logged % self.log_every == 0:
+                self.log.write(lengths, wrench, measurement.stamp * 1e-9, readings)
+            self.logged += 1
         self.last_result = result
         self.last_x = (lengths, wrench)
+        self.last_readings = readings
+        fusion = result.fusion
+        if fusion is not None and fusion.alarm:
+            self.counts['chi2 alarms'] += 1
         if result.recovered:
             self.cold_start_solutions = result.solutions
             self.cold_start_complete = result.solutions_complete
@@ -357,7 +517,10 @@ class EstimatorNode(Node):
                 stamp.sec, stamp.nanosec, result.solve_time, result.iterations, result.loss,
                 float(result.converged), result.stability_margin, float(result.solutions),
                 float(result.solutions_complete), result.energy_gap, result.branch_excess,
-                float(result.recovered), float(measurement.skipped))))
+                float(result.recovered), float(measurement.skipped),
+                *((math.nan, 0.0, math.nan, 0.0) if fusion is None else (
+                    fusion.chi2, float(fusion.dof), fusion.p,
+                    contract.suspect_code(fusion.suspect, self.robot.m))))))
         if not result.converged:
             self.counts['failed'] += 1
             self.counts['rejected'] += 1
@@ -367,6 +530,7 @@ class EstimatorNode(Node):
             return
         self.counts['answered'] += 1
         self.answered_times.append(time.monotonic())
+        self.positions.append((measurement.stamp, result.pose[:3]))
         self._publish(result, stamp)
         self.on_solved(measurement.stamp, lengths, wrench, result)
 
@@ -424,8 +588,11 @@ class EstimatorNode(Node):
         """Covariance of [pose; tensions] of the last solved measurement, shape (6 + m,) * 2.
 
         From the robot file's noise model (``noise.*``); with ``wrench_source`` gravity
-        the wrench is known exactly.
+        the wrench is known exactly. A fused solve's (optional sensors present) is the
+        estimator's, over every measurement.
         """
+        if result.fusion is not None:
+            return result.fusion.covariance
         lengths, wrench = self.last_x
         return solution_covariance(
             self.estimator.problem, result, np.concatenate([lengths, wrench]),
@@ -482,6 +649,57 @@ class EstimatorNode(Node):
             values['wrap angles (rad)'] = ', '.join(f'{cable[12]:.6g}' for cable in cables)
         return values
 
+    def _consistency_values(self, result):
+        """Diagnostics of the last solve's chi^2 test, or why there is none."""
+        fusion = result.fusion
+        if fusion is None or fusion.dof == 0:
+            values = {'chi2': 'no chi2: no redundant measurement'}
+        else:
+            values = {'chi2': f'{fusion.chi2:.6g}', 'chi2 dof': fusion.dof,
+                      'chi2 p': f'{fusion.p:.4g}',
+                      'suspect': fusion.suspect.replace(';', ', ') or 'none'}
+        values['chi2 alarms (p < 0.001)'] = self.counts['chi2 alarms']
+        readings = self.last_readings
+        if readings is None or readings.specific_force is None:
+            acceleration = self.platform_acceleration()
+            values['platform acceleration from the last three poses (g)'] = \
+                'not yet' if acceleration is None else f'{acceleration:.3g}'
+        return values
+
+    def platform_acceleration(self):
+        """|a| / g of the last three solved positions (second difference), or None."""
+        if len(self.positions) < 3:
+            return None
+        stamps, positions = zip(*self.positions)
+        try:
+            acceleration = second_difference_acceleration(np.array(stamps) * 1e-9, positions)
+        except ValueError:
+            return None
+        return float(np.linalg.norm(acceleration)) / self.robot.gravity
+
+    def _sensor_values(self):
+        """Diagnostics of the optional sensors: messages received, rejected, and solves
+        with and without one paired."""
+        values = {}
+        for kind, topic in contract.SENSOR_TOPICS.items():
+            if kind not in self.sensor_kinds:
+                values[f'{topic}'] = 'not subscribed'
+                continue
+            sensor = self.scheduler.sensors[kind]
+            values[f'{topic} pairing'] = (f'{sensor.pairing}, tolerance '
+                                          f'{sensor.tolerance:g} s')
+            for what in ('received', 'rejected', 'paired', 'missing'):
+                values[f'{topic} {what}'] = self.counts[f'{kind} {what}']
+        if self.counts['swivels ignored']:
+            values['joint_states swivel entries ignored (no swivel pulleys, or '
+                   'swivels.pairing off)'] = \
+                self.counts['swivels ignored']
+        values['last sensor rejection'] = self.last_sensor_rejection
+        if self.log is not None:
+            values['log file'] = self.log.path
+            values['log rows'] = self.log.rows
+        return values
+
     def diagnostic_status(self):
         """The node's DiagnosticStatus now: level, message and values (README, Nodes)."""
         status = DiagnosticStatus(name=f'{self.get_name()}: forward kinematics',
@@ -497,9 +715,19 @@ class EstimatorNode(Node):
             status.level, status.message = DiagnosticStatus.WARN, 'no measurement solved yet'
         elif not result.converged:
             status.level, status.message = DiagnosticStatus.ERROR, last_rejection
+        elif result.fusion is not None and result.fusion.alarm:
+            fusion = result.fusion
+            status.level = DiagnosticStatus.WARN
+            status.message = (f'measurements inconsistent: chi2 {fusion.chi2:.4g} on '
+                              f'{fusion.dof} dof, p = {fusion.p:.3g} < 0.001; suspect: '
+                              f'{fusion.suspect.replace(";", ", ") or "not identified"}')
         elif self.counts['rejected']:
             status.level = DiagnosticStatus.WARN
             status.message = f'rejected {self.counts["rejected"]}: {last_rejection}'
+        elif self.counts['sensor rejected']:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f'{self.counts["sensor rejected"]} sensor messages rejected '
+                              f'(left out of the solves): {self.last_sensor_rejection}')
         elif result.branch_excess > 0.0:
             status.level = DiagnosticStatus.WARN
             status.message = (f'the followed equilibrium was {result.branch_excess:.4g} J '
@@ -577,6 +805,9 @@ class EstimatorNode(Node):
                 'branch watch: followed equilibrium above the lowest (J)':
                     f'{result.branch_excess:.6g}',
             })
+        if result is not None:
+            values.update(self._consistency_values(result))
+        values.update(self._sensor_values())
         if self.robot.has_pulleys:
             values.update(self._pulley_values(result))
         if hasattr(self.estimator, 'health'):

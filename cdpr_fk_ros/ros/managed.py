@@ -93,6 +93,7 @@ class ManagedEstimatorNode(LifecycleNodeMixin, EstimatorNode):
     def _forget(self):
         """Destroy what configure made; drop the robot, estimator and scheduler."""
         self.active = False
+        self.close_log()
         if self._built is not None:
             for kind, destroy in _ENTITIES:
                 for entity in self._built[kind]:
@@ -107,7 +108,7 @@ class ManagedEstimatorNode(LifecycleNodeMixin, EstimatorNode):
                 pass                    # configure failed before adding it
         self._built = None
         for attribute in ('robot', 'noise', 'estimator', 'scheduler', 'counts', 'last_result',
-                          'last_x'):
+                          'last_x', 'sensor_model', 'robot_values'):
             self.__dict__.pop(attribute, None)
 
     @property

@@ -1,11 +1,66 @@
-"""Pairing each JointState with the wrench of its stamp (no messages here, only stamps).
+"""Pairing messages by stamp (no messages here, only stamps and payloads).
 
-Both streams are kept sorted by stamp, bounded by ``depth``; each message costs a
-bisection, whatever is waiting. A JointState whose wrench has not come waits until
-:meth:`WrenchPairing.expire` lets it go.
+Every stream is a :class:`StampedBuffer`: sorted by stamp, bounded by ``depth``, each
+lookup a bisection, whatever is kept. The wrench is required: a JointState whose wrench has
+not come waits until :meth:`WrenchPairing.expire` lets it go. The optional sensors (IMU,
+load cells, swivel encoders) never hold a JointState up: :class:`SensorPairing` is asked
+for a reading when the JointState is solved, and one that has not come is left out.
 """
 
 import bisect
+
+#: How an optional sensor is paired (``<sensor>.pairing``).
+SENSOR_PAIRINGS = ('stamped', 'latest', 'off')
+
+
+class StampedBuffer:
+    """Values by stamp (integer nanoseconds), the newest ``depth`` kept.
+
+    Parameters
+    ----------
+    depth : int
+        Most values kept.
+    """
+
+    def __init__(self, depth):
+        self.depth = depth
+        self.stamps = []
+        self._values = {}
+
+    def __len__(self):
+        return len(self.stamps)
+
+    def add(self, stamp, value):
+        """Keep ``value`` at ``stamp`` (replacing one of the same stamp); the oldest goes
+        beyond ``depth``, which may be this one (older than every value kept)."""
+        if stamp not in self._values:
+            bisect.insort(self.stamps, stamp)
+        self._values[stamp] = value
+        if len(self.stamps) > self.depth:
+            del self._values[self.stamps.pop(0)]
+
+    def latest(self):
+        """(stamp, value) of the newest stamp, or None."""
+        if not self.stamps:
+            return None
+        stamp = self.stamps[-1]
+        return stamp, self._values[stamp]
+
+    def nearest(self, stamp, tolerance):
+        """(stamp, value) nearest ``stamp`` within ``tolerance`` (ns), or None.
+
+        The nearest, not the first within tolerance: with stamps closer together than the
+        tolerance (a driver stamping 1 us apart) that would be an older one.
+        """
+        stamps = self.stamps
+        i = bisect.bisect_left(stamps, stamp)
+        nearest = None
+        if i < len(stamps) and stamps[i] - stamp <= tolerance:
+            nearest = stamps[i]
+        if i and stamp - stamps[i - 1] <= tolerance and (
+                nearest is None or stamp - stamps[i - 1] < nearest - stamp):
+            nearest = stamps[i - 1]
+        return None if nearest is None else (nearest, self._values[nearest])
 
 
 class WrenchPairing:
@@ -19,8 +74,7 @@ class WrenchPairing:
 
     def __init__(self, depth):
         self.depth = depth
-        self._wrench_stamps = []
-        self._wrenches = {}
+        self.wrenches = StampedBuffer(depth)
         self._waiting_stamps = []
         self._waiting = {}
 
@@ -30,10 +84,7 @@ class WrenchPairing:
 
     def latest(self):
         """(stamp, wrench) of the newest wrench, or None."""
-        if not self._wrench_stamps:
-            return None
-        stamp = self._wrench_stamps[-1]
-        return stamp, self._wrenches[stamp]
+        return self.wrenches.latest()
 
     def add_wrench(self, stamp, wrench, tolerance):
         """Keep a wrench; return the waiting JointStates it completes.
@@ -42,12 +93,7 @@ class WrenchPairing:
         -------
         list of (stamp, payload, wrench)
         """
-        if stamp not in self._wrenches:
-            bisect.insort(self._wrench_stamps, stamp)
-        self._wrenches[stamp] = wrench
-        if len(self._wrench_stamps) > self.depth:
-            # The oldest goes, which may be this one (older than every wrench kept).
-            del self._wrenches[self._wrench_stamps.pop(0)]
+        self.wrenches.add(stamp, wrench)
         first = bisect.bisect_left(self._waiting_stamps, stamp - tolerance)
         last = bisect.bisect_right(self._waiting_stamps, stamp + tolerance)
         matched = self._waiting_stamps[first:last]
@@ -64,18 +110,9 @@ class WrenchPairing:
         dropped : list of (stamp, payload)
             Waiting JointStates pushed out because more than ``depth`` wait.
         """
-        # The nearest wrench within tolerance: stamps closer together than the tolerance
-        # (a driver stamping 1 us apart) would otherwise pair with an older one.
-        stamps = self._wrench_stamps
-        i = bisect.bisect_left(stamps, stamp)
-        nearest = None
-        if i < len(stamps) and stamps[i] - stamp <= tolerance:
-            nearest = stamps[i]
-        if i and stamp - stamps[i - 1] <= tolerance and (
-                nearest is None or stamp - stamps[i - 1] < nearest - stamp):
-            nearest = stamps[i - 1]
-        if nearest is not None:
-            return self._wrenches[nearest], []
+        match = self.wrenches.nearest(stamp, tolerance)
+        if match is not None:
+            return match[1], []
         bisect.insort(self._waiting_stamps, stamp)
         self._waiting[stamp] = payload
         dropped = []
@@ -99,3 +136,45 @@ class WrenchPairing:
             self._waiting_stamps.pop(0)
             expired.append((stamp, self._waiting.pop(stamp)))
         return expired
+
+
+class SensorPairing:
+    """One optional sensor's readings, looked up for a JointState when it is solved.
+
+    Parameters
+    ----------
+    depth : int
+        Most readings kept.
+    pairing : str
+        ``stamped``: the reading whose stamp is nearest the JointState's, within
+        ``tolerance``; ``latest``: the reading received last, if it arrived within
+        ``tolerance`` of the JointState (steady clock: for a sensor whose stamps are not on
+        the encoders' clock); ``off``: none (:data:`SENSOR_PAIRINGS`).
+    tolerance : float
+        s.
+    """
+
+    def __init__(self, depth, pairing='stamped', tolerance=1e-3):
+        if pairing not in SENSOR_PAIRINGS:
+            raise ValueError(f'pairing must be one of {", ".join(SENSOR_PAIRINGS)}, '
+                             f'got {pairing!r}')
+        self.pairing = pairing
+        self.tolerance = tolerance
+        self.readings = StampedBuffer(depth)
+        self._last = None               # (arrival ns, value) of the reading received last
+
+    def add(self, stamp, arrival, value):
+        """Keep a reading (stamp and arrival, ns)."""
+        self.readings.add(stamp, value)
+        self._last = (arrival, value)
+
+    def match(self, stamp, arrival):
+        """The reading for a JointState of this stamp and arrival (ns), or None."""
+        limit = self.tolerance * 1e9
+        if self.pairing == 'stamped':
+            match = self.readings.nearest(stamp, limit)
+            return None if match is None else match[1]
+        if self.pairing == 'latest' and self._last is not None and \
+                abs(self._last[0] - arrival) <= limit:
+            return self._last[1]
+        return None

@@ -2,7 +2,10 @@
 
 The node converts each message and hands it here with its arrival time; this module checks
 the stamps, pairs each JointState with its wrench, queues the complete measurements, picks
-the next one to solve and counts what became of every message. Times are integers in
+the next one to solve, pairs it with the optional sensors' readings (IMU, load cells, swivel
+encoders; :class:`~.pairing.SensorPairing`) as it hands it out, and counts what became of
+every message. An optional sensor never holds a measurement up: a reading that has not come
+when its JointState is handed out is left out of that solve. Times are integers in
 nanoseconds: stamps (the messages' header stamps) and arrival times (the node's steady
 clock when it took the message). Nothing here reads a clock, so a test can play any timing.
 
@@ -46,7 +49,7 @@ import math
 
 import numpy as np
 
-from .pairing import WrenchPairing
+from .pairing import SensorPairing, WrenchPairing
 
 #: A stamp advancing by less than this fraction of the mean arrival interval is suspect.
 SUSPECT_FRACTION = 0.1
@@ -85,6 +88,12 @@ class Measurement:
     skipped : int
         Measurements skipped as stale since the previous one handed out by
         :meth:`Scheduler.next`.
+    swivels : ndarray, shape (m,), or None
+        Swivel angles the JointState itself carried (entries named by
+        ``robot.swivel_names``), rad, NaN where absent; None: none.
+    sensors : dict or None
+        Set by :meth:`Scheduler.next`: sensor kind -> its paired reading, or None when none
+        was paired.
     """
 
     stamp: int
@@ -94,6 +103,8 @@ class Measurement:
     time: int
     wrench: object = None
     skipped: int = 0
+    swivels: object = None
+    sensors: object = None
 
 
 class Scheduler:
@@ -114,6 +125,9 @@ class Scheduler:
     warn : callable(str), optional
         Called with the message of each rejection, and of one suspect stamp in
         :data:`SUSPECT_WARNING_EVERY` (the node logs them, throttled).
+    sensors : dict, optional
+        Optional sensor kind (``imu``, ``loads``, ``swivels``) -> (pairing, tolerance s),
+        as :class:`~.pairing.SensorPairing` takes them; kinds absent are not paired.
 
     Attributes
     ----------
@@ -121,16 +135,20 @@ class Scheduler:
         What became of the messages: ``received``, ``rejected`` and ``rejected.<kind>``
         (``names``, ``stamp``, ``wrench``; the node adds ``measurement``), ``stamp
         repeated``, ``stamp backwards``, ``stamp suspect``, ``skipped stale`` and ``skipped
-        stale.waited`` (those skipped for their wait alone), ``wrench rejected``. The node
-        keeps its own counts in the same Counter.
+        stale.waited`` (those skipped for their wait alone), ``wrench rejected``; per
+        optional sensor kind, ``<kind> received``, ``<kind> paired`` and ``<kind> missing``
+        (measurements handed out with or without one). The node keeps its own counts in the
+        same Counter.
     pending : list of Measurement
         Complete measurements not yet handed out.
     pairing : WrenchPairing
         JointStates waiting for their wrench, and the wrenches kept.
+    sensors : dict
+        Kind -> :class:`~.pairing.SensorPairing`.
     """
 
     def __init__(self, depth, gravity_wrench, max_age=0.01, wrench_source='stamped',
-                 stamp_tolerance=1e-4, wrench_timeout=0.5, warn=None):
+                 stamp_tolerance=1e-4, wrench_timeout=0.5, warn=None, sensors=None):
         if wrench_source not in WRENCH_SOURCES:
             raise ValueError(f'wrench_source must be one of {", ".join(WRENCH_SOURCES)}, '
                              f'got {wrench_source!r}')
@@ -144,6 +162,8 @@ class Scheduler:
         self.last_rejection = ''
         self.pending = []
         self.pairing = WrenchPairing(depth)
+        self.sensors = {kind: SensorPairing(depth, pairing, tolerance)
+                        for kind, (pairing, tolerance) in (sensors or {}).items()}
         self.last_stamp = None          # newest JointState stamp accepted, ns
         self.newest_stamp = 0           # newest stamp of either input, ns
         self._skipped = 0               # stale ones skipped since the last handed out
@@ -194,8 +214,16 @@ class Scheduler:
             self.pending.append(measurement)
         return bool(matched)
 
-    def joint_state(self, stamp, header_stamp, lengths, arrival):
-        """Take a JointState (read: stamp ns, lengths (m,)) that arrived at ``arrival`` ns.
+    def sensor(self, kind, stamp, arrival, value):
+        """Keep an optional sensor's reading (``kind`` among :attr:`sensors`; stamp and
+        arrival ns; ``value`` whatever the node pairs), for the measurements handed out
+        from now on."""
+        self.counts[kind + ' received'] += 1
+        self.sensors[kind].add(stamp, arrival, value)
+
+    def joint_state(self, stamp, header_stamp, lengths, arrival, swivels=None):
+        """Take a JointState (read: stamp ns, lengths (m,), and the swivel angles it carried,
+        (m,) or None) that arrived at ``arrival`` ns.
 
         Returns
         -------
@@ -218,7 +246,8 @@ class Scheduler:
         if stamp > self.newest_stamp:
             self.newest_stamp = stamp
         self._time = stamp if last is None else self._predictor_time(stamp, last)
-        measurement = Measurement(stamp, header_stamp, lengths, arrival, self._time)
+        measurement = Measurement(stamp, header_stamp, lengths, arrival, self._time,
+                                  swivels=swivels)
         source = self.wrench_source
         if source == 'gravity':
             measurement.wrench = self.gravity_wrench
@@ -318,6 +347,11 @@ class Scheduler:
             pending.sort(key=lambda m: m.stamp)
         measurement = pending.pop(0)
         measurement.skipped, self._skipped = self._skipped, 0
+        if self.sensors:
+            measurement.sensors = found = {}
+            for kind, sensor in self.sensors.items():
+                found[kind] = reading = sensor.match(measurement.stamp, measurement.arrival)
+                self.counts[kind + (' missing' if reading is None else ' paired')] += 1
         return measurement
 
     def _skip(self, stale, waited):
