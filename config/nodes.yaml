@@ -38,6 +38,36 @@ fk_node:
     diagnostics.max_position_stddev: 0.005
     # diagnostics WARN when the orientation standard deviation (largest axis) exceeds this, rad
     diagnostics.max_orientation_stddev: 0.02
+    # how a imu message is paired with a JointState: stamped: the one whose stamp is nearest,
+    #   within imu.stamp_tolerance; latest: the one received last, if it arrived within
+    #   imu.stamp_tolerance of the JointState (steady clock: stamps on another clock); off: not
+    #   subscribed (read-only)
+    imu.pairing: "stamped"
+    # largest |imu stamp - JointState stamp| paired (latest: |difference of arrival|), s; none
+    #   within it: the solve goes without
+    imu.stamp_tolerance: 0.001
+    # how a cable_loads message is paired with a JointState: stamped: the one whose stamp is
+    #   nearest, within loads.stamp_tolerance; latest: the one received last, if it arrived
+    #   within loads.stamp_tolerance of the JointState (steady clock: stamps on another clock);
+    #   off: not subscribed (read-only)
+    loads.pairing: "stamped"
+    # largest |cable_loads stamp - JointState stamp| paired (latest: |difference of arrival|),
+    #   s; none within it: the solve goes without
+    loads.stamp_tolerance: 0.001
+    # how a swivel_encoders message is paired with a JointState: stamped: the one whose stamp
+    #   is nearest, within swivels.stamp_tolerance; latest: the one received last, if it
+    #   arrived within swivels.stamp_tolerance of the JointState (steady clock: stamps on
+    #   another clock); off: not subscribed (read-only)
+    swivels.pairing: "stamped"
+    # largest |swivel_encoders stamp - JointState stamp| paired (latest: |difference of
+    #   arrival|), s; none within it: the solve goes without
+    swivels.stamp_tolerance: 0.001
+    # calibration log: append the bench input columns (lengths as received, the wrench used,
+    #   time and every sensor paired) of every log_every-th solved JointState to this CSV file;
+    #   empty: no log (read-only)
+    log_file: ""
+    # log one solved JointState in this many (read-only)
+    log_every: 1
     # penalty weight of the statics term of Eq. (10) (read-only)
     solver.mu: 50.0
     # h, hidden sigmoid units (Table 1) (read-only)
@@ -91,6 +121,36 @@ lm_node:
     diagnostics.max_position_stddev: 0.005
     # diagnostics WARN when the orientation standard deviation (largest axis) exceeds this, rad
     diagnostics.max_orientation_stddev: 0.02
+    # how a imu message is paired with a JointState: stamped: the one whose stamp is nearest,
+    #   within imu.stamp_tolerance; latest: the one received last, if it arrived within
+    #   imu.stamp_tolerance of the JointState (steady clock: stamps on another clock); off: not
+    #   subscribed (read-only)
+    imu.pairing: "stamped"
+    # largest |imu stamp - JointState stamp| paired (latest: |difference of arrival|), s; none
+    #   within it: the solve goes without
+    imu.stamp_tolerance: 0.001
+    # how a cable_loads message is paired with a JointState: stamped: the one whose stamp is
+    #   nearest, within loads.stamp_tolerance; latest: the one received last, if it arrived
+    #   within loads.stamp_tolerance of the JointState (steady clock: stamps on another clock);
+    #   off: not subscribed (read-only)
+    loads.pairing: "stamped"
+    # largest |cable_loads stamp - JointState stamp| paired (latest: |difference of arrival|),
+    #   s; none within it: the solve goes without
+    loads.stamp_tolerance: 0.001
+    # how a swivel_encoders message is paired with a JointState: stamped: the one whose stamp
+    #   is nearest, within swivels.stamp_tolerance; latest: the one received last, if it
+    #   arrived within swivels.stamp_tolerance of the JointState (steady clock: stamps on
+    #   another clock); off: not subscribed (read-only)
+    swivels.pairing: "stamped"
+    # largest |swivel_encoders stamp - JointState stamp| paired (latest: |difference of
+    #   arrival|), s; none within it: the solve goes without
+    swivels.stamp_tolerance: 0.001
+    # calibration log: append the bench input columns (lengths as received, the wrench used,
+    #   time and every sensor paired) of every log_every-th solved JointState to this CSV file;
+    #   empty: no log (read-only)
+    log_file: ""
+    # log one solved JointState in this many (read-only)
+    log_every: 1
     # penalty weight of the statics term of Eq. (10) (read-only)
     solver.mu: 50.0
     # ftol = xtol = gtol of least_squares (Table 1) (read-only)

@@ -107,7 +107,6 @@ class EstimatorNode(Node):
         publishers, subscriptions, timers and services (:mod:`.managed` undoes it)."""
         self.robot, robot_values = contract.declare_robot(self)
         self.noise = noise_from_parameters(robot_values, self.robot)
-        self.robot_values = robot_values
         self.sensor_model = sensor_model(robot_values, self.robot)
         table = dict(contract.ESTIMATOR_PARAMETERS)
         table['estimator.method'] = dataclasses.replace(table['estimator.method'],
@@ -291,9 +290,10 @@ class EstimatorNode(Node):
             self.estimator.set_platform(robot.platform_mass, robot.center_of_mass)
             self.robot = self.estimator.robot
             self.scheduler.gravity_wrench = self.robot.gravity_wrench()
-            self.sensor_model = sensor_model(self.robot_values, self.robot)
-        if platform or 'wrench_source' in new:
-            self._set_fusion()
+            # set_platform gave the fused solve a sensor model of the new robot.
+            self.sensor_model = self.estimator.fusion.model
+        if 'wrench_source' in new:
+            self._set_fusion()          # the wrench's noise: none for gravity
         if platform:
             self.get_logger().info(
                 f'platform now {self.robot.platform_mass:g} kg, centre of mass '

@@ -108,7 +108,7 @@ class ManagedEstimatorNode(LifecycleNodeMixin, EstimatorNode):
                 pass                    # configure failed before adding it
         self._built = None
         for attribute in ('robot', 'noise', 'estimator', 'scheduler', 'counts', 'last_result',
-                          'last_x', 'sensor_model', 'robot_values'):
+                          'last_x', 'sensor_model'):
             self.__dict__.pop(attribute, None)
 
     @property
