@@ -390,6 +390,7 @@ class EstimatorNode(Node):
         arrival = time.monotonic_ns()
         if not self.active:
             return
+        self.counts['imu received'] += 1
         try:
             stamp, readings = read_serialized_imu(data)
         except ValueError as error:
@@ -401,6 +402,7 @@ class EstimatorNode(Node):
         arrival = time.monotonic_ns()
         if not self.active:
             return
+        self.counts['loads received'] += 1
         try:
             loads = self.load_reader.read_msg(msg)
         except ValueError as error:
@@ -413,6 +415,7 @@ class EstimatorNode(Node):
         arrival = time.monotonic_ns()
         if not self.active:
             return
+        self.counts['swivels received'] += 1
         try:
             swivels = self.swivel_reader.read_msg(msg)
         except ValueError as error:
@@ -498,7 +501,8 @@ class EstimatorNode(Node):
             return
         if self.log is not None:
             if self.logged % self.log_every == 0:
-                self.log.write(lengths, wrench, measurement.stamp * 1e-9, readings)
+                stamp = measurement.header_stamp
+                self.log.write(lengths, wrench, stamp.sec + stamp.nanosec * 1e-9, readings)
             self.logged += 1
         self.last_result = result
         self.last_x = (lengths, wrench)

@@ -136,9 +136,9 @@ class Scheduler:
         (``names``, ``stamp``, ``wrench``; the node adds ``measurement``), ``stamp
         repeated``, ``stamp backwards``, ``stamp suspect``, ``skipped stale`` and ``skipped
         stale.waited`` (those skipped for their wait alone), ``wrench rejected``; per
-        optional sensor kind, ``<kind> received``, ``<kind> paired`` and ``<kind> missing``
-        (measurements handed out with or without one). The node keeps its own counts in the
-        same Counter.
+        optional sensor kind, ``<kind> paired`` and ``<kind> missing`` (measurements handed
+        out with or without one of its readings). The node keeps its own counts in the same
+        Counter (``<kind> received`` and ``<kind> rejected`` among them).
     pending : list of Measurement
         Complete measurements not yet handed out.
     pairing : WrenchPairing
@@ -218,7 +218,6 @@ class Scheduler:
         """Keep an optional sensor's reading (``kind`` among :attr:`sensors`; stamp and
         arrival ns; ``value`` whatever the node pairs), for the measurements handed out
         from now on."""
-        self.counts[kind + ' received'] += 1
         self.sensors[kind].add(stamp, arrival, value)
 
     def joint_state(self, stamp, header_stamp, lengths, arrival, swivels=None):
