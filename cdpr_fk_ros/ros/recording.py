@@ -9,8 +9,6 @@ once, buffered, and written by the operating system when the buffer fills or on
 formatting and a copy into the buffer, never a write or an fsync in the callback.
 """
 
-import math
-
 from ..csvio import log_columns
 
 #: Bytes buffered before the operating system is handed them.
@@ -21,7 +19,9 @@ def _cells(values, count):
     """``count`` CSV cells of ``values`` (None: all empty; NaN: that one empty)."""
     if values is None:
         return ',' * (count - 1)
-    return ','.join('' if math.isnan(v) else repr(v) for v in map(float, values))
+    values = values.tolist() if hasattr(values, 'tolist') else [float(v) for v in values]
+    # NaN is the one value unequal to itself.
+    return ','.join([repr(v) if v == v else '' for v in values])
 
 
 class CalibrationLog:
