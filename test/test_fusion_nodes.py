@@ -7,6 +7,7 @@ import math
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import pytest
 from rclpy.node import Node
@@ -16,10 +17,11 @@ from std_msgs.msg import Float64MultiArray
 
 from cdpr_fk_ros.csvio import log_columns
 from cdpr_fk_ros.kinematics import rotation_matrix
-from cdpr_fk_ros.path import sample_gravity_path
+from cdpr_fk_ros.methods import make_estimator
+from cdpr_fk_ros.path import default_tensions, ground_truth_path, sample_gravity_path, spiral
 from cdpr_fk_ros.robot import load_robot_file
 from cdpr_fk_ros.ros.contract import decode, SOLVE_INFO_FIELDS, suspect_names
-from cdpr_fk_ros.ros.conversions import stamp_ns
+from cdpr_fk_ros.ros.conversions import stamp_ns, wrench_to_msg
 from cdpr_fk_ros.ros.fk_node import FKNode
 from cdpr_fk_ros.sensors import matrix_quaternion
 
@@ -231,3 +233,44 @@ def test_a_log_file_with_another_header_is_refused_naming_it(domain_id, tmp_path
         with pytest.raises(ValueError, match='other.csv has another header'):
             fk_node(context, log_file=str(log))
     assert log.read_text() == 'a,b,c\n1,2,3\n'
+
+
+def test_swivel_angles_in_joint_states_or_swivel_encoders_are_fused(domain_id):
+    pulleys = PAPER_YAML.parent / 'paper_robot_pulleys.yaml'
+    robot, params = load_robot_file(pulleys)
+    path = ground_truth_path(robot, spiral(waypoints=3), default_tensions(robot))
+    truth = make_estimator('ufknn', robot, params)
+    angles = [truth.solve(path.lengths[i], path.wrenches[i]).swivel_angles
+              for i in range(len(path))]
+    names = [f'{name}_swivel' for name in robot.cable_names]      # the default names
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(pulleys, max_age=0.0))
+        driver = Driver(context, executor, fk)
+        encoders = driver.node.create_publisher(JointState, 'swivel_encoders', 10)
+        wrenches = driver.node.create_publisher(WrenchStamped, 'wrench', 10)
+        assert spin_until(executor, lambda: encoders.get_subscription_count() and
+                          wrenches.get_subscription_count(), timeout=20)
+        infos = []
+        # Row 0: all four inside joint_states; row 1: two inside, cable_4's on
+        # swivel_encoders; row 2: a wrong swivel_encoders reading that joint_states' wins over.
+        for i in range(len(path)):
+            stamp = Time(sec=40 + i)
+            inside = range(4) if i != 1 else (0, 2)
+            if i:
+                msg = JointState(name=[names[3 if i == 1 else 0]],
+                                 position=[float(angles[i][3 if i == 1 else 0]) + (i - 1)])
+                msg.header.stamp = stamp
+                encoders.publish(msg)
+                assert spin_until(executor, lambda: fk.counts['swivels received'] == i, 10)
+            joints = JointState(name=list(robot.cable_names) + [names[k] for k in inside],
+                                position=path.lengths[i].tolist()
+                                + [float(angles[i][k]) for k in inside])
+            joints.header.stamp = stamp
+            wrenches.publish(wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))
+            driver.joints.publish(joints)
+            key = stamp_ns(stamp)
+            assert spin_until(executor, lambda: key in driver.infos, timeout=20)
+            infos.append(driver.infos[key])
+    assert [info['chi2_dof'] for info in infos] == [4.0, 3.0, 4.0]
+    # Exact readings: chi^2 near 0; the wrong reading of row 2 (1 rad off) was not used.
+    assert all(info['converged'] == 1.0 and info['chi2'] < 1e-6 for info in infos), infos
