@@ -134,3 +134,29 @@ def test_lifecycle_configure_fails_on_an_invalid_robot_and_stays_unconfigured(do
         assert manager.state() == State.PRIMARY_STATE_UNCONFIGURED
         assert not fk.configured
         assert not any(p.topic_name.endswith('/pose') for p in fk.publishers)
+
+
+def test_lifecycle_cleanup_flushes_and_closes_the_calibration_log(domain_id, tmp_path):
+    log = tmp_path / 'log.csv'
+    path = ground_truth_path(ROBOT, spiral(waypoints=3), default_tensions(ROBOT))
+    with ros_context(domain_id) as (context, executor):
+        fk = ManagedFKNode(context=context, parameter_overrides=overrides(
+            PAPER_YAML, max_age=0.0, log_file=str(log)))
+        executor.add_node(fk)
+        manager = Manager(context, executor)
+        assert manager.transition(Transition.TRANSITION_CONFIGURE)
+        assert log.read_text().count('\n') == 1                  # the header, at configure
+        assert manager.transition(Transition.TRANSITION_ACTIVATE)
+        assert spin_until(executor, lambda: manager.joints.get_subscription_count() and
+                          manager.wrench.get_subscription_count(), timeout=20)
+        for i in range(len(path)):
+            manager.send(path, i, Time(sec=50 + i))
+            assert spin_until(executor, lambda: len(manager.poses) > i, timeout=20)
+        assert manager.transition(Transition.TRANSITION_DEACTIVATE)
+        assert manager.transition(Transition.TRANSITION_CLEANUP)
+        assert fk.log is None
+        lines = log.read_text().splitlines()
+        assert len(lines) == 1 + len(path)
+        # A configure after cleanup appends to the same file under the same header.
+        assert manager.transition(Transition.TRANSITION_CONFIGURE)
+        assert fk.log is not None and fk.log.path == str(log)
