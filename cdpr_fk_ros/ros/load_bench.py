@@ -3,6 +3,7 @@
     ros2 run cdpr_fk_ros load_bench [--rate 1000] [--duration 20]
         [--targets echo fk_node lm_node] [--overload 3] [--overload-duration 10]
         [--memory-duration 600] [--params ROBOT.yaml] [--bad-stamps [STEP]]
+        [--sensors imu loads]
 
 Each target runs in its own process (``python -m``, default parameters plus the paper's
 robot file) on a ROS domain id of its own; this process publishes ``wrench`` and
@@ -15,7 +16,11 @@ run the node's resident memory after warm-up and at the end. The overload run fe
 at ``overload`` times ``rate``: it must answer fresh data, not a growing backlog.
 ``--bad-stamps`` adds the overload run again with stamps that advance by ``STEP`` s per
 message (default 1e-6: a driver that stamps with a counter, or a clock of coarse
-resolution), labelled ``fk_node/bad``: the node must tell the backlog by its wait. Not a
+resolution), labelled ``fk_node/bad``: the node must tell the backlog by its wait. ``--sensors``
+publishes the optional sensors too, each message at its JointState's stamp: ``imu`` (the
+true orientation, its covariance unknown, no rate or acceleration) and ``loads`` (every
+cable's true exit tension on ``cable_loads``), for the estimators (labelled ``fk_node+imu``
+and so on); the echo node does not subscribe to them. Not a
 test: timings are noisy, so compare the rows of one run. The default robot file is the
 installed package's (``share/cdpr_fk_ros/config`` under a prefix of ``AMENT_PREFIX_PATH``),
 or the source tree's.
@@ -37,10 +42,12 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.time import Time
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 
+from ..kinematics import rotation_matrix
 from ..path import default_tensions, ground_truth_path, spiral
 from ..robot import load_robot_file
+from ..sensors import matrix_quaternion
 from .conversions import stamp_ns, wrench_to_msg
 from .runner import config_file
 
@@ -70,10 +77,15 @@ def resident_memory(pid):
     return 0
 
 
-def run_target(name, rate, duration, domain_id, params_file, stamp_step=None):
+#: The optional sensors ``--sensors`` can publish.
+SENSORS = ('imu', 'loads')
+
+
+def run_target(name, rate, duration, domain_id, params_file, stamp_step=None, sensors=()):
     """Feed one target for ``duration`` s at ``rate`` Hz; return a dict of results.
 
-    Stamps are the sample times, or ``stamp_step`` s apart when given.
+    Stamps are the sample times, or ``stamp_step`` s apart when given. ``sensors``: the
+    optional sensors (:data:`SENSORS`) published with every JointState, at its stamp.
     """
     module, topic = TARGETS[name]
     robot, _ = load_robot_file(params_file)
@@ -96,9 +108,26 @@ def run_target(name, rate, duration, domain_id, params_file, stamp_step=None):
     spinner = threading.Thread(target=executor.spin, daemon=True)
     spinner.start()
     names = list(robot.cable_names)
+    imu_pub = node.create_publisher(Imu, 'imu', qos_profile_sensor_data) \
+        if 'imu' in sensors else None
+    loads_pub = node.create_publisher(JointState, 'cable_loads', qos_profile_sensor_data) \
+        if 'loads' in sensors else None
+    imu_msg = Imu()
+    imu_msg.angular_velocity_covariance[0] = -1.0
+    imu_msg.linear_acceleration_covariance[0] = -1.0
+    loads_msg = JointState(name=names)
 
     def publish(i, stamp):
         wrench_pub.publish(wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))
+        if imu_pub is not None:
+            o = imu_msg.orientation
+            o.x, o.y, o.z, o.w = matrix_quaternion(rotation_matrix(*path.poses[i][3:])).tolist()
+            imu_msg.header.stamp = stamp
+            imu_pub.publish(imu_msg)
+        if loads_pub is not None:
+            loads_msg.effort = [float(v) for v in path.exit_tensions[i]]
+            loads_msg.header.stamp = stamp
+            loads_pub.publish(loads_msg)
         msg = JointState(name=names, position=[float(v) for v in path.lengths[i]])
         msg.header.stamp = stamp
         joints_pub.publish(msg)
@@ -174,7 +203,10 @@ def main(argv=None):
     parser.add_argument('--bad-stamps', type=float, nargs='?', const=1e-6, default=None,
                         metavar='STEP', help='add the overload run with stamps STEP s apart '
                         '(default 1e-6)')
+    parser.add_argument('--sensors', nargs='+', choices=SENSORS, default=[],
+                        help='optional sensors published with every JointState')
     args = parser.parse_args(argv)
+    sensors = tuple(args.sensors)
     base = 60 + os.getpid() % 40
     runs = [(t, args.rate, args.duration, None) for t in args.targets]
     if args.overload > 0:
@@ -184,16 +216,18 @@ def main(argv=None):
                          args.bad_stamps))
     if args.memory_duration > 0:
         runs.append(('fk_node', args.rate, args.memory_duration, None))
-    header = (f'{"target":>14} {"Hz":>6} {"s":>5} {"sent":>7} {"answered":>9} {"share %":>8} '
+    header = (f'{"target":>18} {"Hz":>6} {"s":>5} {"sent":>7} {"answered":>9} {"share %":>8} '
               f'{"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} {"CPU ms/msg":>10} '
               f'{"RSS start MB":>12} {"RSS end MB":>10} {"growth %":>8}')
     lines = []
     for k, (target, rate, duration, stamp_step) in enumerate(runs):
         print(f'running {target} for {duration:g} s at {rate:g} Hz...', flush=True)
-        row = run_target(target, rate, duration, base + k, args.params, stamp_step)
+        used = () if target == 'echo' else sensors
+        row = run_target(target, rate, duration, base + k, args.params, stamp_step, used)
         growth = 100.0 * (row['memory_end'] / row['memory_start'] - 1.0)
-        label = target if stamp_step is None else target + '/bad'
-        lines.append(f'{label:>14} {rate:6.0f} {duration:5.0f} {row["sent"]:7d} '
+        label = target + ''.join('+' + sensor for sensor in used) + \
+            ('' if stamp_step is None else '/bad')
+        lines.append(f'{label:>18} {rate:6.0f} {duration:5.0f} {row["sent"]:7d} '
                      f'{row["answered"]:9d} {100 * row["share"]:8.3f} {row["p50"] * 1e3:7.3f} '
                      f'{row["p99"] * 1e3:7.3f} {row["max"] * 1e3:7.2f} '
                      f'{row["cpu_per_message"] * 1e3:10.3f} {row["memory_start"] / 1e6:12.1f} '
