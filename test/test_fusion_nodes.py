@@ -19,7 +19,7 @@ from cdpr_fk_ros.csvio import log_columns
 from cdpr_fk_ros.kinematics import rotation_matrix
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import default_tensions, ground_truth_path, sample_gravity_path, spiral
-from cdpr_fk_ros.robot import load_robot_file
+from cdpr_fk_ros.robot import load_robot_file, RobotDescriptionError
 from cdpr_fk_ros.ros.contract import decode, SOLVE_INFO_FIELDS, suspect_names
 from cdpr_fk_ros.ros.conversions import stamp_ns, wrench_to_msg
 from cdpr_fk_ros.ros.fk_node import FKNode
@@ -274,3 +274,22 @@ def test_swivel_angles_in_joint_states_or_swivel_encoders_are_fused(domain_id):
     assert [info['chi2_dof'] for info in infos] == [4.0, 3.0, 4.0]
     # Exact readings: chi^2 near 0; the wrong reading of row 2 (1 rad off) was not used.
     assert all(info['converged'] == 1.0 and info['chi2'] < 1e-6 for info in infos), infos
+
+
+def test_the_sensor_keys_are_node_parameters_and_bad_ones_are_refused_by_name(domain_id):
+    with ros_context(domain_id) as (context, _):
+        fk = fk_node(context, robot__imu_orientation=[0.0, 0.0, 0.0, 1.0],
+                     imu__use_yaw=False, noise__load_stddev=[0.5, 0.6, 0.7, 0.8],
+                     imu__pairing='latest', loads__pairing='off')
+        sensors = fk.sensor_model.sensors
+        assert sensors.use_yaw is False
+        assert sensors.load_stddev.tolist() == [0.5, 0.6, 0.7, 0.8]
+        assert fk.estimator.fusion.model is fk.sensor_model
+        assert fk.sensor_kinds == ('imu',)                  # no pulleys: no swivels
+        assert fk.scheduler.sensors['imu'].pairing == 'latest'
+        assert not any(s.topic_name.endswith('cable_loads') for s in fk.subscriptions)
+        fk.destroy_node()
+        with pytest.raises(RobotDescriptionError, match='robot.imu_orientation must be a unit'):
+            fk_node(context, robot__imu_orientation=[0.0, 0.0, 0.0, 2.0])
+        with pytest.raises(ValueError, match='imu.pairing must be one of'):
+            fk_node(context, imu__pairing='nearest')
