@@ -15,7 +15,7 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
-from cdpr_fk_ros.csvio import log_columns
+from cdpr_fk_ros.csvio import log_columns, read_path_csv
 from cdpr_fk_ros.kinematics import rotation_matrix
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import default_tensions, ground_truth_path, sample_gravity_path, spiral
@@ -224,6 +224,11 @@ def test_the_calibration_log_has_the_bench_input_columns_every_log_every_th_row(
         assert loads == (['', repr(float(PATH.exit_tensions[2][1])), '', ''] if i == 2
                          else [''] * 4)
         assert all(row[columns[f'meas_swivel_{k + 1}']] == '' for k in range(4))
+    # The log is bench input: the bench reads it, sensors and all.
+    rows = read_path_csv(log, 4)
+    assert [row.error for row in rows] == [''] * 3
+    assert rows[1].readings.loads[1] == PATH.exit_tensions[2][1]
+    assert rows[0].readings.loads is None and rows[0].readings.imu_quaternion is not None
 
 
 def test_a_log_file_with_another_header_is_refused_naming_it(domain_id, tmp_path):
