@@ -353,8 +353,7 @@ def declare_robot(node):
     # rclpy ignores an override nobody declares: a misspelt robot key would fall back to
     # its default unseen. Hand every robot.* override to the loader, which refuses it.
     values = {key: None for key in getattr(node, '_parameter_overrides', {})
-              if key.startswith('robot.') and key not in ROBOT_KEYS
-              and key not in SENSOR_KEYS}
+              if key.startswith('robot.') and key not in ROBOT_KEYS and key not in SENSOR_KEYS}
     for key, (_, description) in list(ROBOT_KEYS.items()) + list(NOISE_KEYS.items()) + [
             (key, (None, description)) for key, (_, description) in SENSOR_KEYS.items()
             if key not in ROBOT_KEYS and key not in NOISE_KEYS]:
