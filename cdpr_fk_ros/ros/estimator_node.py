@@ -150,7 +150,8 @@ class EstimatorNode(Node):
             if params['log_file'] else None
         self.log_every = params['log_every']
         self.logged = 0                 # measurements that could be logged, so far
-        # The last three solved positions (stamp ns, m): how far from quasi-static.
+        # The last three solved positions (the scheduler's clock, ns: the stamps while they
+        # are trusted; m): how far from quasi-static.
         self.positions = collections.deque(maxlen=3)
         self.last_readings = None
         self.last_sensor_rejection = ''
@@ -534,7 +535,7 @@ class EstimatorNode(Node):
             return
         self.counts['answered'] += 1
         self.answered_times.append(time.monotonic())
-        self.positions.append((measurement.stamp, result.pose[:3]))
+        self.positions.append((measurement.time, result.pose[:3]))
         self._publish(result, stamp)
         self.on_solved(measurement.stamp, lengths, wrench, result)
 
