@@ -23,6 +23,7 @@ from cdpr_fk_ros.robot import load_robot_file, RobotDescriptionError
 from cdpr_fk_ros.ros.contract import decode, SOLVE_INFO_FIELDS, suspect_names
 from cdpr_fk_ros.ros.conversions import stamp_ns, wrench_to_msg
 from cdpr_fk_ros.ros.fk_node import FKNode
+from cdpr_fk_ros.ros.lm_node import LMNode
 from cdpr_fk_ros.sensors import matrix_quaternion
 
 from conftest import PAPER_YAML
@@ -298,3 +299,28 @@ def test_the_sensor_keys_are_node_parameters_and_bad_ones_are_refused_by_name(do
             fk_node(context, robot__imu_orientation=[0.0, 0.0, 0.0, 2.0])
         with pytest.raises(ValueError, match='imu.pairing must be one of'):
             fk_node(context, imu__pairing='nearest')
+
+
+def test_lm_node_takes_the_sensors_too(domain_id):
+    with ros_context(domain_id) as (context, executor):
+        lm = LMNode(context=context, parameter_overrides=overrides(
+            PAPER_YAML, wrench_source='gravity', max_age=0.0, imu__use_yaw=False))
+        driver = Node('driver', context=context)
+        joints = driver.create_publisher(JointState, 'joint_states', qos_profile_sensor_data)
+        imu = driver.create_publisher(Imu, 'imu', 10)
+        infos = {}
+        driver.create_subscription(Float64MultiArray, 'lm/solve_info', lambda msg: infos.update(
+            {decode(msg, SOLVE_INFO_FIELDS)['stamp_sec']: decode(msg, SOLVE_INFO_FIELDS)}), 10)
+        for node in (lm, driver):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: joints.get_subscription_count() and
+                          imu.get_subscription_count() and
+                          lm.info_pub.get_subscription_count(), timeout=20)
+        stamp = Time(sec=60)
+        imu.publish(imu_msg(PATH.poses[0], stamp))
+        assert spin_until(executor, lambda: lm.counts['imu received'] == 1, timeout=10)
+        joints.publish(joints_msg(PATH.lengths[0], stamp))
+        assert spin_until(executor, lambda: 60.0 in infos, timeout=20)
+    # Without yaw only the tilt enters: 2 rows.
+    assert infos[60.0]['converged'] == 1.0 and infos[60.0]['chi2_dof'] == 2.0
+    assert infos[60.0]['chi2_p'] > 0.001
