@@ -20,6 +20,10 @@ Input (header row, comma separated; extra columns are ignored):
     ``loads.end: platform``);
   - ``meas_swivel_1..meas_swivel_m``: swivel encoders, rad (robots with swivel pulleys).
 
+A calibration log (fk_node's ``log_file``) is input rows in the columns of
+:func:`log_columns`: the lengths as the encoders read them, the wrench used, ``time`` (the
+JointState's stamp, s) and the sensors.
+
 Output, one row per input row, in order:
 ``x,y,z,roll,pitch,yaw,t_1..t_m,te_1..te_m,solve_time_s,iterations,loss,converged,slack,
 stability_margin,solutions,solutions_complete,energy_gap,branch_excess,sd_x,sd_y,sd_z,
@@ -100,6 +104,11 @@ def sensor_columns(m, kinds=SENSOR_KINDS):
     columns = {'imu': list(IMU_ORIENTATION_COLUMNS + IMU_RATE_COLUMNS + IMU_FORCE_COLUMNS),
                'loads': load_columns(m), 'swivels': measured_swivel_columns(m)}
     return [name for kind in SENSOR_KINDS if kind in kinds for name in columns[kind]]
+
+
+def log_columns(m):
+    """Columns of a calibration log: ``l_1..l_m, fx..tz, time``, then :func:`sensor_columns`."""
+    return length_columns(m) + list(WRENCH_COLUMNS) + [TIME_COLUMN] + sensor_columns(m)
 
 
 def output_columns(m):
@@ -238,9 +247,11 @@ class SensorColumns:
     swivels: object = None
 
     def readings(self, i):
-        """Row i as :class:`~cdpr_fk_ros.sensors.Readings` (an orientation with NaN: None)."""
+        """Row i as :class:`~cdpr_fk_ros.sensors.Readings` (a group all empty in the row, or an
+        orientation with NaN: None)."""
         def row(values):
-            return None if values is None else values[i]
+            # A group whose cells are all empty in this row: no reading.
+            return None if values is None or not np.isfinite(values[i]).any() else values[i]
         quaternion = row(self.imu_quaternion)
         if quaternion is not None and not np.isfinite(quaternion).all():
             quaternion = None
