@@ -20,6 +20,7 @@ ends. It prints, per robot:
 """
 
 import argparse
+import dataclasses
 import math
 import sys
 import time
@@ -38,6 +39,8 @@ IMU_SD = math.radians(0.5)
 LOAD_SD = 0.5
 SLIP = 5e-3
 SETS = ('lengths', 'imu', 'loads', 'both')
+#: The slip path's least tension, as a share of m_E g / m.
+SPIRAL_MIN_TENSION = 0.2
 
 
 def bench_robot_parameters(m, seed):
@@ -133,10 +136,13 @@ def spiral_path(robot, count):
     waypoints, from 0.3 to 0.6 of the lowest exit point's height), every cable taut.
 
     Each waypoint keeps its x, y and z; its yaw is the one nearest the previous waypoint's,
-    on a 0.02 rad grid within +/-0.6 rad, at which a stable equilibrium exists (statics fix
-    roll, pitch and the tensions: :func:`cdpr_fk_ros.path.gravity_path`); a waypoint with
-    none is left out.
+    on a 0.02 rad grid within +/-0.6 rad, at which a stable equilibrium exists with every
+    tension at least SPIRAL_MIN_TENSION of m_E g / m (statics fix roll, pitch and the
+    tensions: :func:`cdpr_fk_ros.path.gravity_path`): a path inside the static workspace,
+    not along its slack boundary, where a 5 mm slip changes which cables are taut. A
+    waypoint with none is left out.
     """
+    inside = dataclasses.replace(robot, min_tension=SPIRAL_MIN_TENSION * robot.weight / robot.m)
     centre = robot.exit_points[:, :2].mean(axis=0)
     reach = np.linalg.norm(robot.exit_points[:, :2] - centre, axis=1).min()
     low = robot.exit_points[:, 2].min()
@@ -149,7 +155,7 @@ def spiral_path(robot, count):
         for candidate in grid[np.argsort(np.abs(grid - yaw))]:
             pose[5] = candidate
             try:
-                gravity_path(robot, [pose])
+                gravity_path(inside, [pose])
             except ValueError:
                 continue
             yaw = candidate
