@@ -25,13 +25,14 @@ from scipy.linalg.lapack import dpotrf
 
 from .admissibility import Admissibility
 from .branches import BranchWatch
+from .dynamics import inertial_wrench
 from .equilibrium import euler_angles, potential_energy, relax, scale_stiffness
 from .fusion import Fusion
 from .kinematics import (applied_wrench, attachment_positions, elongated_lengths,
                          homogenized_wrench, rotation_matrix, wrench_matrix)
 from .pulley import swivel_angles, swivel_references
 from .residual import DEFAULT_MU, make_residual
-from .sensors import SensorModel
+from .sensors import quaternion_matrix, SensorModel
 from .robot import center_of_mass_value, MAX_STRAIN, platform_mass_value
 
 #: A slack cable whose ends are farther apart than its length by more than this (m) must
@@ -503,11 +504,13 @@ class Estimator:
         """
         start = time.perf_counter()
         self.stamp = None if stamp is None else float(stamp)
+        covariance = None
         try:
-            x = check_measurement(self.robot, lengths, wrench, self.max_length,
-                                  self.max_wrench)
             if readings is not None and self.fusion is not None:
                 self.fusion.model.validate(readings)
+                wrench, covariance = self._inertial(wrench, readings)
+            x = check_measurement(self.robot, lengths, wrench, self.max_length,
+                                  self.max_wrench)
         except (MeasurementError, ValueError) as error:
             return SolveResult.failed(self.robot.m, str(error))
         lengths = x[:self.robot.m]
@@ -561,15 +564,42 @@ class Estimator:
         if result.converged and self.watch is not None:
             self.watch.after(result, x, self.stamp, self.found_equilibria)
         if result.converged and readings is not None and self.fusion is not None and \
-                not readings.empty():
-            self._fuse(result, x, readings)
+                (covariance is not None or not readings.empty()):
+            self._fuse(result, x, readings, covariance)
         result.solve_time = time.perf_counter() - start
         return result
 
-    def _fuse(self, result, x, readings):
+    def _inertial(self, wrench, readings):
+        """With ``imu.use_acceleration`` and a specific force in ``readings``: the wrench
+        input plus the platform's inertial wrench (:func:`cdpr_fk_ros.dynamics.inertial_wrench`)
+        and this message's input covariance, which adds the inertial wrench's; else (wrench,
+        None). It is taken at the last solution's orientation (the IMU's own for a first
+        message: its 0.5 degrees turn m g by 0.5 N, which the covariance leaves out; the last
+        solution's error is a tenth of that, its motion since then about as much); without
+        either it is left out."""
+        sensors = self.fusion.model.sensors
+        if not sensors.use_acceleration or readings.specific_force is None:
+            return wrench, None
+        if self.last is not None:
+            pose = self.last[:6]
+        elif readings.imu_quaternion is not None:
+            rotation = sensors.world_rotation @ quaternion_matrix(readings.imu_quaternion) @ \
+                sensors.imu_rotation.T
+            pose = np.concatenate([np.zeros(3), euler_angles(rotation)])
+        else:
+            return wrench, None
+        inertial = inertial_wrench(self.robot, sensors, pose, readings.specific_force,
+                                   readings.angular_velocity)
+        m = self.robot.m
+        covariance = self.fusion.covariance.copy()
+        covariance[m:, m:] += inertial.covariance
+        return np.asarray(wrench, dtype=float) + inertial.wrench, covariance
+
+    def _fuse(self, result, x, readings, covariance=None):
         """Replace a converged square result by the fused estimate, checked again."""
         y, inputs, info, result.loss, taut = self.fusion.fuse(
-            self.problem, result.solution, result.taut, x, readings, self.loss_threshold)
+            self.problem, result.solution, result.taut, x, readings, self.loss_threshold,
+            covariance)
         if info is None:
             result.refuse('the fused solve failed: the cable equations could not be '
                           'solved at the fused inputs')

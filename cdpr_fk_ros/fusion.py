@@ -244,32 +244,40 @@ class Fusion:
         if covariance.shape != (m + 6, m + 6) or not np.isfinite(covariance).all():
             raise ValueError(f'measurement_covariance must be a finite {m + 6} x {m + 6} '
                              f'matrix, got shape {covariance.shape}')
-        self.soft = np.flatnonzero(np.diag(covariance) > 0.0)
-        block = covariance[np.ix_(self.soft, self.soft)]
-        try:
-            self._whitener = np.linalg.inv(np.linalg.cholesky(0.5 * (block + block.T)))
-        except np.linalg.LinAlgError:
-            raise ValueError('measurement_covariance must be positive definite on the '
-                             'inputs with noise') from None
-        self.names = [(length_columns(m) + list(WRENCH_COLUMNS))[i] for i in self.soft]
+        self._inputs = length_columns(m) + list(WRENCH_COLUMNS)
+        self.covariance = covariance
+        self.weights = self._weights(covariance)
         # Every measurement row a message can carry, and each measurement's rows.
         sensor_rows = [('imu', ['imu.x', 'imu.y', 'imu.z'])] + [
             (f'{kind}_{i + 1}', [f'{kind}_{i + 1}']) for kind in ('load', 'meas_swivel')
             for i in range(m)]
-        channels = self.names + [c for _, rows in sensor_rows for c in rows]
-        candidates = {name: [i] for i, name in enumerate(self.names)}
+        channels = self._inputs + [c for _, rows in sensor_rows for c in rows]
+        candidates = {name: [i] for i, name in enumerate(self._inputs)}
         for name, rows in sensor_rows:
             candidates[name] = [channels.index(c) for c in rows]
         self.tracker = FaultTracker(channels, candidates, window)
         # The last fused estimate: (y, its soft inputs' correction, active set), or None.
         self._carry = None
 
+    def _weights(self, covariance):
+        """(soft, L^-1, their names) of an input covariance: the inputs with noise, the
+        whitener of their block, and their bench column names."""
+        soft = np.flatnonzero(np.diag(covariance) > 0.0)
+        block = covariance[np.ix_(soft, soft)]
+        try:
+            whitener = np.linalg.inv(np.linalg.cholesky(0.5 * (block + block.T)))
+        except np.linalg.LinAlgError:
+            raise ValueError('the measurement covariance must be positive definite on the '
+                             'inputs with noise') from None
+        return soft, whitener, [self._inputs[i] for i in soft]
+
     def reset(self):
         """Forget the evidence of past rows and the last estimate."""
         self.tracker.reset()
         self._carry = None
 
-    def fuse(self, problem, solution, taut, x, readings, loss_threshold=1e-14):
+    def fuse(self, problem, solution, taut, x, readings, loss_threshold=1e-14,
+             covariance=None):
         """The fused estimate for one message, from the square solution.
 
         Parameters
@@ -284,6 +292,9 @@ class Fusion:
         readings : Readings
         loss_threshold : float
             The cable equations hold when their loss |r|^2 is at most this.
+        covariance : ndarray, shape (m + 6, m + 6), optional
+            This message's input covariance, when it is not the one given at construction
+            (an inertial wrench adds its own to the wrench's).
 
         Returns
         -------
@@ -297,11 +308,12 @@ class Fusion:
             The active set of the estimate: the square solve's, or the last message's when
             its estimate explains the readings better.
         """
+        weights = self.weights if covariance is None else self._weights(
+            np.asarray(covariance, dtype=float))
         base = problem
         problem = copy.copy(base)
         problem.set_taut(taut)
-        soft = self.soft
-        found = self._descend(problem, solution, x, x, readings, loss_threshold)
+        found = self._descend(problem, solution, x, x, readings, loss_threshold, weights)
         carry, self._carry = self._carry, None
         if (found is None or found[9] < ALARM_P) and carry is not None:
             # A persistent fault: from the last message's fused estimate, with its active
@@ -309,25 +321,25 @@ class Fusion:
             # inputs may have left the branch that the true inputs' solution follows, or
             # made a cable slack that a load cell sees pull).
             start = np.array(x, dtype=float)
-            start[soft] += carry[1]
+            start[weights[0]] += carry[1][weights[0]]
             other_problem = copy.copy(base)
             other_problem.set_taut(carry[2])
             other = self._descend(other_problem, carry[0], start, x, readings,
-                                  loss_threshold)
+                                  loss_threshold, weights)
             if other is not None and (found is None or other[8] < found[8]):
                 found, problem, taut = other, other_problem, carry[2]
         if found is None:
             return None, np.array(x, dtype=float), None, math.nan, taut
         y, inputs, loss, dy_dx, a, rho, rows, steps = found[:8]
-        self._carry = (y, inputs[soft] - x[soft], np.array(taut))
-        info = self._result(problem, y, taut, inputs, a, rho, rows, steps)
+        self._carry = (y, inputs - x, np.array(taut))
+        info = self._result(problem, y, taut, inputs, a, rho, rows, steps, weights)
         return y, inputs, info, loss, np.array(taut)
 
-    def _descend(self, problem, solution, start, x, readings, loss_threshold):
+    def _descend(self, problem, solution, start, x, readings, loss_threshold, weights):
         """Gauss-Newton over the soft inputs from ``start`` (y ``solution`` near its
         root): (y, inputs, loss, dy/dx, A, rho, rows, steps, chi2, p), or None when the
         cable equations could not be solved along the way."""
-        soft = self.soft
+        soft, whitener = weights[:2]
         y, inputs = np.array(solution, dtype=float), np.array(start, dtype=float)
         steps, last = 0, math.inf
         while True:
@@ -338,12 +350,12 @@ class Fusion:
             target = problem.target(inputs)
             dy_dx = -dgesv(jacobian, _measurement_jacobian(problem, inputs, y, target))[2]
             rows = self.model.rows(problem, y, inputs, readings)
-            a = np.vstack([self._whitener, (rows.jac_y @ dy_dx + rows.jac_x)[:, soft]])
-            rho = np.concatenate([self._whitener @ (inputs[soft] - x[soft]), rows.values])
+            a = np.vstack([whitener, (rows.jac_y @ dy_dx + rows.jac_x)[:, soft]])
+            rho = np.concatenate([whitener @ (inputs[soft] - x[soft]), rows.values])
             if steps and last <= LINEAR_STEP:
                 break
             step = -np.linalg.solve(a.T @ a, a.T @ rho)
-            last = np.abs(self._whitener @ step).max(initial=0.0)
+            last = np.abs(whitener @ step).max(initial=0.0)
             if steps >= MAX_STEPS or last <= STEP_TOLERANCE:
                 break
             inputs[soft] += step
@@ -371,8 +383,8 @@ class Fusion:
             y = y - step
         return None
 
-    def _result(self, problem, y, taut, inputs, a, rho, rows, steps):
-        soft = self.soft
+    def _result(self, problem, y, taut, inputs, a, rho, rows, steps, weights):
+        soft, _, names = weights
         k = len(rows.values)
         information = a.T @ a
         inverse = np.linalg.inv(information)
@@ -389,13 +401,13 @@ class Fusion:
         if dof == 0:
             chi2 = math.nan
         # Every measurement's rows: the soft inputs first, then the sensors'.
-        groups = [(name, [i]) for i, name in enumerate(self.names)] + [
+        groups = [(name, [i]) for i, name in enumerate(names)] + [
             (name, [len(soft) + j for j in index]) for name, index in rows.groups]
         projection = np.eye(len(rho)) - a @ inverse @ a.T
         alarm = dof > 0 and p < ALARM_P
         if dof > 0:
             # The rows by channel: an IMU's are its axes (its tilt's two, the first two).
-            channels = list(self.names)
+            channels = list(names)
             for name, index in rows.groups:
                 channels += ['imu.x', 'imu.y', 'imu.z'][:len(index)] if name == 'imu' \
                     else [name]
