@@ -16,7 +16,10 @@ ends. It prints, per robot:
 * **false alarms**: rows below p = 0.001 out of the clean rows (both sensors);
 * **slip**: along a spiral, one cable's encoder reads 5 mm long from row k on: the rows
   until chi2_p < 0.001, and the share of rows from k + 50 on whose ``suspect`` names that
-  cable's length alone.
+  cable's length alone;
+* **moving**: the spiral traversed with 1 m/s^2 (quasi-dynamic equilibria,
+  :func:`cdpr_fk_ros.path.moving_path`), IMU and loads: the z RMS with and without
+  ``imu.use_acceleration``, and the errors of the quasi-static estimate.
 """
 
 import argparse
@@ -29,9 +32,11 @@ import numpy as np
 
 from .fusion import ALARM_P, SUSPECT_WINDOW
 from .methods import make_estimator
-from .path import gravity_path, sample_gravity_path
+from .csvio import (IMU_FORCE_COLUMNS, IMU_ORIENTATION_COLUMNS, IMU_RATE_COLUMNS,
+                    load_columns, SensorColumns)
+from .path import gravity_path, moving_path, sample_gravity_path, simulate_sensors
 from .robot import noise_from_parameters, robot_from_parameters
-from .sensors import matrix_quaternion, Readings, sensor_model
+from .sensors import sensor_model, sensors_from_parameters
 from .uncertainty import solution_covariance
 
 LENGTH_SD = 2e-4
@@ -70,29 +75,27 @@ def bench_robot_parameters(m, seed):
     }
 
 
-def _rotation(vector):
-    angle = float(np.linalg.norm(vector))
-    if angle == 0.0:
-        return np.eye(3)
-    k = vector / angle
-    cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + math.sin(angle) * cross + (1.0 - math.cos(angle)) * cross @ cross
+def noisy_rows(robot, params, path, rng, kinds=('imu', 'loads')):
+    """Per waypoint (lengths with the bench's noise, Readings of the simulated sensors:
+    :func:`cdpr_fk_ros.path.simulate_sensors` with the robot file's noise)."""
+    sensors = sensors_from_parameters(params, robot)
+    columns = simulate_sensors(robot, sensors, path, kinds, rng)
+    table = SensorColumns(**{field: np.column_stack([columns[c] for c in names])
+                             for field, names in (
+                                 ('imu_quaternion', IMU_ORIENTATION_COLUMNS),
+                                 ('angular_velocity', IMU_RATE_COLUMNS),
+                                 ('specific_force', IMU_FORCE_COLUMNS),
+                                 ('loads', load_columns(robot.m)))
+                             if names[0] in columns})
+    lengths = path.lengths + rng.normal(0.0, LENGTH_SD, path.lengths.shape)
+    return [(lengths[k], table.readings(k)) for k in range(len(path))]
 
 
-def noisy_rows(model, path, rng):
-    """Per waypoint (lengths, IMU quaternion, loads), the noise drawn at the bench's levels."""
-    rows = []
-    for pose, lengths, exit_tensions in zip(path.poses, path.lengths, path.exit_tensions):
-        turn = _rotation(rng.normal(0.0, IMU_SD, 3))
-        rows.append((lengths + rng.normal(0.0, LENGTH_SD, len(lengths)),
-                     matrix_quaternion(model.imu_prediction(pose) @ turn),
-                     exit_tensions + rng.normal(0.0, LOAD_SD, len(lengths))))
-    return rows
-
-
-def _readings(kind, quaternion, loads):
-    return Readings(imu_quaternion=quaternion if kind in ('imu', 'both') else None,
-                    loads=loads if kind in ('loads', 'both') else None)
+def _readings(kind, readings):
+    """The readings of one sensor set (:data:`SETS`)."""
+    return dataclasses.replace(
+        readings, imu_quaternion=readings.imu_quaternion if kind in ('imu', 'both') else None,
+        loads=readings.loads if kind in ('loads', 'both') else None)
 
 
 def calibration(robot, params, path, rows, method):
@@ -107,12 +110,10 @@ def calibration(robot, params, path, rows, method):
         estimator = make_estimator(method, robot, params)
         estimator.set_fusion(model, covariance)
         z, position, orientation, alarms = [], [], [], 0
-        for truth_pose, truth_t, (lengths, quaternion, loads) in zip(
-                path.poses, path.tensions, rows):
+        for truth_pose, truth_t, (lengths, readings) in zip(path.poses, path.tensions, rows):
             # Seeded at the truth: this is the uncertainty's test, not the cold start's.
             estimator.seed(np.concatenate([truth_pose, truth_t]))
-            result = estimator.solve(lengths, wrench, readings=_readings(kind, quaternion,
-                                                                         loads))
+            result = estimator.solve(lengths, wrench, readings=_readings(kind, readings))
             if not result.converged:
                 continue
             if result.fusion is not None:
@@ -172,12 +173,11 @@ def slip(robot, params, path, rows, cable, start, method):
     estimator.set_fusion(sensor_model(params, robot), noise.covariance(wrench_known=True))
     wrench = robot.gravity_wrench()
     first, named, counted, before = None, 0, 0, 0
-    for k, (lengths, quaternion, loads) in enumerate(rows):
+    for k, (lengths, readings) in enumerate(rows):
         lengths = lengths.copy()
         if k >= start:
             lengths[cable] += SLIP
-        result = estimator.solve(lengths, wrench, readings=_readings('both', quaternion,
-                                                                     loads))
+        result = estimator.solve(lengths, wrench, readings=_readings('both', readings))
         fusion = result.fusion
         alarm = fusion is not None and fusion.alarm
         if k < start:
@@ -188,6 +188,41 @@ def slip(robot, params, path, rows, cable, start, method):
             counted += 1
             named += fusion is not None and fusion.suspect == f'l_{cable + 1}'
     return first, named / max(counted, 1), before
+
+
+def moving(robot, params, rng, yaw=0.0, acceleration=1.0, waypoints=200, method='ufknn'):
+    """The spiral traversed with ``acceleration`` (:func:`cdpr_fk_ros.path.moving_path`),
+    at a constant ``yaw``, IMU and loads simulated: per imu.use_acceleration (False, True),
+    (z RMS per value, median and largest position error m, median and largest orientation
+    error rad, rows converged, rows)."""
+    sensors = sensors_from_parameters(params, robot)
+    centre = robot.exit_points[:, :2].mean(axis=0)
+    reach = np.linalg.norm(robot.exit_points[:, :2] - centre, axis=1).min()
+    low = robot.exit_points[:, 2].min()
+    path = moving_path(robot, sensors, acceleration, center=tuple(centre),
+                       radius=0.15 * reach, z_start=0.3 * low, z_end=0.45 * low, turns=2.0,
+                       waypoints=waypoints, orientation=(0.0, 0.0, yaw))
+    rows = noisy_rows(robot, params, path, rng)
+    out = {}
+    for use in (False, True):
+        flagged = dict(params, **{'imu.use_acceleration': use})
+        estimator = make_estimator(method, robot, flagged)
+        estimator.set_fusion(sensor_model(flagged, robot),
+                             noise_from_parameters(flagged, robot).covariance(True))
+        z, position, orientation = [], [], []
+        for (lengths, readings), pose, tensions in zip(rows, path.poses, path.tensions):
+            result = estimator.solve(lengths, robot.gravity_wrench(),
+                                     readings=_readings('both', readings))
+            if not result.converged:
+                continue
+            error = result.y - np.concatenate([pose, tensions])
+            z.append(error / np.sqrt(np.diag(result.fusion.covariance)))
+            position.append(np.abs(error[:3]).max())
+            orientation.append(np.abs(error[3:6]).max())
+        out[use] = (np.sqrt((np.array(z) ** 2).mean(axis=0)), np.median(position),
+                    np.max(position), np.median(orientation), np.max(orientation), len(z),
+                    len(path))
+    return out
 
 
 def main(argv=None):
@@ -207,9 +242,8 @@ def main(argv=None):
         m = 6 if number % 3 == 2 else 4
         params = bench_robot_parameters(m, args.seed + number)
         robot = robot_from_parameters(params)
-        model = sensor_model(params, robot)
         path = sample_gravity_path(robot, args.rows, rng=rng)
-        rows = noisy_rows(model, path, rng)
+        rows = noisy_rows(robot, params, path, rng)
         print(f'robot {number + 1}: m = {m}, {robot.platform_mass:.2f} kg, exit points up to '
               f'{np.abs(robot.exit_points[:, :2]).max():.2f} m out, '
               f'{robot.exit_points[:, 2].min():.2f}-{robot.exit_points[:, 2].max():.2f} m '
@@ -224,7 +258,7 @@ def main(argv=None):
                   + (f'; alarms {alarms}/{used} (p < {ALARM_P:g})' if kind != 'lengths'
                      else ''))
         spiral = spiral_path(robot, args.spiral)
-        spiral_rows = noisy_rows(model, spiral, rng)
+        spiral_rows = noisy_rows(robot, params, spiral, rng)
         start = len(spiral) // 4
         for cable in range(0, m, max(1, m // 4)):
             first, share, before = slip(robot, params, spiral, spiral_rows, cable, start,
@@ -233,6 +267,19 @@ def main(argv=None):
                   f'{len(spiral)}): alarm after {first} rows; named alone on '
                   f'{100 * share:.0f} % of rows from {SUSPECT_WINDOW} rows after; '
                   f'alarms before the slip {before}/{start}')
+        try:
+            motion = moving(robot, params, rng, float(np.median(spiral.poses[:, 5])),
+                            method=args.method)
+        except ValueError as error:
+            print(f'  moving at 1 m/s^2: no path ({error})')
+            motion = {}
+        for use, (rms, p50, pmax, o50, omax, used, total) in motion.items():
+            print(f'  moving at 1 m/s^2, imu.use_acceleration {str(use).lower()}: z RMS '
+                  f'{rms.min():.3f}-{rms.max():.3f} (pose ' + ' '.join(
+                      f'{v:.2f}' for v in rms[:6]) + f'); error position median '
+                  f'{p50 * 1e3:.3f} mm, max {pmax * 1e3:.3f} mm; orientation median '
+                  f'{math.degrees(o50):.3f} deg, max {math.degrees(omax):.3f} deg; '
+                  f'{used}/{total} rows')
     print(f'total {time.perf_counter() - start_time:.0f} s')
     return 0
 
