@@ -49,6 +49,7 @@ when it raises the alarm, p < ALARM_P.
 
 from collections import deque
 import copy
+import functools
 from dataclasses import dataclass, field
 import math
 from types import SimpleNamespace
@@ -58,7 +59,7 @@ from scipy.linalg.lapack import dgesv
 from scipy.special import chdtrc
 
 from .csvio import WRENCH_COLUMNS, length_columns
-from .uncertainty import solution_covariance
+from .uncertainty import measurement_jacobian, solution_covariance
 
 #: A row raises the alarm when its chi^2 p-value is below this.
 ALARM_P = 1e-3
@@ -99,10 +100,11 @@ class FusionResult:
         '' without an alarm.
     inputs : ndarray, shape (m + 6,)
         The fused estimate of the true inputs x.
-    covariance : ndarray, shape (6 + m, 6 + m)
-        Of the reported [pose; tensions].
     input_covariance : ndarray, shape (m + 6, m + 6)
         Of ``inputs`` (zero for those held exact).
+    covariance : ndarray, shape (6 + m, 6 + m)
+        Of the reported [pose; tensions]: computed when first asked for (a query: it
+        changes nothing else).
     residuals : dict
         Measurement name -> its whitened residual(s) at the estimate (tuple of floats).
     steps : int
@@ -115,19 +117,18 @@ class FusionResult:
     alarm: bool
     suspect: str
     inputs: np.ndarray
-    covariance: np.ndarray
     input_covariance: np.ndarray
     residuals: dict = field(default_factory=dict)
     steps: int = 0
+    #: (problem, y, taut): the fused solution, for the covariance.
+    solution: tuple = field(default=None, repr=False)
 
-
-def _measurement_jacobian(problem, x, y, target):
-    """dr/dx, shape (rows, m + 6) (the residual is linear in its target)."""
-    k = len(x)
-    old = np.broadcast_to(target, (k, k))
-    # The target is linear in x: each unit change moves it by the scale of its entry.
-    return problem.measurement_change(old + np.diag(problem.target(np.ones(k))), old,
-                                      np.broadcast_to(y, (k, len(y)))).T
+    @functools.cached_property
+    def covariance(self):
+        """See the class docstring."""
+        problem, y, taut = self.solution
+        return solution_covariance(problem, SimpleNamespace(solution=y, taut=taut),
+                                   self.inputs, self.input_covariance)
 
 
 class FaultTracker:
@@ -348,7 +349,7 @@ class Fusion:
                 return None
             y, loss, jacobian = solved
             target = problem.target(inputs)
-            dy_dx = -dgesv(jacobian, _measurement_jacobian(problem, inputs, y, target))[2]
+            dy_dx = -dgesv(jacobian, measurement_jacobian(problem, inputs, y, target))[2]
             rows = self.model.rows(problem, y, inputs, readings)
             a = np.vstack([whitener, (rows.jac_y @ dy_dx + rows.jac_x)[:, soft]])
             rho = np.concatenate([whitener @ (inputs[soft] - x[soft]), rows.values])
@@ -393,8 +394,6 @@ class Fusion:
         # (:func:`cdpr_fk_ros.uncertainty.solution_covariance`).
         input_covariance = np.zeros((len(inputs), len(inputs)))
         input_covariance[np.ix_(soft, soft)] = 0.5 * (inverse + inverse.T)
-        covariance = solution_covariance(problem, SimpleNamespace(solution=y, taut=taut),
-                                         inputs, input_covariance)
         chi2 = float(rho @ rho)
         dof = k
         p = float(chdtrc(dof, chi2)) if dof > 0 else math.nan
@@ -414,5 +413,5 @@ class Fusion:
             self.tracker.add(channels, projection @ rho, projection)
         suspect = self.tracker.suspect() if alarm else ''
         residuals = {name: tuple(rho[index].tolist()) for name, index in groups}
-        return FusionResult(chi2, dof, p, alarm, suspect, inputs.copy(), covariance,
-                            input_covariance, residuals, steps)
+        return FusionResult(chi2, dof, p, alarm, suspect, inputs.copy(), input_covariance,
+                            residuals, steps, (problem, y.copy(), np.array(taut)))

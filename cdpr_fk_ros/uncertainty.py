@@ -72,12 +72,13 @@ EP_SWEEPS = 10
 EP_TOLERANCE = 1e-3
 
 
-def _measurement_jacobian(problem, x, y, target):
+def measurement_jacobian(problem, x, y, target):
     """dr/dx, shape (rows, m + 6): the residual is linear in the target, and the target in
-    x, so column by column."""
+    x, so all columns at once."""
     k = len(x)
-    moved = np.array([problem.target(x + e) for e in np.eye(k)])
-    return problem.measurement_change(moved, np.broadcast_to(target, moved.shape),
+    old = np.broadcast_to(target, (k, k))
+    # The target is linear in x: each unit change moves it by the scale of its entry.
+    return problem.measurement_change(old + np.diag(problem.target(np.ones(k))), old,
                                       np.broadcast_to(y, (k, len(y)))).T
 
 
@@ -85,7 +86,7 @@ def _propagation(problem, y, x, target):
     """dy/dx, shape (n, m + 6), for the problem's active set, and its residual and
     Jacobian at y."""
     residual, jac = problem.evaluate(y, target)
-    return -np.linalg.solve(jac, _measurement_jacobian(problem, x, y, target)), residual, jac
+    return -np.linalg.solve(jac, measurement_jacobian(problem, x, y, target)), residual, jac
 
 
 def solution_covariance(problem, result, x, measurement_covariance, boundary=True):
@@ -161,7 +162,7 @@ def taut_tensions(problem, result, x, target=None):
     problem.set_taut(np.ones(m, dtype=bool))
     target = problem.target(x) if target is None else target
     residual, jac = problem.evaluate(y, target)
-    dr_dx = _measurement_jacobian(problem, x, y, target)
+    dr_dx = measurement_jacobian(problem, x, y, target)
     # Each length row depends on its own cable's tension only.
     slope = jac[np.arange(m), 6 + np.arange(m)]
     tau = np.where(result.taut, y[6:], y[6:] - residual[:m] / slope)
