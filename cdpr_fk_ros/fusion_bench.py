@@ -46,6 +46,8 @@ SLIP = 5e-3
 SETS = ('lengths', 'imu', 'loads', 'both')
 #: The slip path's least tension, as a share of m_E g / m.
 SPIRAL_MIN_TENSION = 0.2
+#: The slip spiral's radius, as a share of the exit points' least distance from their centre.
+SPIRAL_RADIUS = 0.25
 
 
 def bench_robot_parameters(m, seed):
@@ -133,8 +135,9 @@ def calibration(robot, params, path, rows, method):
 
 
 def spiral_path(robot, count):
-    """Gravity equilibria along a spiral about the workspace's middle (2 turns, count
-    waypoints, from 0.3 to 0.6 of the lowest exit point's height), every cable taut.
+    """Gravity equilibria along a spiral about the workspace's middle (2 turns of radius
+    SPIRAL_RADIUS, count waypoints, from 0.3 to 0.6 of the lowest exit point's height),
+    every cable taut.
 
     Each waypoint keeps its x, y and z; its yaw is the one nearest the previous waypoint's,
     on a 0.02 rad grid within +/-0.6 rad, at which a stable equilibrium exists with every
@@ -150,8 +153,8 @@ def spiral_path(robot, count):
     grid = np.linspace(-0.6, 0.6, 61)
     poses, yaw = [], 0.0
     for s in np.linspace(0.0, 1.0, count):
-        pose = np.array([centre[0] + 0.15 * reach * math.cos(4 * math.pi * s),
-                         centre[1] + 0.15 * reach * math.sin(4 * math.pi * s),
+        pose = np.array([centre[0] + SPIRAL_RADIUS * reach * math.cos(4 * math.pi * s),
+                         centre[1] + SPIRAL_RADIUS * reach * math.sin(4 * math.pi * s),
                          low * (0.3 + 0.3 * s), 0.0, 0.0, 0.0])
         for candidate in grid[np.argsort(np.abs(grid - yaw))]:
             pose[5] = candidate
