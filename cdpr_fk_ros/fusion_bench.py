@@ -202,9 +202,21 @@ def moving(robot, params, rng, yaw=0.0, acceleration=1.0, waypoints=200, method=
     centre = robot.exit_points[:, :2].mean(axis=0)
     reach = np.linalg.norm(robot.exit_points[:, :2] - centre, axis=1).min()
     low = robot.exit_points[:, 2].min()
-    path = moving_path(robot, sensors, acceleration, center=tuple(centre),
-                       radius=0.15 * reach, z_start=0.3 * low, z_end=0.45 * low, turns=2.0,
-                       waypoints=waypoints, orientation=(0.0, 0.0, yaw))
+    path, reason = None, ''
+    # The first spiral (radius, heights as shares of the reach and height) that has a
+    # quasi-dynamic equilibrium at every waypoint.
+    for radius, low_share, high_share in ((0.15, 0.3, 0.45), (0.1, 0.4, 0.5),
+                                          (0.05, 0.4, 0.5)):
+        try:
+            path = moving_path(robot, sensors, acceleration, center=tuple(centre),
+                               radius=radius * reach, z_start=low_share * low,
+                               z_end=high_share * low, turns=2.0, waypoints=waypoints,
+                               orientation=(0.0, 0.0, yaw))
+            break
+        except ValueError as error:
+            reason = str(error)
+    if path is None:
+        raise ValueError(reason)
     rows = noisy_rows(robot, params, path, rng)
     out = {}
     for use in (False, True):
