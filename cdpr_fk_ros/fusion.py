@@ -77,7 +77,8 @@ STEP_TOLERANCE = 1e-6
 MAX_NEWTON = 6
 #: A step that moved no input by more than this many standard deviations is the last:
 #: the problem is linear enough over it that a further step would move them by a small
-#: fraction of that (the rows and the covariance are evaluated at its end).
+#: fraction of that; the rows and the covariance are those of its start, the residual's
+#: change along it is taken to first order.
 LINEAR_STEP = 1.0
 
 
@@ -353,8 +354,6 @@ class Fusion:
             rows = self.model.rows(problem, y, inputs, readings)
             a = np.vstack([whitener, (rows.jac_y @ dy_dx + rows.jac_x)[:, soft]])
             rho = np.concatenate([whitener @ (inputs[soft] - x[soft]), rows.values])
-            if steps and last <= LINEAR_STEP:
-                break
             step = -np.linalg.solve(a.T @ a, a.T @ rho)
             last = np.abs(whitener @ step).max(initial=0.0)
             if steps >= MAX_STEPS or last <= STEP_TOLERANCE:
@@ -362,6 +361,15 @@ class Fusion:
             inputs[soft] += step
             y = y + dy_dx[:, soft] @ step
             steps += 1
+            if last <= LINEAR_STEP:
+                # The last step: y solved at its end; the rows, A and dy/dx those of its
+                # start, rho moved along it to first order (LINEAR_STEP).
+                solved = self._resolve(problem, y, inputs, loss_threshold)
+                if solved is None:
+                    return None
+                y, loss = solved[:2]
+                rho = rho + a @ step
+                break
         chi2 = float(rho @ rho)
         dof = len(rows.values)
         return (y, inputs, loss, dy_dx, a, rho, rows, steps, chi2,
