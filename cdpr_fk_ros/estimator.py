@@ -16,6 +16,7 @@ body (:mod:`cdpr_fk_ros.admissibility`). Otherwise ``message`` says which check 
 
 import dataclasses
 from dataclasses import dataclass
+import enum
 import itertools
 import math
 import time
@@ -81,6 +82,33 @@ WIDE_TILT = 0.6
 COMPLETE_HITS = 2
 #: Cold start: two equilibria closer than this (m, and rad) are the same one.
 SAME_EQUILIBRIUM = 1e-5
+
+
+class Status(enum.Enum):
+    """A solve's outcome (:attr:`SolveResult.status`); its ``message`` says it in words,
+    with the values."""
+
+    #: Converged, and every check passed.
+    CONVERGED = 'converged'
+    #: The measurement (or a sensor reading) was refused before any solve.
+    INPUT_REFUSED = 'input refused'
+    #: The solver stopped without reaching the loss threshold.
+    NOT_CONVERGED = 'not converged'
+    #: The set of taut cables cannot be made consistent (it cycles, or a catenary cable
+    #: would be slack).
+    ACTIVE_SET = 'inconsistent active set'
+    #: The platform is above an exit point.
+    ABOVE_EXIT = 'above an exit point'
+    #: A taut cable's tension is outside its robot.min_tension..robot.max_tension.
+    IMPLAUSIBLE_TENSION = 'implausible tension'
+    #: The equilibrium is unstable.
+    UNSTABLE = 'unstable equilibrium'
+    #: A stable equilibrium the robot cannot take (:mod:`cdpr_fk_ros.admissibility`).
+    INADMISSIBLE = 'inadmissible pose'
+    #: A cold start found no stable, plausible equilibrium (``cause``: the last seed's).
+    NO_EQUILIBRIUM = 'no stable, plausible equilibrium'
+    #: The fused solve (:mod:`cdpr_fk_ros.fusion`) could not solve the cable equations.
+    FUSION_FAILED = 'fused solve failed'
 
 
 class MeasurementError(ValueError):
@@ -163,6 +191,13 @@ class SolveResult:
         With optional sensors (:mod:`cdpr_fk_ros.fusion`): the weighted solve's chi^2, its
         degrees of freedom and p-value, the suspect measurement and the covariance; the
         pose and tensions are then the fused estimate. None without sensor rows.
+    status : Status
+        The outcome: CONVERGED, INPUT_REFUSED or NOT_CONVERGED unless a check refused the
+        solution, which sets its own (:meth:`refuse`).
+    cause : Status, or None
+        NO_EQUILIBRIUM: why the last seed's solution was refused.
+    recovered_from : Status, or None
+        A cold start after the warm start failed: the warm start's status.
     """
 
     pose: np.ndarray
@@ -189,10 +224,16 @@ class SolveResult:
     swivel_angles: object = None
     inadmissible: object = None
     fusion: object = None
+    status: object = None
+    cause: object = None
+    recovered_from: object = None
 
     def __post_init__(self):
         if self.exit_tensions is None:
             self.exit_tensions = self.tensions
+        if self.status is None:
+            self.status = Status.CONVERGED if self.converged else (
+                Status.INPUT_REFUSED if self.input_error else Status.NOT_CONVERGED)
 
     @property
     def stability_margin(self):
@@ -211,9 +252,10 @@ class SolveResult:
         """0-based indices of the slack cables, list of int."""
         return [] if self.taut is None else np.flatnonzero(~self.taut).tolist()
 
-    def refuse(self, message):
-        """Mark the solution as not the robot's, saying why."""
+    def refuse(self, status, message):
+        """Mark the solution as not the robot's: its :class:`Status`, and why in words."""
         self.converged = False
+        self.status = status
         self.message = message
 
     @classmethod
@@ -543,10 +585,12 @@ class Estimator:
         if result is None or not result.converged:
             iterations = result.iterations if result is not None else 0
             warm_failure = result.message if result is not None else ''
+            warm_status = result.status if result is not None else None
             self.found_equilibria = []
             result = self._cold_start(target, x, iterations)
             if warm_failure and result.converged:
                 result.message = f'cold start after the warm start failed: {warm_failure}'
+                result.recovered_from = warm_status
         roll, pitch, yaw = result.pose[3:].tolist()
         if (abs(roll) > math.pi or abs(yaw) > math.pi or abs(pitch) > math.pi / 2) and \
                 np.isfinite(result.pose).all():
@@ -601,8 +645,8 @@ class Estimator:
             self.problem, result.solution, result.taut, x, readings, self.loss_threshold,
             covariance)
         if info is None:
-            result.refuse('the fused solve failed: the cable equations could not be '
-                          'solved at the fused inputs')
+            result.refuse(Status.FUSION_FAILED, 'the fused solve failed: the cable '
+                          'equations could not be solved at the fused inputs')
             return
         result.solution = y
         result.pose = y[:6].copy()
@@ -666,7 +710,8 @@ class Estimator:
                 if excess.max() > SLACK_TOLERANCE:
                     flip = int(np.argmax(excess))
             if flip is not None and not self.problem.models_slack:
-                result.refuse(f'{self.robot.cable_names[flip]} would be slack: slack cables '
+                result.refuse(Status.ACTIVE_SET,
+                              f'{self.robot.cable_names[flip]} would be slack: slack cables '
                               'are not modelled with robot.cable_model catenary')
                 break
             if flip is None:
@@ -678,7 +723,8 @@ class Estimator:
             taut = taut.copy()
             taut[flip] = not taut[flip]
             if any((taut == before).all() for before in seen):
-                result.refuse(f'the set of taut cables cycles at {self._names(~taut)} slack')
+                result.refuse(Status.ACTIVE_SET,
+                              f'the set of taut cables cycles at {self._names(~taut)} slack')
                 break
             seen.append(taut)
             y0 = result.solution if result.converged else np.array(y0, dtype=float)
@@ -701,7 +747,8 @@ class Estimator:
         r20, r21, r22 = -math.sin(pitch), cp * math.sin(roll), cp * math.cos(roll)
         if max(bx * r20 + by * r21 + bz * r22 - az for (bx, by, bz), az in self._heights) \
                 >= -z:
-            result.refuse('the platform is above an exit point (not a suspended pose)')
+            result.refuse(Status.ABOVE_EXIT,
+                          'the platform is above an exit point (not a suspended pose)')
             return
         # The limits hold at both ends of a cable (they differ by a sagging cable's weight),
         # checked as Python floats (a per-message path).
@@ -719,7 +766,8 @@ class Estimator:
             key, bound = ('max', top[i]) if high[i] else ('min', bottom[i])
             value = max(result.tensions[i], result.exit_tensions[i]) if high[i] else \
                 min(result.tensions[i], result.exit_tensions[i])
-            result.refuse(f'implausible tension: {robot.cable_names[i]} at '
+            result.refuse(Status.IMPLAUSIBLE_TENSION,
+                          f'implausible tension: {robot.cable_names[i]} at '
                           f'{value:.6g} N, robot.{key}_tension = {bound:.6g} N')
             return
         # Stable when S K S is positive definite: its Cholesky factorization exists (the
@@ -727,12 +775,12 @@ class Estimator:
         result.scaled_stiffness = scale_stiffness(self.problem.stiffness(result.solution, x),
                                                   robot.characteristic_length)
         if dpotrf(result.scaled_stiffness)[1] != 0:
-            result.refuse(f'unstable equilibrium: stability margin '
+            result.refuse(Status.UNSTABLE, f'unstable equilibrium: stability margin '
                           f'{result.stability_margin:.6g} N/m')
             return
         result.inadmissible = self._admissibility.check(result.solution, x[:robot.m])
         if result.inadmissible is not None:
-            result.refuse(result.inadmissible.message)
+            result.refuse(Status.INADMISSIBLE, result.inadmissible.message)
 
     def _cold_start(self, target, x, iterations):
         """Find the stable equilibria from the seeds; report the lowest in energy.
@@ -761,8 +809,10 @@ class Estimator:
         if not found:
             failure = search.failure or SolveResult(
                 np.full(6, np.nan), np.full(m, np.nan), math.inf, 0, False, message='no seed')
-            failure.refuse(f'no stable, plausible equilibrium from {search.tried} seeds: '
-                           f'{failure.message}')
+            cause = failure.status
+            failure.refuse(Status.NO_EQUILIBRIUM, f'no stable, plausible equilibrium from '
+                           f'{search.tried} seeds: {failure.message}')
+            failure.cause = cause
             best = failure
         else:
             best = found[0][0]

@@ -13,6 +13,7 @@ from cdpr_fk_ros.admissibility import (Admissibility, BODY_SHRINK, body_faces,
                                        CURVE_TOLERANCE, segment_distance)
 from cdpr_fk_ros.catenary import inverse_kinematics
 from cdpr_fk_ros.equilibrium import potential_energy, relax, stability_margin
+from cdpr_fk_ros.estimator import Status
 from cdpr_fk_ros.kinematics import rotation_matrix
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.robot import (load_robot_file, robot_from_parameters,
@@ -116,7 +117,7 @@ def test_the_issue_cases_are_refused_by_the_cold_start(method, path):
     result = make_estimator(method, robot).solve(GRAVITY_LENGTHS, robot.gravity_wrench())
     assert not result.converged
     assert result.inadmissible.check == 'crossing'
-    assert 'cables cross: cable_' in result.message
+    assert Status.INADMISSIBLE in (result.status, result.cause)
     # Tied 1 m below P it hangs under the floor; with a workspace box that is refused.
     robot = robot_from_parameters(paper_parameters(
         -1.0, path, **{'robot.workspace_min': [-2.12, -1.835, 0.0],

@@ -9,7 +9,7 @@ from scipy.optimize import least_squares, root
 from cdpr_fk_ros.equilibrium import (CableState, potential_energy, relax,
                                      rotation_vector_matrix, stability_margin,
                                      stiffness_matrix)
-from cdpr_fk_ros.estimator import seed_guesses
+from cdpr_fk_ros.estimator import seed_guesses, Status
 from cdpr_fk_ros.kinematics import (actuated_lengths, elongated_lengths, homogenized_wrench,
                                     rotation_matrix, wrench_matrix)
 from cdpr_fk_ros.methods import make_estimator
@@ -93,7 +93,7 @@ def test_an_unstable_equilibrium_is_refused_even_as_a_warm_start(method, paper_r
         estimator.seed(unstable)
         result = estimator.solve(path.lengths[i], path.wrenches[i])
         assert result.converged and result.recovered
-        assert 'unstable equilibrium' in result.message
+        assert result.recovered_from is Status.UNSTABLE
         assert np.abs(result.pose - path.poses[i]).max() < 1e-6
         assert np.abs(result.tensions - path.tensions[i]).max() < 1e-4
         assert result.stability_margin > 0
@@ -184,7 +184,8 @@ def test_tensions_outside_the_robot_limits_are_refused(paper_robot):
         for method in ('lm', 'ufknn'):
             result = make_estimator(method, robot).solve(path.lengths[0], path.wrenches[0])
             assert not result.converged
-            assert 'implausible tension' in result.message and message in result.message
+            assert Status.IMPLAUSIBLE_TENSION in (result.status, result.cause)
+            assert message in result.message              # it names the cable and the limit
     # Within the paper's 1-86 N the same measurement is solved.
     assert make_estimator('lm', paper_robot).solve(path.lengths[0], path.wrenches[0]).converged
 

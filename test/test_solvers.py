@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cdpr_fk_ros.estimator import SolveResult, seed_guesses
+from cdpr_fk_ros.estimator import SolveResult, seed_guesses, Status
 from cdpr_fk_ros.lm import LMEstimator
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
@@ -66,7 +66,8 @@ def test_invalid_measurements_are_refused_and_do_not_poison_the_warm_start(paper
                (path.lengths[1][:3], path.wrenches[1], 'lengths must have shape (4,)')]
         for lengths, wrench, message in bad:
             result = estimator.solve(lengths, wrench)
-            assert not result.converged and message in result.message
+            assert result.status is Status.INPUT_REFUSED and not result.converged
+            assert message in result.message          # it names the field and the value
             assert np.all(np.isnan(result.y))
         result = estimator.solve(path.lengths[1], path.wrenches[1])
         assert_matches_truth(result, path, 1)
