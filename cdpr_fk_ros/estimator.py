@@ -548,6 +548,7 @@ class Estimator:
         self.stamp = None if stamp is None else float(stamp)
         covariance = None
         try:
+            base_wrench = wrench
             if readings is not None and self.fusion is not None:
                 self.fusion.model.validate(readings)
                 wrench, covariance = self._inertial(wrench, readings)
@@ -609,28 +610,34 @@ class Estimator:
             self.watch.after(result, x, self.stamp, self.found_equilibria)
         if result.converged and readings is not None and self.fusion is not None and \
                 (covariance is not None or not readings.empty()):
-            self._fuse(result, x, readings, covariance)
+            inertial = covariance is not None
+            self._fuse(result, x, readings, covariance, track=not inertial)
+            if inertial and result.converged:
+                # Once more with the inertial wrench at the fused orientation.
+                wrench, covariance = self._inertial(base_wrench, readings, result.pose)
+                x = np.concatenate([x[:self.robot.m], wrench])
+                self._fuse(result, x, readings, covariance)
         result.solve_time = time.perf_counter() - start
         return result
 
-    def _inertial(self, wrench, readings):
+    def _inertial(self, wrench, readings, pose=None):
         """With ``imu.use_acceleration`` and a specific force in ``readings``: the wrench
         input plus the platform's inertial wrench (:func:`cdpr_fk_ros.dynamics.inertial_wrench`)
         and this message's input covariance, which adds the inertial wrench's; else (wrench,
-        None). It is taken at the last solution's orientation (the IMU's own for a first
-        message: its 0.5 degrees turn m g by 0.5 N, which the covariance leaves out; the last
-        solution's error is a tenth of that, its motion since then about as much); without
-        either it is left out."""
+        None). It is taken at ``pose``'s orientation, by default the last solution's (the
+        IMU's own for a first message); without either it is left out. :meth:`solve` then
+        fuses again at the fused estimate's orientation (the inertial force turns with the
+        IMU: m g |dR| is 0.5 N for 0.5 degrees, beyond what the covariance holds)."""
         sensors = self.fusion.model.sensors
         if not sensors.use_acceleration or readings.specific_force is None:
             return wrench, None
-        if self.last is not None:
+        if pose is None and self.last is not None:
             pose = self.last[:6]
-        elif readings.imu_quaternion is not None:
+        elif pose is None and readings.imu_quaternion is not None:
             rotation = sensors.world_rotation @ quaternion_matrix(readings.imu_quaternion) @ \
                 sensors.imu_rotation.T
             pose = np.concatenate([np.zeros(3), euler_angles(rotation)])
-        else:
+        elif pose is None:
             return wrench, None
         inertial = inertial_wrench(self.robot, sensors, pose, readings.specific_force,
                                    readings.angular_velocity)
@@ -639,11 +646,12 @@ class Estimator:
         covariance[m:, m:] += inertial.covariance
         return np.asarray(wrench, dtype=float) + inertial.wrench, covariance
 
-    def _fuse(self, result, x, readings, covariance=None):
-        """Replace a converged square result by the fused estimate, checked again."""
+    def _fuse(self, result, x, readings, covariance=None, track=True):
+        """Replace a converged result by the fused estimate from it, checked again (with
+        ``track``, its evidence goes to the fault tracker)."""
         y, inputs, info, result.loss, taut = self.fusion.fuse(
             self.problem, result.solution, result.taut, x, readings, self.loss_threshold,
-            covariance)
+            covariance, track)
         if info is None:
             result.refuse(Status.FUSION_FAILED, 'the fused solve failed: the cable '
                           'equations could not be solved at the fused inputs')

@@ -279,7 +279,7 @@ class Fusion:
         self._carry = None
 
     def fuse(self, problem, solution, taut, x, readings, loss_threshold=1e-14,
-             covariance=None):
+             covariance=None, track=True):
         """The fused estimate for one message, from the square solution.
 
         Parameters
@@ -297,6 +297,9 @@ class Fusion:
         covariance : ndarray, shape (m + 6, m + 6), optional
             This message's input covariance, when it is not the one given at construction
             (an inertial wrench adds its own to the wrench's).
+        track : bool
+            Add this message's evidence to the fault tracker (False for a solve that is
+            done again).
 
         Returns
         -------
@@ -334,7 +337,7 @@ class Fusion:
             return None, np.array(x, dtype=float), None, math.nan, taut
         y, inputs, loss, dy_dx, a, rho, rows, steps = found[:8]
         self._carry = (y, inputs - x, np.array(taut))
-        info = self._result(problem, y, taut, inputs, a, rho, rows, steps, weights)
+        info = self._result(problem, y, taut, inputs, a, rho, rows, steps, weights, track)
         return y, inputs, info, loss, np.array(taut)
 
     def _descend(self, problem, solution, start, x, readings, loss_threshold, weights):
@@ -392,7 +395,7 @@ class Fusion:
             y = y - step
         return None
 
-    def _result(self, problem, y, taut, inputs, a, rho, rows, steps, weights):
+    def _result(self, problem, y, taut, inputs, a, rho, rows, steps, weights, track=True):
         soft, _, names = weights
         k = len(rows.values)
         information = a.T @ a
@@ -412,7 +415,7 @@ class Fusion:
             (name, [len(soft) + j for j in index]) for name, index in rows.groups]
         projection = np.eye(len(rho)) - a @ inverse @ a.T
         alarm = dof > 0 and p < ALARM_P
-        if dof > 0:
+        if dof > 0 and track:
             # The rows by channel: an IMU's are its axes (its tilt's two, the first two).
             channels = list(names)
             for name, index in rows.groups:
