@@ -53,6 +53,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..csvio import length_columns, load_columns, measured_swivel_columns, WRENCH_COLUMNS
+from ..estimator import Status
 from ..methods import METHODS, SETTINGS
 from ..path import PAPER_SPIRAL
 from ..robot import NOISE_KEYS, ROBOT_KEYS, robot_from_parameters
@@ -123,12 +124,16 @@ RECORDER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 #: previous solve; the consistency test of a solve with redundant measurements
 #: (:mod:`cdpr_fk_ros.fusion`): the normalized residual chi^2, its degrees of freedom and
 #: p-value (NaN, 0, NaN for a square problem: no chi^2), and the suspect measurements as a
-#: bit mask over :func:`measurement_names` (:func:`suspect_code`; 0: no alarm). See
-#: ``SolveResult`` in :mod:`cdpr_fk_ros.estimator`.
+#: bit mask over :func:`measurement_names` (:func:`suspect_code`; 0: no alarm); the outcome,
+#: the index of ``result.status`` in :data:`STATUSES`. See ``SolveResult`` in
+#: :mod:`cdpr_fk_ros.estimator`.
 SOLVE_INFO_FIELDS = ('stamp_sec', 'stamp_nanosec', 'solve_time_s', 'iterations', 'loss',
                      'converged', 'stability_margin', 'solutions',
                      'solutions_complete', 'energy_gap', 'branch_excess',
-                     'cold_start', 'skipped_stale', 'chi2', 'chi2_dof', 'chi2_p', 'suspect')
+                     'cold_start', 'skipped_stale', 'chi2', 'chi2_dof', 'chi2_p', 'suspect',
+                     'status')
+#: ``solve_info``'s ``status`` codes: a :class:`~cdpr_fk_ros.estimator.Status` by index.
+STATUSES = tuple(Status)
 #: ``comparison/errors``: for each estimator, position (m, norm), orientation (rad, largest
 #: Euler angle), tension (N, largest) error against the ground truth, and its solve time.
 COMPARISON_FIELDS = tuple(f'{method}_{what}' for method in PREFIXES for what in (
