@@ -1,12 +1,12 @@
 """The benchmarks, run and written to ``docs/benchmarks.md`` (never edited by hand).
 
-    python -m cdpr_fk_ros.benchmarks [--only load speed sag paper] [--repeats 3]
+    python -m cdpr_fk_ros.benchmarks [--only load speed sag paper fusion] [--repeats 3]
         [--load-duration 20] [--load-robots config/paper_robot.yaml
         config/large_frame_catenary.yaml config/paper_robot_pulleys.yaml
         config/paper_robot_catenary_pulleys.yaml] [--overload 3] [--overload-duration 10]
         [--bad-stamps 1e-6]
         [--speed-waypoints 1000] [--sag-waypoints 1000] [--paper-waypoints 50]
-        [--sag-params config/paper_robot_catenary.yaml] [--note TEXT]
+        [--sag-params config/paper_robot_catenary.yaml] [--fusion-robots 3] [--note TEXT]
         [--out docs/benchmarks.md]
 
 Run from the project root (the robot files are taken relative to it). Each benchmark is
@@ -25,6 +25,10 @@ repetition, so that a ratio is never taken across runs:
   ``ufknn`` and ``lm`` (:func:`cdpr_fk_ros.sag_bench.compare`).
 - ``paper``: the report's summary rows (accuracy, iterations, times) for ``lm``, ``ufknn``
   and ``ufknn_paper`` on the paper's robot along the reference spiral (50 waypoints).
+- ``fusion``: the sensor-fusion acceptance bench (:mod:`cdpr_fk_ros.fusion_bench`) on
+  ``--fusion-robots`` robots that no test contains, its printed lines as they are (its
+  figures are statistics over its rows, not timings: it is run once, whatever
+  ``--repeats`` says).
 
 Each section of the file records the date, the commit (and whether the tree had
 uncommitted changes), the machine and its load, and the command that wrote it; a cell
@@ -34,7 +38,9 @@ the figures of one section, never across sections or files.
 """
 
 import argparse
+import contextlib
 import datetime
+import io
 import os
 import pathlib
 import re
@@ -44,6 +50,7 @@ import sys
 
 import numpy as np
 
+from . import fusion_bench
 from .methods import make_estimator
 from .path import default_tensions, ground_truth_path, spiral
 from .report import machine_description, run_methods, summarize, waypoint_errors
@@ -306,12 +313,30 @@ def paper_section(args):
     return lines
 
 
+def fusion_section(args):
+    """The sensor-fusion acceptance bench: markdown lines of its section."""
+    print('fusion', flush=True)
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        fusion_bench.main(['--robots', str(args.fusion_robots)])
+    return [f'`python -m cdpr_fk_ros.fusion_bench --robots {args.fusion_robots}` '
+            '(`cdpr_fk_ros/fusion_bench.py`, which says what it measures): per robot, the '
+            'z-score RMS (estimate - truth) / sd of each pose component and tension and the '
+            'median sd for each sensor set, the false alarms (p < 0.001) over its clean rows, '
+            'and a 5 mm slip of one cable\'s encoder along a spiral: the rows until the alarm '
+            'and the share of rows, from 50 rows after the slip on, whose `suspect` is that '
+            'cable alone. Noise: lengths 0.2 mm, IMU 0.5 degrees per axis, load cells 0.5 N.',
+            '', '```', *printed.getvalue().rstrip('\n').split('\n'), '```']
+
+
 #: The benchmarks in the file's order: name -> (title, function(args) -> markdown lines).
 BENCHMARKS = {
     'load': ('Load: fk_node at 1 kHz beside the echo node', load_section),
     'speed': ('Speed: ufknn against lm', speed_section),
     'sag': ('Sag: the catenary against the straight model', sag_section),
     'paper': ("The paper's comparison: accuracy and time", paper_section),
+    'fusion': ('Sensor fusion: calibration, false alarms and a slipping encoder',
+               fusion_section),
 }
 
 
@@ -369,6 +394,9 @@ def main(argv=None):
     group.add_argument('--paper-waypoints', type=int, default=50)
     group.add_argument('--sag-params', default='config/paper_robot_catenary.yaml',
                        help='a catenary robot file')
+    group = parser.add_argument_group('fusion')
+    group.add_argument('--fusion-robots', type=int, default=3,
+                       help='robots of the sensor-fusion bench')
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error('--repeats must be at least 1')

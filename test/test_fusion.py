@@ -245,16 +245,19 @@ def test_zero_sd_only_matters_where_a_reading_is():
 
 
 @pytest.mark.xfail(strict=True, reason='SensorModel.validate does not check imu_covariance: '
-                   'a 2 x 2 one passes _whitener and fails in a matmul inside the fused '
-                   'solve, which raises out of Estimator.solve instead of refusing')
-def test_bad_imu_covariance_refused():
+                   'it is checked (2 x 2 let through) only in SensorModel.rows, inside the '
+                   'fused solve, whose ValueError raises out of Estimator.solve instead of '
+                   'a refused result')
+@pytest.mark.parametrize('covariance', [np.eye(2) * 1e-4, -np.eye(3) * 1e-4,
+                                        np.full((3, 3), np.nan)], ids=['2x2', 'negative', 'nan'])
+def test_bad_imu_covariance_refused(covariance):
     robot, params = _random()
     model = sensor_model(params, robot)
     estimator = make_estimator('lm', robot, params)
     estimator.set_fusion(model, noise_from_parameters(params, robot).covariance(True))
     problem, y, x = _state(robot)
     estimator.seed(np.concatenate([y[:6], y[6:]]))
-    readings = _imu_reading(model, y, imu_covariance=np.eye(2) * 1e-4)
+    readings = _imu_reading(model, y, imu_covariance=covariance)
     result = estimator.solve(x[:4], x[4:], readings=readings)
     assert not result.converged and 'imu_covariance' in result.message
 
