@@ -12,7 +12,8 @@ between them is rewritten::
 
 The prose around the blocks is written by hand. :data:`BLOCKS` says which table each
 block shows: the node parameters of :mod:`cdpr_fk_ros.ros.contract`, the robot file's
-keys (``ROBOT_KEYS``, ``NOISE_KEYS`` of :mod:`cdpr_fk_ros.robot`) and the solver settings
+keys (``ROBOT_KEYS``, ``NOISE_KEYS`` of :mod:`cdpr_fk_ros.robot`, ``SENSOR_KEYS`` of
+:mod:`cdpr_fk_ros.sensors`) and the solver settings
 (``SETTINGS`` of :mod:`cdpr_fk_ros.methods`). A new table is one entry there and one pair
 of markers in a page; ``test/test_docs.py`` checks that every block is current.
 """
@@ -24,6 +25,7 @@ import sys
 
 from .methods import SETTINGS
 from .robot import NOISE_KEYS, ROBOT_KEYS
+from .sensors import SENSOR_KEYS
 from .ros import contract
 
 DOCS = pathlib.Path(__file__).resolve().parents[1] / 'docs'
@@ -66,10 +68,11 @@ def robot_keys_table():
     return lines
 
 
-def noise_keys_table():
-    """Markdown table of ``NOISE_KEYS``."""
+def keys_table(table):
+    """Markdown table of a key -> (default, description) table (``NOISE_KEYS``,
+    ``SENSOR_KEYS``)."""
     lines = ['| key | default | meaning, unit |', '|---|---|---|']
-    for key, (default, description, *_) in NOISE_KEYS.items():
+    for key, (default, description, *_) in table.items():
         lines.append(f'| `{key}` | {_value(default)} | {_cell(description)} |')
     return lines
 
@@ -92,7 +95,8 @@ BLOCKS = {
     'simulator-parameters': ('nodes.md',
                              lambda: parameter_table(contract.SIMULATOR_PARAMETERS)),
     'robot-keys': ('robot.md', robot_keys_table),
-    'noise-keys': ('robot.md', noise_keys_table),
+    'noise-keys': ('robot.md', lambda: keys_table(NOISE_KEYS)),
+    'sensor-keys': ('robot.md', lambda: keys_table(SENSOR_KEYS)),
     'solver-settings': ('robot.md', settings_table),
 }
 
