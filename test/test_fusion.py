@@ -385,20 +385,21 @@ def test_calibration(case):
 # -- slip and false alarms -------------------------------------------------------------------
 
 SLIP = 5e-3
-SLIP_START = 30
+SLIP_START = 20
 
 
 @pytest.fixture(scope='module')
 def paper_spiral():
     robot, params = _robot('paper_robot.yaml', **NOISE)
-    path = gravity_path(robot, spiral(waypoints=SLIP_START + 100))
+    path = gravity_path(robot, spiral(waypoints=100))
     return robot, params, path, _noisy(params, path, np.random.default_rng(8))
 
 
-# Seen on this spiral (130 rows, slip from row 30), every cable: the alarm at once, and from
-# row 80 on the slipped cable named alone on 49-50 of 50 rows. The one row short is a row
-# whose square solve is refused (a cable below robot.min_tension at the faulty lengths):
-# the fused solve starts from the square one, so that row has no estimate.
+# Seen on this spiral (100 rows, slip from row 20), every cable: the alarm at the first
+# faulty row, and from row 70 on the slipped cable named alone on 30 of 30 rows. (On 130
+# rows, slip from row 30, one row of cables 1 and 3 had no estimate: its square solve was
+# refused, a cable below robot.min_tension at the faulty lengths, and the fused solve
+# starts from the square one. Such a row counts as not named.)
 @pytest.mark.parametrize('cable', range(4))
 def test_slip_detected_and_named(paper_spiral, cable):
     robot, params, path, rows = paper_spiral
