@@ -13,9 +13,11 @@ from scipy.spatial.transform import Rotation
 from conftest import random_robot_parameters, ROOT
 from cdpr_fk_ros.csvio import read_results_csv
 from cdpr_fk_ros.fusion import ALARM_P
+from cdpr_fk_ros.fusion_bench import bench_robot_parameters
 from cdpr_fk_ros.kinematics import attachment_positions, rotation_matrix
 from cdpr_fk_ros.methods import make_estimator
-from cdpr_fk_ros.path import ground_truth_path, gravity_path, GroundTruthPath, spiral
+from cdpr_fk_ros.path import (ground_truth_path, gravity_path, GroundTruthPath,
+                              sample_gravity_path, spiral)
 from cdpr_fk_ros.pulley import swivel_angles, swivel_references
 from cdpr_fk_ros.residual import make_residual
 from cdpr_fk_ros.robot import (load_robot_file, noise_from_parameters, RobotDescriptionError,
@@ -503,3 +505,12 @@ def test_bench_with_sensor_columns(tmp_path):
     assert alarms[20:][solved[20:]].all() and alarms[:20].sum() <= 1, results['chi2_p']
     assert all(s != '' for s in results['suspect'][20:][solved[20:]])
     assert f'alarms (p < {ALARM_P:g}): {alarms.sum()}' in printed
+
+
+@pytest.mark.xfail(strict=True, raises=ValueError, reason='fusion_bench.main samples its '
+                   'third robot (m = 6) with sample_gravity_path, every cable taut and yaw '
+                   'within 0.6 rad: 2 of its 400 rows are found in 80000 tries, and '
+                   '--robots 3 ends with ValueError')
+def test_fusion_bench_six_cable_robot_has_gravity_samples():
+    robot = robot_from_parameters(bench_robot_parameters(6, 2026 + 2))
+    assert len(sample_gravity_path(robot, 1, rng=np.random.default_rng(0))) == 1
