@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 from conftest import random_robot_parameters, ROOT
 from cdpr_fk_ros.csvio import read_results_csv
 from cdpr_fk_ros.fusion import ALARM_P
-from cdpr_fk_ros.fusion_bench import bench_robot_parameters
+from cdpr_fk_ros.fusion_bench import bench_robot_parameters, spiral_path
 from cdpr_fk_ros.kinematics import attachment_positions, rotation_matrix
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import (ground_truth_path, gravity_path, GroundTruthPath,
@@ -428,6 +428,30 @@ def test_slip_detected_and_named(paper_spiral, cable):
     assert any(alarms[SLIP_START:SLIP_START + 10])
     named = [s == f'l_{cable + 1}' for s in suspects[SLIP_START + 50:]]
     assert np.mean(named) >= 0.8, (np.mean(named), sorted(set(suspects[SLIP_START + 50:])))
+
+
+@pytest.mark.xfail(strict=True, reason='seen: a 5 mm slip of l_2 on fusion_bench\'s first '
+                   'robot is alarmed at once but named l_2 alone on none of the 42 rows from '
+                   '50 rows after (with fusion_bench.noisy_rows\' draws: l_1 alone on 32, '
+                   'load_1 on 6; the bench itself: l_2 on 2 %)')
+def test_slip_named_on_a_bench_robot():
+    """fusion_bench's first robot (a random ring, built here from its generator)."""
+    params = bench_robot_parameters(4, 2026)
+    robot = robot_from_parameters(params)
+    path = spiral_path(robot, 120)
+    rows = _noisy(params, path, np.random.default_rng(5))
+    estimator = make_estimator('lm', robot, params)
+    estimator.set_fusion(sensor_model(params, robot),
+                         noise_from_parameters(params, robot).covariance(True))
+    alarms, suspects = [], []
+    for k, (lengths, quaternion, loads) in enumerate(rows):
+        lengths = lengths + SLIP * (k >= SLIP_START) * np.eye(4)[1]
+        result = estimator.solve(lengths, robot.gravity_wrench(),
+                                 readings=Readings(imu_quaternion=quaternion, loads=loads))
+        alarms.append(bool(result.converged and result.fusion.alarm))
+        suspects.append(result.fusion.suspect if result.converged else '')
+    assert any(alarms[SLIP_START:SLIP_START + 10])
+    assert np.mean([s == 'l_2' for s in suspects[SLIP_START + 50:]]) >= 0.8
 
 
 def test_no_false_alarms():
