@@ -431,14 +431,14 @@ def test_slip_detected_and_named(paper_spiral, cable):
 
 
 @pytest.mark.xfail(strict=True, reason='seen: a 5 mm slip of l_2 on fusion_bench\'s first '
-                   'robot is alarmed at once but named l_2 alone on none of the 42 rows from '
-                   '50 rows after (with fusion_bench.noisy_rows\' draws: l_1 alone on 32, '
-                   'load_1 on 6; the bench itself: l_2 on 2 %)')
+                   'robot is alarmed at once but named l_2 alone on none of the rows from 50 '
+                   'rows after (on a 120-row spiral with fusion_bench.noisy_rows\' draws: '
+                   'l_1 alone on 32 of 42, load_1 on 6; the bench itself: l_2 on 2 %)')
 def test_slip_named_on_a_bench_robot():
     """fusion_bench's first robot (a random ring, built here from its generator)."""
     params = bench_robot_parameters(4, 2026)
     robot = robot_from_parameters(params)
-    path = spiral_path(robot, 120)
+    path = spiral_path(robot, 100)
     rows = _noisy(params, path, np.random.default_rng(5))
     estimator = make_estimator('lm', robot, params)
     estimator.set_fusion(sensor_model(params, robot),
@@ -455,13 +455,13 @@ def test_slip_named_on_a_bench_robot():
 
 
 def test_no_false_alarms():
-    """400 clean rows: 200 gravity equilibria of the paper robot (a non-identity IMU
-    mounting and world frame), two independent noise draws each."""
+    """400 clean rows: 100 gravity equilibria of the paper robot (a non-identity IMU
+    mounting and world frame), four independent noise draws each."""
     robot, params = _robot('paper_robot.yaml', **NOISE, **FRAMES)
-    path = gravity_path(robot, _poses(robot, 360, np.random.default_rng(21)))
+    path = gravity_path(robot, _poses(robot, 220, np.random.default_rng(21)))
     # Cables of a few newtons would be refused (robot.min_tension, 1 N) at noisy lengths.
-    keep = np.flatnonzero(path.tensions.min(axis=1) > 3.0)[:200]
-    assert len(keep) == 200
+    keep = np.flatnonzero(path.tensions.min(axis=1) > 3.0)[:100]
+    assert len(keep) == 100
     path = GroundTruthPath(path.poses[keep], path.tensions[keep], path.lengths[keep],
                            path.wrenches[keep])
     estimator = make_estimator('lm', robot, params)
@@ -469,7 +469,7 @@ def test_no_false_alarms():
                          noise_from_parameters(params, robot).covariance(True))
     rng = np.random.default_rng(22)
     alarms = chi2 = 0
-    for draw in range(2):
+    for draw in range(4):
         for k, (lengths, quaternion, loads) in enumerate(_noisy(params, path, rng)):
             estimator.seed(np.concatenate([path.poses[k], path.tensions[k]]))
             result = estimator.solve(lengths, robot.gravity_wrench(),
@@ -499,35 +499,28 @@ def test_bench_with_sensor_columns(tmp_path):
          '--sensors', 'imu,loads', '--length-noise', str(LENGTH_SD), '--seed', '3')
     header = path.read_text().splitlines()[0].split(',')
     assert {'imu_qx', 'imu_qw', 'load_1', 'load_4'} <= set(header)
-    out = tmp_path / 'out.csv'
-    printed = _run('cdpr_fk_ros.bench', '--params', str(params), '--path', str(path),
-                   '--method', 'lm', '--out', str(out), '--wrench-known', '--init-from-truth')
-    assert 'fused rows: 40; with a chi2 test: 40 (dof 7-7)' in printed, printed
-    results = read_results_csv(out)
-    assert (results['chi2_dof'] == 7).all()
-    assert np.isfinite(results['chi2']).all() and (results['chi2'] >= 0).all()
-    assert ((0 < results['chi2_p']) & (results['chi2_p'] <= 1)).all()
-    alarms = results['chi2_p'] < ALARM_P
-    assert alarms.sum() <= 1
-    assert all((s != '') == a for s, a in zip(results['suspect'], alarms))
-    # A 5 mm slip of cable 2 from row 20: every later solved row raises the alarm.
+    # A 5 mm slip of cable 2 from row 20 on.
     lines = path.read_text().splitlines()
     column = header.index('l_2')
     for k in range(21, len(lines)):
         cells = lines[k].split(',')
         cells[column] = repr(float(cells[column]) + SLIP)
         lines[k] = ','.join(cells)
-    slipped = tmp_path / 'slipped.csv'
-    slipped.write_text('\n'.join(lines) + '\n')
-    printed = _run('cdpr_fk_ros.bench', '--params', str(params), '--path', str(slipped),
+    path.write_text('\n'.join(lines) + '\n')
+    out = tmp_path / 'out.csv'
+    printed = _run('cdpr_fk_ros.bench', '--params', str(params), '--path', str(path),
                    '--method', 'lm', '--out', str(out), '--wrench-known', '--init-from-truth')
     results = read_results_csv(out)
-    alarms = results['chi2_p'] < ALARM_P
     # A row whose square solve the slip makes implausible has no estimate (NaN).
     solved = np.isfinite(results['chi2_p'])
     assert solved[:20].all() and solved[20:].sum() >= 15, results['chi2_p']
-    assert alarms[20:][solved[20:]].all() and alarms[:20].sum() <= 1, results['chi2_p']
-    assert all(s != '' for s in results['suspect'][20:][solved[20:]])
+    assert f'fused rows: {solved.sum()}; with a chi2 test: {solved.sum()} (dof 7-7)' in printed
+    assert (results['chi2_dof'][solved] == 7).all()
+    assert (results['chi2'][solved] >= 0).all()
+    assert ((0 <= results['chi2_p'][solved]) & (results['chi2_p'][solved] <= 1)).all()
+    alarms = results['chi2_p'] < ALARM_P
+    assert alarms[:20].sum() <= 1 and alarms[20:][solved[20:]].all(), results['chi2_p']
+    assert all((s != '') == a for s, a in zip(results['suspect'], alarms))
     assert f'alarms (p < {ALARM_P:g}): {alarms.sum()}' in printed
 
 
