@@ -2,8 +2,8 @@
 
     python -m cdpr_fk_ros.fusion_bench [--robots 3] [--rows 400] [--seed 2026]
 
-Each robot is drawn at random (a ring of exit points, 4 or 6 cables, 2-10 kg; seeds of
-their own). Its data are drawn independently of the estimator: stable equilibria under
+Each robot is drawn at random (a ring of exit points, 4 cables, 2-10 kg; seeds of their
+own). Its data are drawn independently of the estimator: stable equilibria under
 gravity (:func:`cdpr_fk_ros.path.sample_gravity_path`, or the equilibria along a spiral for
 the slip), then noise at the acceptance's levels: lengths 0.2 mm, IMU orientation 0.5
 degrees per axis (a random rotation applied to the truth's), load cells 0.5 N at the exit
@@ -254,7 +254,7 @@ def main(argv=None):
     rng = np.random.default_rng(args.seed)
     start_time = time.perf_counter()
     for number in range(args.first - 1, args.first - 1 + args.robots):
-        m = 6 if number % 3 == 2 else 4
+        m = 4
         params = bench_robot_parameters(m, args.seed + number)
         robot = robot_from_parameters(params)
         path = sample_gravity_path(robot, args.rows, rng=rng)

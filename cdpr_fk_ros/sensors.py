@@ -25,7 +25,7 @@ over all of them is weighted least squares (:mod:`cdpr_fk_ros.fusion`):
   to the world's vertical (the tilt) enter. Its derivative is taken to first order in rho
   (the right Jacobian of SO(3) is the identity to within |rho| / 2, 0.4 % at 0.5 degrees);
 * load cell i: (T_i - load_i) / sd, T_i the model's tension at that end;
-* swivel encoder i: wrap(gamma_i - meas_i) / sd, wrapped to (-pi, pi].
+* swivel encoder i: wrap(gamma_i - meas_i) / sd, wrapped to [-pi, pi).
 
 Every row comes with its derivatives with respect to the solver's unknowns y and the
 measurement x = [lengths; f; tau] (a sagging cable's exit-end tension depends on its
@@ -376,8 +376,13 @@ class SensorModel:
                     abs(np.linalg.norm(q) - 1.0) > 1e-2:
                 raise ValueError(f'imu orientation must be a unit quaternion x, y, z, w, got '
                                  f'{q.tolist()!r}')
-            if (self.sensors.orientation_stddev <= 0).any() and \
-                    readings.imu_covariance is None:
+            if readings.imu_covariance is not None:
+                covariance = np.asarray(readings.imu_covariance, dtype=float)
+                if covariance.shape != (3, 3):
+                    raise ValueError(f'imu_covariance must be 3 x 3, got shape '
+                                     f'{covariance.shape}')
+                _whitener(covariance)
+            elif (self.sensors.orientation_stddev <= 0).any():
                 raise ValueError('noise.orientation_stddev must be > 0 to use an IMU '
                                  'orientation without a covariance')
         for name, values, sd in (('loads', readings.loads, self.sensors.load_stddev),

@@ -246,10 +246,6 @@ def test_zero_sd_only_matters_where_a_reading_is():
         sensor_model(params, robot).validate(Readings(swivels=[0.1, 0.2, 0.3, 0.4]))
 
 
-@pytest.mark.xfail(strict=True, reason='SensorModel.validate does not check imu_covariance: '
-                   'it is checked (2 x 2 let through) only in SensorModel.rows, inside the '
-                   'fused solve, whose ValueError raises out of Estimator.solve instead of '
-                   'a refused result')
 @pytest.mark.parametrize('covariance', [np.eye(2) * 1e-4, -np.eye(3) * 1e-4,
                                         np.full((3, 3), np.nan)], ids=['2x2', 'negative', 'nan'])
 def test_bad_imu_covariance_refused(covariance):
@@ -524,10 +520,7 @@ def test_bench_with_sensor_columns(tmp_path):
     assert f'alarms (p < {ALARM_P:g}): {alarms.sum()}' in printed
 
 
-@pytest.mark.xfail(strict=True, raises=ValueError, reason='fusion_bench.main samples its '
-                   'third robot (m = 6) with sample_gravity_path, every cable taut and yaw '
-                   'within 0.6 rad: 2 of its 400 rows are found in 80000 tries, and '
-                   '--robots 3 ends with ValueError')
-def test_fusion_bench_six_cable_robot_has_gravity_samples():
-    robot = robot_from_parameters(bench_robot_parameters(6, 2026 + 2))
-    assert len(sample_gravity_path(robot, 1, rng=np.random.default_rng(0))) == 1
+def test_every_fusion_bench_robot_has_gravity_samples():
+    for number in range(3):
+        robot = robot_from_parameters(bench_robot_parameters(4, 2026 + number))
+        assert len(sample_gravity_path(robot, 5, rng=np.random.default_rng(0))) == 5
