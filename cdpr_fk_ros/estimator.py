@@ -606,6 +606,9 @@ class Estimator:
             if self.robot.has_pulleys:
                 result.swivel_angles = swivel_angles(self.robot, attachment_positions(
                     self.robot, result.pose), self._swivel_references)
+        # The branch watch budgets its time as a share of the solves' (the fused solve's
+        # time is added below).
+        result.solve_time = time.perf_counter() - start
         if result.converged and self.watch is not None:
             self.watch.after(result, x, self.stamp, self.found_equilibria)
         if result.converged and readings is not None and self.fusion is not None and \
