@@ -2,7 +2,8 @@
 
 As in the paper, a path is a sequence of poses with a fixed tension vector t; the external
 wrench at each pose is the one those tensions balance, w_e = W(s) t, and the actuated
-lengths follow from the inverse kinematics xi(s, t).
+lengths follow from the inverse kinematics xi(s, t). The reference spiral, the ground truth's
+types and these paths are the core's :mod:`cdpr_fk_ros.trajectory` (imported from here too).
 
 A second kind of path is sampled over the workspace under gravity alone: for each sample
 some pose components are chosen at random and the statics W(s) t = w_g fix the others and
@@ -21,7 +22,6 @@ an IMU, load cells, swivel encoders) with the noise that the robot file declares
 """
 
 import argparse
-from dataclasses import dataclass, field
 import math
 import sys
 import time
@@ -37,137 +37,12 @@ from .kinematics import (actuated_lengths, applied_wrench, attachment_positions,
                          check_weight_convention, elongated_lengths, homogenized_wrench,
                          rotation_matrix, wrench_matrix)
 from .pulley import swivel_angles
-from .residual import make_residual
 from .robot import RobotDescriptionError, load_robot_file
 from .sensors import matrix_quaternion, rotation_vector, SensorModel, sensors_from_parameters
-
-#: The reference spiral: vertical, in the middle of the frame, 50 waypoints, like the path
-#: of Sect. 7. The paper gives no radius, heights or number of turns: these values are ours.
-PAPER_SPIRAL = {
-    'center': (0.0, 0.0),
-    'radius': 0.5,
-    'z_start': 0.8,
-    'z_end': 1.8,
-    'turns': 2.0,
-    'waypoints': 50,
-    'orientation': (0.0, 0.0, 0.0),
-}
-#: The paper's fixed tension vector (Table 1), N.
-PAPER_TENSIONS = (15.0, 18.0, 25.0, 20.0)
-
-
-@dataclass
-class GroundTruthPath:
-    """Waypoints with their ground truth.
-
-    Attributes
-    ----------
-    poses : ndarray, shape (n, 6)
-        [x, y, z, roll, pitch, yaw], m and rad.
-    tensions : ndarray, shape (n, m)
-        N.
-    lengths : ndarray, shape (n, m)
-        Actuated (undeformed) cable lengths, m.
-    wrenches : ndarray, shape (n, 6)
-        External wrench [f; tau] on the platform at P, base frame, N and N m.
-    exit_tensions : ndarray, shape (n, m), or None
-        Tensions at the exit points, N (those at the platform for straight cables).
-    motion : Motion or None
-        A timed path's motion (:func:`moving_path`); None: every waypoint at rest.
-    sensor_columns : dict
-        Simulated sensors, column name -> ndarray (n,) (:func:`simulate_sensors`; names
-        from :func:`cdpr_fk_ros.csvio.sensor_columns`); empty: none.
-    """
-
-    poses: np.ndarray
-    tensions: np.ndarray
-    lengths: np.ndarray
-    wrenches: np.ndarray
-    exit_tensions: object = None
-    motion: object = None
-    sensor_columns: dict = field(default_factory=dict)
-
-    def __post_init__(self):
-        if self.exit_tensions is None:
-            self.exit_tensions = self.tensions
-
-    def __len__(self):
-        return len(self.poses)
-
-
-def spiral(center=PAPER_SPIRAL['center'], radius=PAPER_SPIRAL['radius'],
-           z_start=PAPER_SPIRAL['z_start'], z_end=PAPER_SPIRAL['z_end'],
-           turns=PAPER_SPIRAL['turns'], waypoints=PAPER_SPIRAL['waypoints'],
-           orientation=PAPER_SPIRAL['orientation']):
-    """Poses along a vertical spiral at constant orientation.
-
-    Parameters
-    ----------
-    center : (float, float)
-        Axis of the spiral, x and y in the base frame, m.
-    radius : float
-        m, >= 0.
-    z_start, z_end : float
-        Heights of the first and last waypoint, m.
-    turns : float
-        Number of turns from first to last waypoint.
-    waypoints : int
-        Number of poses, >= 1.
-    orientation : (float, float, float)
-        roll, pitch, yaw, rad.
-
-    Returns
-    -------
-    ndarray, shape (waypoints, 6)
-    """
-    waypoints = int(waypoints)
-    if waypoints < 1:
-        raise ValueError(f'waypoints must be >= 1, got {waypoints}')
-    if not radius >= 0:
-        raise ValueError(f'radius must be >= 0 m, got {radius!r}')
-    fraction = np.linspace(0.0, 1.0, waypoints)
-    angle = 2.0 * np.pi * turns * fraction
-    poses = np.empty((waypoints, 6))
-    poses[:, 0] = center[0] + radius * np.cos(angle)
-    poses[:, 1] = center[1] + radius * np.sin(angle)
-    poses[:, 2] = z_start + (z_end - z_start) * fraction
-    poses[:, 3:] = orientation
-    return poses
-
-
-def default_tensions(robot):
-    """The paper's tensions for a 4-cable robot; otherwise m_E g / m * 1.4 each, N."""
-    if robot.m == len(PAPER_TENSIONS):
-        return np.array(PAPER_TENSIONS)
-    return np.full(robot.m, 1.4 * robot.weight / robot.m)
-
-
-def ground_truth_path(robot, poses, tensions):
-    """Lengths and wrenches that make ``poses`` and ``tensions`` the exact solution.
-
-    The inverse kinematics of the robot's cable model: Eqs. 3 and 7 for straight cables,
-    the elastic catenary for sagging ones (``tensions`` at the platform end).
-
-    Parameters
-    ----------
-    robot : Robot
-    poses : array_like, shape (n, 6)
-    tensions : array_like, shape (m,) or (n, m)
-        N, > 0.
-
-    Returns
-    -------
-    GroundTruthPath
-    """
-    poses = np.atleast_2d(np.asarray(poses, dtype=float))
-    tensions = np.broadcast_to(np.asarray(tensions, dtype=float), (len(poses), robot.m))
-    if np.any(tensions <= 0):
-        raise ValueError(f'tensions must be > 0 N, got {tensions[0].tolist()}')
-    model = make_residual(robot)
-    lengths, wrenches, exit_tensions = (np.array(column) for column in zip(
-        *(model.inverse_kinematics(s, t) for s, t in zip(poses, tensions))))
-    return GroundTruthPath(poses, np.array(tensions), lengths, wrenches, exit_tensions)
-
+# The reference spiral and the ground truth's types live in the core (the simulator node
+# needs them); imported from here too.
+from .trajectory import (default_tensions, ground_truth_path, GroundTruthPath,  # noqa: F401
+                         Motion, PAPER_SPIRAL, PAPER_TENSIONS, spiral)
 
 #: Pose components that the statics solve for, in this order: with n taut cables the first
 #: 6 - n are unknowns (roll and pitch for 4 taut cables; yaw too for 3), the rest are chosen.
@@ -328,28 +203,6 @@ def sample_gravity_path(robot, count, slack=0, rng=None, extra=(0.02, 0.08),
         raise ValueError(f'found {len(poses)} of {count} stable equilibria in the workspace')
     return GroundTruthPath(np.array(poses), np.array(tensions), np.array(lengths),
                            np.tile(robot.gravity_wrench(), (len(poses), 1)))
-
-
-@dataclass
-class Motion:
-    """A timed path's motion, per waypoint (base frame).
-
-    Attributes
-    ----------
-    time : ndarray, shape (n,)
-        s.
-    acceleration : ndarray, shape (n, 3)
-        P's, m/s^2.
-    angular_velocity : ndarray, shape (n, 3)
-        rad/s.
-    angular_acceleration : ndarray, shape (n, 3)
-        rad/s^2.
-    """
-
-    time: np.ndarray
-    acceleration: np.ndarray
-    angular_velocity: np.ndarray
-    angular_acceleration: np.ndarray
 
 
 #: The least time span of the moving path's central differences, s: finer ones amplify an

@@ -36,7 +36,7 @@ def test_no_module_imports_a_node_module_for_its_constants():
                'lm_comparison': ['comparison', 'lm_node'],
                'demo': ['comparison', 'fk_node', 'lm_node', 'winch_sim']}
     for path in list(PACKAGE.rglob('*.py')) + list((ROOT / 'test').glob('*.py')):
-        imported = re.findall(r'(?:from|import) +(?:cdpr_fk_ros\.ros)?\.?(\w+) import',
+        imported = re.findall(r'(?:from|import) +(?:cdpr_fk_ros\.ros|\.ros)?\.?(\w+) import',
                               path.read_text())
         if path.parent.name == 'test':
             # Tests build the nodes themselves: they import node classes, never constants.

@@ -19,6 +19,7 @@ from std_srvs.srv import Trigger
 from cdpr_fk_ros.csvio import write_path_csv
 from cdpr_fk_ros.path import (default_tensions, GroundTruthPath, ground_truth_path,
                               sample_gravity_path, spiral)
+from cdpr_fk_ros.report import write_report
 from cdpr_fk_ros.robot import (load_robot_file, read_parameters_file, RobotDescriptionError,
                                robot_from_parameters)
 from cdpr_fk_ros.ros.conversions import (JointStateReader, msg_to_pose, pose_to_msg, stamp_ns,
@@ -164,8 +165,9 @@ def test_sim_to_fk_node_lm_node_and_comparison_writes_the_comparison(domain_id, 
     with ros_context(domain_id) as (context, executor):
         fk = FKNode(context=context, parameter_overrides=overrides(PAPER_YAML))
         lm = LMNode(context=context, parameter_overrides=overrides(PAPER_YAML))
-        comparison = Comparison(context=context, parameter_overrides=overrides(
-            PAPER_YAML, report_dir=str(tmp_path / 'report')))
+        comparison = Comparison(report=write_report, context=context,
+                                parameter_overrides=overrides(
+                                    PAPER_YAML, report_dir=str(tmp_path / 'report')))
         sim = spiral_sim(context, PAPER_YAML, waypoints, 3)
         errors = []
         probe = rclpy_node(context, 'probe')

@@ -1,5 +1,6 @@
 """comparison: records both estimators and the ground truth by stamp, and reports.
 
+    ros2 run cdpr_fk_ros comparison --ros-args --params-file config/paper_robot.yaml
     ros2 run cdpr_fk_ros lm_comparison --ros-args --params-file config/paper_robot.yaml
 
 Subscribes to the inputs (``joint_states``, ``wrench``), to the simulator's ground truth
@@ -7,12 +8,12 @@ Subscribes to the inputs (``joint_states``, ``wrench``), to the simulator's grou
 and, alike for each estimator of :data:`~cdpr_fk_ros.ros.contract.PREFIXES` (fk_node's
 UFKNN, lm_node's LM), to its ``pose``, ``cable_tensions``, ``cable_exit_tensions`` and
 ``solve_info``. Every message is filed under its stamp; once a waypoint has them all it
-publishes ``comparison/errors`` (layout :data:`~cdpr_fk_ros.ros.contract.COMPARISON_FIELDS`),
-and it writes the comparison report (as ``python -m cdpr_fk_ros.report`` does) into
-``report_dir`` when ``path_complete`` arrives and at shutdown.
+publishes ``comparison/errors`` (layout :data:`~cdpr_fk_ros.ros.contract.COMPARISON_FIELDS`).
+Given a ``report`` writer (:func:`cdpr_fk_ros.report.write_report`, as the programs of
+:mod:`cdpr_fk_ros.lm_comparison` and :mod:`cdpr_fk_ros.demo` give it), it writes the comparison
+report (as ``python -m cdpr_fk_ros.report`` does) into ``report_dir`` when ``path_complete``
+arrives and at shutdown. The writer is a tool: it is passed in, not imported here.
 """
-
-import sys
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -21,18 +22,28 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, UInt32
 
 from ..estimator import SolveResult
-from ..path import GroundTruthPath
-from ..report import format_table, write_report
+from ..trajectory import GroundTruthPath
 from . import contract
 from .conversions import JointStateReader, msg_to_pose, msg_to_wrench, stamp_ns
-from .runner import run_node
 
 
 class Comparison(Node):
-    """Pairs both estimators' outputs with the ground truth by stamp."""
+    """Pairs both estimators' outputs with the ground truth by stamp.
 
-    def __init__(self, **kwargs):
+    Parameters
+    ----------
+    report : callable, optional
+        ``report(out_dir, robot, path, results, note)`` -> summary rows (dict), e.g.
+        :func:`cdpr_fk_ros.report.write_report`: writes the report of the waypoints compared
+        (``path`` a :class:`~cdpr_fk_ros.trajectory.GroundTruthPath`, ``results`` method ->
+        list of :class:`~cdpr_fk_ros.estimator.SolveResult`). None: no report is written.
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (``context``, ``parameter_overrides``).
+    """
+
+    def __init__(self, report=None, **kwargs):
         super().__init__('comparison', **kwargs)
+        self.report = report
         self.robot, _ = contract.declare_robot(self)
         params = contract.declare(self, contract.COMPARISON_PARAMETERS)
         self.report_dir = params['report_dir']
@@ -103,10 +114,11 @@ class Comparison(Node):
                 if self.records[s].get('published')]
 
     def write_report(self, out_dir=None):
-        """Write the report of the waypoints compared so far; return the summary rows."""
+        """Write the report of the waypoints compared so far; return the summary rows (None
+        without a ``report`` writer, a directory or a waypoint compared)."""
         out_dir = out_dir or self.report_dir
         records = self.complete_records()
-        if not out_dir or not records:
+        if self.report is None or not out_dir or not records:
             return None
         path = GroundTruthPath(
             poses=np.array([r['truth_pose'] for r in records]),
@@ -121,22 +133,10 @@ class Comparison(Node):
                 int(r[method + '_info']['iterations']), True,
                 r[method + '_info']['solve_time_s'], exit_tensions=r[method + '_exit'])
                 for r in records]
-        self.report_rows = write_report(out_dir, self.robot, path, results,
-                                        'Measured on ROS messages, fk_node and lm_node.')
+        self.report_rows = self.report(out_dir, self.robot, path, results,
+                                       'Measured on ROS messages, fk_node and lm_node.')
         self.get_logger().info(f'comparison of {len(records)} waypoints written to {out_dir}')
         return self.report_rows
 
     def _on_path_complete(self, msg):
         self.write_report()
-
-
-def main(args=None):
-    def finish(node):
-        rows = node.write_report()
-        if rows:
-            print(format_table(rows))
-    return run_node(Comparison, args, on_shutdown=finish)
-
-
-if __name__ == '__main__':
-    sys.exit(main())

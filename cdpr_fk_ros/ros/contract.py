@@ -52,11 +52,11 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from ..csvio import length_columns, load_columns, measured_swivel_columns, WRENCH_COLUMNS
+from ..columns import length_columns, load_columns, measured_swivel_columns, WRENCH_COLUMNS
 from ..methods import METHODS, SETTINGS
-from ..path import PAPER_SPIRAL
 from ..robot import NOISE_KEYS, ROBOT_KEYS, robot_from_parameters
 from ..sensors import SENSOR_KEYS, sensors_from_parameters
+from ..trajectory import PAPER_SPIRAL
 from .pairing import SENSOR_PAIRINGS
 from .scheduler import WRENCH_SOURCES
 

@@ -45,7 +45,7 @@ from rclpy.time import Time
 from sensor_msgs.msg import Imu, JointState
 
 from ..kinematics import rotation_matrix
-from ..path import default_tensions, ground_truth_path, spiral
+from ..trajectory import default_tensions, ground_truth_path, spiral
 from ..robot import load_robot_file
 from ..sensors import matrix_quaternion
 from .conversions import stamp_ns, wrench_to_msg

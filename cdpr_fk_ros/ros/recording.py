@@ -1,6 +1,6 @@
 """The estimator node's calibration log: bench input rows appended to a CSV file.
 
-One row per logged measurement, in the columns of :func:`cdpr_fk_ros.csvio.log_columns`:
+One row per logged measurement, in the columns of :func:`cdpr_fk_ros.columns.log_columns`:
 the lengths as the encoders read them, the wrench the model used (the platform's weight
 included, as the bench's ``fx..tz`` default), ``time`` (the JointState's stamp, s) and every
 optional sensor paired with it, an empty cell where there was none. The file is opened
@@ -9,7 +9,7 @@ once, buffered, and written by the operating system when the buffer fills or on
 formatting and a copy into the buffer, never a write or an fsync in the callback.
 """
 
-from ..csvio import log_columns
+from ..columns import log_columns
 
 #: Bytes buffered before the operating system is handed them.
 BUFFER_SIZE = 1 << 16

@@ -18,14 +18,15 @@ the ground truth laid out as an estimator's outputs: ``ground_truth/pose``,
 robot's, from its inverse kinematics); after the last waypoint of a path played once,
 ``path_complete`` (std_msgs/UInt32: number of waypoints).
 
-A ``path_file`` with sensor columns (``python -m cdpr_fk_ros.path --sensors imu,loads,swivels``,
-:mod:`cdpr_fk_ros.csvio`) is also played as those sensors, each row with its JointState's
-stamp: ``imu`` (sensor_msgs/Imu: orientation, the covariances' diagonals from
-``noise.orientation_stddev``, ``noise.angular_velocity_stddev`` and
-``noise.acceleration_stddev``, angular velocity, linear acceleration = the specific force;
-``frame_id`` = ``imu_frame``), ``cable_loads`` (JointState, ``effort`` = loads, N, names =
-the cable names) and ``swivel_encoders`` (JointState, ``position`` = swivel angles, rad,
-names = ``robot.swivel_names``); ``publish_imu``, ``publish_loads`` and ``publish_swivels``
+A ``path_file`` with sensor columns (``python -m cdpr_fk_ros.path --sensors
+imu,loads,swivels``, :mod:`cdpr_fk_ros.csvio`, read by :mod:`cdpr_fk_ros.pathfile`) is also
+played as those sensors, each row with its JointState's stamp: ``imu`` (sensor_msgs/Imu:
+orientation, the covariances' diagonals from ``noise.orientation_stddev``,
+``noise.angular_velocity_stddev`` and ``noise.acceleration_stddev``, angular velocity, linear
+acceleration = the specific force; ``frame_id`` = ``imu_frame``), ``cable_loads`` (JointState,
+``effort`` = loads, N, names = the cable names) and ``swivel_encoders`` (JointState,
+``position`` = swivel angles, rad, names = ``robot.swivel_names``); ``publish_imu``,
+``publish_loads`` and ``publish_swivels``
 turn them off. A timed path (a ``time`` column: ``path --moving``) is stamped by its times
 (plus a whole path's duration per pass) rather than by 1 / ``rate``; ``rate`` still sets
 how fast it is played (1 / its time step: real time).
@@ -40,16 +41,16 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import UInt32
 
-from ..csvio import read_path_csv, read_sensor_columns, SensorColumns
 from ..kinematics import check_weight_convention, wrench_input
-from ..path import GroundTruthPath, default_tensions, ground_truth_path, spiral
+from ..pathfile import read_path_csv, read_sensor_columns, SensorColumns
+from ..trajectory import GroundTruthPath, default_tensions, ground_truth_path, spiral
 from . import contract
 from .conversions import imu_to_msg, pose_to_msg, wrench_to_msg
 from .runner import run_node
 
 
 class WinchSim(Node):
-    """Simulated winches and wrench sensor along the reference spiral (path.PAPER_SPIRAL)."""
+    """Simulated winches and wrench sensor along the reference spiral (trajectory.PAPER_SPIRAL)."""
 
     def __init__(self, **kwargs):
         super().__init__('winch_sim', **kwargs)

@@ -1,10 +1,12 @@
 """demo: winch_sim, fk_node, lm_node and comparison in one process, the reference spiral once.
 
     ros2 run cdpr_fk_ros demo [--ros-args --params-file config/paper_robot.yaml]
-    python -m cdpr_fk_ros.ros.demo [--out DIR] [--waypoints N] [--rate HZ]
+    python -m cdpr_fk_ros.demo [--out DIR] [--waypoints N] [--rate HZ]
 
 Without a parameters file the paper's robot (config/paper_robot.yaml) is used. Prints the
-summary table (errors and timings of UFKNN and LM) and writes the report to DIR.
+summary table (errors and timings of UFKNN and LM) and writes the report to DIR
+(:func:`cdpr_fk_ros.report.write_report`). A program, not a node: it lives with the tools,
+so that ``cdpr_fk_ros.ros`` imports none of them.
 """
 
 import argparse
@@ -16,13 +18,13 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 
-from ..report import format_table
-from ..robot import RobotDescriptionError, read_parameters_file
-from .comparison import Comparison
-from .fk_node import FKNode
-from .lm_node import LMNode
-from .runner import config_file
-from .winch_sim import WinchSim
+from .report import format_table, write_report
+from .robot import RobotDescriptionError, read_parameters_file
+from .ros.comparison import Comparison
+from .ros.fk_node import FKNode
+from .ros.lm_node import LMNode
+from .ros.runner import config_file
+from .ros.winch_sim import WinchSim
 
 
 def main(args=None):
@@ -50,7 +52,7 @@ def main(args=None):
     try:
         fk = FKNode(parameter_overrides=robot_params)
         lm = LMNode(parameter_overrides=robot_params)
-        comparison = Comparison(parameter_overrides=robot_params + [
+        comparison = Comparison(report=write_report, parameter_overrides=robot_params + [
             Parameter('report_dir', value=options.out)])
         nodes = [fk, lm, comparison]
         for node in nodes:
