@@ -27,81 +27,22 @@ import sys
 import time
 
 import numpy as np
-from scipy.optimize import root
 from scipy.spatial.transform import Rotation
 
 from .csvio import SENSOR_KINDS, sensor_columns, write_path_csv
 from .dynamics import imu_readings, motion_wrench, point_acceleration
 from .equilibrium import stability_margin
-from .kinematics import (actuated_lengths, applied_wrench, attachment_positions,
-                         check_weight_convention, elongated_lengths, homogenized_wrench,
-                         rotation_matrix, wrench_matrix)
+from .kinematics import (actuated_lengths, attachment_positions, check_weight_convention,
+                         elongated_lengths, rotation_matrix)
 from .pulley import swivel_angles
 from .robot import RobotDescriptionError, load_robot_file
 from .sensors import matrix_quaternion, rotation_vector, SensorModel, sensors_from_parameters
-# The reference spiral and the ground truth's types live in the core (the simulator node
-# needs them); imported from here too.
-from .trajectory import (default_tensions, ground_truth_path, GroundTruthPath,  # noqa: F401
-                         Motion, PAPER_SPIRAL, PAPER_TENSIONS, spiral)
-
-#: Pose components that the statics solve for, in this order: with n taut cables the first
-#: 6 - n are unknowns (roll and pitch for 4 taut cables; yaw too for 3), the rest are chosen.
-_FREED = (3, 4, 5, 2, 1, 0)
-#: Default workspace of :func:`sample_gravity_path`: the exit points' box less this share
-#: of its width on each side, z within these shares of the lowest exit point's height.
-WORKSPACE_MARGIN = 0.15
-WORKSPACE_HEIGHTS = (0.2, 0.8)
-WORKSPACE_YAW = 0.6
-
-
-def gravity_equilibrium(robot, pose, taut, inertial=None):
-    """Complete ``pose`` into an equilibrium under gravity alone, held by the taut cables.
-
-    The statics W(s)[:, taut] t_taut = w_g (Eq. 4) are 6 equations; with n taut cables
-    (n <= 6) the unknowns are the n tensions and the first 6 - n components of
-    ``_FREED`` (roll, pitch, yaw, z, y, x); the other pose components keep their values.
-    Solved with scipy's hybrid Powell method, independently of the estimators.
-
-    Parameters
-    ----------
-    robot : Robot
-    pose : array_like, shape (6,)
-        Chosen components, and the initial guess of the others; m and rad.
-    taut : array_like of bool, shape (m,)
-    inertial : callable, optional
-        pose -> the inertial wrench (6,) added to gravity's wrench input at that pose (N and
-        N m, :func:`cdpr_fk_ros.dynamics.motion_wrench`): a quasi-dynamic equilibrium.
-
-    Returns
-    -------
-    pose : ndarray, shape (6,)
-    tensions : ndarray, shape (m,)
-        N, 0 for the slack cables.
-    success : bool
-    """
-    pose = np.array(pose, dtype=float)
-    taut = np.asarray(taut, dtype=bool)
-    n = int(taut.sum())
-    if not 1 <= n <= 6:
-        raise ValueError(f'gravity_equilibrium needs 1 to 6 taut cables, got {n}')
-    free = list(_FREED[:6 - n])
-
-    def unbalanced(z):
-        s = pose.copy()
-        s[free] = z[:len(free)]
-        # The weight's moment about P turns with the platform (a centre of mass away from P).
-        wrench = robot.gravity_wrench() if inertial is None else \
-            robot.gravity_wrench() + inertial(s)
-        goal = homogenized_wrench(robot, applied_wrench(robot, s, wrench))
-        return (wrench_matrix(robot, s)[:, taut] @ z[len(free):] - goal) / robot.weight
-
-    z0 = np.concatenate([pose[free], np.full(n, robot.weight / n)])
-    solution = root(unbalanced, z0, method='hybr', options={'xtol': 1e-15})
-    pose[free] = solution.x[:len(free)]
-    tensions = np.zeros(robot.m)
-    tensions[taut] = solution.x[len(free):]
-    success = bool(np.abs(unbalanced(solution.x)).max() < 1e-12)
-    return pose, tensions, success
+# The reference spiral, the ground truth's types and the equilibrium under gravity live in
+# the core (the simulator node and the workspace need them); imported from here too.
+from .trajectory import (default_tensions, gravity_equilibrium,  # noqa: F401
+                         ground_truth_path, GroundTruthPath, Motion, PAPER_SPIRAL,
+                         PAPER_TENSIONS, spiral, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN,
+                         WORKSPACE_YAW)
 
 
 def _gravity_sample(robot, pose, taut, extra):

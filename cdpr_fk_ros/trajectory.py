@@ -4,14 +4,18 @@ As in the paper (Sect. 7), a path is a sequence of poses with a fixed tension ve
 external wrench at each pose is the one those tensions balance, w_e = W(s) t, and the
 actuated lengths follow from the inverse kinematics xi(s, t). The reference spiral
 (:data:`PAPER_SPIRAL`) is the simulator's path (:mod:`cdpr_fk_ros.ros.winch_sim`), the
-benchmarks' and the tests'; :mod:`cdpr_fk_ros.path` builds the other paths (under gravity,
-timed, with simulated sensors) and writes them to files.
+benchmarks' and the tests'. An equilibrium under gravity alone (:func:`gravity_equilibrium`)
+is the workspace's and the paths' under gravity; :mod:`cdpr_fk_ros.path` builds those paths
+(sampled, timed, with simulated sensors) and writes them to files.
 """
 
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from scipy.optimize import root
+
+from .kinematics import applied_wrench, homogenized_wrench, wrench_matrix
 from .residual import make_residual
 
 #: The reference spiral: vertical, in the middle of the frame, 50 waypoints, like the path
@@ -142,6 +146,67 @@ def ground_truth_path(robot, poses, tensions):
     lengths, wrenches, exit_tensions = (np.array(column) for column in zip(
         *(model.inverse_kinematics(s, t) for s, t in zip(poses, tensions))))
     return GroundTruthPath(poses, np.array(tensions), lengths, wrenches, exit_tensions)
+
+
+#: Pose components that the statics solve for, in this order: with n taut cables the first
+#: 6 - n are unknowns (roll and pitch for 4 taut cables; yaw too for 3), the rest are chosen.
+_FREED = (3, 4, 5, 2, 1, 0)
+#: Default workspace of :func:`cdpr_fk_ros.path.sample_gravity_path` and
+#: :func:`cdpr_fk_ros.workspace.sample_workspace`: the exit points' box less this share of
+#: its width on each side, z within these shares of the lowest exit point's height.
+WORKSPACE_MARGIN = 0.15
+WORKSPACE_HEIGHTS = (0.2, 0.8)
+WORKSPACE_YAW = 0.6
+
+
+def gravity_equilibrium(robot, pose, taut, inertial=None):
+    """Complete ``pose`` into an equilibrium under gravity alone, held by the taut cables.
+
+    The statics W(s)[:, taut] t_taut = w_g (Eq. 4) are 6 equations; with n taut cables
+    (n <= 6) the unknowns are the n tensions and the first 6 - n components of
+    ``_FREED`` (roll, pitch, yaw, z, y, x); the other pose components keep their values.
+    Solved with scipy's hybrid Powell method, independently of the estimators.
+
+    Parameters
+    ----------
+    robot : Robot
+    pose : array_like, shape (6,)
+        Chosen components, and the initial guess of the others; m and rad.
+    taut : array_like of bool, shape (m,)
+    inertial : callable, optional
+        pose -> the inertial wrench (6,) added to gravity's wrench input at that pose (N and
+        N m, :func:`cdpr_fk_ros.dynamics.motion_wrench`): a quasi-dynamic equilibrium.
+
+    Returns
+    -------
+    pose : ndarray, shape (6,)
+    tensions : ndarray, shape (m,)
+        N, 0 for the slack cables.
+    success : bool
+    """
+    pose = np.array(pose, dtype=float)
+    taut = np.asarray(taut, dtype=bool)
+    n = int(taut.sum())
+    if not 1 <= n <= 6:
+        raise ValueError(f'gravity_equilibrium needs 1 to 6 taut cables, got {n}')
+    free = list(_FREED[:6 - n])
+
+    def unbalanced(z):
+        s = pose.copy()
+        s[free] = z[:len(free)]
+        # The weight's moment about P turns with the platform (a centre of mass away from P).
+        wrench = robot.gravity_wrench() if inertial is None else \
+            robot.gravity_wrench() + inertial(s)
+        goal = homogenized_wrench(robot, applied_wrench(robot, s, wrench))
+        return (wrench_matrix(robot, s)[:, taut] @ z[len(free):] - goal) / robot.weight
+
+    z0 = np.concatenate([pose[free], np.full(n, robot.weight / n)])
+    solution = root(unbalanced, z0, method='hybr', options={'xtol': 1e-15})
+    pose[free] = solution.x[:len(free)]
+    tensions = np.zeros(robot.m)
+    tensions[taut] = solution.x[len(free):]
+    success = bool(np.abs(unbalanced(solution.x)).max() < 1e-12)
+    return pose, tensions, success
 
 
 @dataclass

@@ -7,7 +7,7 @@ Any cable model (straight elastic or sagging), any number of cables. Each try:
    +/- ``yaw``, level;
 2. tensions for it, as straight cables: with m <= 6 cables, the statics under gravity
    solved for the tensions and 6 - m orientation components (roll, pitch; yaw too for 3:
-   :func:`cdpr_fk_ros.path.gravity_equilibrium`); with m > 6, the tensions of the
+   :func:`cdpr_fk_ros.trajectory.gravity_equilibrium`); with m > 6, the tensions of the
    statics nearest a draw of 0.5-1.5 m_E g / m each (m - 6 of them are free). Where no
    tensions all pull, those that best balance gravity's force, at least 5 % of
    m_E g / m: not an equilibrium, but lengths from which the solve finds one (not with
@@ -32,7 +32,7 @@ import time
 import numpy as np
 
 from .kinematics import homogenized_wrench, wrench_matrix
-from .path import gravity_equilibrium, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN, WORKSPACE_YAW
+from .trajectory import gravity_equilibrium, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN, WORKSPACE_YAW
 
 
 @dataclass

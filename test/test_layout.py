@@ -3,6 +3,8 @@ and the solvers only, never the tools (issue 18, section 4)."""
 
 import ast
 
+import pytest
+
 from conftest import ROOT
 
 PACKAGE = ROOT / 'cdpr_fk_ros'
@@ -47,14 +49,28 @@ def test_every_module_of_the_package_is_core_solver_or_tool():
 def test_ros_imports_the_core_and_the_solvers_only_never_a_tool():
     modules = sorted((PACKAGE / 'ros').rglob('*.py'))
     assert len(modules) > 10
+    offences = tool_imports(modules)
+    assert not offences, '\n'.join(offences)
+
+
+def tool_imports(paths):
+    """'file:line imports the tool cdpr_fk_ros.X' for each import of a tool in ``paths``."""
     offences = set()
-    for path in modules:
+    for path in paths:
         for line, name in imported_modules(path):
             parts = name.split('.')
             if len(parts) > 1 and parts[1] in TOOLS:
                 offences.add(f'{path.relative_to(ROOT)}:{line} imports the tool '
                              f'cdpr_fk_ros.{parts[1]}')
-    assert not offences, '\n'.join(sorted(offences))
+    return sorted(offences)
+
+
+@pytest.mark.xfail(strict=True, reason='fusion.py imports the column names from csvio; '
+                   'they are cdpr_fk_ros.columns: drop this mark once fusion.py does')
+def test_the_core_and_the_solvers_import_no_tool():
+    offences = tool_imports(PACKAGE / f'{name}.py' for name in sorted(CORE | SOLVERS)
+                            if (PACKAGE / f'{name}.py').exists())
+    assert not offences, '\n'.join(offences)
 
 
 def test_the_import_check_sees_relative_and_absolute_imports(tmp_path):
