@@ -11,19 +11,34 @@ ROS-free core (numpy and scipy only):
 - ``residual``: the homogenized loss of Eq. 10 as a residual, with its analytic Jacobian,
   for straight elastic cables and for catenaries (one interface, ``make_residual``);
 - ``equilibrium``: potential energy, stiffness and stability margin, the energy descent;
+- ``admissibility``, ``branches``, ``uncertainty``, ``sensors``, ``fusion``, ``dynamics``,
+  ``motion``, ``learned``, ``workspace``: a solution's geometric admissibility, the branch
+  watch, the covariance, the optional sensors and their fusion, quasi-dynamic statics, how
+  far from quasi-static a motion is, the learned cold start and the workspace samples;
+- ``trajectory``: the reference spiral and the ground truth's types (the paths' inverse
+  kinematics), the equilibrium under gravity alone; ``columns``: the CSV column names;
+  ``pathfile``: reading a path file (rows and sensor columns).
+
+Solvers:
+
 - ``estimator``: the solve result, input checks, the active set of taut cables, the
   checks of a solution and the cold start shared by the solvers;
 - ``lm``: the Levenberg-Marquardt baseline; ``ufknn``: the network (Sect. 6);
-- ``methods``: the solvers by name, from parameters;
-- ``train``: the unsupervised trainer of the network over the workspace or a log;
-- ``path``, ``csvio``, ``bench``, ``report``, ``sag_bench``: paths with ground truth, the CSV
-  formats and the command-line tools.
+- ``methods``: the solvers by name, from parameters.
 
-ROS layer (``cdpr_fk_ros.ros``): ``contract`` (topics, QoS, parameters, message
-layouts), ``conversions`` (messages <-> arrays), ``pairing``, the estimator node
-(``fk_node``, ``lm_node``), ``comparison`` (both against the ground truth; with
-``lm_node`` in one process as ``lm_comparison``), ``winch_sim``, ``demo``, ``echo_node``,
-``runner`` and ``load_bench``.
+Tools (command-line programs, and what only they use): ``path`` (paths with ground truth,
+the path generator), ``csvio`` (the CSV formats), ``bench``, ``report``, ``train`` (the
+unsupervised trainer of the network over the workspace or a log), ``sag_bench``,
+``loop_bench``, ``fusion_bench``, ``benchmarks``, ``figures``, ``doc_tables``, and the ROS
+programs ``demo`` (winch_sim, fk_node, lm_node and comparison in one process) and
+``lm_comparison`` (``lm_node`` and ``comparison``, or ``comparison`` alone, with the report).
+
+ROS layer (``cdpr_fk_ros.ros``, importing the core and the solvers only, never a tool):
+``contract`` (topics, QoS, parameters, message layouts), ``conversions`` (messages <->
+arrays), ``pairing``, ``scheduler``, the estimator node (``fk_node``, ``lm_node``;
+``managed``: as lifecycle nodes), ``comparison`` (both against the ground truth; given its
+report writer by the programs), ``winch_sim``, ``recording``, ``echo_node``, ``runner`` and
+``load_bench``.
 """
 
 import os
