@@ -63,7 +63,7 @@ from .pathfile import (CsvFormatError, PathRow, read_path_csv,  # noqa: F401
 
 
 def write_path_csv(filename, robot, path):
-    """Write a :class:`~cdpr_fk_ros.path.GroundTruthPath` in the input format, with truth,
+    """Write a :class:`~cdpr_fk_ros.trajectory.GroundTruthPath` in the input format, with truth,
     then ``time`` for a timed path and its sensor columns."""
     m = robot.m
     header = (length_columns(m) + list(WRENCH_COLUMNS) + list(POSE_COLUMNS)

@@ -318,7 +318,7 @@ def simulate_sensors(robot, sensors, path, kinds, rng):
     path : GroundTruthPath
         At rest at every waypoint unless it has a ``motion``.
     kinds : iterable of str
-        A subset of :data:`cdpr_fk_ros.csvio.SENSOR_KINDS`:
+        A subset of :data:`cdpr_fk_ros.columns.SENSOR_KINDS`:
 
         - ``imu``: the orientation W^T R M turned by a random rotation exp(e), e ~ N(0,
           noise.orientation_stddev^2) per axis of the IMU frame; the rate and the specific
@@ -333,7 +333,7 @@ def simulate_sensors(robot, sensors, path, kinds, rng):
     Returns
     -------
     dict
-        Column name (:func:`cdpr_fk_ros.csvio.sensor_columns`) -> ndarray (n,).
+        Column name (:func:`cdpr_fk_ros.columns.sensor_columns`) -> ndarray (n,).
     """
     m, n = robot.m, len(path)
     kinds = set(kinds)
