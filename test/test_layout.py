@@ -2,6 +2,8 @@
 and the solvers only, never the tools (issue 18, section 4)."""
 
 import ast
+import importlib
+import re
 
 import pytest
 
@@ -86,3 +88,12 @@ def test_the_import_check_sees_relative_and_absolute_imports(tmp_path):
              and name.split('.')[1] in TOOLS}
     assert tools == {'path', 'report', 'csvio', 'bench'}
     assert 'cdpr_fk_ros.robot' in names and 'cdpr_fk_ros.ros.contract' in names
+
+
+def test_every_console_script_names_a_function_that_exists():
+    # The programs moved out of ros/ (demo, lm_comparison): setup.py must follow them.
+    scripts = re.findall(r"'(\w+) = ([\w.]+):(\w+)'", (ROOT / 'setup.py').read_text())
+    assert {name for name, _, _ in scripts} >= {'fk_node', 'lm_node', 'winch_sim', 'demo',
+                                                'comparison', 'lm_comparison', 'load_bench'}
+    for name, module, function in scripts:
+        assert callable(getattr(importlib.import_module(module), function, None)), name
