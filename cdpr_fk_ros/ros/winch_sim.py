@@ -26,10 +26,10 @@ orientation, the covariances' diagonals from ``noise.orientation_stddev``,
 acceleration = the specific force; ``frame_id`` = ``imu_frame``), ``cable_loads`` (JointState,
 ``effort`` = loads, N, names = the cable names) and ``swivel_encoders`` (JointState,
 ``position`` = swivel angles, rad, names = ``robot.swivel_names``); ``publish_imu``,
-``publish_loads`` and ``publish_swivels``
-turn them off. A timed path (a ``time`` column: ``path --moving``) is stamped by its times
-(plus a whole path's duration per pass) rather than by 1 / ``rate``; ``rate`` still sets
-how fast it is played (1 / its time step: real time).
+``publish_loads`` and ``publish_swivels`` turn them off. A timed path (a ``time`` column:
+``path --moving``) is stamped by its times (plus a whole path's duration per pass) rather
+than by 1 / ``rate``; ``rate`` still sets how fast it is played (1 / its time step: real
+time).
 """
 
 import sys
