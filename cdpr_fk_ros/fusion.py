@@ -58,7 +58,7 @@ import numpy as np
 from scipy.linalg.lapack import dgesv
 from scipy.special import chdtrc
 
-from .csvio import WRENCH_COLUMNS, length_columns
+from .columns import length_columns, WRENCH_COLUMNS
 from .uncertainty import measurement_jacobian, solution_covariance
 
 #: A row raises the alarm when its chi^2 p-value is below this.

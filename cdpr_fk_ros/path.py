@@ -2,7 +2,8 @@
 
 As in the paper, a path is a sequence of poses with a fixed tension vector t; the external
 wrench at each pose is the one those tensions balance, w_e = W(s) t, and the actuated
-lengths follow from the inverse kinematics xi(s, t).
+lengths follow from the inverse kinematics xi(s, t). The reference spiral, the ground truth's
+types and these paths are the core's :mod:`cdpr_fk_ros.trajectory` (imported from here too).
 
 A second kind of path is sampled over the workspace under gravity alone: for each sample
 some pose components are chosen at random and the statics W(s) t = w_g fix the others and
@@ -21,212 +22,27 @@ an IMU, load cells, swivel encoders) with the noise that the robot file declares
 """
 
 import argparse
-from dataclasses import dataclass, field
 import math
 import sys
 import time
 
 import numpy as np
-from scipy.optimize import root
 from scipy.spatial.transform import Rotation
 
 from .csvio import SENSOR_KINDS, sensor_columns, write_path_csv
 from .dynamics import imu_readings, motion_wrench, point_acceleration
 from .equilibrium import stability_margin
-from .kinematics import (actuated_lengths, applied_wrench, attachment_positions,
-                         check_weight_convention, elongated_lengths, homogenized_wrench,
-                         rotation_matrix, wrench_matrix)
+from .kinematics import (actuated_lengths, attachment_positions, check_weight_convention,
+                         elongated_lengths, rotation_matrix)
 from .pulley import swivel_angles
-from .residual import make_residual
 from .robot import RobotDescriptionError, load_robot_file
 from .sensors import matrix_quaternion, rotation_vector, SensorModel, sensors_from_parameters
-
-#: The reference spiral: vertical, in the middle of the frame, 50 waypoints, like the path
-#: of Sect. 7. The paper gives no radius, heights or number of turns: these values are ours.
-PAPER_SPIRAL = {
-    'center': (0.0, 0.0),
-    'radius': 0.5,
-    'z_start': 0.8,
-    'z_end': 1.8,
-    'turns': 2.0,
-    'waypoints': 50,
-    'orientation': (0.0, 0.0, 0.0),
-}
-#: The paper's fixed tension vector (Table 1), N.
-PAPER_TENSIONS = (15.0, 18.0, 25.0, 20.0)
-
-
-@dataclass
-class GroundTruthPath:
-    """Waypoints with their ground truth.
-
-    Attributes
-    ----------
-    poses : ndarray, shape (n, 6)
-        [x, y, z, roll, pitch, yaw], m and rad.
-    tensions : ndarray, shape (n, m)
-        N.
-    lengths : ndarray, shape (n, m)
-        Actuated (undeformed) cable lengths, m.
-    wrenches : ndarray, shape (n, 6)
-        External wrench [f; tau] on the platform at P, base frame, N and N m.
-    exit_tensions : ndarray, shape (n, m), or None
-        Tensions at the exit points, N (those at the platform for straight cables).
-    motion : Motion or None
-        A timed path's motion (:func:`moving_path`); None: every waypoint at rest.
-    sensor_columns : dict
-        Simulated sensors, column name -> ndarray (n,) (:func:`simulate_sensors`; names
-        from :func:`cdpr_fk_ros.csvio.sensor_columns`); empty: none.
-    """
-
-    poses: np.ndarray
-    tensions: np.ndarray
-    lengths: np.ndarray
-    wrenches: np.ndarray
-    exit_tensions: object = None
-    motion: object = None
-    sensor_columns: dict = field(default_factory=dict)
-
-    def __post_init__(self):
-        if self.exit_tensions is None:
-            self.exit_tensions = self.tensions
-
-    def __len__(self):
-        return len(self.poses)
-
-
-def spiral(center=PAPER_SPIRAL['center'], radius=PAPER_SPIRAL['radius'],
-           z_start=PAPER_SPIRAL['z_start'], z_end=PAPER_SPIRAL['z_end'],
-           turns=PAPER_SPIRAL['turns'], waypoints=PAPER_SPIRAL['waypoints'],
-           orientation=PAPER_SPIRAL['orientation']):
-    """Poses along a vertical spiral at constant orientation.
-
-    Parameters
-    ----------
-    center : (float, float)
-        Axis of the spiral, x and y in the base frame, m.
-    radius : float
-        m, >= 0.
-    z_start, z_end : float
-        Heights of the first and last waypoint, m.
-    turns : float
-        Number of turns from first to last waypoint.
-    waypoints : int
-        Number of poses, >= 1.
-    orientation : (float, float, float)
-        roll, pitch, yaw, rad.
-
-    Returns
-    -------
-    ndarray, shape (waypoints, 6)
-    """
-    waypoints = int(waypoints)
-    if waypoints < 1:
-        raise ValueError(f'waypoints must be >= 1, got {waypoints}')
-    if not radius >= 0:
-        raise ValueError(f'radius must be >= 0 m, got {radius!r}')
-    fraction = np.linspace(0.0, 1.0, waypoints)
-    angle = 2.0 * np.pi * turns * fraction
-    poses = np.empty((waypoints, 6))
-    poses[:, 0] = center[0] + radius * np.cos(angle)
-    poses[:, 1] = center[1] + radius * np.sin(angle)
-    poses[:, 2] = z_start + (z_end - z_start) * fraction
-    poses[:, 3:] = orientation
-    return poses
-
-
-def default_tensions(robot):
-    """The paper's tensions for a 4-cable robot; otherwise m_E g / m * 1.4 each, N."""
-    if robot.m == len(PAPER_TENSIONS):
-        return np.array(PAPER_TENSIONS)
-    return np.full(robot.m, 1.4 * robot.weight / robot.m)
-
-
-def ground_truth_path(robot, poses, tensions):
-    """Lengths and wrenches that make ``poses`` and ``tensions`` the exact solution.
-
-    The inverse kinematics of the robot's cable model: Eqs. 3 and 7 for straight cables,
-    the elastic catenary for sagging ones (``tensions`` at the platform end).
-
-    Parameters
-    ----------
-    robot : Robot
-    poses : array_like, shape (n, 6)
-    tensions : array_like, shape (m,) or (n, m)
-        N, > 0.
-
-    Returns
-    -------
-    GroundTruthPath
-    """
-    poses = np.atleast_2d(np.asarray(poses, dtype=float))
-    tensions = np.broadcast_to(np.asarray(tensions, dtype=float), (len(poses), robot.m))
-    if np.any(tensions <= 0):
-        raise ValueError(f'tensions must be > 0 N, got {tensions[0].tolist()}')
-    model = make_residual(robot)
-    lengths, wrenches, exit_tensions = (np.array(column) for column in zip(
-        *(model.inverse_kinematics(s, t) for s, t in zip(poses, tensions))))
-    return GroundTruthPath(poses, np.array(tensions), lengths, wrenches, exit_tensions)
-
-
-#: Pose components that the statics solve for, in this order: with n taut cables the first
-#: 6 - n are unknowns (roll and pitch for 4 taut cables; yaw too for 3), the rest are chosen.
-_FREED = (3, 4, 5, 2, 1, 0)
-#: Default workspace of :func:`sample_gravity_path`: the exit points' box less this share
-#: of its width on each side, z within these shares of the lowest exit point's height.
-WORKSPACE_MARGIN = 0.15
-WORKSPACE_HEIGHTS = (0.2, 0.8)
-WORKSPACE_YAW = 0.6
-
-
-def gravity_equilibrium(robot, pose, taut, inertial=None):
-    """Complete ``pose`` into an equilibrium under gravity alone, held by the taut cables.
-
-    The statics W(s)[:, taut] t_taut = w_g (Eq. 4) are 6 equations; with n taut cables
-    (n <= 6) the unknowns are the n tensions and the first 6 - n components of
-    ``_FREED`` (roll, pitch, yaw, z, y, x); the other pose components keep their values.
-    Solved with scipy's hybrid Powell method, independently of the estimators.
-
-    Parameters
-    ----------
-    robot : Robot
-    pose : array_like, shape (6,)
-        Chosen components, and the initial guess of the others; m and rad.
-    taut : array_like of bool, shape (m,)
-    inertial : callable, optional
-        pose -> the inertial wrench (6,) added to gravity's wrench input at that pose (N and
-        N m, :func:`cdpr_fk_ros.dynamics.motion_wrench`): a quasi-dynamic equilibrium.
-
-    Returns
-    -------
-    pose : ndarray, shape (6,)
-    tensions : ndarray, shape (m,)
-        N, 0 for the slack cables.
-    success : bool
-    """
-    pose = np.array(pose, dtype=float)
-    taut = np.asarray(taut, dtype=bool)
-    n = int(taut.sum())
-    if not 1 <= n <= 6:
-        raise ValueError(f'gravity_equilibrium needs 1 to 6 taut cables, got {n}')
-    free = list(_FREED[:6 - n])
-
-    def unbalanced(z):
-        s = pose.copy()
-        s[free] = z[:len(free)]
-        # The weight's moment about P turns with the platform (a centre of mass away from P).
-        wrench = robot.gravity_wrench() if inertial is None else \
-            robot.gravity_wrench() + inertial(s)
-        goal = homogenized_wrench(robot, applied_wrench(robot, s, wrench))
-        return (wrench_matrix(robot, s)[:, taut] @ z[len(free):] - goal) / robot.weight
-
-    z0 = np.concatenate([pose[free], np.full(n, robot.weight / n)])
-    solution = root(unbalanced, z0, method='hybr', options={'xtol': 1e-15})
-    pose[free] = solution.x[:len(free)]
-    tensions = np.zeros(robot.m)
-    tensions[taut] = solution.x[len(free):]
-    success = bool(np.abs(unbalanced(solution.x)).max() < 1e-12)
-    return pose, tensions, success
+# The reference spiral, the ground truth's types and the equilibrium under gravity live in
+# the core (the simulator node and the workspace need them); imported from here too.
+from .trajectory import (default_tensions, gravity_equilibrium,  # noqa: F401
+                         ground_truth_path, GroundTruthPath, Motion, PAPER_SPIRAL,
+                         PAPER_TENSIONS, spiral, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN,
+                         WORKSPACE_YAW)
 
 
 def _gravity_sample(robot, pose, taut, extra):
@@ -328,28 +144,6 @@ def sample_gravity_path(robot, count, slack=0, rng=None, extra=(0.02, 0.08),
         raise ValueError(f'found {len(poses)} of {count} stable equilibria in the workspace')
     return GroundTruthPath(np.array(poses), np.array(tensions), np.array(lengths),
                            np.tile(robot.gravity_wrench(), (len(poses), 1)))
-
-
-@dataclass
-class Motion:
-    """A timed path's motion, per waypoint (base frame).
-
-    Attributes
-    ----------
-    time : ndarray, shape (n,)
-        s.
-    acceleration : ndarray, shape (n, 3)
-        P's, m/s^2.
-    angular_velocity : ndarray, shape (n, 3)
-        rad/s.
-    angular_acceleration : ndarray, shape (n, 3)
-        rad/s^2.
-    """
-
-    time: np.ndarray
-    acceleration: np.ndarray
-    angular_velocity: np.ndarray
-    angular_acceleration: np.ndarray
 
 
 #: The least time span of the moving path's central differences, s: finer ones amplify an
@@ -524,7 +318,7 @@ def simulate_sensors(robot, sensors, path, kinds, rng):
     path : GroundTruthPath
         At rest at every waypoint unless it has a ``motion``.
     kinds : iterable of str
-        A subset of :data:`cdpr_fk_ros.csvio.SENSOR_KINDS`:
+        A subset of :data:`cdpr_fk_ros.columns.SENSOR_KINDS`:
 
         - ``imu``: the orientation W^T R M turned by a random rotation exp(e), e ~ N(0,
           noise.orientation_stddev^2) per axis of the IMU frame; the rate and the specific
@@ -539,7 +333,7 @@ def simulate_sensors(robot, sensors, path, kinds, rng):
     Returns
     -------
     dict
-        Column name (:func:`cdpr_fk_ros.csvio.sensor_columns`) -> ndarray (n,).
+        Column name (:func:`cdpr_fk_ros.columns.sensor_columns`) -> ndarray (n,).
     """
     m, n = robot.m, len(path)
     kinds = set(kinds)
