@@ -611,8 +611,19 @@ class Estimator:
         result.solve_time = time.perf_counter() - start
         if result.converged and self.watch is not None:
             self.watch.after(result, x, self.stamp, self.found_equilibria)
-        if result.converged and readings is not None and self.fusion is not None and \
-                (covariance is not None or not readings.empty()):
+        fused = readings is not None and self.fusion is not None and \
+            (covariance is not None or not readings.empty())
+        if fused and not result.converged and self.fusion.last_estimate() is not None:
+            # The square solve of faulty inputs may be refused (a slipped encoder makes a
+            # tension implausible) where the readings still fix the pose: fuse from the last
+            # message's fused estimate.
+            y, taut = self.fusion.last_estimate()
+            refused = result
+            result = SolveResult(y[:6].copy(), y[6:6 + self.robot.m].copy(), refused.loss,
+                                 refused.iterations, True, solution=y.copy(), taut=taut.copy(),
+                                 message=f'fused from the last estimate: the square solve '
+                                         f'was refused: {refused.message}')
+        if result.converged and fused:
             inertial = covariance is not None
             self._fuse(result, x, readings, covariance, track=not inertial)
             if inertial and result.converged:

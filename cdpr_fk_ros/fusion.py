@@ -273,6 +273,10 @@ class Fusion:
                              'inputs with noise') from None
         return soft, whitener, [self._inputs[i] for i in soft]
 
+    def last_estimate(self):
+        """(y, active set) of the last message's fused estimate, or None."""
+        return None if self._carry is None else (self._carry[0], self._carry[2])
+
     def reset(self):
         """Forget the evidence of past rows and the last estimate."""
         self.tracker.reset()
