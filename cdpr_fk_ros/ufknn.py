@@ -57,7 +57,6 @@ SATURATED_SHARE = 0.25
 ANCHOR_ITERATIONS = 10
 #: Solves over which the diagnostics' iteration averages are taken (exponential means).
 RECENT_SOLVES, BASELINE_SOLVES = 50, 1000
-_ONE = np.ones(1)
 # Polynomial extrapolation one step ahead from the last n equally spaced samples, newest
 # first: y_next = sum_k (-1)^(k+1) C(n, k) y_k, exact for polynomials of degree n - 1.
 # Row n - 1 holds the coefficients for n samples.
@@ -127,6 +126,7 @@ class Network:
         self.bias = self._weights_and_bias[:, n_in]                               # B
         self.weights[...] = rng.normal(0.0, 1.0 / math.sqrt(n_in), (hidden, n_in))
         self.output = np.zeros((n_out, hidden))                                   # V
+        self._output_t = self.output.T       # V^T, Fortran-ordered: BLAS updates it in place
         self.x_ref = np.zeros(n_in)
         self.x_scale = np.ones(n_in)
         self.offset = np.zeros(n_out)
@@ -164,14 +164,26 @@ class Network:
         self._weights_and_bias[...], self.output[...] = saved
 
     def normalize(self, x):
-        """x_n = [(x - x_ref) / x_scale; 1], ndarray shape (n_in + 1,)."""
-        return np.concatenate(((x - self.x_ref) / self.x_scale, _ONE))
+        """x_n = [(x - x_ref) / x_scale; 1], ndarray shape (n_in + 1,) (a new array)."""
+        xn = np.empty(len(self.x_ref) + 1)
+        inputs = xn[:-1]
+        np.subtract(x, self.x_ref, out=inputs)
+        np.divide(inputs, self.x_scale, out=inputs)
+        xn[-1] = 1.0
+        return xn
 
     def forward(self, xn):
         """Hidden activations sigma and output y for a normalized input (Eqs. 18-19).
 
         ``xn`` is one input, shape (n_in + 1,), or a batch, shape (N, n_in + 1).
         """
+        if xn.ndim == 1:
+            # One input (per message): matrix-vector products, the output made in place.
+            hidden = expit(self._weights_and_bias @ xn)
+            y = self.output @ hidden
+            y *= self.scale
+            y += self.offset
+            return hidden, y
         hidden = expit(xn @ self._weights_and_bias.T)
         return hidden, self.offset + self.scale * (hidden @ self.output.T)
 
@@ -198,8 +210,10 @@ class Network:
         V += (dy / scale) sigma^T / |sigma|^2, one BLAS rank-1 update (in place on V^T,
         which is Fortran-ordered; per message).
         """
-        self.output.T[...] = dger(1.0 / (hidden @ hidden), hidden, dy / self.scale,
-                                  a=self.output.T, overwrite_a=True)
+        updated = dger(1.0 / (hidden @ hidden), hidden, dy / self.scale, a=self._output_t,
+                       overwrite_a=True)
+        if updated is not self._output_t:           # not in place after all: copy it back
+            self._output_t[...] = updated
 
     def tangent_kernel(self, xn, hidden):
         """K = dy/dtheta dy/dtheta^T at one input, ndarray shape (n_out, n_out).
@@ -329,6 +343,7 @@ class UFKNNEstimator(Estimator):
         self._count = 0
         self._new_segment = False
         self._rates = []            # per step of the history, newest first (see _jumped)
+        self._change = None         # |target - newest sample's|, when _jumped measured it
         # Predictor order (samples used) and how well each order did of late (log error).
         self._order = 1
         self._scores = np.zeros(len(_EXTRAPOLATION))
@@ -528,8 +543,9 @@ class UFKNNEstimator(Estimator):
             net.output[:] = np.outer(y, hidden) / (hidden @ hidden)
         self.trained = True
 
-    def _finish(self, y, residual, iterations, message):
-        loss = float(residual @ residual)
+    def _finish(self, y, residual, iterations, message, loss=None):
+        """The SolveResult of y; ``loss``, when given, is residual @ residual."""
+        loss = float(residual @ residual if loss is None else loss)
         return SolveResult(pose=y[:6], tensions=y[6:], loss=loss,
                            iterations=iterations, converged=self._solved(y, loss),
                            message=message, solution=y)
@@ -563,7 +579,7 @@ class UFKNNEstimator(Estimator):
         kernel = None
         iterations = 0
         known = False                   # the residual at y is known: only the Jacobian
-        self._candidates = self._learned_candidate = None
+        self._candidates = self._learned_candidate = self._change = None
         # A jump (a re-home, a loop's return, a stream resumed elsewhere): the history
         # belongs to another segment, and extrapolating across the jump would predict
         # nonsense for the next few measurements. Only the newest sample is used now, and
@@ -578,8 +594,8 @@ class UFKNNEstimator(Estimator):
             # Extrapolations of every order the history allows; the one that has predicted
             # best of late is used (high orders for smooth dense paths, low ones for noise).
             count = self._count
-            times = self._times[:count].tolist()
-            if self.stamp is None or not all(map(math.isfinite, times)):
+            times = None if self.stamp is None else self._times[:count].tolist()
+            if times is None or not all(map(math.isfinite, times)):
                 weights = _EXTRAPOLATION[:count, :count]      # no stamps: evenly spaced
             else:
                 weights = extrapolation_weights(times, self.stamp)
@@ -614,7 +630,8 @@ class UFKNNEstimator(Estimator):
                 step = dgetrs(*self._factors, residual)[0]
                 if self._within_tolerances(step):
                     # The predictor extrapolates the history: give it the step-refined point.
-                    return self._converged(y, target, residual, iterations, warm, y - step)
+                    return self._converged(y, target, residual, iterations, warm, y - step,
+                                           loss)
             known = True
         chord = fresh = False
         damping = 0.0
@@ -676,14 +693,14 @@ class UFKNNEstimator(Estimator):
             self._saturated = self._saturation(hidden)
             if self._saturated > SATURATED_SHARE and warm:
                 self._anchor(x, y)
-        return self._converged(y, target, residual, iterations, warm, y - step)
+        return self._converged(y, target, residual, iterations, warm, y - step, loss)
 
     def _jumped(self, target):
         """Whether the target moved from the newest sample by more than JUMP_FACTOR times
         the largest step between the samples of the history (homogenized, so comparable
         across components; with stamps, per second, so that a gap is not a jump)."""
         change = target - self._history[0, self.problem.n_unknowns:]
-        change = math.sqrt(change @ change)
+        change = self._change = math.sqrt(change @ change)
         if self.stamp is not None and self.stamp > self._times[0]:    # NaN: no stamp
             # A message stamped early (jitter) is allowed the last step's change.
             change /= max(self.stamp - self._times[0], self._times[0] - self._times[1])
@@ -698,8 +715,9 @@ class UFKNNEstimator(Estimator):
         """|step| within the tolerances in m, rad and N, component by component."""
         return bool(np.maximum.reduce(np.abs(step) / self.tolerances) <= 1.0)
 
-    def _converged(self, y, target, residual, iterations, warm, refined):
-        """Report y; remember ``refined`` (y less its last Newton step) for the predictor."""
+    def _converged(self, y, target, residual, iterations, warm, refined, loss):
+        """Report y (its ``loss``); remember ``refined`` (y less its last Newton step) for
+        the predictor."""
         if self._candidates is not None and self._factors is not None and \
                 self._solves % 4 == 0:
             # Now and then, score every order by what it would have predicted here.
@@ -722,16 +740,20 @@ class UFKNNEstimator(Estimator):
         self._times[1:] = self._times[:-1]
         self._times[0] = math.nan if self.stamp is None else self.stamp
         if self._count:
-            # The step from the newest sample, for _jumped (per second when both stamped).
-            step = target - self._history[1, len(y):]
-            step = math.sqrt(step @ step)
+            # The step from the newest sample, for _jumped (per second when both stamped);
+            # _jumped has measured it when it ran in this solve.
+            step = self._change
+            if step is None:
+                step = target - self._history[1, len(y):]
+                step = math.sqrt(step @ step)
             spacing = self._times[0] - self._times[1]
             self._rates.insert(0, step / spacing if spacing > 0.0 else step)
             del self._rates[len(self._history):]
+        self._change = None
         self._history[0, :len(y)] = refined
         self._history[0, len(y):] = target
         self._count = min(self._count + 1, len(self._history))
-        return self._finish(y, residual, iterations, 'converged')
+        return self._finish(y, residual, iterations, 'converged', loss)
 
     def _train(self, x, target, warm):
         return self._descend(x, target) if self.paper else self._newton(x, target, warm)
