@@ -12,9 +12,10 @@ No ground truth enters: a measurement is only lengths and a wrench. The measurem
   less ``margin`` of its width on each side, z within ``heights`` of the lowest exit
   point's height, yaw within +/- ``yaw``; lengths that hold them by the robot's own cable
   model; each measurement solved by the seed search (the lowest-energy stable, plausible
-  equilibrium). The share of tries kept is printed and in the summary. 4-cable robots are
+  equilibrium; a share of them audited, the others solved from the equilibrium they were
+  drawn at). The share of tries kept is printed and in the summary. 4-cable robots are
   sampled with every cable taut (``--taut-only`` for the others too); sampling takes at
-  most 60 % of the budget.
+  most :data:`SAMPLING_SHARE` of the budget.
 - **a log** (``--from-log``): the bench's input CSV of lengths and wrenches recorded on a
   robot; each row is solved the same way (unsolved rows are left out).
 
@@ -59,8 +60,18 @@ from .workspace import sample_workspace
 #: The ``solutions`` objective's weight of the tension errors (in m_E g / m) against the
 #: pose's (position in r, orientation in rad). The tensions vary steeply where the cables'
 #: directions are nearly dependent; at full weight they take the network's capacity from
-#: the pose, which the cold start needs most (it does not use the predicted tensions).
-TENSION_WEIGHT = 0.1
+#: the pose, which the cold start needs most (it does not use the predicted tensions):
+#: 0.03 gave 4.97 mm against 5.74 mm at 0.1 (800 samples), tensions 2.5 N against 2.3 N.
+TENSION_WEIGHT = 0.03
+#: ... and of the orientation errors (rad) against the position's (in r): with 64 hidden
+#: units the fit shares them, and the position is what the acceptance asks most of (on a
+#: 4-cable robot tilting up to 1 rad, 0.4 gave a median 4.3 mm and 0.023 rad against 5.3
+#: mm and 0.021 rad at 1, 800 samples).
+ORIENTATION_WEIGHT = 0.4
+#: Sampling takes at most this share of the trainer's budget. Training stops early (its
+#: held-out loss no longer improves) within 10-60 s on 500-1600 samples of a 4-cable
+#: robot, so the samples, which set the accuracy, get most of the time.
+SAMPLING_SHARE = 0.85
 #: Early stopping: every HOLD_OUT-th training measurement is held out (when there are at
 #: least 10 such), and training stops when their loss has not improved for PATIENCE steps.
 HOLD_OUT = 7
@@ -101,9 +112,16 @@ def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start, check=N
     V enters linearly: for each [W B] it is the least squares (:func:`_output_layer`), so
     Levenberg-Marquardt runs on [W B] alone, with the Jacobian at fixed V (Kaufman's):
     dz_u/dW(j, i) = V(u, j) sigma'_j x_i. With M_k(j, i) = sigma'_kj x_ki and G = V^T V
-    the normal matrix is G_jj' (M^T M)(j, i; j', i'), built without the Jacobian.
+    the normal matrix is G_jj' (M^T M)(j, i; j', i'), built without the Jacobian. An input
+    that does not vary over the samples (the wrench under gravity alone) only adds to the
+    bias, which the bias input does already: its weights keep their values, and the steps
+    run on the others' (under gravity 5 of 11 columns, a normal matrix 5 times smaller).
     """
-    count, n1 = xn.shape
+    varies = xn.max(axis=0) > xn.min(axis=0)
+    varies[-1] = True                                   # the bias input, 1
+    active = np.flatnonzero(varies)
+    xn_active = xn[:, active]
+    count, n1 = xn_active.shape
     h = net.output.shape[1]
     hidden = net.forward(xn)[0]
     net.output[:], errors = _output_layer(hidden, goals)
@@ -120,11 +138,11 @@ def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start, check=N
             elif steps - best[2] > PATIENCE:
                 break
         slope = hidden * (1.0 - hidden)
-        rows = (slope[:, :, None] * xn[:, None, :]).reshape(count, h * n1)
+        rows = (slope[:, :, None] * xn_active[:, None, :]).reshape(count, h * n1)
         gram = net.output.T @ net.output
         normal = ((rows.T @ rows).reshape(h, n1, h, n1)
                   * gram[:, None, :, None]).reshape(h * n1, h * n1)
-        gradient = (((errors @ net.output) * slope).T @ xn).ravel()
+        gradient = (((errors @ net.output) * slope).T @ xn_active).ravel()
         diagonal = np.diag(normal) + 1e-12 * np.diag(normal).max()
         saved = net.copy_weights()
         while damping < 1e10:
@@ -135,7 +153,9 @@ def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start, check=N
             except LinAlgError:
                 damping *= 4.0
                 continue
-            net.restore_weights((saved[0] + step.reshape(saved[0].shape), saved[1]))
+            trial = saved[0].copy()
+            trial[:, active] += step.reshape(h, n1)
+            net.restore_weights((trial, saved[1]))
             new_hidden = net.forward(xn)[0]
             try:
                 output, new_errors = _output_layer(new_hidden, goals)
@@ -187,7 +207,7 @@ def label(estimator, inputs, max_seconds=math.inf):
 
 
 def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None,
-          solutions=None, multiple=None, objective='solutions'):
+          solutions=None, multiple=None, objective='solutions', audited=None):
     """Train ``estimator``'s network on measurements, without truth; return a summary.
 
     Parameters
@@ -208,6 +228,11 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None,
         (:func:`label`).
     multiple : ndarray of bool, shape (N,), optional
         With ``solutions``: where more than one stable equilibrium was met.
+    audited : ndarray of bool, shape (N,), optional
+        With ``solutions``: the measurements the seed search solved, which alone say
+        whether there were several equilibria (``WorkspaceSamples.audited``): the sites of
+        the learned map (:class:`cdpr_fk_ros.learned.LearnedSites`) are those. Default:
+        all of them.
     objective : {'solutions', 'residual'}
         ``solutions`` (default): the network regresses the model's own solutions of the
         measurements, every output in its scale (position in r, orientation in rad,
@@ -233,11 +258,14 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None,
         inputs, solutions, multiple = label(estimator, inputs, 0.8 * max_seconds)
     elif multiple is None:
         multiple = np.zeros(len(inputs), dtype=bool)
+    audited = np.ones(len(inputs), dtype=bool) if audited is None else \
+        np.asarray(audited, dtype=bool)
     net = estimator.net
     estimator.reset()
     _place(estimator, inputs, solutions[0])
     xn = np.array([net.normalize(x) for x in inputs])
     weights = np.ones(net.offset.shape)
+    weights[3:6] = ORIENTATION_WEIGHT
     weights[6:] = TENSION_WEIGHT
     goals = weights * (solutions - net.offset) / net.scale
     loss_start = float((goals * goals).sum())
@@ -253,10 +281,11 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None,
     loss = float((errors * errors).sum())
     check = held if held.any() else np.ones(len(xn), dtype=bool)
     summary = prediction_errors(estimator, net, inputs[check], solutions[check])
-    _learned(estimator, inputs, multiple)
+    _learned(estimator, inputs[audited], multiple[audited])
     summary.update({'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
                     'steps': steps, 'seconds': time.monotonic() - start,
                     'samples': len(inputs), 'multiple': int(np.sum(multiple)),
+                    'audited': int(np.sum(audited)),
                     'held_out': int(held.sum())})
     return summary
 
@@ -412,7 +441,7 @@ def main(argv=None):
         settings['ufknn.hidden'] = args.hidden
     estimator = make_estimator('ufknn', robot, settings)
     began = time.monotonic()
-    solutions = multiple = None
+    solutions = multiple = audited = None
     sampling = {}
     if args.from_log:
         try:
@@ -425,34 +454,37 @@ def main(argv=None):
                            if not r.error])
         workspace = {'log': args.from_log, 'rows': len(inputs)}
     else:
-        # Sampling (each sample solved by the seed search) takes at most 60 % of the
-        # budget; the rest trains. A 4-cable robot is worked with every cable taut.
+        # Sampling takes at most SAMPLING_SHARE of the budget; the rest trains. A 4-cable
+        # robot is worked with every cable taut.
         try:
             found = sample_workspace(estimator, args.samples,
                                      rng=np.random.default_rng(args.rng_seed),
                                      margin=args.margin, heights=tuple(args.heights),
-                                     yaw=args.yaw, max_seconds=0.6 * args.max_seconds,
+                                     yaw=args.yaw, max_seconds=SAMPLING_SHARE * args.max_seconds,
                                      taut_only=args.taut_only or robot.m == 4)
         except ValueError as error:
             print(f'error: {error}', file=sys.stderr)
             return 2
         sampling = {'tried': found.tried, 'kept': len(found),
+                    'audited': int(found.audited.sum()),
                     'kept_share': found.kept_share, 'sampling_seconds': found.seconds}
         print(f'sampled {len(found)} equilibria from {found.tried} tries '
-              f'({100 * found.kept_share:.0f} % kept) in {found.seconds:.1f} s', file=sys.stderr)
+              f'({100 * found.kept_share:.0f} % kept; {found.audited.sum()} audited by the '
+              f'seed search) in {found.seconds:.1f} s', file=sys.stderr)
         if len(found) < args.samples:
             print(f'warning: found {len(found)} of {args.samples} stable equilibria in the '
                   f'workspace in {found.seconds:.0f} s: training on those', file=sys.stderr)
         inputs = found.inputs
         if args.objective == 'solutions':
-            solutions, multiple = found.solutions, found.multiple
+            solutions, multiple, audited = found.solutions, found.multiple, found.audited
         workspace = {'margin': args.margin, 'heights': list(args.heights), 'yaw': args.yaw,
                      'samples': args.samples, 'rng_seed': args.rng_seed,
                      'taut_only': args.taut_only or robot.m == 4}
     budget = args.max_seconds - (time.monotonic() - began)
     try:
         summary = train(estimator, inputs, budget, progress=_progress_bar(budget),
-                        solutions=solutions, multiple=multiple, objective=args.objective)
+                        solutions=solutions, multiple=multiple, objective=args.objective,
+                        audited=audited)
     except ValueError as error:
         print(f'error: {error}', file=sys.stderr)
         return 2

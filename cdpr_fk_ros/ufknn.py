@@ -407,9 +407,10 @@ class UFKNNEstimator(Estimator):
                 'learned_seed_checks': self.learned_seed_checks}
 
     def seed(self, y):
-        """Make the network output y for the next input (warm start from a known solution)."""
+        """Make the network output y for the next input (warm start from a known solution):
+        the solver's unknowns for it (for the catenary [pose; H; V], not y itself)."""
         super().seed(y)
-        self._pending_seed = np.array(y, dtype=float)
+        self._pending_seed = self.last.copy()
 
     def save(self, filename, workspace=None):
         """Save the weights and the warm start to an ``.npz`` file (no pickle).

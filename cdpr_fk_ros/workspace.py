@@ -7,7 +7,8 @@ Any cable model (straight elastic or sagging), any number of cables. Each try:
    +/- ``yaw``, level;
 2. tensions for it, as straight cables: with m <= 6 cables, the statics under gravity
    solved for the tensions and 6 - m orientation components (roll, pitch; yaw too for 3:
-   :func:`cdpr_fk_ros.path.gravity_equilibrium`); with m > 6, the tensions of the
+   :func:`gravity_completion`, path.gravity_equilibrium's solve in Python floats); with
+   m > 6, the tensions of the
    statics nearest a draw of 0.5-1.5 m_E g / m each (m - 6 of them are free). Where no
    tensions all pull, those that best balance gravity's force, at least 5 % of
    m_E g / m: not an equilibrium, but lengths from which the solve finds one (not with
@@ -15,24 +16,38 @@ Any cable model (straight elastic or sagging), any number of cables. Each try:
    :func:`cdpr_fk_ros.path.sample_gravity_path`'s);
 3. the lengths that make this pose and these tensions, by the robot's own cable model
    (its inverse kinematics);
-4. the measurement, those lengths under gravity, solved by a cold start (the seed search,
-   which reports the lowest-energy stable, plausible equilibrium, and how many it met).
+4. the measurement, those lengths under gravity, solved: the first kept sample and then
+   every :data:`AUDIT_EVERY`-th by a cold start (the seed search, which reports the
+   lowest-energy stable, plausible equilibrium, and how many it met: an **audited**
+   sample), the others by the estimator's solve from the pose and tensions of step 2 (a
+   few iterations instead of the seed search's hundreds of milliseconds: with straight
+   cables and m <= 6 that pose is an exact equilibrium of the lengths, the one the solve
+   returns). Where that solve fails, the estimator's own cold start runs (audited too).
 
 A try is **kept** when the solve converged (stable, plausible tensions, every check of
 :mod:`cdpr_fk_ros.estimator`), z lies between 0 and the lowest exit point and |roll|,
 |pitch| <= 1 rad; slack cables are kept unless ``taut_only`` (a robot of more than 4
 cables often hangs with some slack). No ground truth enters: the equilibrium is the
 model's answer for the measurement, and the trainer learns it. The share kept is reported
-(``WorkspaceSamples.kept_share``).
+(``WorkspaceSamples.kept_share``), and which samples were audited
+(``WorkspaceSamples.audited``): only those say whether several equilibria were met.
 """
 
 from dataclasses import dataclass
+import math
 import time
 
 import numpy as np
+from scipy.optimize import root
 
-from .kinematics import homogenized_wrench, wrench_matrix
-from .path import gravity_equilibrium, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN, WORKSPACE_YAW
+from .kinematics import homogenized_wrench, rotation_elements, wrench_matrix
+from .path import _FREED, gravity_equilibrium, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN, WORKSPACE_YAW
+
+#: The first kept sample and every AUDIT_EVERY-th one after it are solved by the seed
+#: search (the lowest-energy equilibrium, and whether there were several); the others from
+#: the equilibrium they were drawn at. On 4-cable robots the seed search costs about as
+#: much as the 25 or so tries a kept sample takes, so sampling runs about 1.6 times faster.
+AUDIT_EVERY = 4
 
 
 @dataclass
@@ -49,7 +64,10 @@ class WorkspaceSamples:
     tensions : ndarray, shape (N, m)
         At the platform, N.
     multiple : ndarray of bool, shape (N,)
-        More than one stable, plausible equilibrium was met (``SolveResult.solutions``).
+        More than one stable, plausible equilibrium was met (``SolveResult.solutions``);
+        False where not audited.
+    audited : ndarray of bool, shape (N,)
+        Solved by the seed search (see the module docstring, step 4).
     tried : int
         Tries made; ``len(inputs)`` of them were kept.
     seconds : float
@@ -60,6 +78,7 @@ class WorkspaceSamples:
     poses: np.ndarray
     tensions: np.ndarray
     multiple: np.ndarray
+    audited: np.ndarray
     tried: int
     seconds: float
 
@@ -72,17 +91,82 @@ class WorkspaceSamples:
         return len(self.inputs) / self.tried if self.tried else 0.0
 
 
+def gravity_completion(robot, pose):
+    """:func:`cdpr_fk_ros.path.gravity_equilibrium` with every cable taut (m <= 6), its
+    statics computed cable by cable in Python floats for fixed exit points: the same
+    equations, unknowns, start, solver (hybrid Powell) and test, a few times faster (most
+    of a 4-cable robot's tries have no equilibrium that all its cables hold, and each
+    costs the solver a hundred evaluations). A robot with pulleys is passed on to
+    gravity_equilibrium.
+
+    Returns
+    -------
+    pose : ndarray, shape (6,)
+    tensions : ndarray, shape (m,)
+        N.
+    success : bool
+    """
+    m = robot.m
+    if robot.has_pulleys:
+        return gravity_equilibrium(robot, pose, np.ones(m, dtype=bool))
+    free = list(_FREED[:6 - m])
+    k = len(free)
+    pose = np.array(pose, dtype=float)
+    base = pose.tolist()
+    points = list(zip(robot.attachment_points.tolist(), robot.exit_points.tolist()))
+    weight = robot.weight
+    inv_r = 1.0 / robot.characteristic_length
+    mass_arm = robot.center_of_mass.tolist() if robot.offset_mass else None
+
+    def unbalanced(z):
+        values = z.tolist()
+        s = list(base)
+        for i, value in zip(free, values[:k]):
+            s[i] = value
+        px, py, pz = s[:3]
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_elements(*s[3:6])
+        fx = fy = fz = mx = my = mz = 0.0
+        for ((bx, by, bz), (ax, ay, az)), t in zip(points, values[k:]):
+            arm_x = r00 * bx + r01 * by + r02 * bz
+            arm_y = r10 * bx + r11 * by + r12 * bz
+            arm_z = r20 * bx + r21 * by + r22 * bz
+            dx, dy, dz = px + arm_x - ax, py + arm_y - ay, pz + arm_z - az
+            length = math.sqrt(dx * dx + dy * dy + dz * dz)
+            ux, uy, uz = dx / length, dy / length, dz / length
+            fx += t * ux
+            fy += t * uy
+            fz += t * uz
+            mx += t * (arm_y * uz - arm_z * uy)
+            my += t * (arm_z * ux - arm_x * uz)
+            mz += t * (arm_x * uy - arm_y * ux)
+        goal_x = goal_y = 0.0
+        if mass_arm is not None:
+            # The weight's moment about P, (R c) x (0, 0, -m_E g).
+            cx, cy, cz = mass_arm
+            goal_x = -weight * (r10 * cx + r11 * cy + r12 * cz)
+            goal_y = weight * (r00 * cx + r01 * cy + r02 * cz)
+        return np.array([fx, fy, fz + weight, (mx * inv_r - goal_x * inv_r),
+                         (my * inv_r - goal_y * inv_r), mz * inv_r]) / weight
+
+    z0 = np.concatenate([pose[free], np.full(m, weight / m)])
+    solution = root(unbalanced, z0, method='hybr', options={'xtol': 1e-15})
+    pose[free] = solution.x[:k]
+    success = bool(np.abs(unbalanced(solution.x)).max() < 1e-12)
+    return pose, solution.x[k:].copy(), success
+
+
 def candidate_measurement(robot, problem, pose, rng, fallback=True):
-    """Lengths (m, shape (m,)) that hold ``pose`` near equilibrium under gravity; see the
-    module docstring (steps 2-3). None when the pose cannot be reached (or, without
-    ``fallback``, when no tensions that all pull balance gravity there)."""
+    """Lengths (m, shape (m,)) that hold a pose near equilibrium under gravity, and that
+    pose with its tensions, [pose; tensions] (m and rad, N; shape (6 + m,)); see the module
+    docstring (steps 2-3). None when the pose cannot be reached (or, without ``fallback``,
+    when no tensions that all pull balance gravity there)."""
     m = robot.m
     straight = robot.straight()
     share = robot.weight / m
     tensions = None
     if m <= 6:
         # The straight cables' exact equilibrium, freeing roll and pitch (and yaw for 3).
-        solved, t, success = gravity_equilibrium(straight, pose, np.ones(m, dtype=bool))
+        solved, t, success = gravity_completion(straight, pose)
         if success and (t > 0.0).all() and np.abs(solved[3:5]).max() <= 1.0:
             pose, tensions = solved, t
     else:
@@ -105,7 +189,9 @@ def candidate_measurement(robot, problem, pose, rng, fallback=True):
     except (ValueError, ArithmeticError):
         return None
     lengths = np.asarray(lengths, dtype=float)
-    return lengths if np.isfinite(lengths).all() and (lengths > 0).all() else None
+    if not (np.isfinite(lengths).all() and (lengths > 0).all()):
+        return None
+    return lengths, np.concatenate([pose, tensions])
 
 
 def sample_workspace(estimator, count, rng=None, margin=WORKSPACE_MARGIN,
@@ -157,20 +243,24 @@ def sample_workspace(estimator, count, rng=None, margin=WORKSPACE_MARGIN,
         pose[:2] = rng.uniform(low[:2] + margin * width[:2], high[:2] - margin * width[:2])
         pose[2] = rng.uniform(*(np.array(heights) * top))
         pose[5] = rng.uniform(-yaw, yaw)
-        lengths = candidate_measurement(robot, problem, pose, rng, fallback=not taut_only)
-        if lengths is None:
+        candidate = candidate_measurement(robot, problem, pose, rng, fallback=not taut_only)
+        if candidate is None:
             continue
+        lengths, start_y = candidate
         estimator.reset()
+        if len(kept) % AUDIT_EVERY:
+            estimator.seed(start_y)
         result = estimator.solve(lengths, gravity)
         if not result.converged or (taut_only and not result.taut.all()) or \
                 not 0.0 < result.pose[2] < top or np.abs(result.pose[3:5]).max() > 1.0:
             continue
         kept.append((np.concatenate([lengths, gravity]), result.solution.copy(),
-                     result.pose.copy(), result.tensions.copy(), result.solutions > 1))
+                     result.pose.copy(), result.tensions.copy(), result.solutions > 1,
+                     result.recovered))
     estimator.reset()
     if not kept:
         raise ValueError(f'found 0 of {count} stable, plausible equilibria in the workspace '
                          f'in {tried} tries')
-    inputs, solutions, poses, tensions, multiple = (np.array(c) for c in zip(*kept))
-    return WorkspaceSamples(inputs, solutions, poses, tensions, multiple.astype(bool), tried,
-                            time.monotonic() - start)
+    inputs, solutions, poses, tensions, multiple, audited = (np.array(c) for c in zip(*kept))
+    return WorkspaceSamples(inputs, solutions, poses, tensions, multiple.astype(bool),
+                            audited.astype(bool), tried, time.monotonic() - start)

@@ -10,10 +10,10 @@ from cdpr_fk_ros.equilibrium import potential_energy, relax
 from cdpr_fk_ros.estimator import seed_guesses
 from cdpr_fk_ros.learned import LearnedSites
 from cdpr_fk_ros.methods import make_estimator
-from cdpr_fk_ros.path import sample_gravity_path
+from cdpr_fk_ros.path import gravity_equilibrium, sample_gravity_path
 from cdpr_fk_ros.robot import load_robot_file
 from cdpr_fk_ros.train import train
-from cdpr_fk_ros.workspace import sample_workspace
+from cdpr_fk_ros.workspace import gravity_completion, sample_workspace
 
 from conftest import PAPER_YAML, random_robot
 
@@ -159,3 +159,42 @@ def test_the_workspace_sampler_handles_a_catenary_and_a_six_cable_robot(case):
         result = check.solve(x[:robot.m], x[robot.m:])
         assert result.converged and np.abs(result.pose - pose).max() < 1e-6
         check.reset()
+
+
+@pytest.mark.parametrize('case', ['random', 'centre of mass'])
+def test_the_samplers_completion_is_the_gravity_equilibrium(case):
+    if case == 'random':
+        robot, _ = random_robot(4, 11)
+    else:
+        robot, _ = load_robot_file(CONFIG_DIR / 'large_frame_com.yaml')
+    assert robot.offset_mass == (case == 'centre of mass')
+    rng = np.random.default_rng(4)
+    low, high = robot.exit_points.min(axis=0), robot.exit_points.max(axis=0)
+    held = 0
+    for _ in range(150):
+        pose = np.zeros(6)
+        pose[:3] = rng.uniform(low + 0.15 * (high - low), high - 0.15 * (high - low))
+        pose[2] = rng.uniform(0.2, 0.8) * low[2]
+        pose[5] = rng.uniform(-0.6, 0.6)
+        expected = gravity_equilibrium(robot, pose, np.ones(robot.m, dtype=bool))
+        got = gravity_completion(robot, pose)
+        assert got[2] == expected[2]
+        if expected[2]:
+            held += 1
+            np.testing.assert_allclose(got[0], expected[0], atol=1e-9)
+            np.testing.assert_allclose(got[1], expected[1], atol=1e-6)
+    assert held >= 2, held
+
+
+def test_the_workspace_sampler_audits_a_share_by_the_seed_search():
+    robot, _ = random_robot(4, 11)
+    estimator = make_estimator('ufknn', robot, {'ufknn.hidden': 8})
+    found = sample_workspace(estimator, 9, rng=np.random.default_rng(5), taut_only=True)
+    # The first and every 4th kept sample (or one whose solve from its draw failed).
+    assert found.audited[[0, 4, 8]].all() and found.audited.sum() < len(found)
+    assert not found.multiple[~found.audited].any()
+    check = make_estimator('lm', robot, {})
+    for x, y in zip(found.inputs, found.solutions):
+        check.reset()
+        result = check.solve(x[:robot.m], x[robot.m:])
+        assert result.converged and np.abs(result.solution - y).max() < 1e-6
