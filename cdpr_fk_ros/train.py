@@ -69,8 +69,8 @@ TENSION_WEIGHT = 0.03
 #: mm and 0.021 rad at 1, 800 samples).
 ORIENTATION_WEIGHT = 0.4
 #: Sampling takes at most this share of the trainer's budget. Training stops early (its
-#: held-out loss no longer improves) within 10-60 s on 500-1600 samples of a 4-cable
-#: robot, so the samples, which set the accuracy, get most of the time.
+#: held-out loss no longer improves) in 10-40 s on 500-1000 samples of a 4-cable robot,
+#: so the samples, which set the accuracy, get most of the time.
 SAMPLING_SHARE = 0.85
 #: Early stopping: every HOLD_OUT-th training measurement is held out (when there are at
 #: least 10 such), and training stops when their loss has not improved for PATIENCE steps.
@@ -129,7 +129,9 @@ def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start, check=N
     damping = 1e-3
     steps = 0
     best = (math.inf, net.copy_weights(), 0)
-    while steps < max_steps and time.monotonic() < deadline and damping < 1e10:
+    # At least one step, however little of the budget sampling left.
+    while steps < max_steps and (not steps or time.monotonic() < deadline) and \
+            damping < 1e10:
         if check is not None:
             error = net.forward(check[0])[0] @ net.output.T - check[1]
             held = float((error * error).sum())

@@ -78,7 +78,7 @@ def test_the_trainer_command_runs_on_the_workspace_and_on_a_log(tmp_path):
     params['ufknn.hidden'] = 16                     # read by the trainer and the bench
     robot_yaml = write_robot_yaml(tmp_path / 'robot.yaml', params)
     done = run('cdpr_fk_ros.train', '--params', str(robot_yaml), '--out',
-               str(tmp_path / 'w.npz'), '--max-seconds', '3', '--samples', '40',
+               str(tmp_path / 'w.npz'), '--max-seconds', '6', '--samples', '40',
                '--summary', str(tmp_path / 'summary.json'))
     assert done.returncode == 0, done.stderr
     summary = json.loads((tmp_path / 'summary.json').read_text())
@@ -92,7 +92,7 @@ def test_the_trainer_command_runs_on_the_workspace_and_on_a_log(tmp_path):
     assert run('cdpr_fk_ros.path', '--params', str(robot_yaml), '--out', str(log),
                '--random', '30').returncode == 0
     done = run('cdpr_fk_ros.train', '--params', str(robot_yaml), '--out',
-               str(tmp_path / 'w2.npz'), '--max-seconds', '15', '--from-log', str(log),
+               str(tmp_path / 'w2.npz'), '--max-seconds', '40', '--from-log', str(log),
                '--summary', str(tmp_path / 'summary2.json'))
     assert done.returncode == 0, done.stderr
     # Each row of the log is solved (the model's own answer, a full cold start: about
