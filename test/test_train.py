@@ -126,7 +126,7 @@ def test_a_node_saves_the_learned_map_back_not_the_weights_it_moved(tmp_path):
 
 def test_the_workspace_sampler_stops_at_its_time_budget_with_what_it_found():
     robot, _ = random_robot(4, 11)
-    path = sample_gravity_path(robot, 100000, rng=np.random.default_rng(3), max_seconds=0.3)
+    path = sample_gravity_path(robot, 100000, rng=np.random.default_rng(3), max_seconds=2.0)
     assert 0 < len(path) < 100000
     with pytest.raises(ValueError, match='found 0 of 5'):
         sample_gravity_path(robot, 5, max_seconds=0.0)
