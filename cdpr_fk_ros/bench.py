@@ -2,8 +2,9 @@
 
     python -m cdpr_fk_ros.bench --params ROBOT.yaml --path IN.csv --method lm --out OUT.csv
 
-The CSV formats are those of :mod:`cdpr_fk_ros.csvio`. The first row is a cold start from
-the estimator's own initial guess unless ``--init-from-truth`` seeds it from its
+The CSV formats are those of :mod:`cdpr_fk_ros.csvio`; the ``l_i`` columns are encoder
+readings, which ``robot.length_offsets`` turns into actuated lengths. The first row is a
+cold start from the estimator's own initial guess unless ``--init-from-truth`` seeds it from its
 ground-truth columns; with ``--cold`` every row is one (independent measurements). A row
 that cannot be solved (not a number, wrong field count, non-positive length) is written
 with NaN outputs and converged = 0, a warning naming it goes to stderr, and the run goes
@@ -36,7 +37,8 @@ import numpy as np
 from .csvio import (CsvFormatError, POSE_COLUMNS, read_path_csv, tension_columns,
                     write_results_csv)
 from .estimator import SolveResult
-from .kinematics import attachment_positions, check_weight_convention, wrench_input
+from .kinematics import (actuated_from_readings, attachment_positions,
+                         check_weight_convention, wrench_input)
 from .pulley import swivel_angles
 from .methods import METHODS, make_estimator
 from .robot import noise_from_parameters, RobotDescriptionError, load_robot_file
@@ -88,6 +90,15 @@ def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False,
             warn(f'row {number}: not solved: {result.message}')
         results.append(result)
     return results
+
+
+def model_rows(robot, rows, gravity=False, includes_weight=True):
+    """The rows as the model takes them: actuated lengths from the encoder readings
+    (:func:`cdpr_fk_ros.kinematics.actuated_from_readings`, ``robot.length_offsets``) and the
+    wrench input of :func:`wrench_rows`."""
+    return [row if row.error else dataclasses.replace(
+        row, lengths=actuated_from_readings(robot, row.lengths))
+        for row in wrench_rows(robot, rows, gravity, includes_weight)]
 
 
 def wrench_rows(robot, rows, gravity=False, includes_weight=True):
@@ -185,7 +196,7 @@ def main(argv=None):
         noise = noise_from_parameters(params, robot)
         estimator = make_estimator(args.method, robot, params)
         rows = read_path_csv(args.path, robot.m)
-        rows = wrench_rows(robot, rows, args.gravity, not args.wrench_excludes_weight)
+        rows = model_rows(robot, rows, args.gravity, not args.wrench_excludes_weight)
     except (RobotDescriptionError, CsvFormatError, ValueError) as error:
         return fail(error)
     if (args.weights_in or args.weights_out) and not hasattr(estimator, 'save'):

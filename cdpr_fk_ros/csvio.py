@@ -2,7 +2,8 @@
 
 Input (header row, comma separated; extra columns are ignored):
 
-* ``l_1..l_m``: actuated cable lengths, m, in ``robot.cable_names`` order;
+* ``l_1..l_m``: encoder readings of the actuated cable lengths, m, in ``robot.cable_names``
+  order (the actuated length is the reading plus ``robot.length_offsets``, 0 by default);
 * ``fx,fy,fz,tx,ty,tz``: external wrench on the platform at P, base frame, N and N m;
 * optional ground truth ``x,y,z,roll,pitch,yaw,t_1..t_m`` (m, rad, N; tensions at the
   platform), and ``te_1..te_m`` (N, tensions at the exit points; the same as ``t_i`` for
@@ -31,6 +32,8 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+
+from .kinematics import readings_from_actuated
 
 WRENCH_COLUMNS = ('fx', 'fy', 'fz', 'tx', 'ty', 'tz')
 POSE_COLUMNS = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
@@ -160,12 +163,16 @@ def read_path_csv(filename, m):
 
 
 def write_path_csv(filename, robot, path):
-    """Write a :class:`~cdpr_fk_ros.path.GroundTruthPath` in the input format, with truth."""
+    """Write a :class:`~cdpr_fk_ros.path.GroundTruthPath` in the input format, with truth.
+
+    The ``l_i`` columns are what the encoders read: the path's actuated lengths less
+    ``robot.length_offsets`` (:func:`cdpr_fk_ros.kinematics.readings_from_actuated`).
+    """
     m = robot.m
     header = (length_columns(m) + list(WRENCH_COLUMNS) + list(POSE_COLUMNS)
               + tension_columns(m) + exit_tension_columns(m))
-    table = np.hstack([path.lengths, path.wrenches, path.poses, path.tensions,
-                       path.exit_tensions])
+    table = np.hstack([readings_from_actuated(robot, path.lengths), path.wrenches, path.poses,
+                       path.tensions, path.exit_tensions])
     with open(filename, 'w', newline='', encoding='utf-8') as stream:
         writer = csv.writer(stream)
         writer.writerow(header)

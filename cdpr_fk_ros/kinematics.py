@@ -212,6 +212,32 @@ def weight_moment(robot, pose):
     return np.array([-robot.weight * gy, robot.weight * gx, 0.0])
 
 
+def actuated_from_readings(robot, readings):
+    """The model's actuated lengths from encoder readings: reading + ``robot.length_offsets``.
+
+    The one place where readings (the bench's ``l_i`` columns, the JointState positions)
+    become the lengths the model takes.
+
+    Parameters
+    ----------
+    robot : Robot
+    readings : array_like, shape (..., m)
+        m.
+
+    Returns
+    -------
+    ndarray, shape (..., m)
+        m.
+    """
+    return np.asarray(readings, dtype=float) + robot.length_offsets
+
+
+def readings_from_actuated(robot, actuated):
+    """What the encoders read for actuated lengths, shape (..., m), m: the inverse of
+    :func:`actuated_from_readings` (simulators and path writers write readings)."""
+    return np.asarray(actuated, dtype=float) - robot.length_offsets
+
+
 def wrench_input(robot, wrench, includes_weight=True):
     """The model's wrench input from a measured or logged wrench, shape (6,), N and N m.
 

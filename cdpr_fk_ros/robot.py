@@ -20,6 +20,7 @@ The description lives in a ROS 2 parameters YAML file, so the same file serves
         robot.max_tension: 86.0                         # N; default 5 % strain, E0 A0 / 20
         robot.workspace_min: [-2.0, -2.0, 0.0]          # m, base frame; absent: no bound
         robot.workspace_max: [2.0, 2.0, 2.7]            # m, base frame; absent: no bound
+        robot.length_offsets: [0.0, 0.0, 0.0, 0.0]      # m; actuated = reading + offset
 
 Arrays are flat (ROS parameters cannot nest lists): row i is x, y, z of cable i.
 Every entry point (:func:`load_robot_file` for tools, :func:`robot_from_parameters` for
@@ -69,6 +70,9 @@ ROBOT_KEYS = {
                                    'frame, m: x, y, z (default: no bound)'),
     'robot.workspace_max': (False, 'upper corner of the workspace box, base frame, m: x, y, z '
                                    '(default: no bound)'),
+    'robot.length_offsets': (False, 'encoder offsets o_i, m, one per cable (default 0 each): '
+                                    'the actuated length is the encoder reading (the bench\'s '
+                                    'l_i, the JointState position) plus o_i'),
 }
 DEFAULT_GRAVITY = 9.81
 CABLE_MODELS = ('elastic', 'catenary')
@@ -142,6 +146,9 @@ class Robot:
     workspace_min, workspace_max : tuple of float, length 3
         The box P must lie in, base frame, m (a solution outside is refused); infinite
         where there is no bound.
+    length_offsets : ndarray, shape (m,)
+        o_i, m: the actuated length l_a,i is the encoder reading plus o_i (default zeros:
+        readings are actuated lengths; :func:`cdpr_fk_ros.kinematics.actuated_from_readings`).
     """
 
     cable_names: tuple
@@ -161,10 +168,13 @@ class Robot:
     pulley_axes: np.ndarray = None
     workspace_min: tuple = (-math.inf,) * 3
     workspace_max: tuple = (math.inf,) * 3
+    length_offsets: np.ndarray = None
 
     def __post_init__(self):
         if self.pulley_axes is None:
             object.__setattr__(self, 'pulley_axes', np.tile([0.0, 0.0, 1.0], (self.m, 1)))
+        if self.length_offsets is None:
+            object.__setattr__(self, 'length_offsets', np.zeros(self.m))
 
     @functools.cached_property
     def has_pulleys(self):
@@ -291,6 +301,22 @@ def _axes(params, key, m):
     return axes / norms[:, None]
 
 
+def _offsets(params, key, m):
+    """m finite numbers, one per cable (default zeros), ndarray (m,)."""
+    value = params.get(key)
+    if value is None:
+        return np.zeros(m)
+    if not isinstance(value, (list, tuple)) or any(
+            isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+        raise RobotDescriptionError(f'{key} must be a list of m = {m} numbers, got {value!r}')
+    if len(value) != m:
+        raise RobotDescriptionError(f'{key} must have m = {m} values, got {len(value)}')
+    offsets = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(offsets)):
+        raise RobotDescriptionError(f'{key} must be finite, got {value!r}')
+    return offsets
+
+
 def _points(params, key, m, default=None):
     value = params.get(key, default)
     if value is None:
@@ -378,6 +404,7 @@ def robot_from_parameters(params):
         cable_diameter=_cable_values(params, 'robot.cable_diameter', m),
         pulley_radius=_cable_values(params, 'robot.pulley_radius', m, 0.0, strict=False),
         pulley_axes=_axes(params, 'robot.pulley_axes', m),
+        length_offsets=_offsets(params, 'robot.length_offsets', m),
     )
     # The solvers divide by these: they must be usable floating-point numbers.
     derived = {
@@ -467,6 +494,11 @@ NOISE_KEYS = {
                                 '(default 0.1); unused with wrench_source gravity'),
     'noise.torque_stddev': (0.01, 'wrench sensor noise on each torque component, N m '
                                   '(default 0.01); unused with wrench_source gravity'),
+    'noise.reference_position_stddev': (1e-4, 'reference-pose (tracker) noise on each '
+                                              'position component, m (default 0.1 mm); '
+                                              'calibration logs only'),
+    'noise.reference_orientation_stddev': (1e-3, 'reference-pose noise on each Euler angle, '
+                                                 'rad (default 0.001); calibration logs only'),
 }
 
 
@@ -480,11 +512,15 @@ class NoiseModel:
         m.
     force_stddev, torque_stddev : float
         N and N m, per component.
+    reference_position_stddev, reference_orientation_stddev : float
+        m and rad, per component, of a reference pose (a tracker's; calibration logs).
     """
 
     length_stddev: np.ndarray
     force_stddev: float
     torque_stddev: float
+    reference_position_stddev: float = NOISE_KEYS['noise.reference_position_stddev'][0]
+    reference_orientation_stddev: float = NOISE_KEYS['noise.reference_orientation_stddev'][0]
 
     def covariance(self, wrench_known=False):
         """Covariance of x, ndarray shape (m + 6, m + 6), diagonal.
@@ -520,7 +556,8 @@ def noise_from_parameters(params, robot):
         values[key] = np.broadcast_to(np.asarray(array, dtype=float), (robot.m,)).copy() \
             if key == 'noise.length_stddev' else float(array[0])
     return NoiseModel(values['noise.length_stddev'], values['noise.force_stddev'],
-                      values['noise.torque_stddev'])
+                      values['noise.torque_stddev'], values['noise.reference_position_stddev'],
+                      values['noise.reference_orientation_stddev'])
 
 
 def _flatten(tree, prefix=''):

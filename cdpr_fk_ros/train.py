@@ -47,7 +47,7 @@ import time
 import numpy as np
 from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
-from .bench import wrench_rows
+from .bench import model_rows
 from .csvio import read_path_csv
 from .learned import LearnedSites
 from .methods import make_estimator
@@ -416,8 +416,8 @@ def main(argv=None):
     sampling = {}
     if args.from_log:
         try:
-            rows = wrench_rows(robot, read_path_csv(args.from_log, robot.m), args.gravity,
-                               not args.wrench_excludes_weight)
+            rows = model_rows(robot, read_path_csv(args.from_log, robot.m), args.gravity,
+                              not args.wrench_excludes_weight)
         except ValueError as error:
             print(f'error: {error}', file=sys.stderr)
             return 2

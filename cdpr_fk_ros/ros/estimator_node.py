@@ -48,7 +48,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..kinematics import attachment_positions, check_weight_convention, statics_tensions
+from ..kinematics import (actuated_from_readings, attachment_positions,
+                          check_weight_convention, statics_tensions)
 from ..pulley import pulley_cables, tangent_points
 from ..methods import make_estimator
 from ..robot import center_of_mass_value, noise_from_parameters, platform_mass_value
@@ -288,6 +289,8 @@ class EstimatorNode(Node):
         except ValueError as error:
             self.scheduler.unreadable(f'joint_states rejected: {error}')
             return
+        # Encoder readings -> actuated lengths (robot.length_offsets).
+        lengths = actuated_from_readings(self.robot, lengths)
         if self.scheduler.joint_state(stamp_ns(header_stamp), header_stamp, lengths, arrival):
             self._schedule()
 

@@ -9,7 +9,8 @@ example one written by ``python -m cdpr_fk_ros.path --random N --slack 1``).
 
 Publishes, at ``rate`` Hz and with one stamp per waypoint (topics and QoS in
 :mod:`cdpr_fk_ros.ros.contract`): ``joint_states`` (sensor_msgs/JointState, name =
-robot.cable_names, position = actuated lengths, m), ``wrench`` (geometry_msgs/WrenchStamped,
+robot.cable_names, position = encoder readings: actuated lengths less robot.length_offsets,
+m), ``wrench`` (geometry_msgs/WrenchStamped,
 the wrench on the platform at P, base frame: with the weight's force unless
 ``wrench_includes_weight`` is false, as it must be for a centre of mass away from P), and
 the ground truth laid out as an estimator's outputs: ``ground_truth/pose``,
@@ -29,7 +30,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import UInt32
 
 from ..csvio import read_path_csv
-from ..kinematics import check_weight_convention, wrench_input
+from ..kinematics import (actuated_from_readings, check_weight_convention,
+                          readings_from_actuated, wrench_input)
 from ..path import GroundTruthPath, default_tensions, ground_truth_path, spiral
 from . import contract
 from .conversions import pose_to_msg, wrench_to_msg
@@ -84,7 +86,8 @@ class WinchSim(Node):
             raise ValueError(f'path_file {filename}: '
                              f'{bad or "needs rows with every ground-truth column"}')
         truth = np.array([row.truth for row in rows])
-        return GroundTruthPath(truth[:, :6], truth[:, 6:], np.array([r.lengths for r in rows]),
+        return GroundTruthPath(truth[:, :6], truth[:, 6:],
+                               actuated_from_readings(self.robot, [r.lengths for r in rows]),
                                np.array([wrench_input(self.robot, r.wrench,
                                                       self.includes_weight) for r in rows]),
                                np.array([r.exit_truth for r in rows]))
@@ -100,7 +103,7 @@ class WinchSim(Node):
         # Stamps advance by exactly 1 / rate per waypoint: repeatable pairing downstream.
         stamp = (self.start + Duration(nanoseconds=int(round(self.index * 1e9 / self.rate)))
                  ).to_msg()
-        lengths = self.path.lengths[i]
+        lengths = readings_from_actuated(self.robot, self.path.lengths[i])
         if self.noise > 0:
             lengths = lengths + self.rng.normal(0.0, self.noise, lengths.shape)
         joints = JointState(name=list(self.robot.cable_names),
