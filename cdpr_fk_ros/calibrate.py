@@ -132,6 +132,10 @@ REFERENCE_COLUMNS = ('ref_x', 'ref_y', 'ref_z', 'ref_roll', 'ref_pitch', 'ref_ya
 IMU_COLUMNS = ('imu_qx', 'imu_qy', 'imu_qz', 'imu_qw')
 #: Newton's tolerance on the model's residual (homogenized, Eq. 10) per row.
 ROW_TOLERANCE = 1e-12
+#: lsmr's atol and btol in the trust-region steps: the encoder rows (1 / 0.1 mm) and the
+#: others differ by 1e4, and lsmr's default 1e-6 gives steps so inexact that the solve
+#: takes five times the iterations.
+LSMR_TOLERANCE = 1e-10
 LOSSES = ('linear', 'soft_l1', 'huber', 'cauchy')
 
 
@@ -359,6 +363,15 @@ def _skew(v):
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
+def _skew_many(vectors):
+    """[v]x of each row of ``vectors`` (k, 3), shape (k, 3, 3)."""
+    out = np.zeros((len(vectors), 3, 3))
+    out[:, 0, 1], out[:, 0, 2] = -vectors[:, 2], vectors[:, 1]
+    out[:, 1, 0], out[:, 1, 2] = vectors[:, 2], -vectors[:, 0]
+    out[:, 2, 0], out[:, 2, 1] = -vectors[:, 1], vectors[:, 0]
+    return out
+
+
 class Calibration:
     """The bundle adjustment of one log (see the module docstring).
 
@@ -519,13 +532,16 @@ class Calibration:
         rows = state['sensors'].rows(state['problem'], y, x, row.sensors)
         return rows
 
-    def _row_values(self, state, r):
+    def _row_values(self, state, r, sensor=None):
+        """Row r's whitened residuals: encoders, sensors (``sensor``: its rows if known),
+        reference pose."""
         row = self.rows[r]
         robot, y = state['robot'], state['y'][r]
-        x = np.concatenate([state['lengths'][r], self.wrench(robot, row)])
+        if sensor is None:
+            x = np.concatenate([state['lengths'][r], self.wrench(robot, row)])
+            sensor = self._sensor_rows(state, r, y, x)
         parts = [(state['lengths'][r] - row.readings - robot.length_offsets)
-                 / self.noise.length_stddev]
-        parts.append(self._sensor_rows(state, r, y, x).values)
+                 / self.noise.length_stddev, sensor.values]
         if row.reference is not None:
             parts.append(self._reference_rows(y, row.reference))
         out = np.concatenate(parts)
@@ -605,19 +621,26 @@ class Calibration:
         stretch = ea / (ea + t)
         out = {}
         rows = m + 6
-        da = np.zeros((rows, 3 * m))
-        db = np.zeros((rows, 3 * m))
-        for i in range(m):
-            proj = (np.eye(3) - np.outer(u[i], u[i])) / length[i]
-            cols = slice(3 * i, 3 * i + 3)
-            da[i, cols] = stretch[i] / r * u[i]
-            db[i, cols] = -stretch[i] / r * (u[i] @ rotation)
-            da[m:m + 3, cols] = sw * t[i] * proj
-            db[m:m + 3, cols] = -sw * t[i] * proj @ rotation
-            arm = _skew(arms[i])
-            da[m + 3:, cols] = sw / r * t[i] * arm @ proj
-            db[m + 3:, cols] = -sw / r * t[i] * (arm @ proj @ rotation
-                                                 - _skew(u[i]) @ rotation)
+        # Per cable: P_i = (I - u u^T) / l_i, [R b_i]x and [u_i]x, shape (m, 3, 3).
+        proj = (np.eye(3) - u[:, :, None] * u[:, None, :]) / length[:, None, None]
+        arm = _skew_many(arms)
+        t_proj = t[:, None, None] * proj
+        da_force = sw * t_proj
+        db_force = -sw * t_proj @ rotation
+        da_moment = sw / r * arm @ t_proj
+        db_moment = -sw / r * t[:, None, None] * (arm @ proj @ rotation
+                                                  - _skew_many(u) @ rotation)
+        da = np.zeros((rows, m, 3))
+        db = np.zeros((rows, m, 3))
+        cables = np.arange(m)
+        da[cables, cables] = (stretch / r)[:, None] * u
+        db[cables, cables] = -(stretch / r)[:, None] * (u @ rotation)
+        da[m:m + 3] = da_force.transpose(1, 0, 2)
+        db[m:m + 3] = db_force.transpose(1, 0, 2)
+        da[m + 3:] = da_moment.transpose(1, 0, 2)
+        db[m + 3:] = db_moment.transpose(1, 0, 2)
+        da = da.reshape(rows, 3 * m)
+        db = db.reshape(rows, 3 * m)
         out['exit_points'] = da
         out['attachment_points'] = db
         gravity_pull = np.array([0.0, 0.0, weight])
@@ -659,19 +682,20 @@ class Calibration:
         m = self.m
         out = []
         offsets = [k for k, block in enumerate(self.blocks) if block.name == 'length_offsets']
+        unit = np.eye(m + 6)[:m]
         for r, row in enumerate(self.rows):
             robot, problem, y = state['robot'], state['problem'], state['y'][r]
             x = np.concatenate([state['lengths'][r], self.wrench(robot, row)])
             jac_y = state['jac'][r]
-            values = self._row_values(state, r)
+            sensor = self._sensor_rows(state, r, y, x)
+            values = self._row_values(state, r, sensor)
             if jac_y is None:
                 out.append((values, np.zeros((len(values), m)),
                             np.zeros((len(values), self.p))))
                 continue
             # dy = -J_y^-1 (dr/dlambda dlambda + dr/dtheta dtheta)
-            g_lambda = np.array([problem.measurement_change(
-                problem.target(x + np.eye(m + 6)[i]), problem.target(x), y)
-                for i in range(m)]).T
+            g_lambda = problem.measurement_change(problem.target(x + unit), problem.target(x),
+                                                  y).T
             g_theta = self._model_parameter_columns(state, r, y, x)
             dy = -np.linalg.solve(jac_y, np.hstack([g_lambda, g_theta]))
             dy_lambda, dy_theta = dy[:, :m], dy[:, m:]
@@ -682,7 +706,6 @@ class Calibration:
                 b_enc[:, self.starts[k]:self.starts[k + 1]] = -np.diag(1.0 / sd) @ \
                     self.blocks[k].basis
             b_parts = [b_enc]
-            sensor = self._sensor_rows(state, r, y, x)
             a_parts.append(sensor.jac_y @ dy_lambda + sensor.jac_x[:, :m])
             b_sensor = sensor.jac_y @ dy_theta
             if self.swivel_geometry and len(sensor.values):
@@ -804,7 +827,8 @@ class Calibration:
 
     # -- the solve --------------------------------------------------------------------
 
-    def solve(self, z0, loss='soft_l1', f_scale=3.0, max_seconds=None, max_nfev=200):
+    def solve(self, z0, loss='soft_l1', f_scale=3.0, max_seconds=None, max_nfev=200,
+              lsmr_tolerance=LSMR_TOLERANCE):
         """The least-squares solve from z0; returns (z, stopped_by_time, result or None)."""
         self.deadline = None if max_seconds is None else time.monotonic() + max_seconds
         self.best = (math.inf, None)
@@ -812,7 +836,8 @@ class Calibration:
             result = least_squares(self.residuals, z0, jac=self.jacobian, method='trf',
                                    x_scale='jac', loss=loss, f_scale=f_scale,
                                    tr_solver='lsmr', ftol=1e-12, xtol=1e-12, gtol=1e-10,
-                                   max_nfev=max_nfev)
+                                   max_nfev=max_nfev, tr_options={} if lsmr_tolerance is None
+                                   else {'atol': lsmr_tolerance, 'btol': lsmr_tolerance})
         except _Timeout:
             self.deadline = None
             return (self.best[1] if self.best[1] is not None else z0), True, None
@@ -880,7 +905,7 @@ class CalibrationResult:
 
 
 def calibrate(robot, params, rows, names, loss='soft_l1', f_scale=3.0, max_seconds=None,
-              progress=None, warn=None):
+              progress=None, warn=None, lsmr_tolerance=LSMR_TOLERANCE):
     """Estimate ``names`` from log rows (see the module docstring).
 
     Raises
@@ -903,7 +928,8 @@ def calibrate(robot, params, rows, names, loss='soft_l1', f_scale=3.0, max_secon
     before = calibration.residuals(z0)
     budget = None if max_seconds is None else max(max_seconds - (time.monotonic() - began),
                                                   0.0)
-    z, stopped, _ = calibration.solve(z0, loss, f_scale, budget)
+    z, stopped, _ = calibration.solve(z0, loss, f_scale, budget,
+                                      lsmr_tolerance=lsmr_tolerance)
     after = calibration.residuals(z)
     info, rms_rows_after = calibration.information(z)
     cov_theta = np.linalg.pinv(info)
