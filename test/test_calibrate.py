@@ -1,0 +1,193 @@
+"""Calibration from a log (cdpr_fk_ros.calibrate) on small simulated logs.
+
+The logs come from the true robot by :func:`cdpr_fk_ros.calibrate_bench.simulate_log`
+(static gravity poses of :func:`cdpr_fk_ros.path.sample_gravity_path`, readings with
+noise), independently of the calibrator; the prior file differs from the truth in the
+parameter under test only.
+"""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from cdpr_fk_ros import calibrate
+from cdpr_fk_ros.calibrate_bench import simulate_log
+from cdpr_fk_ros.robot import load_robot_file, robot_from_parameters
+
+from conftest import random_robot_parameters, write_robot_yaml
+
+ROWS = 36
+
+
+@pytest.fixture(scope='module')
+def truth(tmp_path_factory):
+    """The true robot's parameters and a log with every sensor column."""
+    params, _ = random_robot_parameters(4, 21)
+    # Fibre-rope stiffness (E0 A0 = 14 kN): the stretch is millimetres, so the modulus shows.
+    params.update({'robot.cable_young_modulus': 2e9, 'robot.cable_diameter': 0.003,
+                   'noise.length_stddev': 1e-4, 'robot.center_of_mass': [0.01, -0.02, -0.05],
+                   'robot.length_offsets': [0.012, -0.018, 0.02, -0.006]})
+    robot = robot_from_parameters(params)
+    log = tmp_path_factory.mktemp('calibrate') / 'log.csv'
+    simulate_log(log, robot, ROWS, np.random.default_rng(5), ('imu', 'loads', 'reference'))
+    return params, robot, log
+
+
+def log_with(source, target, keep):
+    """A copy of the log with only the columns whose name starts with one of ``keep``."""
+    with open(source, newline='', encoding='utf-8') as stream:
+        table = list(csv.reader(stream))
+    columns = [i for i, name in enumerate(table[0])
+               if any(name.startswith(prefix) for prefix in keep)]
+    with open(target, 'w', newline='', encoding='utf-8') as stream:
+        csv.writer(stream).writerows([[row[i] for i in columns] for row in table])
+    return target
+
+
+BASIC = ('l_', 'fx', 'fy', 'fz', 'tx', 'ty', 'tz')
+IMU_LOADS = BASIC + ('imu_', 'load_')
+
+
+def run(tmp_path, truth, prior_changes, estimate, keep, extra=()):
+    params, robot, log = truth
+    prior = write_robot_yaml(tmp_path / 'prior.yaml', {**params, **prior_changes})
+    text = prior.read_text()
+    prior.write_text(text.replace('/**:', '# the prior, by hand\n/**:', 1))
+    out, report = tmp_path / 'calibrated.yaml', tmp_path / 'report.json'
+    code = calibrate.main(['--params', str(prior), '--log', str(log_with(
+        log, tmp_path / 'log.csv', keep)), '--out', str(out), '--estimate', estimate,
+        '--gravity', '--report', str(report), *extra])
+    return code, out, report
+
+
+def check(truth, out, report, key, within=3.5):
+    """The estimate within ``within`` sd of the truth; the file reloads with it."""
+    _, robot, _ = truth
+    data = json.loads(report.read_text())
+    entry = data['parameters'][key]
+    true = np.ravel(getattr(robot, key.split('.')[1]))
+    estimate, sd = np.array(entry['estimate']), np.array(entry['sd'])
+    assert np.all(np.abs(estimate - true) < within * sd), (estimate - true) / sd
+    assert np.abs(np.array(entry['prior']) - true).max() > 2 * within * sd.max()  # it moved
+    reloaded, _ = load_robot_file(out)
+    np.testing.assert_allclose(np.ravel(getattr(reloaded, key.split('.')[1])), estimate,
+                               rtol=1e-12)
+    text = out.read_text()
+    assert text.startswith('# Calibrated by python -m cdpr_fk_ros.calibrate')
+    assert '# the prior, by hand' in text and f'{key} sd:' in text
+    assert data['residual_rms_after'] < 1.2 < data['residual_rms_before']
+    assert data['statics_error_over_weight'] < 1e-9
+    return estimate, sd
+
+
+def test_offsets_with_imu_and_loads(tmp_path, truth):
+    code, out, report = run(tmp_path, truth, {'robot.length_offsets': [0.0] * 4},
+                            'length_offsets', IMU_LOADS)
+    assert code == 0
+    _, sd = check(truth, out, report, 'robot.length_offsets')
+    assert sd.max() < 2e-3
+    assert (tmp_path / 'report_rows.png').exists()
+
+
+def test_max_seconds_stops_with_the_best_so_far(tmp_path, truth, capsys):
+    code, out, report = run(tmp_path, truth, {'robot.length_offsets': [0.0] * 4},
+                            'length_offsets', IMU_LOADS, ('--max-seconds', '0.5'))
+    assert code == 0
+    assert '--max-seconds 0.5 reached: the best estimate so far' in capsys.readouterr().err
+    data = json.loads(report.read_text())
+    assert data['stopped_by_max_seconds']
+    assert 'stopped by --max-seconds' in out.read_text()
+    load_robot_file(out)
+
+
+def test_center_of_mass_with_imu_and_loads(tmp_path, truth):
+    com = np.array(truth[0]['robot.center_of_mass']) + [0.02, -0.02, 0.02]
+    code, out, report = run(tmp_path, truth, {'robot.center_of_mass': com.tolist()},
+                            'center_of_mass', IMU_LOADS)
+    assert code == 0
+    check(truth, out, report, 'robot.center_of_mass')
+
+
+def test_exit_points_with_reference_poses(tmp_path, truth, capsys):
+    capsys.readouterr()
+    exits = np.array(truth[0]['robot.exit_points']) + \
+        np.random.default_rng(1).normal(0.0, 0.01, 12)
+    code, out, report = run(tmp_path, truth, {'robot.exit_points': exits.tolist()},
+                            'exit_points', BASIC + ('ref_',))
+    assert code == 0
+    assert 'the reference poses fix the base frame' in capsys.readouterr().out
+    check(truth, out, report, 'robot.exit_points')
+
+
+def test_platform_mass_with_loads(tmp_path, truth):
+    code, out, report = run(tmp_path, truth, {'robot.platform_mass':
+                                              truth[0]['robot.platform_mass'] * 1.05},
+                            'platform_mass', BASIC + ('load_',))
+    assert code == 0
+    check(truth, out, report, 'robot.platform_mass')
+
+
+def test_young_modulus_with_loads(tmp_path, truth):
+    code, out, report = run(tmp_path, truth, {'robot.cable_young_modulus':
+                                              truth[0]['robot.cable_young_modulus'] * 0.7},
+                            'cable_young_modulus', IMU_LOADS)
+    data = json.loads(report.read_text()) if code == 0 else None
+    assert code == 0, data
+    entry = data['parameters']['robot.cable_young_modulus']
+    z = (entry['estimate'][0] - truth[1].cable_young_modulus) / entry['sd'][0]
+    assert abs(z) < 3.5
+
+
+def test_offsets_from_lengths_alone_are_refused(tmp_path, truth, capsys):
+    code, out, report = run(tmp_path, truth, {'robot.length_offsets': [0.0] * 4},
+                            'length_offsets', BASIC)
+    assert code == 2
+    message = capsys.readouterr().err
+    assert 'length offsets need an IMU, load cells or reference poses: lengths and a wrench ' \
+        'alone are square' in message
+    assert 'robot.length_offsets[' in message
+    assert not out.exists() and not report.exists()
+
+
+def test_exit_points_without_references_hold_the_gauge(truth):
+    """Without reference poses the exit points' mean and orientation are held: the
+    estimate keeps them, whatever it moves."""
+    params, robot, log = truth
+    exits = robot.exit_points + np.random.default_rng(2).normal(0.0, 0.002, (4, 3))
+    prior = robot_from_parameters({**params, 'robot.exit_points': exits.ravel().tolist()})
+    rows, _ = calibrate.read_log(log, prior, 'gravity')
+    for row in rows:
+        row.reference = None
+    calibration = calibrate.Calibration(prior, params, rows, ['exit_points'])
+    assert 'mean and orientation held' in calibration.gauge[0]
+    assert calibration.p == 12 - 6
+    theta = np.random.default_rng(3).normal(0.0, 0.01, calibration.p)
+    moved = calibration.values(theta)[0].reshape(4, 3)
+    np.testing.assert_allclose(moved.mean(axis=0), exits.mean(axis=0), atol=1e-12)
+    centred = exits - exits.mean(axis=0)
+    np.testing.assert_allclose(np.cross(centred, moved - exits).sum(axis=0), 0.0, atol=1e-12)
+
+
+def test_jacobian_matches_finite_differences(truth):
+    """The sparse Jacobian (lengths, and the analytic parameter columns) against central
+    differences of the residuals, on rows with loads and reference poses."""
+    params, robot, log = truth
+    rows, _ = calibrate.read_log(log, robot, 'gravity')
+    rows = rows[:5]
+    for row in rows:
+        row.sensors.imu_quaternion = None       # its derivative is first order in rho
+    names = ['length_offsets', 'center_of_mass', 'exit_points', 'attachment_points',
+             'platform_mass']
+    calibration = calibrate.Calibration(robot, params, rows, names)
+    z = calibration.warm_start(params)
+    z[-calibration.p:] += 1e-3
+    jac = calibration.jacobian(z).toarray()
+    numeric = np.empty_like(jac)
+    for k in range(len(z)):
+        step = np.zeros(len(z))
+        step[k] = 1e-7
+        numeric[:, k] = (calibration.residuals(z + step) - calibration.residuals(z - step)) \
+            / 2e-7
+    np.testing.assert_allclose(jac, numeric, atol=1e-6 * np.abs(jac).max())
