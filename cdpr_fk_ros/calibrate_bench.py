@@ -1,6 +1,7 @@
 """The calibration's acceptance bench, and the simulated calibration logs it runs on.
 
-    python -m cdpr_fk_ros.calibrate_bench [--rows 300] [--speed 500,1000,2000]
+    python -m cdpr_fk_ros.calibrate_bench [--rows 300] [--held-out 100]
+        [--speed 500,1000,2000] [--out RESULTS.json]
 
 A log is made independently of the calibrator: the true robot's static equilibria under
 gravity over the workspace (:func:`cdpr_fk_ros.path.sample_gravity_path`), and from each the
@@ -13,16 +14,28 @@ parameters differ from the truth.
 
 import argparse
 import csv
+import json
 import math
+import os
+import pathlib
 import sys
+import tempfile
 import time
 
 import numpy as np
 
-from .csvio import length_columns, WRENCH_COLUMNS
+from . import calibrate
+from .bench import model_rows
+from .csvio import length_columns, read_path_csv, WRENCH_COLUMNS
 from .kinematics import rotation_matrix
+from .methods import make_estimator
 from .path import sample_gravity_path
+from .robot import load_robot_file, read_parameters_file, robot_from_parameters
 from .sensors import matrix_quaternion
+
+#: The bench's robots (none of them in test_calibrate), in config/.
+ROBOTS = ('paper_robot.yaml', 'large_frame_com.yaml')
+CONFIG = pathlib.Path(__file__).resolve().parents[1] / 'config'
 
 #: The acceptance's noise: lengths 0.1 mm, IMU 0.5 degrees, loads 0.5 N; a tracker 0.1 mm
 #: and 0.001 rad.
@@ -87,3 +100,187 @@ def simulate_log(filename, robot, count, rng, sensors=('imu', 'loads'), noise=No
             row += list(pose) + list(tensions)
             writer.writerow([repr(float(v)) for v in row])
     return path
+
+
+def _noise_parameters(noise):
+    """The robot-file noise keys that declare the log's noise."""
+    return {'noise.length_stddev': noise['length'], 'noise.orientation_stddev': noise['imu'],
+            'noise.load_stddev': noise['load'],
+            'noise.reference_position_stddev': noise['position'],
+            'noise.reference_orientation_stddev': noise['orientation']}
+
+
+def write_parameters(path, params):
+    """A ROS 2 parameters file of flat ``params``."""
+    lines = ['# written by cdpr_fk_ros.calibrate_bench', '/**:', '  ros__parameters:']
+    for key, value in params.items():
+        if isinstance(value, np.ndarray):
+            value = value.tolist()
+        lines.append(f'    {key}: {json.dumps(value)}')
+    pathlib.Path(path).write_text('\n'.join(lines) + '\n')
+    return path
+
+
+def robot_parameters(name):
+    """The flat robot and noise keys of a config file, without the solver settings."""
+    return {key: value for key, value in read_parameters_file(CONFIG / name).items()
+            if key.startswith(('robot.', 'noise.'))}
+
+
+def held_out_errors(robot, log):
+    """Per row of a log with ground truth, the FK position error (m) with ``robot``: LM,
+    warm from the row before, cold where that fails (NaN: not solved)."""
+    rows = model_rows(robot, read_path_csv(log, robot.m), gravity=True)
+    estimator = make_estimator('lm', robot)
+    estimator.watch = None
+    errors = []
+    for row in rows:
+        result = estimator.solve(row.lengths, row.wrench)
+        if not result.converged:
+            estimator.reset()
+            result = estimator.solve(row.lengths, row.wrench)
+        errors.append(np.abs(result.pose[:3] - row.truth[:3]).max() if result.converged
+                      else math.nan)
+    return np.array(errors)
+
+
+def run_case(directory, name, truth_params, prior_params, estimate, sensors, rows, held_out,
+             rng):
+    """Calibrate ``estimate`` of a prior from a log of the truth; the report's numbers,
+    the truth, and the held-out FK errors with the prior, the calibrated and the true file."""
+    truth = robot_from_parameters(truth_params)
+    log = os.path.join(directory, f'{name}_log.csv')
+    simulate_log(log, truth, rows, rng, sensors)
+    prior_file = write_parameters(os.path.join(directory, f'{name}_prior.yaml'), prior_params)
+    out = os.path.join(directory, f'{name}_calibrated.yaml')
+    report = os.path.join(directory, f'{name}_report.json')
+    began = time.monotonic()
+    code = calibrate.main(['--params', str(prior_file), '--log', log, '--out', out,
+                           '--estimate', ','.join(estimate), '--gravity', '--report', report])
+    seconds = time.monotonic() - began
+    if code != 0:
+        return {'name': name, 'exit': code}
+    data = json.loads(pathlib.Path(report).read_text())
+    case = {'name': name, 'rows': rows, 'sensors': list(sensors), 'seconds': seconds,
+            'residual_rms_before': data['residual_rms_before'],
+            'residual_rms_after': data['residual_rms_after'],
+            'statics_error_over_weight': data['statics_error_over_weight'],
+            'worst_correlation': data['worst_correlation'], 'gauge': data['gauge'],
+            'parameters': {}}
+    for key, entry in data['parameters'].items():
+        true = np.ravel(np.asarray(getattr(truth, key.split('.')[1]), dtype=float))
+        estimate_values, sd = np.array(entry['estimate']), np.array(entry['sd'])
+        case['parameters'][key] = {
+            'truth': true.tolist(), 'prior': entry['prior'], 'estimate': entry['estimate'],
+            'sd': entry['sd'], 'error': (estimate_values - true).tolist(),
+            'max_abs_error': float(np.abs(estimate_values - true).max()),
+            'max_abs_z': float(np.abs((estimate_values - true) / sd).max()),
+            'prior_max_abs_error': float(np.abs(np.array(entry['prior']) - true).max())}
+    if held_out:
+        held = os.path.join(directory, f'{name}_held_out.csv')
+        simulate_log(held, truth, held_out, rng, ())
+        for label, robot in (('prior', load_robot_file(prior_file)[0]),
+                             ('calibrated', load_robot_file(out)[0]), ('truth', truth)):
+            errors = held_out_errors(robot, held)
+            case[f'held_out_{label}_mm'] = {
+                'median': float(np.nanmedian(errors) * 1e3),
+                'max': float(np.nanmax(errors) * 1e3),
+                'unsolved': int(np.isnan(errors).sum())}
+    return case
+
+
+def offsets_case(directory, robot_file, rows, held_out, rng, noise=LOG_NOISE):
+    """Offsets of +-20 mm, IMU and load cells."""
+    truth = {**robot_parameters(robot_file), **_noise_parameters(noise)}
+    m = len(truth['robot.cable_names'])
+    truth['robot.length_offsets'] = rng.uniform(-0.02, 0.02, m).tolist()
+    prior = {**truth, 'robot.length_offsets': [0.0] * m}
+    return run_case(directory, f'offsets_{pathlib.Path(robot_file).stem}', truth, prior,
+                    ['length_offsets'], ('imu', 'loads'), rows, held_out, rng)
+
+
+def geometry_case(directory, robot_file, rows, held_out, rng, noise=LOG_NOISE):
+    """The centre of mass 2 cm off and the exit points 1 cm off (each coordinate), with
+    reference poses, an IMU and load cells."""
+    truth = {**robot_parameters(robot_file), **_noise_parameters(noise)}
+    m = len(truth['robot.cable_names'])
+    com = np.array(truth.get('robot.center_of_mass', [0.0, 0.0, 0.0]), dtype=float)
+    direction = rng.normal(size=3)
+    exits = np.array(truth['robot.exit_points'], dtype=float)
+    prior = {**truth, 'robot.center_of_mass': (com + 0.02 * direction
+                                               / np.linalg.norm(direction)).tolist(),
+             'robot.exit_points': (exits + rng.choice([-0.01, 0.01], 3 * m)).tolist()}
+    return run_case(directory, f'geometry_{pathlib.Path(robot_file).stem}', truth, prior,
+                    ['center_of_mass', 'exit_points'], ('imu', 'loads', 'reference'), rows,
+                    held_out, rng)
+
+
+def speed_case(directory, robot_file, counts, rng, noise=LOG_NOISE):
+    """Calibration time of length offsets (IMU and loads) for each row count, on the first
+    rows of one log."""
+    truth = {**robot_parameters(robot_file), **_noise_parameters(noise)}
+    m = len(truth['robot.cable_names'])
+    truth['robot.length_offsets'] = rng.uniform(-0.02, 0.02, m).tolist()
+    log = os.path.join(directory, 'speed_log.csv')
+    began = time.monotonic()
+    simulate_log(log, robot_from_parameters(truth), max(counts), rng, ('imu', 'loads'))
+    generation = time.monotonic() - began
+    prior = write_parameters(os.path.join(directory, 'speed_prior.yaml'),
+                             {**truth, 'robot.length_offsets': [0.0] * m})
+    lines = pathlib.Path(log).read_text().splitlines()
+    out = {'generation_seconds': generation, 'runs': []}
+    for count in counts:
+        subset = os.path.join(directory, f'speed_{count}.csv')
+        pathlib.Path(subset).write_text('\n'.join(lines[:count + 1]) + '\n')
+        report = os.path.join(directory, f'speed_{count}.json')
+        began = time.monotonic()
+        code = calibrate.main(['--params', str(prior), '--log', subset, '--out',
+                               os.path.join(directory, f'speed_{count}.yaml'), '--estimate',
+                               'length_offsets', '--gravity', '--report', report])
+        seconds = time.monotonic() - began
+        run = {'rows': count, 'exit': code, 'seconds': seconds}
+        if code == 0:
+            data = json.loads(pathlib.Path(report).read_text())
+            run.update(evaluations=data['evaluations'],
+                       max_abs_error_mm=1e3 * float(np.abs(
+                           np.array(data['parameters']['robot.length_offsets']['estimate'])
+                           - truth['robot.length_offsets']).max()))
+        out['runs'].append(run)
+    return out
+
+
+def main(argv=None):
+    """Command line; see the module docstring."""
+    parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.calibrate_bench',
+                                     description=__doc__.split('\n\n')[0])
+    parser.add_argument('--rows', type=int, default=300)
+    parser.add_argument('--held-out', type=int, default=100)
+    parser.add_argument('--speed', default='500,1000,2000',
+                        help='row counts of the speed runs (comma list; empty: none)')
+    parser.add_argument('--robots', default=','.join(ROBOTS), help='config files')
+    parser.add_argument('--seed', type=int, default=7)
+    parser.add_argument('--out', help='JSON file of the results')
+    parser.add_argument('--dir', help='where the logs and files go (default: a temporary '
+                                      'directory)')
+    args = parser.parse_args(argv)
+    rng = np.random.default_rng(args.seed)
+    directory = args.dir or tempfile.mkdtemp(prefix='calibrate_bench_')
+    os.makedirs(directory, exist_ok=True)
+    results = {'noise': LOG_NOISE, 'cases': []}
+    for robot_file in args.robots.split(','):
+        for case in (offsets_case, geometry_case):
+            result = case(directory, robot_file, args.rows, args.held_out, rng)
+            results['cases'].append(result)
+            print(json.dumps(result, indent=1), flush=True)
+    counts = [int(c) for c in args.speed.split(',') if c.strip()]
+    if counts:
+        results['speed'] = speed_case(directory, args.robots.split(',')[0], counts, rng)
+        print(json.dumps(results['speed'], indent=1), flush=True)
+    if args.out:
+        pathlib.Path(args.out).write_text(json.dumps(results, indent=1))
+    print(f'files in {directory}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
