@@ -969,6 +969,16 @@ def _value_text(block, values):
     return '[' + ', '.join(repr(float(v)) for v in values) + ']'
 
 
+def _key_lines(indent, block, values):
+    """A key's lines: points one cable (x, y, z) a line, aligned, as the config files."""
+    if block.name not in ('exit_points', 'attachment_points'):
+        return [f'{indent}{block.key}: {_value_text(block, values)}']
+    head = f'{indent}{block.key}: ['
+    rows = [', '.join(repr(float(v)) for v in point) for point in values.reshape(-1, 3)]
+    return [(head if i == 0 else ' ' * len(head)) + row + (',' if i < len(rows) - 1 else ']')
+            for i, row in enumerate(rows)]
+
+
 def write_robot_file(source, out, result, log):
     """Write the calibrated robot file: ``source``'s text with the estimated keys' values
     replaced (comments kept), a key it lacks added after its last ``robot.`` key, and a
@@ -982,7 +992,6 @@ def write_robot_file(source, out, result, log):
     with open(source, encoding='utf-8') as stream:
         lines = stream.read().splitlines()
     for block, values in zip(result.blocks, result.estimates):
-        text = _value_text(block, values)
         pattern = re.compile(r'^(\s*)' + re.escape(block.key) + r'\s*:')
         found = [i for i, line in enumerate(lines) if pattern.match(line)]
         if len(found) > 1:
@@ -996,7 +1005,7 @@ def write_robot_file(source, out, result, log):
                 end += 1
                 code = lines[end].split('#')[0]
                 depth += code.count('[') - code.count(']')
-            lines[i:end + 1] = [f'{indent}{block.key}: {text}']
+            lines[i:end + 1] = _key_lines(indent, block, values)
             continue
         keys = [i for i, line in enumerate(lines) if re.match(r'^\s*robot\.\w+\s*:', line)]
         if not keys:
@@ -1004,8 +1013,6 @@ def write_robot_file(source, out, result, log):
                                    'to (a nested file is not rewritten)')
         last = keys[-1]
         indent = re.match(r'^(\s*)', lines[last]).group(1)
-        while last + 1 < len(lines) and lines[last + 1].startswith(indent + ' '):
-            last += 1
         depth = 0
         for j in range(keys[-1], len(lines)):
             code = lines[j].split('#')[0]
@@ -1013,8 +1020,8 @@ def write_robot_file(source, out, result, log):
             if depth <= 0:
                 last = j
                 break
-        lines[last + 1:last + 1] = [f'{indent}# Calibrated ({PARAMETER_KEYS[block.name]}).',
-                                    f'{indent}{block.key}: {text}']
+        lines[last + 1:last + 1] = [f'{indent}# Added by the calibration.'] + _key_lines(
+            indent, block, values)
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M:%S UTC')
     header = [f'# Calibrated by python -m cdpr_fk_ros.calibrate on {stamp} from {log} '
               f'({result.rows} rows){"; stopped by --max-seconds" if result.stopped else ""}.',
