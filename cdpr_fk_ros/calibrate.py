@@ -30,14 +30,17 @@ The estimate is a sparse bundle adjustment over every row at once:
 * **Solver.** ``scipy.optimize.least_squares(method='trf', x_scale='jac',
   tr_solver='lsmr')`` with a robust loss (``--loss``, f_scale ``--f-scale`` 3 by default)
   and a callable Jacobian that returns a sparse matrix of fixed structure (each row's
-  block touches its own lambda_r and theta: the ``jac_sparsity`` of the problem). The
+  block touches its own lambda_r and theta; scipy's ``jac_sparsity`` serves finite
+  differences only, so the callable returns the sparse matrix itself). The
   parameter columns are analytic for straight cables without pulleys (length offsets,
   exit and attachment points, centre of mass, platform mass); the cable Young modulus and
   the pulley radii, and every parameter of a catenary or pulley robot, take central
   differences of the model's residual per row, one perturbed robot per parameter.
 * **Warm start.** The robot file's values, and each row solved by the LM estimator
   (:func:`cdpr_fk_ros.methods.make_estimator`) warm from the row before, cold where that
-  fails; rows it cannot solve are left out, named on stderr. The calibration's model keeps
+  fails, then Newton on the model from the nearest solved rows' solutions (the estimator
+  refuses what a wrong file makes implausible); rows still not solved are left out, named
+  on stderr. The calibration's model keeps
   every cable taut (a log of static poses with slack cables is not modelled): a row that
   the wrong prior solves with a slack cable starts from that solution.
 * **Gauge.** Without reference poses, moving the whole frame (the exit points) or the
@@ -439,21 +442,42 @@ class Calibration:
         that fails); rows not solved with every cable taut are dropped. Returns z0."""
         estimator = make_estimator('lm', self.prior, params)
         estimator.watch = None
-        kept, ys = [], []
-        for row in self.rows:
+        problem = make_residual(self.prior, self.mu)
+        solutions, failed = {}, {}
+        for r, row in enumerate(self.rows):
             lengths = row.readings + self.prior.length_offsets
             wrench = self.wrench(self.prior, row)
             result = estimator.solve(lengths, wrench)
             if not result.converged:
                 estimator.reset()
                 result = estimator.solve(lengths, wrench)
-            if not result.converged:
-                if warn is not None:
-                    warn(f'line {row.line}: left out: {result.message}')
+            if result.converged:
+                solutions[r] = result.solution.copy()
+            else:
+                failed[r] = result.message
                 estimator.reset()
-                continue
-            kept.append(row)
-            ys.append(result.solution.copy())
+        # The estimator refuses what the wrong file makes implausible (a tension below
+        # robot.min_tension, say); the calibration's model has no such limits: Newton from
+        # the solutions of the rows nearest in readings.
+        solved = list(solutions)
+        for r, message in failed.items():
+            row = self.rows[r]
+            x = np.concatenate([row.readings + self.prior.length_offsets,
+                                self.wrench(self.prior, row)])
+            near = sorted(solved, key=lambda k: float(np.abs(
+                self.rows[k].readings - row.readings).max()))[:5]
+            for k in near:
+                try:
+                    solutions[r] = self._solve_row(problem, solutions[k].copy(),
+                                                   problem.target(x))[0]
+                    break
+                except ArithmeticError:
+                    continue
+            else:
+                if warn is not None:
+                    warn(f'line {row.line}: left out: {message}')
+        kept = [row for r, row in enumerate(self.rows) if r in solutions]
+        ys = [solutions[r] for r in range(len(self.rows)) if r in solutions]
         if len(kept) < 2:
             raise CalibrationError(f'only {len(kept)} rows of the log could be solved with '
                                    'the robot file')
@@ -756,10 +780,6 @@ class Calibration:
         return sp.csr_matrix((np.concatenate(data), (np.concatenate(rows),
                                                      np.concatenate(cols))),
                              shape=(start, self.n * m + self.p))
-
-    def sparsity(self, z):
-        """The Jacobian's structure (what ``jac_sparsity`` would give), a bool csr."""
-        return self.jacobian(z) != 0
 
     # -- information ------------------------------------------------------------------
 
