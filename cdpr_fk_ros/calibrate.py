@@ -36,11 +36,12 @@ The estimate is a sparse bundle adjustment over every row at once:
   exit and attachment points, centre of mass, platform mass); the cable Young modulus and
   the pulley radii, and every parameter of a catenary or pulley robot, take central
   differences of the model's residual per row, one perturbed robot per parameter.
-* **Warm start.** The robot file's values, and each row solved by the LM estimator
-  (:func:`cdpr_fk_ros.methods.make_estimator`) warm from the row before, cold where that
-  fails, then Newton on the model from the nearest solved rows' solutions (the estimator
-  refuses what a wrong file makes implausible); rows still not solved are left out, named
-  on stderr. The calibration's model keeps
+* **Warm start.** The robot file's values, and each row solved with it: Newton on the
+  model from the solutions of the solved rows nearest in readings, kept when every cable
+  pulls; else the LM estimator (:func:`cdpr_fk_ros.methods.make_estimator`), warm, then
+  cold; a row the estimator refuses (a wrong file makes tensions implausible) gets Newton
+  from its nearest rows again once more are solved; rows still not solved are left out,
+  named on stderr. The calibration's model keeps
   every cable taut (a log of static poses with slack cables is not modelled): a row that
   the wrong prior solves with a slack cable starts from that solution.
 * **Gauge.** Without reference poses, moving the whole frame (the exit points) or the
@@ -444,9 +445,17 @@ class Calibration:
         estimator.watch = None
         problem = make_residual(self.prior, self.mu)
         solutions, failed = {}, {}
+        readings = np.array([row.readings for row in self.rows])
         for r, row in enumerate(self.rows):
             lengths = row.readings + self.prior.length_offsets
             wrench = self.wrench(self.prior, row)
+            # Newton from the solved rows nearest in readings (milliseconds), kept when
+            # every cable pulls; else the estimator, warm, then cold.
+            y = self._from_nearest(problem, solutions, readings, r,
+                                   np.concatenate([lengths, wrench]))
+            if y is not None and (problem.pulls(y) > 0.0).all():
+                solutions[r] = y
+                continue
             result = estimator.solve(lengths, wrench)
             if not result.converged:
                 estimator.reset()
@@ -457,25 +466,15 @@ class Calibration:
                 failed[r] = result.message
                 estimator.reset()
         # The estimator refuses what the wrong file makes implausible (a tension below
-        # robot.min_tension, say); the calibration's model has no such limits: Newton from
-        # the solutions of the rows nearest in readings.
-        solved = list(solutions)
+        # robot.min_tension, say); the calibration's model has no such limits.
         for r, message in failed.items():
             row = self.rows[r]
-            x = np.concatenate([row.readings + self.prior.length_offsets,
-                                self.wrench(self.prior, row)])
-            near = sorted(solved, key=lambda k: float(np.abs(
-                self.rows[k].readings - row.readings).max()))[:5]
-            for k in near:
-                try:
-                    solutions[r] = self._solve_row(problem, solutions[k].copy(),
-                                                   problem.target(x))[0]
-                    break
-                except ArithmeticError:
-                    continue
-            else:
-                if warn is not None:
-                    warn(f'line {row.line}: left out: {message}')
+            y = self._from_nearest(problem, solutions, readings, r, np.concatenate(
+                [row.readings + self.prior.length_offsets, self.wrench(self.prior, row)]))
+            if y is not None:
+                solutions[r] = y
+            elif warn is not None:
+                warn(f'line {row.line}: left out: {message}')
         kept = [row for r, row in enumerate(self.rows) if r in solutions]
         ys = [solutions[r] for r in range(len(self.rows)) if r in solutions]
         if len(kept) < 2:
@@ -486,6 +485,19 @@ class Calibration:
         self.y0, self.y_last = self.y.copy(), self.y.copy()
         lengths = np.array([row.readings for row in kept]) + self.prior.length_offsets
         return np.concatenate([lengths.ravel(), np.zeros(self.p)])
+
+    def _from_nearest(self, problem, solutions, readings, r, x, count=3):
+        """Newton from the ``count`` solved rows nearest row r in readings: y, or None."""
+        if not solutions:
+            return None
+        solved = np.fromiter(solutions, dtype=int)
+        distance = np.abs(readings[solved] - readings[r]).max(axis=1)
+        for k in solved[np.argsort(distance)[:count]].tolist():
+            try:
+                return self._solve_row(problem, solutions[k].copy(), problem.target(x))[0]
+            except ArithmeticError:
+                continue
+        return None
 
     # -- per-row model ----------------------------------------------------------------
 
