@@ -1,15 +1,23 @@
 """robot.length_offsets: encoder readings + offsets = actuated lengths, in one place."""
 
+from geometry_msgs.msg import PoseStamped
 import numpy as np
 import pytest
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
 
 from cdpr_fk_ros import bench
 from cdpr_fk_ros.csvio import read_path_csv, read_results_csv, write_path_csv
 from cdpr_fk_ros.kinematics import actuated_from_readings, readings_from_actuated
-from cdpr_fk_ros.path import ground_truth_path, spiral
-from cdpr_fk_ros.robot import robot_from_parameters, RobotDescriptionError
+from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
+from cdpr_fk_ros.robot import (load_robot_file, read_parameters_file, robot_from_parameters,
+                               RobotDescriptionError)
+from cdpr_fk_ros.ros.conversions import JointStateReader, msg_to_pose, stamp_ns
+from cdpr_fk_ros.ros.fk_node import FKNode
+from cdpr_fk_ros.ros.winch_sim import WinchSim
 
-from conftest import random_robot_parameters, write_robot_yaml
+from conftest import PAPER_YAML, random_robot_parameters, write_robot_yaml
+from ros_helpers import overrides, ros_context, spin_until
 
 OFFSETS = [0.012, -0.02, 0.005, 0.0]
 
@@ -54,3 +62,37 @@ def test_path_writes_readings_and_bench_solves_them(tmp_path):
             assert error < expected
         else:
             assert error > 1e-3          # the readings are not the actuated lengths
+
+
+def test_winch_sim_publishes_readings_and_fk_node_adds_the_offsets(domain_id, tmp_path):
+    """winch_sim of a robot with offsets publishes actuated lengths less the offsets;
+    fk_node with the same file answers the true poses; its JointState positions are the
+    readings."""
+    params = read_parameters_file(PAPER_YAML)
+    params['robot.length_offsets'] = OFFSETS
+    robot_file = write_robot_yaml(tmp_path / 'robot.yaml', params)
+    robot, _ = load_robot_file(robot_file)
+    waypoints = 10
+    path = ground_truth_path(robot, spiral(waypoints=waypoints), default_tensions(robot))
+    reader = JointStateReader(robot.cable_names)
+    readings, poses = {}, {}
+    with ros_context(domain_id) as (context, executor):
+        fk = FKNode(context=context, parameter_overrides=overrides(robot_file))
+        sim = WinchSim(context=context, parameter_overrides=overrides(
+            robot_file, spiral__waypoints=waypoints, rate=100.0, wait_for_subscribers=1))
+        probe = Node('probe', context=context)
+        probe.create_subscription(JointState, 'joint_states', lambda m: readings.__setitem__(
+            stamp_ns(m.header.stamp), reader.lengths(m)), 10)
+        probe.create_subscription(PoseStamped, 'pose', lambda m: poses.__setitem__(
+            stamp_ns(m.header.stamp), msg_to_pose(m)), 10)
+        for node in (fk, probe):
+            executor.add_node(node)
+        assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
+                          sim.joint_pub.get_subscription_count() >= 2, timeout=20)
+        executor.add_node(sim)
+        assert spin_until(executor, lambda: len(poses) >= waypoints and
+                          len(readings) >= waypoints, timeout=60)
+    stamps = sorted(poses)
+    np.testing.assert_allclose([readings[s] for s in stamps], path.lengths - OFFSETS,
+                               atol=1e-12)
+    np.testing.assert_allclose([poses[s][:3] for s in stamps], path.poses[:, :3], atol=1e-6)
