@@ -37,13 +37,12 @@ The estimate is a sparse bundle adjustment over every row at once:
   the pulley radii, and every parameter of a catenary or pulley robot, take central
   differences of the model's residual per row, one perturbed robot per parameter.
 * **Warm start.** The robot file's values, and each row solved with it: Newton on the
-  model from the solutions of the solved rows nearest in readings, kept when every cable
-  pulls; else the LM estimator (:func:`cdpr_fk_ros.methods.make_estimator`), warm, then
-  cold; a row the estimator refuses (a wrong file makes tensions implausible) gets Newton
-  from its nearest rows again once more are solved; rows still not solved are left out,
-  named on stderr. The calibration's model keeps
-  every cable taut (a log of static poses with slack cables is not modelled): a row that
-  the wrong prior solves with a slack cable starts from that solution.
+  model from the solutions of the solved rows nearest in readings (milliseconds), whatever
+  the sign of its tensions (a wrong file makes a cable push; the estimate moves it); else
+  the LM estimator (:func:`cdpr_fk_ros.methods.make_estimator`), warm, then cold. A row
+  the estimator refuses gets Newton from its nearest rows once more are solved; rows
+  still not solved are left out, named on stderr. The model keeps every cable taut: a log
+  of static poses with slack cables is not modelled.
 * **Gauge.** Without reference poses, moving the whole frame (the exit points) or the
   whole platform frame (the attachment points) is unobservable: the command holds the exit
   points' mean and orientation (their centroid and the rotation about it, six
@@ -449,11 +448,13 @@ class Calibration:
         for r, row in enumerate(self.rows):
             lengths = row.readings + self.prior.length_offsets
             wrench = self.wrench(self.prior, row)
-            # Newton from the solved rows nearest in readings (milliseconds), kept when
-            # every cable pulls; else the estimator, warm, then cold.
+            # Newton from the solved rows nearest in readings (milliseconds): the taut
+            # model's equilibrium on their branch, whatever the sign of its tensions (a
+            # wrong file makes a cable push: the estimate moves it). Else the estimator,
+            # warm, then cold.
             y = self._from_nearest(problem, solutions, readings, r,
                                    np.concatenate([lengths, wrench]))
-            if y is not None and (problem.pulls(y) > 0.0).all():
+            if y is not None:
                 solutions[r] = y
                 continue
             result = estimator.solve(lengths, wrench)
