@@ -139,6 +139,8 @@ ROW_TOLERANCE = 1e-12
 #: others differ by 1e4, and lsmr's default 1e-6 gives steps so inexact that the solve
 #: takes five times the iterations.
 LSMR_TOLERANCE = 1e-10
+#: A row whose whitened residual RMS at the estimate exceeds this is counted an outlier.
+OUTLIER_RMS = 3.0
 LOSSES = ('linear', 'soft_l1', 'huber', 'cauchy')
 
 
@@ -1099,6 +1101,7 @@ def report_dict(result, log):
         'evaluations': result.evaluations, 'stopped_by_max_seconds': result.stopped,
         'gauge': result.gauge, 'statics_error_over_weight': result.statics_error,
         'residual_rms_before': result.rms_before, 'residual_rms_after': result.rms_after,
+        'outlier_rows': int((result.row_rms_after > OUTLIER_RMS).sum()),
         'worst_correlation': None if result.worst_pair is None else {
             'first': result.worst_pair[0], 'second': result.worst_pair[1],
             'correlation': result.worst_pair[2]},
@@ -1208,7 +1211,9 @@ def main(argv=None):
     print(f'gauge: {"; ".join(result.gauge)}')
     print(f'{result.rows} rows, {result.evaluations} evaluations, {result.seconds:.1f} s; '
           f'whitened residual RMS {result.rms_before:.4g} -> {result.rms_after:.4g}; '
-          f'statics hold to {result.statics_error:.2g} m_E g')
+          f'statics hold to {result.statics_error:.2g} m_E g; rows with a residual RMS '
+          f'above {OUTLIER_RMS:g} (outliers, down-weighted by the loss): '
+          f'{int((result.row_rms_after > OUTLIER_RMS).sum())}')
     if result.worst_pair is not None:
         print(f'most correlated: {result.worst_pair[0]} and {result.worst_pair[1]}, '
               f'{result.worst_pair[2]:+.3f}')
