@@ -37,12 +37,12 @@ The estimate is a sparse bundle adjustment over every row at once:
   the pulley radii, and every parameter of a catenary or pulley robot, take central
   differences of the model's residual per row, one perturbed robot per parameter.
 * **Warm start.** The robot file's values, and each row solved with it: Newton on the
-  model from the solutions of the solved rows nearest in readings (milliseconds), whatever
-  the sign of its tensions (a wrong file makes a cable push; the estimate moves it); else
-  the LM estimator (:func:`cdpr_fk_ros.methods.make_estimator`), warm, then cold. A row
-  the estimator refuses gets Newton from its nearest rows once more are solved; rows
-  still not solved are left out, named on stderr. The model keeps every cable taut: a log
-  of static poses with slack cables is not modelled.
+  model from the solutions of the solved rows nearest in readings (milliseconds), kept
+  when every cable pulls and the equilibrium is stable; else the LM estimator
+  (:func:`cdpr_fk_ros.methods.make_estimator`), warm, then cold. Rows it cannot solve
+  (with offsets 2 cm off, some rows' tensions fall outside the file's limits) are left
+  out, named on stderr. The model keeps every cable taut: a log of static poses with
+  slack cables is not modelled.
 * **Gauge.** Without reference poses, moving the whole frame (the exit points) or the
   whole platform frame (the attachment points) is unobservable: the command holds the exit
   points' mean and orientation (their centroid and the rotation about it, six
@@ -445,18 +445,18 @@ class Calibration:
         estimator = make_estimator('lm', self.prior, params)
         estimator.watch = None
         problem = make_residual(self.prior, self.mu)
-        solutions, failed = {}, {}
+        solutions = {}
         readings = np.array([row.readings for row in self.rows])
         for r, row in enumerate(self.rows):
             lengths = row.readings + self.prior.length_offsets
             wrench = self.wrench(self.prior, row)
-            # Newton from the solved rows nearest in readings (milliseconds): the taut
-            # model's equilibrium on their branch, whatever the sign of its tensions (a
-            # wrong file makes a cable push: the estimate moves it). Else the estimator,
-            # warm, then cold.
-            y = self._from_nearest(problem, solutions, readings, r,
-                                   np.concatenate([lengths, wrench]))
-            if y is not None:
+            x = np.concatenate([lengths, wrench])
+            # Newton from the solved rows nearest in readings (milliseconds), kept when
+            # every cable pulls and the equilibrium is stable; else the estimator, warm,
+            # then cold (which checks both, and the tension limits).
+            y = self._from_nearest(problem, solutions, readings, r, x)
+            if y is not None and (problem.pulls(y) > 0.0).all() and \
+                    np.linalg.eigvalsh(problem.stiffness(y, x))[0] > 0.0:
                 solutions[r] = y
                 continue
             result = estimator.solve(lengths, wrench)
@@ -466,18 +466,9 @@ class Calibration:
             if result.converged:
                 solutions[r] = result.solution.copy()
             else:
-                failed[r] = result.message
                 estimator.reset()
-        # The estimator refuses what the wrong file makes implausible (a tension below
-        # robot.min_tension, say); the calibration's model has no such limits.
-        for r, message in failed.items():
-            row = self.rows[r]
-            y = self._from_nearest(problem, solutions, readings, r, np.concatenate(
-                [row.readings + self.prior.length_offsets, self.wrench(self.prior, row)]))
-            if y is not None:
-                solutions[r] = y
-            elif warn is not None:
-                warn(f'line {row.line}: left out: {message}')
+                if warn is not None:
+                    warn(f'line {row.line}: left out: {result.message}')
         kept = [row for r, row in enumerate(self.rows) if r in solutions]
         ys = [solutions[r] for r in range(len(self.rows)) if r in solutions]
         if len(kept) < 2:
@@ -804,10 +795,12 @@ class Calibration:
         info = np.zeros((self.p, self.p))
         rms = []
         for values, a, b in self.row_blocks(z):
+            rms.append(math.sqrt(float(np.mean(values ** 2))))
+            if not a.any():             # no equilibrium at z: no information
+                continue
             ata = a.T @ a
             atb = a.T @ b
             info += b.T @ b - atb.T @ np.linalg.solve(ata, atb)
-            rms.append(math.sqrt(float(np.mean(values ** 2))))
         return 0.5 * (info + info.T), np.array(rms)
 
     def scales(self):
