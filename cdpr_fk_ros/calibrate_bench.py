@@ -1,7 +1,7 @@
 """The calibration's acceptance bench, and the simulated calibration logs it runs on.
 
     python -m cdpr_fk_ros.calibrate_bench [--rows 300] [--held-out 100]
-        [--speed 500,1000,2000] [--out RESULTS.json]
+        [--speed 500,1000,2000] [--cases offsets,geometry] [--out RESULTS.json]
 
 A log is made independently of the calibrator: the true robot's static equilibria under
 gravity over the workspace (:func:`cdpr_fk_ros.path.sample_gravity_path`), and from each the
@@ -258,6 +258,9 @@ def main(argv=None):
     parser.add_argument('--speed', default='500,1000,2000',
                         help='row counts of the speed runs (comma list; empty: none)')
     parser.add_argument('--robots', default=','.join(ROBOTS), help='config files')
+    parser.add_argument('--cases', default='offsets,geometry',
+                        help='accuracy cases to run (comma list of offsets, geometry; empty: '
+                             'none)')
     parser.add_argument('--seed', type=int, default=7)
     parser.add_argument('--out', help='JSON file of the results')
     parser.add_argument('--dir', help='where the logs and files go (default: a temporary '
@@ -267,8 +270,9 @@ def main(argv=None):
     directory = args.dir or tempfile.mkdtemp(prefix='calibrate_bench_')
     os.makedirs(directory, exist_ok=True)
     results = {'noise': LOG_NOISE, 'cases': []}
+    cases = {'offsets': offsets_case, 'geometry': geometry_case}
     for robot_file in args.robots.split(','):
-        for case in (offsets_case, geometry_case):
+        for case in [cases[name] for name in args.cases.split(',') if name]:
             result = case(directory, robot_file, args.rows, args.held_out, rng)
             results['cases'].append(result)
             print(json.dumps(result, indent=1), flush=True)
