@@ -38,8 +38,11 @@ The estimate is a sparse bundle adjustment over every row at once:
   differences of the model's residual per row, one perturbed robot per parameter.
 * **Warm start.** The robot file's values, and each row solved with it: Newton on the
   model from the solutions of the solved rows nearest in readings (milliseconds), kept
-  when every cable pulls and the equilibrium is stable; else the LM estimator
-  (:func:`cdpr_fk_ros.methods.make_estimator`), warm, then cold. Rows it cannot solve
+  when it is stable and no cable pushes by more than :data:`PUSH_SHARE` of its share of
+  the weight (a wrong file makes a nearly slack cable push); else the LM estimator
+  (:func:`cdpr_fk_ros.methods.make_estimator`), warm from the row before, then from the
+  nearest row's solution (a cold start, seconds, only for the first row). Rows it cannot
+  solve
   (with offsets 2 cm off, some rows' tensions fall outside the file's limits) are left
   out, named on stderr. The model keeps every cable taut: a log of static poses with
   slack cables is not modelled.
@@ -139,6 +142,9 @@ ROW_TOLERANCE = 1e-12
 #: others differ by 1e4, and lsmr's default 1e-6 gives steps so inexact that the solve
 #: takes five times the iterations.
 LSMR_TOLERANCE = 1e-10
+#: The warm start keeps Newton's taut equilibrium of a row while no cable pushes by more
+#: than this share of m_E g / m.
+PUSH_SHARE = 1.5
 #: A row whose whitened residual RMS at the estimate exceeds this is counted an outlier.
 OUTLIER_RMS = 3.0
 LOSSES = ('linear', 'soft_l1', 'huber', 'cauchy')
@@ -452,23 +458,32 @@ class Calibration:
             wrench = self.wrench(self.prior, row)
             x = np.concatenate([lengths, wrench])
             # Newton from the solved rows nearest in readings (milliseconds), kept when
-            # every cable pulls and the equilibrium is stable; else the estimator, warm,
-            # then cold (which checks both, and the tension limits).
+            # the equilibrium is stable and no cable pushes by more than PUSH_SHARE of
+            # its share of the weight (a wrong file makes a nearly slack cable push a
+            # little; the estimate moves it); else the estimator (seconds, with its own
+            # cold start).
             y = self._from_nearest(problem, solutions, readings, r, x)
-            if y is not None and (problem.pulls(y) > 0.0).all() and \
+            if y is not None and (problem.pulls(y) > -PUSH_SHARE * self.prior.weight
+                                  / self.m).all() and \
                     np.linalg.eigvalsh(problem.stiffness(y, x))[0] > 0.0:
                 solutions[r] = y
                 continue
             result = estimator.solve(lengths, wrench)
-            if not result.converged:
+            if not result.converged and solutions:
+                # Warm from the nearest row's solution; a cold start (seconds) only while
+                # no row is solved.
+                nearest = min(solutions, key=lambda k: float(np.abs(
+                    readings[k] - readings[r]).max()))
+                y = solutions[nearest]
+                estimator.seed(np.concatenate([y[:6], problem.tensions(y, x)[0]]))
+                result = estimator.solve(lengths, wrench)
+            elif not result.converged:
                 estimator.reset()
                 result = estimator.solve(lengths, wrench)
             if result.converged:
                 solutions[r] = result.solution.copy()
-            else:
-                estimator.reset()
-                if warn is not None:
-                    warn(f'line {row.line}: left out: {result.message}')
+            elif warn is not None:
+                warn(f'line {row.line}: left out: {result.message}')
         kept = [row for r, row in enumerate(self.rows) if r in solutions]
         ys = [solutions[r] for r in range(len(self.rows)) if r in solutions]
         if len(kept) < 2:
@@ -1088,6 +1103,12 @@ def format_table(result):
     return '\n'.join(lines)
 
 
+def _inlier_rms(result):
+    """The residual RMS over the rows that are not outliers (row RMS <= OUTLIER_RMS)."""
+    rows = result.row_rms_after[result.row_rms_after <= OUTLIER_RMS]
+    return float(np.sqrt(np.mean(rows ** 2))) if len(rows) else math.nan
+
+
 def report_dict(result, log):
     return {
         'log': str(log), 'rows': result.rows, 'seconds': result.seconds,
@@ -1095,6 +1116,7 @@ def report_dict(result, log):
         'gauge': result.gauge, 'statics_error_over_weight': result.statics_error,
         'residual_rms_before': result.rms_before, 'residual_rms_after': result.rms_after,
         'outlier_rows': int((result.row_rms_after > OUTLIER_RMS).sum()),
+        'residual_rms_after_inliers': _inlier_rms(result),
         'worst_correlation': None if result.worst_pair is None else {
             'first': result.worst_pair[0], 'second': result.worst_pair[1],
             'correlation': result.worst_pair[2]},
@@ -1206,7 +1228,8 @@ def main(argv=None):
           f'whitened residual RMS {result.rms_before:.4g} -> {result.rms_after:.4g}; '
           f'statics hold to {result.statics_error:.2g} m_E g; rows with a residual RMS '
           f'above {OUTLIER_RMS:g} (outliers, down-weighted by the loss): '
-          f'{int((result.row_rms_after > OUTLIER_RMS).sum())}')
+          f'{int((result.row_rms_after > OUTLIER_RMS).sum())}, the others\' RMS '
+          f'{_inlier_rms(result):.4g}')
     if result.worst_pair is not None:
         print(f'most correlated: {result.worst_pair[0]} and {result.worst_pair[1]}, '
               f'{result.worst_pair[2]:+.3f}')
