@@ -29,10 +29,12 @@ from .bench import model_rows
 from .csvio import length_columns, read_path_csv, WRENCH_COLUMNS
 from .kinematics import rotation_matrix
 from .methods import make_estimator
-from .path import sample_gravity_path
+from .path import GroundTruthPath, ground_truth_path, sample_gravity_path
 from .robot import load_robot_file, read_parameters_file, robot_from_parameters
 from .sensors import matrix_quaternion
 
+#: Distinct poses of the speed runs' log (repeated, with fresh noise, to the row count).
+SPEED_POSES = 300
 #: The bench's robots (none of them in test_calibrate), in config/.
 ROBOTS = ('paper_robot.yaml', 'large_frame_com.yaml')
 CONFIG = pathlib.Path(__file__).resolve().parents[1] / 'config'
@@ -52,7 +54,8 @@ def _rotation_of_vector(v):
     return np.eye(3) + math.sin(angle) * cross + (1.0 - math.cos(angle)) * cross @ cross
 
 
-def simulate_log(filename, robot, count, rng, sensors=('imu', 'loads'), noise=None):
+def simulate_log(filename, robot, count, rng, sensors=('imu', 'loads'), noise=None,
+                 path=None):
     """Write a calibration log of ``count`` static gravity poses of the true ``robot``.
 
     Parameters
@@ -65,6 +68,9 @@ def simulate_log(filename, robot, count, rng, sensors=('imu', 'loads'), noise=No
     sensors : iterable of {'imu', 'loads', 'reference'}
     noise : dict, optional
         :data:`LOG_NOISE`'s keys.
+    path : GroundTruthPath, optional
+        The poses and tensions to use (its rows repeated to ``count``) instead of new
+        samples: fresh noise on the same poses.
 
     Returns
     -------
@@ -72,7 +78,12 @@ def simulate_log(filename, robot, count, rng, sensors=('imu', 'loads'), noise=No
         The true poses and tensions.
     """
     noise = {**LOG_NOISE, **(noise or {})}
-    path = sample_gravity_path(robot, count, rng=rng)
+    if path is None:
+        path = sample_gravity_path(robot, count, rng=rng)
+    else:
+        index = np.arange(count) % len(path)
+        path = GroundTruthPath(path.poses[index], path.tensions[index], path.lengths[index],
+                               path.wrenches[index])
     m = robot.m
     header = length_columns(m) + list(WRENCH_COLUMNS)
     if 'imu' in sensors:
@@ -217,13 +228,17 @@ def geometry_case(directory, robot_file, rows, held_out, rng, noise=LOG_NOISE):
 
 def speed_case(directory, robot_file, counts, rng, noise=LOG_NOISE):
     """Calibration time of length offsets (IMU and loads) for each row count, on the first
-    rows of one log."""
+    rows of one log (:data:`SPEED_POSES` poses repeated, each time with fresh noise)."""
     truth = {**robot_parameters(robot_file), **_noise_parameters(noise)}
     m = len(truth['robot.cable_names'])
     truth['robot.length_offsets'] = rng.uniform(-0.02, 0.02, m).tolist()
     log = os.path.join(directory, 'speed_log.csv')
     began = time.monotonic()
-    simulate_log(log, robot_from_parameters(truth), max(counts), rng, ('imu', 'loads'))
+    robot = robot_from_parameters(truth)
+    # Sampling is the slow part (about 0.1 s a pose): poses repeat, the noise is fresh.
+    poses = sample_gravity_path(robot, min(max(counts), SPEED_POSES), rng=rng)
+    simulate_log(log, robot, max(counts), rng, ('imu', 'loads'), path=ground_truth_path(
+        robot, poses.poses, poses.tensions))
     generation = time.monotonic() - began
     prior = write_parameters(os.path.join(directory, 'speed_prior.yaml'),
                              {**truth, 'robot.length_offsets': [0.0] * m})
