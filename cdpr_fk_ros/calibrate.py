@@ -492,6 +492,7 @@ class Calibration:
         self.rows, self.n = kept, len(kept)
         self.y = np.array(ys)
         self.y0, self.y_last = self.y.copy(), self.y.copy()
+        self.readings = np.array([row.readings for row in kept])
         lengths = np.array([row.readings for row in kept]) + self.prior.length_offsets
         return np.concatenate([lengths.ravel(), np.zeros(self.p)])
 
@@ -560,10 +561,22 @@ class Calibration:
                     break
                 except ArithmeticError:
                     continue
-            if jac is None:
+            jacs.append(jac)
+        # A row lost from its own starts: from the rows nearest in readings, solved here.
+        solved = [r for r, jac in enumerate(jacs) if jac is not None]
+        for r in [r for r, jac in enumerate(jacs) if jac is None]:
+            x = np.concatenate([lengths[r], self.wrench(robot, self.rows[r])])
+            distance = np.abs(self.readings[solved] - self.readings[r]).max(axis=1) \
+                if solved else np.zeros(0)
+            for k in np.asarray(solved)[np.argsort(distance)[:3]].tolist():
+                try:
+                    ys[r], jacs[r] = self._solve_row(problem, ys[k].copy(), problem.target(x))
+                    break
+                except ArithmeticError:
+                    continue
+            if jacs[r] is None:
                 ys[r] = self.y[r]
                 failed += 1
-            jacs.append(jac)
         self.y_last = np.where(np.array([jac is None for jac in jacs])[:, None],
                                self.y_last, ys)
         state = {'robot': robot, 'problem': problem, 'y': ys, 'jac': jacs,
