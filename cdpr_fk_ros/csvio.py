@@ -2,7 +2,8 @@
 
 Input (header row, comma separated; extra columns are ignored):
 
-* ``l_1..l_m``: actuated cable lengths, m, in ``robot.cable_names`` order;
+* ``l_1..l_m``: encoder readings of the actuated cable lengths, m, in ``robot.cable_names``
+  order (the actuated length is the reading plus ``robot.length_offsets``, 0 by default);
 * ``fx,fy,fz,tx,ty,tz``: external wrench on the platform at P, base frame, N and N m;
 * optional ground truth ``x,y,z,roll,pitch,yaw,t_1..t_m`` (m, rad, N; tensions at the
   platform), and ``te_1..te_m`` (N, tensions at the exit points; the same as ``t_i`` for
@@ -51,6 +52,7 @@ import math
 
 import numpy as np
 
+from .kinematics import readings_from_actuated
 # The column names and the path-file reader are the core's (the nodes use them); imported
 # from here too.
 from .columns import (exit_tension_columns, FUSION_COLUMNS, IMU_FORCE_COLUMNS,  # noqa: F401
@@ -64,11 +66,16 @@ from .pathfile import (CsvFormatError, PathRow, read_path_csv,  # noqa: F401
 
 def write_path_csv(filename, robot, path):
     """Write a :class:`~cdpr_fk_ros.trajectory.GroundTruthPath` in the input format, with truth,
-    then ``time`` for a timed path and its sensor columns."""
+    then ``time`` for a timed path and its sensor columns.
+
+    The ``l_i`` columns are what the encoders read: the path's actuated lengths less
+    ``robot.length_offsets`` (:func:`cdpr_fk_ros.kinematics.readings_from_actuated`).
+    """
     m = robot.m
     header = (length_columns(m) + list(WRENCH_COLUMNS) + list(POSE_COLUMNS)
               + tension_columns(m) + exit_tension_columns(m))
-    table = [path.lengths, path.wrenches, path.poses, path.tensions, path.exit_tensions]
+    table = [readings_from_actuated(robot, path.lengths), path.wrenches, path.poses,
+             path.tensions, path.exit_tensions]
     if path.motion is not None:
         header.append(TIME_COLUMN)
         table.append(path.motion.time[:, None])
@@ -105,8 +112,9 @@ def write_results_csv(filename, m, results):
 
 
 def _fusion_cells(result):
+    """The fused solve's columns: NaN, 0, NaN, '' without sensor rows or an estimate."""
     fusion = result.fusion
-    if fusion is None:
+    if fusion is None or not result.converged:
         return [repr(math.nan), 0, repr(math.nan), '']
     return [repr(float(fusion.chi2)), int(fusion.dof), repr(float(fusion.p)), fusion.suspect]
 

@@ -58,7 +58,8 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..kinematics import attachment_positions, check_weight_convention, statics_tensions
+from ..kinematics import (actuated_from_readings, attachment_positions,
+                          check_weight_convention, readings_from_actuated, statics_tensions)
 from ..pulley import pulley_cables, tangent_points
 from ..methods import make_estimator
 from ..motion import second_difference_acceleration
@@ -367,6 +368,8 @@ class EstimatorNode(Node):
         if swivels is not None and 'swivels' not in self.sensor_kinds:
             swivels = None
             self.counts['swivels ignored'] += 1
+        # Encoder readings -> actuated lengths (robot.length_offsets).
+        lengths = actuated_from_readings(self.robot, lengths)
         if self.scheduler.joint_state(stamp_ns(header_stamp), header_stamp, lengths, arrival,
                                       swivels):
             self._schedule()
@@ -503,7 +506,9 @@ class EstimatorNode(Node):
         if self.log is not None:
             if self.logged % self.log_every == 0:
                 stamp = measurement.header_stamp
-                self.log.write(lengths, wrench, stamp.sec + stamp.nanosec * 1e-9, readings)
+                # The log holds what the encoders read (robot.length_offsets taken off).
+                self.log.write(readings_from_actuated(self.robot, lengths), wrench,
+                               stamp.sec + stamp.nanosec * 1e-9, readings)
             self.logged += 1
         self.last_result = result
         self.last_x = (lengths, wrench)

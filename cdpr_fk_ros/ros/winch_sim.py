@@ -9,7 +9,8 @@ example one written by ``python -m cdpr_fk_ros.path --random N --slack 1``).
 
 Publishes, at ``rate`` Hz and with one stamp per waypoint (topics and QoS in
 :mod:`cdpr_fk_ros.ros.contract`): ``joint_states`` (sensor_msgs/JointState, name =
-robot.cable_names, position = actuated lengths, m), ``wrench`` (geometry_msgs/WrenchStamped,
+robot.cable_names, position = encoder readings: actuated lengths less robot.length_offsets,
+m), ``wrench`` (geometry_msgs/WrenchStamped,
 the wrench on the platform at P, base frame: with the weight's force unless
 ``wrench_includes_weight`` is false, as it must be for a centre of mass away from P), and
 the ground truth laid out as an estimator's outputs: ``ground_truth/pose``,
@@ -41,7 +42,8 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import UInt32
 
-from ..kinematics import check_weight_convention, wrench_input
+from ..kinematics import (actuated_from_readings, check_weight_convention,
+                          readings_from_actuated, wrench_input)
 from ..pathfile import read_path_csv, read_sensor_columns, SensorColumns
 from ..trajectory import GroundTruthPath, default_tensions, ground_truth_path, spiral
 from . import contract
@@ -109,7 +111,8 @@ class WinchSim(Node):
             raise ValueError(f'path_file {filename}: '
                              f'{bad or "needs rows with every ground-truth column"}')
         truth = np.array([row.truth for row in rows])
-        return GroundTruthPath(truth[:, :6], truth[:, 6:], np.array([r.lengths for r in rows]),
+        return GroundTruthPath(truth[:, :6], truth[:, 6:],
+                               actuated_from_readings(self.robot, [r.lengths for r in rows]),
                                np.array([wrench_input(self.robot, r.wrench,
                                                       self.includes_weight) for r in rows]),
                                np.array([r.exit_truth for r in rows]))
@@ -123,7 +126,7 @@ class WinchSim(Node):
             self.start = self.get_clock().now()
         i = self.index % len(self.path)
         stamp = (self.start + Duration(nanoseconds=self._offset_ns(self.index))).to_msg()
-        lengths = self.path.lengths[i]
+        lengths = readings_from_actuated(self.robot, self.path.lengths[i])
         if self.noise > 0:
             lengths = lengths + self.rng.normal(0.0, self.noise, lengths.shape)
         joints = JointState(name=list(self.robot.cable_names),
