@@ -7,7 +7,7 @@ Any cable model (straight elastic or sagging), any number of cables. Each try:
    +/- ``yaw``, level;
 2. tensions for it, as straight cables: with m <= 6 cables, the statics under gravity
    solved for the tensions and 6 - m orientation components (roll, pitch; yaw too for 3:
-   :func:`gravity_completion`, path.gravity_equilibrium's solve in Python floats); with
+   :func:`gravity_completion`, gravity_equilibrium's solve on the residual's statics); with
    m > 6, the tensions of the
    statics nearest a draw of 0.5-1.5 m_E g / m each (m - 6 of them are free). Where no
    tensions all pull, those that best balance gravity's force, at least 5 % of
@@ -40,9 +40,9 @@ import time
 import numpy as np
 from scipy.optimize import root
 
-from .kinematics import homogenized_wrench, rotation_elements, wrench_matrix
-from .trajectory import (_FREED, gravity_equilibrium, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN,
-                         WORKSPACE_YAW)
+from .kinematics import homogenized_wrench, wrench_matrix
+from .residual import GeometricoStaticResidual
+from .trajectory import _FREED, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN, WORKSPACE_YAW
 
 #: The first kept sample and every AUDIT_EVERY-th one after it are solved by the seed
 #: search (the lowest-energy equilibrium, and whether there were several); the others from
@@ -93,12 +93,12 @@ class WorkspaceSamples:
 
 
 def gravity_completion(robot, pose):
-    """:func:`cdpr_fk_ros.path.gravity_equilibrium` with every cable taut (m <= 6), its
-    statics computed cable by cable in Python floats for fixed exit points: the same
-    equations, unknowns, start, solver (hybrid Powell) and test, a few times faster (most
-    of a 4-cable robot's tries have no equilibrium that all its cables hold, and each
-    costs the solver a hundred evaluations). A robot with pulleys is passed on to
-    gravity_equilibrium.
+    """:func:`cdpr_fk_ros.trajectory.gravity_equilibrium` with every cable taut (m <= 6), its
+    statics those of the straight-cable residual (:class:`cdpr_fk_ros.residual.
+    GeometricoStaticResidual`, cable by cable in Python floats, pulleys and the centre of
+    mass included): the same equations, unknowns, start, solver (hybrid Powell) and test, a
+    few times faster (most of a 4-cable robot's tries have no equilibrium that all its
+    cables hold, and each costs the solver a hundred evaluations).
 
     Returns
     -------
@@ -108,48 +108,22 @@ def gravity_completion(robot, pose):
     success : bool
     """
     m = robot.m
-    if robot.has_pulleys:
-        return gravity_equilibrium(robot, pose, np.ones(m, dtype=bool))
     free = list(_FREED[:6 - m])
     k = len(free)
     pose = np.array(pose, dtype=float)
-    base = pose.tolist()
-    points = list(zip(robot.attachment_points.tolist(), robot.exit_points.tolist()))
-    weight = robot.weight
-    inv_r = 1.0 / robot.characteristic_length
-    mass_arm = robot.center_of_mass.tolist() if robot.offset_mass else None
+    problem = GeometricoStaticResidual(robot)
+    # The residual's statics rows are sqrt(mu) (w_g - W t) / (m_E g), moments over r; the
+    # lengths' rows are not used (any lengths will do).
+    target = problem.target(np.concatenate([np.ones(m), robot.gravity_wrench()]))
+    scale = -1.0 / math.sqrt(problem.mu)
+    y = np.concatenate([pose, np.zeros(m)])
 
     def unbalanced(z):
-        values = z.tolist()
-        s = list(base)
-        for i, value in zip(free, values[:k]):
-            s[i] = value
-        px, py, pz = s[:3]
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_elements(*s[3:6])
-        fx = fy = fz = mx = my = mz = 0.0
-        for ((bx, by, bz), (ax, ay, az)), t in zip(points, values[k:]):
-            arm_x = r00 * bx + r01 * by + r02 * bz
-            arm_y = r10 * bx + r11 * by + r12 * bz
-            arm_z = r20 * bx + r21 * by + r22 * bz
-            dx, dy, dz = px + arm_x - ax, py + arm_y - ay, pz + arm_z - az
-            length = math.sqrt(dx * dx + dy * dy + dz * dz)
-            ux, uy, uz = dx / length, dy / length, dz / length
-            fx += t * ux
-            fy += t * uy
-            fz += t * uz
-            mx += t * (arm_y * uz - arm_z * uy)
-            my += t * (arm_z * ux - arm_x * uz)
-            mz += t * (arm_x * uy - arm_y * ux)
-        goal_x = goal_y = 0.0
-        if mass_arm is not None:
-            # The weight's moment about P, (R c) x (0, 0, -m_E g).
-            cx, cy, cz = mass_arm
-            goal_x = -weight * (r10 * cx + r11 * cy + r12 * cz)
-            goal_y = weight * (r00 * cx + r01 * cy + r02 * cz)
-        return np.array([fx, fy, fz + weight, (mx * inv_r - goal_x * inv_r),
-                         (my * inv_r - goal_y * inv_r), mz * inv_r]) / weight
+        y[free] = z[:k]
+        y[6:] = z[k:]
+        return problem.residual(y, target)[m:] * scale
 
-    z0 = np.concatenate([pose[free], np.full(m, weight / m)])
+    z0 = np.concatenate([pose[free], np.full(m, robot.weight / m)])
     solution = root(unbalanced, z0, method='hybr', options={'xtol': 1e-15})
     pose[free] = solution.x[:k]
     success = bool(np.abs(unbalanced(solution.x)).max() < 1e-12)
