@@ -87,7 +87,7 @@ from scipy.linalg import null_space
 from scipy.optimize import least_squares
 import scipy.sparse as sp
 
-from .csvio import CsvFormatError, read_path_csv
+from .pathfile import CsvFormatError, read_path_csv, read_rows
 from .kinematics import check_weight_convention, rotation_and_derivatives
 from .methods import make_estimator
 from .residual import DEFAULT_MU, make_residual
@@ -213,8 +213,7 @@ def read_log(filename, robot, wrench_mode='includes'):
     """
     m = robot.m
     path_rows = read_path_csv(filename, m)
-    with open(filename, newline='', encoding='utf-8') as stream:
-        table = list(csv.reader(stream))
+    table = read_rows(filename)
     header = [name.strip() for name in table[0]]
     index = {name: i for i, name in enumerate(header)}
     lines = [number for number, row in enumerate(table[1:], start=2) if row]

@@ -74,13 +74,7 @@ def read_path_csv(filename, m):
     CsvFormatError
         Unreadable file, no header, or a required column missing.
     """
-    try:
-        with open(filename, newline='', encoding='utf-8') as stream:
-            rows = list(csv.reader(stream))
-    except (OSError, UnicodeDecodeError, csv.Error) as error:
-        raise CsvFormatError(f'cannot read {filename}: {error}') from None
-    if not rows:
-        raise CsvFormatError(f'{filename} is empty: expected a header row')
+    rows = read_rows(filename)
     header = [name.strip() for name in rows[0]]
     required = length_columns(m) + list(WRENCH_COLUMNS)
     missing = [name for name in required if name not in header]
@@ -191,8 +185,9 @@ def read_sensor_columns(filename, m):
     return SensorColumns(**out)
 
 
-def _read_table(filename):
-    """(header, non-empty rows) of a CSV file, or CsvFormatError."""
+def read_rows(filename):
+    """Every row of a CSV file, the header first (empty rows kept, for line numbers), or
+    CsvFormatError."""
     try:
         with open(filename, newline='', encoding='utf-8') as stream:
             rows = list(csv.reader(stream))
@@ -200,4 +195,10 @@ def _read_table(filename):
         raise CsvFormatError(f'cannot read {filename}: {error}') from None
     if not rows:
         raise CsvFormatError(f'{filename} is empty: expected a header row')
+    return rows
+
+
+def _read_table(filename):
+    """(header, non-empty rows) of a CSV file, or CsvFormatError."""
+    rows = read_rows(filename)
     return [name.strip() for name in rows[0]], [row for row in rows[1:] if row]
