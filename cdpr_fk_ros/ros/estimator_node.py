@@ -41,6 +41,7 @@ computed only for ``pose_with_covariance``, ``cable_tension_stddev`` and the dia
 
 import collections
 import dataclasses
+import functools
 import math
 import os
 import re
@@ -206,12 +207,13 @@ class EstimatorNode(Node):
                                  contract.input_qos(depth), raw=True)
         self.create_subscription(PoseWithCovarianceStamped, contract.INITIAL_POSE,
                                  self._on_initial_pose, contract.OUTPUT_QOS)
-        for kind, callback in (('imu', self._on_imu), ('loads', self._on_loads),
-                               ('swivels', self._on_swivels)):
+        for kind, read in (('imu', self._read_imu), ('loads', self._read_loads),
+                           ('swivels', self._read_swivels)):
             if kind in self.sensor_kinds:
                 # The IMU serialized, read from its bytes as the JointState is.
                 self.create_subscription(Imu if kind == 'imu' else JointState,
-                                         contract.SENSOR_TOPICS[kind], callback,
+                                         contract.SENSOR_TOPICS[kind],
+                                         functools.partial(self._on_sensor, kind, read),
                                          contract.input_qos(depth), raw=kind == 'imu')
         self.create_service(Trigger, contract.RESET, self._on_reset)
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -374,59 +376,40 @@ class EstimatorNode(Node):
                                       swivels):
             self._schedule()
 
-    def _sensor(self, kind, stamp, arrival, readings, value):
-        """Validate one optional sensor's message (``readings`` for the sensor model) and
-        hand ``value`` to the scheduler; a bad one is counted and logged, naming why."""
-        try:
-            self.sensor_model.validate(readings)
-        except ValueError as error:
-            self._reject_sensor(kind, error)
-            return
-        self.scheduler.sensor(kind, stamp, arrival, value)
-
     def _reject_sensor(self, kind, error):
         self.counts[kind + ' rejected'] += 1
         self.counts['sensor rejected'] += 1
         self.last_sensor_rejection = f'{contract.SENSOR_TOPICS[kind]} rejected: {error}'
         self._warn(self.last_sensor_rejection)
 
-    def _on_imu(self, data):
-        arrival = time.monotonic_ns()
-        if not self.active:
-            return
-        self.counts['imu received'] += 1
-        try:
-            stamp, readings = read_serialized_imu(data)
-        except ValueError as error:
-            self._reject_sensor('imu', error)
-            return
-        self._sensor('imu', stamp, arrival, readings, readings)
+    def _read_imu(self, data):
+        """(stamp ns, Readings, value for the scheduler) of a serialized Imu."""
+        stamp, readings = read_serialized_imu(data)
+        return stamp, readings, readings
 
-    def _on_loads(self, msg):
-        arrival = time.monotonic_ns()
-        if not self.active:
-            return
-        self.counts['loads received'] += 1
-        try:
-            loads = self.load_reader.read_msg(msg)
-        except ValueError as error:
-            self._reject_sensor('loads', error)
-            return
-        self._sensor('loads', stamp_ns(msg.header.stamp), arrival, Readings(loads=loads),
-                     loads)
+    def _read_loads(self, msg):
+        loads = self.load_reader.read_msg(msg)
+        return stamp_ns(msg.header.stamp), Readings(loads=loads), loads
 
-    def _on_swivels(self, msg):
+    def _read_swivels(self, msg):
+        swivels = self.swivel_reader.read_msg(msg)
+        return stamp_ns(msg.header.stamp), Readings(swivels=swivels), swivels
+
+    def _on_sensor(self, kind, read, msg):
+        """One optional sensor's message: read (``read`` gives its stamp, its Readings for
+        the sensor model's validation and the value for the scheduler), validated and
+        handed to the scheduler; a bad one is counted and logged, naming why."""
         arrival = time.monotonic_ns()
         if not self.active:
             return
-        self.counts['swivels received'] += 1
+        self.counts[kind + ' received'] += 1
         try:
-            swivels = self.swivel_reader.read_msg(msg)
+            stamp, readings, value = read(msg)
+            self.sensor_model.validate(readings)
         except ValueError as error:
-            self._reject_sensor('swivels', error)
+            self._reject_sensor(kind, error)
             return
-        self._sensor('swivels', stamp_ns(msg.header.stamp), arrival,
-                     Readings(swivels=swivels), swivels)
+        self.scheduler.sensor(kind, stamp, arrival, value)
 
     def _expire(self):
         """Reject the JointStates that waited ``wrench_timeout`` for their wrench."""
