@@ -17,6 +17,8 @@ ends. It prints, per robot:
 * **slip**: along a spiral, one cable's encoder reads 5 mm long from row k on: the rows
   until chi2_p < 0.001, and the share of rows from k + 50 on whose ``suspect`` names that
   cable's length alone;
+* **cost**: the median warm solve along that spiral, square and with IMU and loads, lm
+  (the baseline) and ufknn in one run;
 * **moving**: the spiral traversed with 1 m/s^2 (quasi-dynamic equilibria,
   :func:`cdpr_fk_ros.path.moving_path`), IMU and loads: the z RMS with and without
   ``imu.use_acceleration``, and the errors of the quasi-static estimate.
@@ -240,6 +242,25 @@ def moving(robot, params, rng, yaw=0.0, acceleration=1.0, waypoints=200, method=
     return out
 
 
+def cost(robot, params, path, rows):
+    """Median warm solve time along ``path``, s: {(method, fused): median}, with the IMU
+    and loads (fused) and without (the square solve), both methods in one run."""
+    noise = noise_from_parameters(params, robot)
+    out = {}
+    for method in ('ufknn', 'lm'):
+        for fused in (False, True):
+            estimator = make_estimator(method, robot, params)
+            estimator.set_fusion(sensor_model(params, robot), noise.covariance(True))
+            times = []
+            for lengths, readings in rows:
+                start = time.perf_counter()
+                estimator.solve(lengths, robot.gravity_wrench(),
+                                readings=_readings('both', readings) if fused else None)
+                times.append(time.perf_counter() - start)
+            out[method, fused] = float(np.median(times[1:]))
+    return out
+
+
 def main(argv=None):
     """Command line; see the module docstring."""
     parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.fusion_bench',
@@ -274,6 +295,11 @@ def main(argv=None):
                      else ''))
         spiral = spiral_path(robot, args.spiral)
         spiral_rows = noisy_rows(robot, params, spiral, rng)
+        times = cost(robot, params, spiral, spiral_rows)
+        print('  warm solve along the spiral, median: ' + '; '.join(
+            f'{method} {times[method, False] * 1e3:.3f} ms square, '
+            f'{times[method, True] * 1e3:.3f} ms with IMU and loads '
+            f'({times[method, True] / times[method, False]:.2f}x)' for method in ('lm', 'ufknn')))
         start = len(spiral) // 4
         for cable in range(0, m, max(1, m // 4)):
             first, share, before = slip(robot, params, spiral, spiral_rows, cable, start,
