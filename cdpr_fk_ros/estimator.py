@@ -32,7 +32,7 @@ from .fusion import Fusion
 from .kinematics import (applied_wrench, attachment_positions, elongated_lengths,
                          homogenized_wrench, rotation_matrix, wrench_matrix)
 from .pulley import swivel_angles, swivel_references
-from .residual import DEFAULT_MU, make_residual
+from .residual import DEFAULT_MU, make_residual, slack_cables
 from .sensors import quaternion_matrix, SensorModel
 from .robot import center_of_mass_value, MAX_STRAIN, platform_mass_value
 
@@ -198,6 +198,10 @@ class SolveResult:
         NO_EQUILIBRIUM: why the last seed's solution was refused.
     recovered_from : Status, or None
         A cold start after the warm start failed: the warm start's status.
+    cable_states : CableStates, or None
+        The residual's cable states at ``solution`` when the solver computed them there
+        (:meth:`cdpr_fk_ros.residual.GeometricoStaticResidual.states`), which the check and
+        the tensions reuse; None: computed when needed.
     """
 
     pose: np.ndarray
@@ -227,6 +231,7 @@ class SolveResult:
     status: object = None
     cause: object = None
     recovered_from: object = None
+    cable_states: object = None
 
     def __post_init__(self):
         if self.exit_tensions is None:
@@ -673,6 +678,7 @@ class Estimator:
         result.solution = y
         result.pose = y[:6].copy()
         result.taut = taut
+        result.cable_states = None
         result.tensions, result.exit_tensions = self.problem.tensions(y, inputs)
         result.fusion = info
         result.scaled_stiffness = result.inadmissible = None
@@ -711,12 +717,12 @@ class Estimator:
         seen = [taut]
         iterations = 0
         while True:
-            self.problem.set_taut(taut)
-            result = self._solve_from(y0, target, x, warm)
+            result = self._solve_from(y0, target, x, warm, slack_cables(taut))
             iterations += result.iterations
             result.taut = taut
             result.solution = result.solution.copy()
-            result.tensions, result.exit_tensions = self.problem.tensions(result.solution, x)
+            result.tensions, result.exit_tensions = self.problem.tensions(
+                result.solution, x, result.cable_states)
             pulls = self.problem.pulls(result.solution)
             all_taut = bool(taut.all())
             pushing = bool((pulls if all_taut else pulls[taut]).min(initial=0.0) < 0.0)
@@ -794,8 +800,9 @@ class Estimator:
             return
         # Stable when S K S is positive definite: its Cholesky factorization exists (the
         # margin, its smallest eigenvalue, is computed when it is asked for).
-        result.scaled_stiffness = scale_stiffness(self.problem.stiffness(result.solution, x),
-                                                  robot.characteristic_length)
+        result.scaled_stiffness = scale_stiffness(
+            self.problem.stiffness(result.solution, x, result.cable_states),
+            robot.characteristic_length)
         if dpotrf(result.scaled_stiffness)[1] != 0:
             result.refuse(Status.UNSTABLE, f'unstable equilibrium: stability margin '
                           f'{result.stability_margin:.6g} N/m')
@@ -914,9 +921,10 @@ class Estimator:
                 return entry
         return None
 
-    def _solve_from(self, y0, target, x, warm):
+    def _solve_from(self, y0, target, x, warm, slack=()):
         """Solve from y0 for input x = [lengths; wrench]; return a SolveResult.
 
-        ``warm`` says whether y0 is the previous solution; solve_time is set by solve.
+        ``warm`` says whether y0 is the previous solution; ``slack`` the cables held slack
+        (:func:`cdpr_fk_ros.residual.slack_cables`); solve_time is set by solve.
         """
         raise NotImplementedError

@@ -48,7 +48,6 @@ when it raises the alarm, p < ALARM_P.
 """
 
 from collections import deque
-import copy
 import functools
 from dataclasses import dataclass, field
 import math
@@ -59,6 +58,7 @@ from scipy.linalg.lapack import dgesv
 from scipy.special import chdtrc
 
 from .columns import length_columns, WRENCH_COLUMNS
+from .residual import slack_cables
 from .uncertainty import measurement_jacobian, solution_covariance
 
 #: A row raises the alarm when its chi^2 p-value is below this.
@@ -319,10 +319,8 @@ class Fusion:
         """
         weights = self.weights if covariance is None else self._weights(
             np.asarray(covariance, dtype=float))
-        base = problem
-        problem = copy.copy(base)
-        problem.set_taut(taut)
-        found = self._descend(problem, solution, x, x, readings, loss_threshold, weights)
+        found = self._descend(problem, slack_cables(taut), solution, x, x, readings,
+                              loss_threshold, weights)
         carry, self._carry = self._carry, None
         if (found is None or found[9] < ALARM_P) and carry is not None:
             # A persistent fault: from the last message's fused estimate, with its active
@@ -331,12 +329,10 @@ class Fusion:
             # made a cable slack that a load cell sees pull).
             start = np.array(x, dtype=float)
             start[weights[0]] += carry[1][weights[0]]
-            other_problem = copy.copy(base)
-            other_problem.set_taut(carry[2])
-            other = self._descend(other_problem, carry[0], start, x, readings,
-                                  loss_threshold, weights)
+            other = self._descend(problem, slack_cables(carry[2]), carry[0], start, x,
+                                  readings, loss_threshold, weights)
             if other is not None and (found is None or other[8] < found[8]):
-                found, problem, taut = other, other_problem, carry[2]
+                found, taut = other, carry[2]
         if found is None:
             return None, np.array(x, dtype=float), None, math.nan, taut
         y, inputs, loss, dy_dx, a, rho, rows, steps = found[:8]
@@ -344,20 +340,22 @@ class Fusion:
         info = self._result(problem, y, taut, inputs, a, rho, rows, steps, weights, track)
         return y, inputs, info, loss, np.array(taut)
 
-    def _descend(self, problem, solution, start, x, readings, loss_threshold, weights):
+    def _descend(self, problem, slack, solution, start, x, readings, loss_threshold, weights):
         """Gauss-Newton over the soft inputs from ``start`` (y ``solution`` near its
-        root): (y, inputs, loss, dy/dx, A, rho, rows, steps, chi2, p), or None when the
-        cable equations could not be solved along the way."""
+        root), the cables ``slack`` held slack: (y, inputs, loss, dy/dx, A, rho, rows,
+        steps, chi2, p), or None when the cable equations could not be solved along the
+        way."""
         soft, whitener = weights[:2]
         y, inputs = np.array(solution, dtype=float), np.array(start, dtype=float)
         steps, last = 0, math.inf
         while True:
-            solved = self._resolve(problem, y, inputs, loss_threshold)
+            solved = self._resolve(problem, slack, y, inputs, loss_threshold)
             if solved is None:
                 return None
             y, loss, jacobian = solved
             target = problem.target(inputs)
-            dy_dx = -dgesv(jacobian, measurement_jacobian(problem, inputs, y, target))[2]
+            dy_dx = -dgesv(jacobian, measurement_jacobian(problem, inputs, y, target,
+                                                          slack))[2]
             rows = self.model.rows(problem, y, inputs, readings)
             a = np.vstack([whitener, (rows.jac_y @ dy_dx + rows.jac_x)[:, soft]])
             rho = np.concatenate([whitener @ (inputs[soft] - x[soft]), rows.values])
@@ -371,7 +369,7 @@ class Fusion:
             if last <= LINEAR_STEP:
                 # The last step: y solved at its end; the rows, A and dy/dx those of its
                 # start, rho moved along it to first order (LINEAR_STEP).
-                solved = self._resolve(problem, y, inputs, loss_threshold)
+                solved = self._resolve(problem, slack, y, inputs, loss_threshold)
                 if solved is None:
                     return None
                 y, loss = solved[:2]
@@ -382,12 +380,12 @@ class Fusion:
         return (y, inputs, loss, dy_dx, a, rho, rows, steps, chi2,
                 float(chdtrc(dof, chi2)) if dof else math.nan)
 
-    def _resolve(self, problem, y, inputs, loss_threshold):
-        """(y, loss, dr/dy) solving the cable equations at ``inputs`` by Newton from y, or
-        None."""
+    def _resolve(self, problem, slack, y, inputs, loss_threshold):
+        """(y, loss, dr/dy) solving the cable equations at ``inputs`` by Newton from y (the
+        cables ``slack`` held slack), or None."""
         target = problem.target(inputs)
         for _ in range(MAX_NEWTON + 1):
-            residual, jacobian = problem.evaluate(y, target)
+            residual, jacobian = problem.evaluate(y, target, slack)
             if not np.isfinite(residual).all():
                 return None
             loss = float(residual @ residual)

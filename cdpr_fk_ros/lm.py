@@ -44,17 +44,17 @@ class LMEstimator(Estimator):
         self.tolerance = float(tolerance)
         self.max_evaluations = int(max_evaluations)
 
-    def _solve_from(self, y0, target, x, warm):
+    def _solve_from(self, y0, target, x, warm, slack=()):
         problem = self.problem
         if not np.all(np.isfinite(y0)):
             return SolveResult(y0[:6], y0[6:], np.inf, 0, False, message='seed not finite',
                                solution=y0)
         fit = least_squares(
-            problem.residual, y0, jac=lambda y, tg: problem.evaluate(y, tg)[1],
+            problem.residual, y0, jac=lambda y, tg, held: problem.evaluate(y, tg, held)[1],
             method='lm', ftol=self.tolerance, xtol=self.tolerance, gtol=self.tolerance,
             max_nfev=self.max_evaluations if warm else min(self.max_evaluations,
                                                            COLD_START_EVALUATIONS),
-            args=(target,))
+            args=(target, slack))
         loss = float(fit.fun @ fit.fun)
         y = fit.x
         return SolveResult(

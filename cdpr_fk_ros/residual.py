@@ -7,17 +7,22 @@ Both solvers (Levenberg-Marquardt and UFKNN) minimize L_hat(y) = |r(y)|^2 with
 y = [s; t] (6 + m unknowns) and m + 6 residuals: a square system whose root is the
 geometrico-static solution. A cable that the estimator's active set holds slack has its
 length row replaced by sqrt(mu) t_i / (m_E g): it carries no tension, whatever its length
-(the estimator checks that its ends are then no farther apart than its length).
+(the estimator checks that its ends are then no farther apart than its length). The active
+set is an argument, ``slack`` (the indices of the cables held slack, :func:`slack_cables`):
+a residual class holds the robot and nothing that changes between calls.
 
 This module is the per-message hot path. A residual is computed cable by cable in Python
 floats: a robot has a few cables, and on arrays of 4-8 values each numpy call costs more
-than its arithmetic. It keeps each cable's state, which the stability check at the same
-point (:meth:`stiffness`) and the Jacobian (:meth:`evaluate`, cable by cable too) reuse.
+than its arithmetic. :meth:`states` returns each cable's state with the residual, as a
+:class:`CableStates` value that the caller holds and hands back to the Jacobian
+(:meth:`jacobian`), the stability check (:meth:`stiffness`) and the tensions at the same
+point, so that they do not compute it again: nothing is cached behind the caller's back.
 Where the formulas have no value (a cable of no length, a catenary exactly vertical) the
 result is NaN, which the solvers refuse.
 """
 
 import math
+from typing import NamedTuple, Optional
 
 import numpy as np
 
@@ -49,25 +54,91 @@ def _statics(sums, scale, target):
     return [value * k + goal for value, k, goal in zip(sums, scale, target.tolist())]
 
 
-def _jacobian_or_nan(problem, y, target):
-    """(residual, Jacobian) of a residual class: NaN in the Jacobian where it has no
-    value (no geometry, a division by zero)."""
-    residual = problem.residual(y, target)
-    return residual, jacobian_after_residual(problem, y)
+def slack_cables(taut):
+    """The active set as the residuals take it: the indices of the cables held slack
+    (tuple of int) where ``taut`` (bool, shape (m,)) is False."""
+    return tuple(np.flatnonzero(~np.asarray(taut, dtype=bool)).tolist())
 
 
-def jacobian_after_residual(problem, y):
-    """dr/dy at y for a residual class whose last residual was evaluated at y (on its cable
-    states, not computed again): ``evaluate`` less the residual. NaN where it has no value."""
-    if problem._geometry is not None:
+class CableStates(NamedTuple):
+    """What a residual computed at one point, for the Jacobian, the stiffness and the
+    tensions at the same point: a value the caller holds (from :meth:`states`), valid for
+    the y and target it was computed at (``key`` identifies them).
+
+    Attributes
+    ----------
+    y : ndarray
+        The unknowns it was computed at (not copied: do not change it in place).
+    key : bytes
+        The straight model's pose bytes, the catenary's y and L0 bytes; b'' where the
+        residual has no value.
+    residual : ndarray
+        r(y).
+    cables : list of tuple, or None
+        Per cable its state (see the residual class); None where the residual has no value.
+    load : tuple, or None
+        The weight's (pull, arm) for the stiffness forms; None with the centre of mass at P.
+    slack : tuple of int
+        The cables held slack.
+    platform_end, exit_end : list of float, or None
+        The catenary's tensions at its two ends, N.
+    crossed : dict, or None
+        Over pulleys, {cable: F_zH} (catenary).
+    """
+    y: np.ndarray
+    key: bytes
+    residual: np.ndarray
+    cables: Optional[list]
+    load: Optional[tuple]
+    slack: tuple = ()
+    platform_end: Optional[list] = None
+    exit_end: Optional[list] = None
+    crossed: Optional[dict] = None
+
+
+class _Residual:
+    """What both residual classes do alike: the residual, the Jacobian and (r, J) from one
+    :class:`CableStates` each, NaN where they have no value (no geometry, a division by
+    zero)."""
+
+    def states(self, y, target, slack=()):
+        """The residual at y and each cable's state (:class:`CableStates`).
+
+        Parameters
+        ----------
+        y : ndarray, shape (n_unknowns,)
+        target : ndarray, shape (m + 6,)
+            From :meth:`target`.
+        slack : tuple of int
+            The cables held slack (:func:`slack_cables`); () for all taut.
+        """
         try:
-            return problem._jacobian(y)
+            return self._states(y, target, slack)
         except ZeroDivisionError:
-            pass
-    return np.full((problem.n_unknowns, problem.n_unknowns), math.nan)
+            return CableStates(y, b'', np.full(self.n_rows, math.nan), None, None, slack)
+
+    def residual(self, y, target, slack=()):
+        """r(y), ndarray shape (n_rows,); see :meth:`states` and :meth:`evaluate`."""
+        return self.states(y, target, slack).residual
+
+    def jacobian(self, states):
+        """dr/dy at the point of ``states`` (from :meth:`states`), on its cable states (not
+        computed again), shape (n_rows, n_unknowns); NaN where it has no value."""
+        if states.cables is not None:
+            try:
+                return self._jacobian(states)
+            except ZeroDivisionError:
+                pass
+        return np.full((self.n_rows, self.n_unknowns), math.nan)
+
+    def evaluate(self, y, target, slack=()):
+        """(r(y), dr/dy): :meth:`residual` and :meth:`jacobian` at y (see the class's
+        ``_jacobian`` for the formulas)."""
+        states = self.states(y, target, slack)
+        return states.residual, self.jacobian(states)
 
 
-class GeometricoStaticResidual:
+class GeometricoStaticResidual(_Residual):
     """Residual r(y) and Jacobian dr/dy of the homogenized loss (Eq. 10) for one robot.
 
     Parameters
@@ -84,6 +155,7 @@ class GeometricoStaticResidual:
         self.mu = float(mu)
         self.m = robot.m
         self.n_unknowns = 6 + robot.m
+        self.n_rows = robot.m + 6
         self._a = robot.exit_points
         self._b = robot.attachment_points
         self._r = robot.characteristic_length
@@ -97,31 +169,18 @@ class GeometricoStaticResidual:
         self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
         self._target_scale = np.concatenate([np.full(self.m, 1.0 / self._r),
                                              -self._wscale])
-        self._slack = np.zeros(0, dtype=int)
-        self._taut_key = np.ones(self.m, dtype=bool).tobytes()
         # The per-message residual and stiffness work cable by cable in Python floats
         # (see CatenaryResidual): the robot as floats.
         self._cable_points = list(zip(self._b.tolist(), self._a.tolist()))
         self._statics_scale = self._wscale.tolist()
         self._weight = platform_weight(robot)
-        # The last residual's pose (bytes), per cable (R b_i, u_i, l_i) and the weight's
-        # load (or None), for the check.
-        self._geometry = None
 
     #: The active set may hold cables slack.
     models_slack = True
 
-    def set_taut(self, taut):
-        """Hold the cables where ``taut`` (bool, shape (m,)) is False slack: t_i = 0."""
-        taut = np.asarray(taut, dtype=bool)
-        key = taut.tobytes()
-        if key != self._taut_key:
-            self._taut_key = key
-            self._slack = np.flatnonzero(~taut)
-
-    def tensions(self, y, x):
+    def tensions(self, y, x, states=None):
         """Platform-end and exit-end tensions of a solution y, N: both y[6:] here (one
-        array, twice)."""
+        array, twice; ``states`` is not needed)."""
         tensions = y[6:]
         return tensions, tensions
 
@@ -148,38 +207,38 @@ class GeometricoStaticResidual:
         return (actuated_lengths(self.robot, pose, tensions),
                 balanced_wrench(self.robot, pose, tensions), np.array(tensions, dtype=float))
 
-    def measurement_change(self, new, old, y):
+    def measurement_change(self, new, old, y, slack=()):
         """First-order change of the residual at y when the target goes from old to new.
 
         The residual is target + model(y) here, so it is new - old (rows of 2-D arrays
-        alike), but for the rows of slack cables, which do not depend on it.
+        alike), but for the rows of the cables held ``slack``, which do not depend on it.
         """
         change = new - old
-        if self._slack.size:
-            change[..., self._slack] = 0.0
+        if slack:
+            change[..., list(slack)] = 0.0
         return change
 
     def report_jacobian(self, y):
         """d[pose; tensions]/dy: the identity, shape (6 + m, 6 + m)."""
         return np.eye(self.n_unknowns)
 
-    def stiffness(self, y, x):
+    def stiffness(self, y, x, states=None):
         """Stiffness of the solution y for the measurement x, shape (6, 6) (see
         :func:`cdpr_fk_ros.equilibrium.stiffness_matrix`; tensions from the elastic law).
 
-        The cables' geometry at y is the last residual's when that was evaluated at y's
-        pose (a solver's last step), so the per-message check does not compute it again;
+        On the cables' geometry in ``states`` when they were computed at y's pose (a
+        solver's last step), so that the per-message check does not compute it again;
         otherwise a residual at y computes it.
         """
-        if self._geometry is None or self._geometry[0] != y[:6].tobytes():
-            self.residual(y, self.target(x))
-            if self._geometry is None:              # a residual with no value
+        if states is None or states.key != y[:6].tobytes():
+            states = self.states(y, self.target(x))
+            if states.cables is None:               # a residual with no value
                 return np.full((6, 6), math.nan)
         cables = []
-        for cable, actuated, ea in zip(self._geometry[1], x[:self.m].tolist(), self._eas):
+        for cable, actuated, ea in zip(states.cables, x[:self.m].tolist(), self._eas):
             k = ea / actuated
             cables.append(cable + (k, max(k * (cable[6] - actuated), 0.0)))
-        return straight_stiffness(cables, self._geometry[2])
+        return straight_stiffness(cables, states.load)
 
     def target(self, x):
         """Constant part of the residual for one measurement.
@@ -197,20 +256,10 @@ class GeometricoStaticResidual:
         """
         return x * self._target_scale
 
-    def residual(self, y, target):
-        """r(y), ndarray shape (m + 6,); see :meth:`evaluate`.
-
-        Cable by cable in Python floats (a per-message path); it keeps each cable's
-        geometry for :meth:`stiffness` at the same pose. NaN where it has no value (a cable
-        of no length, t = -E0 A0).
-        """
-        try:
-            return self._residual(y, target)
-        except ZeroDivisionError:
-            self._geometry = None
-            return np.full(self.m + 6, math.nan)
-
-    def _residual(self, y, target):
+    def _states(self, y, target, slack):
+        """The residual and, per cable, (R b_i, u_i, l_i) and over a pulley the turn rates
+        of u (:func:`cdpr_fk_ros.pulley.pulley_span`), cable by cable in Python floats (a
+        per-message path). NaN where it has no value (a cable of no length, t = -E0 A0)."""
         m = self.m
         values = y.tolist()
         px, py, pz = values[:3]
@@ -248,12 +297,13 @@ class GeometricoStaticResidual:
         if self._weight is not None:
             arm = self._weight.arm((r00, r01, r02, r10, r11, r12, r20, r21, r22))
             sums, load = self._weight.add_moment(sums, arm), self._weight.load(arm)
-        self._geometry = (y[:6].tobytes(), cables, load)
-        for i in self._slack.tolist():
+        for i in slack:
             rows[i] = values[6 + i] * self._sw
-        return np.array(rows + _statics(sums, self._statics_scale, target[m:]))
+        return CableStates(y, y[:6].tobytes(),
+                           np.array(rows + _statics(sums, self._statics_scale, target[m:])),
+                           cables, load, slack)
 
-    def evaluate(self, y, target):
+    def evaluate(self, y, target, slack=()):
         """Residual and Jacobian at y.
 
         Parameters
@@ -262,6 +312,8 @@ class GeometricoStaticResidual:
             [x, y, z, roll, pitch, yaw, t_1..t_m] in m, rad and N.
         target : ndarray, shape (m + 6,)
             From :meth:`target`.
+        slack : tuple of int
+            The cables held slack (:func:`slack_cables`).
 
         Returns
         -------
@@ -274,9 +326,10 @@ class GeometricoStaticResidual:
         position and dR/dphi_k b for the angles, dl/ds = u . dd and du/ds = (dd - u (u .
         dd)) / l.
         """
-        return _jacobian_or_nan(self, y, target)
+        return super().evaluate(y, target, slack)
 
-    def _jacobian(self, y):
+    def _jacobian(self, states):
+        y = states.y
         m = self.m
         n = 6 + m
         inv_r = 1.0 / self._r
@@ -284,7 +337,7 @@ class GeometricoStaticResidual:
         statics = [[0.0] * n for _ in range(6)]
         fx, fy, fz, mx, my, mz = statics
         for i, (cable, columns, t, ea) in enumerate(
-                zip(self._geometry[1], _columns(self._b, y), y[6:].tolist(), self._eas)):
+                zip(states.cables, _columns(self._b, y), y[6:].tolist(), self._eas)):
             ax, ay, az, ux, uy, uz, length = cable[:7]
             turns = cable[7:]
             stretch = 1.0 / (1.0 + t / ea)
@@ -319,7 +372,7 @@ class GeometricoStaticResidual:
             rows.append(row)
             fx[ti], fy[ti], fz[ti] = ux, uy, uz
             mx[ti], my[ti], mz[ti] = ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux
-        for i in self._slack.tolist():
+        for i in states.slack:
             rows[i] = [0.0] * n
             rows[i][6 + i] = self._sw
         if self._weight is not None:
@@ -328,7 +381,7 @@ class GeometricoStaticResidual:
                                 for row, k in zip(statics, self._statics_scale)])
 
 
-class CatenaryResidual:
+class CatenaryResidual(_Residual):
     """Residual and Jacobian of the elastic-catenary model, homogenized as Eq. (10).
 
     Unknowns y = [s; H; V] (6 + 2m): the pose and, per cable, the horizontal and vertical
@@ -363,6 +416,7 @@ class CatenaryResidual:
         self.mu = float(mu)
         self.m = m = robot.m
         self.n_unknowns = 6 + 2 * m
+        self.n_rows = 2 * m + 6
         self._a = robot.exit_points
         self._b = robot.attachment_points
         self._r = robot.characteristic_length
@@ -386,32 +440,24 @@ class CatenaryResidual:
         self._pulleys = [None if radius == 0.0 else (radius, sigma)
                          for radius, sigma in constants]
         self._pulley_cables = [i for i, pulley in enumerate(self._pulleys) if pulley]
-        # The last residual's y and L0 (bytes), and per cable (R b_i, e_i, rho_i, H_i, V_i,
-        # flexibility) and its tensions, the weight's load (or None), and over pulleys
-        # {cable: F_zH} (the flexibility's F_xV is in the cable's tuple), for the check at
-        # the same point.
-        self._geometry = None
 
-    #: A slack catenary cable (one that piles up or hangs free) is not modelled.
+    #: A slack catenary cable (one that piles up or hangs free) is not modelled: every
+    #: method's ``slack`` is ().
     models_slack = False
-
-    def set_taut(self, taut):
-        """Every catenary cable is taut: nothing to hold."""
 
     def target(self, x):
         """[L0; sqrt(mu) w_e / (m_E g)], shape (m + 6,), for x = [lengths; f; tau]."""
         return x * self._target_scale
 
-    def tensions(self, y, x):
+    def tensions(self, y, x, states=None):
         """Platform-end and exit-end tensions of a solution y for the measurement x, N
-        (the last residual's, when it was evaluated at y and these lengths)."""
+        (those of ``states`` when it was computed at y and these lengths)."""
         m = self.m
-        geometry = self._geometry
-        if geometry is not None and geometry[0] == y.tobytes() + x[:m].tobytes():
-            return np.array(geometry[2]), np.array(geometry[3])
+        if states is not None and states.key == y.tobytes() + x[:m].tobytes():
+            return np.array(states.platform_end), np.array(states.exit_end)
         if self._pulley_cables:                 # the exit end is at T: the catenaries'
-            self.residual(y, self.target(x))
-            return np.array(self._geometry[2]), np.array(self._geometry[3])
+            states = self.states(y, self.target(x))
+            return np.array(states.platform_end), np.array(states.exit_end)
         h, v = y[6:6 + m], y[6 + m:]
         return np.hypot(h, v), np.hypot(h, v + self._w * x[:m])
 
@@ -467,12 +513,11 @@ class CatenaryResidual:
         rotation = rotation_matrix(pose[3], pose[4], pose[5])
         return pose[:3] + self._b @ rotation.T - self._a
 
-    def residual(self, y, target):
-        """r(y), ndarray shape (2m + 6,); see :meth:`evaluate`.
-
-        Cable by cable in Python floats (a per-message path); it keeps each cable's state
-        for :meth:`stiffness` and :meth:`tensions` at the same y.
-        """
+    def _states(self, y, target, slack):
+        """The residual and, per cable, (R b_i, e_i, rho_i, H_i, V_i, flexibility), its
+        tensions at both ends, the weight's load (or None) and over pulleys {cable: F_zH}
+        (the flexibility's F_xV is in the cable's tuple), cable by cable in Python floats
+        (a per-message path)."""
         m = self.m
         values = y.tolist()
         px, py, pz = values[:3]
@@ -514,11 +559,12 @@ class CatenaryResidual:
         if self._weight is not None:
             arm = self._weight.arm((r00, r01, r02, r10, r11, r12, r20, r21, r22))
             sums, load = self._weight.add_moment(sums, arm), self._weight.load(arm)
-        self._geometry = (y.tobytes() + target[:m].tobytes(), cables, platform_end, exit_end,
-                          load, crossed)
-        return np.array(runs + rises + _statics(sums, self._statics_scale, target[m:]))
+        return CableStates(
+            y, y.tobytes() + target[:m].tobytes(),
+            np.array(runs + rises + _statics(sums, self._statics_scale, target[m:])),
+            cables, load, (), platform_end, exit_end, crossed)
 
-    def evaluate(self, y, target):
+    def evaluate(self, y, target, slack=()):
         """Residual and Jacobian at y.
 
         Parameters
@@ -540,9 +586,10 @@ class CatenaryResidual:
         horizontal part, the height of A above B from its vertical one, and the pull
         c = [H e; -V] and its moment (R b) x c from both.
         """
-        return _jacobian_or_nan(self, y, target)
+        return super().evaluate(y, target, slack)
 
-    def _jacobian(self, y):
+    def _jacobian(self, states):
+        y = states.y
         m = self.m
         n = 6 + 2 * m
         inv_r = 1.0 / self._r
@@ -550,7 +597,7 @@ class CatenaryResidual:
         statics = [[0.0] * n for _ in range(6)]
         fx, fy, fz, mx, my, mz = statics
         for i, ((ax, ay, az, ex, ey, rho, h, v, f00, f01, f11), columns) in enumerate(
-                zip(self._geometry[1], _columns(self._b, y))):
+                zip(states.cables, _columns(self._b, y))):
             run, rise = [0.0] * n, [0.0] * n
             cz = -v
             for j, (qx, qy, qz) in enumerate(columns):
@@ -578,14 +625,14 @@ class CatenaryResidual:
             # dc/dH = [e; 0] and dc/dV = -z_hat, with their moments (R b) x dc.
             fx[hi], fy[hi], mx[hi], my[hi], mz[hi] = ex, ey, -az * ey, az * ex, ax * ey - ay * ex
             fz[vi], mx[vi], my[vi] = -1.0, -ay, ax
-        for i, crossed in self._geometry[5].items():    # over a pulley: F_zH, not F_xV
+        for i, crossed in states.crossed.items():      # over a pulley: F_zH, not F_xV
             rises[i][6 + i] = -crossed * inv_r
         if self._weight is not None:
             self._weight.add_jacobian(statics, y)
         return np.array(runs + rises + [[value * k for value in row]
                                         for row, k in zip(statics, self._statics_scale)])
 
-    def measurement_change(self, new, old, y):
+    def measurement_change(self, new, old, y, slack=()):
         """First-order change of the residual at y when the target goes from old to new.
 
         The statics rows change by new - old; the span rows by -(dx, dz)/dL0 dL0 / r
@@ -616,7 +663,7 @@ class CatenaryResidual:
         if self._pulley_cables:                 # row by row, as one measurement each
             n = max(len(new2), len(old2), len(y2))
             rows = [np.broadcast_to(a, (n, a.shape[1])) for a in (new2, old2, y2)]
-            out = np.array([self.measurement_change(*row) for row in zip(*rows)])
+            out = np.array([self.measurement_change(*row, slack) for row in zip(*rows)])
             return out[0] if np.ndim(old) == 1 and np.ndim(y) == 1 else out
         rate_x, rate_z = length_rate(y2[:, 6:6 + m], y2[:, 6 + m:], old2[:, :m], self._w,
                                      self._ea)
@@ -636,25 +683,27 @@ class CatenaryResidual:
         out[6 + self._diag, 6 + m + self._diag] = v / tension
         return out
 
-    def stiffness(self, y, x):
+    def stiffness(self, y, x, states=None):
         """Stiffness of the solution y for the measurement x, shape (6, 6): the Hessian of
         the cables' energy at its forces (:class:`cdpr_fk_ros.equilibrium.CatenaryState`).
 
-        The geometry and the flexibility are the last residual's when it was evaluated at
-        this y and these lengths (a solver's last step), so the per-message check does
-        not compute the catenaries again; otherwise a residual at y computes them.
+        On the geometry and the flexibility of ``states`` when they were computed at this
+        y and these lengths (a solver's last step), so that the per-message check does not
+        compute the catenaries again; otherwise a residual at y computes them.
         """
         m = self.m
-        if self._geometry is None or self._geometry[0] != y.tobytes() + x[:m].tobytes():
-            self.residual(y, self.target(x))
-        cables, crossed = self._geometry[1], self._geometry[5]
+        if states is None or states.key != y.tobytes() + x[:m].tobytes():
+            states = self.states(y, self.target(x))
+        if states.cables is None:                   # a residual with no value
+            return np.full((6, 6), math.nan)
+        cables, crossed = states.cables, states.crossed
         if crossed:
             # Over a pulley the flexibility's F_xV and F_zH differ by ~ w / EA of them
             # (the arc's neglected weight): the stiffness takes their mean.
             cables = [cable if i not in crossed else
                       cable[:9] + (0.5 * (cable[9] + crossed[i]), cable[10])
                       for i, cable in enumerate(cables)]
-        return catenary_stiffness(cables, self._geometry[4])
+        return catenary_stiffness(cables, states.load)
 
 
 def make_residual(robot, mu=DEFAULT_MU):

@@ -336,7 +336,6 @@ def _train_residual(estimator, inputs, max_seconds, max_steps, progress, start):
     """The paper's loss (Eq. 10, homogenized), by Levenberg-Marquardt on the weights."""
     net, problem = estimator.net, estimator.problem
     m = estimator.robot.m
-    problem.set_taut(np.ones(m, dtype=bool))
     # A first solution, by the model alone, places the outputs: no label is involved.
     first = None
     for x in inputs:
@@ -348,7 +347,6 @@ def _train_residual(estimator, inputs, max_seconds, max_steps, progress, start):
     if first is None:
         raise ValueError('no measurement could be solved to place the outputs')
     estimator.reset()
-    problem.set_taut(np.ones(m, dtype=bool))
     _place(estimator, inputs, first)
     xn = np.array([net.normalize(x) for x in inputs])
     targets = np.array([problem.target(x) for x in inputs])

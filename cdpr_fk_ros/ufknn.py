@@ -38,7 +38,7 @@ from .estimator import Estimator, SAME_EQUILIBRIUM, SolveResult
 from .kinematics import statics_tensions
 from .learned import LEARNED_ITERATIONS, LearnedSites
 from .lm import LMEstimator
-from .residual import DEFAULT_MU, jacobian_after_residual
+from .residual import DEFAULT_MU
 from .robot import robot_fingerprint
 
 PAPER_THRESHOLD = 1e-4
@@ -480,14 +480,14 @@ class UFKNNEstimator(Estimator):
 
     # -- solving ----------------------------------------------------------------------
 
-    def _solve_from(self, y0, target, x, warm):
+    def _solve_from(self, y0, target, x, warm, slack=()):
         pending = self._pending_seed
         if not warm or not self.trained or pending is not None:
             self._fit_output(x, y0 if pending is None else pending)
             self._pending_seed = None
         saved = self.net.copy_weights()
         self._stash = None
-        result = self._train(x, target, warm)
+        result = self._train(x, target, warm, slack)
         result.prediction = self._prediction
         if not result.converged:
             # Never carry weights that failed into the next message.
@@ -544,14 +544,16 @@ class UFKNNEstimator(Estimator):
             net.output[:] = np.outer(y, hidden) / (hidden @ hidden)
         self.trained = True
 
-    def _finish(self, y, residual, iterations, message, loss=None):
-        """The SolveResult of y; ``loss``, when given, is residual @ residual."""
+    def _finish(self, states, iterations, message, loss=None):
+        """The SolveResult of the y of ``states`` (its cable states, for the check and the
+        tensions); ``loss``, when given, is its residual @ residual."""
+        y, residual = states.y, states.residual
         loss = float(residual @ residual if loss is None else loss)
         return SolveResult(pose=y[:6], tensions=y[6:], loss=loss,
                            iterations=iterations, converged=self._solved(y, loss),
-                           message=message, solution=y)
+                           message=message, solution=y, cable_states=states)
 
-    def _newton(self, x, target, warm):
+    def _newton(self, x, target, warm, slack):
         """Second-order weight updates: Newton steps on y realized in weight space.
 
         Each corrector update chooses a step dy of the output, then changes the weights by
@@ -618,31 +620,32 @@ class UFKNNEstimator(Estimator):
             # y_goal - y = (Y_c - y) - J^-1 (T - T_c); the output layer alone moves y there
             # exactly (y is linear in V), so no tangent kernel is needed for this step.
             step = (past[:n] - y) - dgetrs(*self._factors, problem.measurement_change(
-                target, past[n:], past[:n]))[0]
+                target, past[n:], past[:n], slack))[0]
             net.shift_output(hidden, step)
             y = y + step
             iterations = 1
             self._solves += 1
             # Checked with the previous Jacobian; when it falls short, its residual is the
             # corrector's first (only the Jacobian is added there).
-            residual = problem.residual(y, target)
+            states = problem.states(y, target, slack)
+            residual = states.residual
             loss = residual @ residual
             if loss <= self.loss_threshold:
                 step = dgetrs(*self._factors, residual)[0]
                 if self._within_tolerances(step):
                     # The predictor extrapolates the history: give it the step-refined point.
-                    return self._converged(y, target, residual, iterations, warm, y - step,
-                                           loss)
+                    return self._converged(states, target, iterations, warm, y - step, loss,
+                                           slack)
             known = True
         chord = fresh = False
         damping = 0.0
         while True:
             if not chord:
-                if known:
-                    jac, known = jacobian_after_residual(problem, y), False
-                else:
-                    residual, jac = problem.evaluate(y, target)
+                if not known:
+                    states = problem.states(y, target, slack)
+                    residual = states.residual
                     loss = residual @ residual
+                jac, known = problem.jacobian(states), False
                 lu, piv, info = dgetrf(jac)
                 self._factors = (lu, piv) if info == 0 else None
                 chord = fresh = True
@@ -656,7 +659,7 @@ class UFKNNEstimator(Estimator):
                 lhs.flat[::len(lhs) + 1] *= 1.0 + damping
                 step = dgesv(lhs, jac.T @ residual)[2]
             if iterations >= self.max_iterations:
-                return self._finish(y, residual, iterations, 'iteration budget exhausted')
+                return self._finish(states, iterations, 'iteration budget exhausted')
             if iterations == ANCHOR_ITERATIONS and warm and \
                     self._saturation(hidden) > SATURATED_SHARE:
                 # Slow, and saturated units: the updates no longer realize the steps. Go on
@@ -674,19 +677,21 @@ class UFKNNEstimator(Estimator):
             saved = net.copy_weights()
             net.backpropagate(xn, hidden, dpotrs(kernel, step)[0], 1.0)
             new_hidden, new_y = net.forward(xn)
-            new_residual = problem.residual(new_y, target)
+            new_states = problem.states(new_y, target, slack)
+            new_residual = new_states.residual
             new_loss = new_residual @ new_residual
             if new_loss < loss:
                 chord = new_loss < 1e-2 * loss
                 fresh = False
                 damping = 0.0 if damping <= 1e-6 else damping * 0.1
                 hidden, y, residual, loss = new_hidden, new_y, new_residual, new_loss
+                states = new_states
                 continue
             net.restore_weights(saved)
             if fresh:
                 damping = 1e-3 if damping == 0.0 else damping * 10.0
                 if damping > 1e12:
-                    return self._finish(y, residual, iterations, 'damping exhausted')
+                    return self._finish(states, iterations, 'damping exhausted')
             else:
                 chord = False
         if kernel is not None:
@@ -694,7 +699,7 @@ class UFKNNEstimator(Estimator):
             self._saturated = self._saturation(hidden)
             if self._saturated > SATURATED_SHARE and warm:
                 self._anchor(x, y)
-        return self._converged(y, target, residual, iterations, warm, y - step, loss)
+        return self._converged(states, target, iterations, warm, y - step, loss, slack)
 
     def _jumped(self, target):
         """Whether the target moved from the newest sample by more than JUMP_FACTOR times
@@ -716,15 +721,16 @@ class UFKNNEstimator(Estimator):
         """|step| within the tolerances in m, rad and N, component by component."""
         return bool(np.maximum.reduce(np.abs(step) / self.tolerances) <= 1.0)
 
-    def _converged(self, y, target, residual, iterations, warm, refined, loss):
-        """Report y (its ``loss``); remember ``refined`` (y less its last Newton step) for
-        the predictor."""
+    def _converged(self, states, target, iterations, warm, refined, loss, slack):
+        """Report the y of ``states`` (its ``loss``); remember ``refined`` (y less its last
+        Newton step) for the predictor."""
+        y = states.y
         if self._candidates is not None and self._factors is not None and \
                 self._solves % 4 == 0:
             # Now and then, score every order by what it would have predicted here.
             n = len(y)
             change = self.problem.measurement_change(target, self._candidates[:, n:],
-                                                     self._candidates[:, :n])
+                                                     self._candidates[:, :n], slack)
             goals = self._candidates[:, :n] - dgetrs(*self._factors, change.T)[0].T
             errors = (np.abs(goals - refined) / self.tolerances).max(axis=1)
             scores = self._scores[:len(errors)]
@@ -754,12 +760,13 @@ class UFKNNEstimator(Estimator):
         self._history[0, :len(y)] = refined
         self._history[0, len(y):] = target
         self._count = min(self._count + 1, len(self._history))
-        return self._finish(y, residual, iterations, 'converged', loss)
+        return self._finish(states, iterations, 'converged', loss)
 
-    def _train(self, x, target, warm):
-        return self._descend(x, target) if self.paper else self._newton(x, target, warm)
+    def _train(self, x, target, warm, slack):
+        return self._descend(x, target, slack) if self.paper else \
+            self._newton(x, target, warm, slack)
 
-    def _descend(self, x, target):
+    def _descend(self, x, target, slack):
         """The paper's rule: gradient descent on L_hat with learning rate alpha."""
         net, problem = self.net, self.problem
         xn = net.normalize(x)
@@ -767,17 +774,19 @@ class UFKNNEstimator(Estimator):
         self._prediction = y
         iterations = 0
         while True:
-            residual, jac = problem.evaluate(y, target)
+            states = problem.states(y, target, slack)
+            residual = states.residual
             loss = residual @ residual
             if loss < self.loss_threshold or iterations >= self.max_iterations:
                 break
             if not math.isfinite(loss):
-                return self._finish(y, residual, iterations, 'diverged')
+                return self._finish(states, iterations, 'diverged')
+            jac = problem.jacobian(states)
             net.backpropagate(xn, hidden, 2.0 * (jac.T @ residual), self.alpha)
             hidden, y = net.forward(xn)
             iterations += 1
         message = 'converged' if loss < self.loss_threshold else 'iteration budget exhausted'
-        return self._finish(y, residual, iterations, message)
+        return self._finish(states, iterations, message)
 
     def _platform_changed(self, previous):
         """The recovery's LM estimator was built for the previous platform. A learned map

@@ -50,16 +50,17 @@ active set is enumerated, so the cost grows with m, not 2^m. Should the model's 
 be singular, the conditional linearization is reported. The catenary keeps every cable
 taut (it models no slack cable): no boundary model there.
 
-The function works on a copy of the estimator's residual, so asking for a covariance never
-changes what the next solve does. The pose block is in m and rad over [x, y, z, roll,
+The residual holds no state (the active set is an argument), so asking for a covariance
+never changes what the next solve does. The pose block is in m and rad over [x, y, z, roll,
 pitch, yaw] (Euler angles of the package's convention); tensions in N.
 """
 
-import copy
 import math
 
 import numpy as np
 from scipy.special import log_ndtr
+
+from .residual import slack_cables
 
 #: A cable is near the slack boundary when |tau_i| < NEAR_BOUNDARY sd(tau_i).
 NEAR_BOUNDARY = 4.0
@@ -72,21 +73,22 @@ EP_SWEEPS = 10
 EP_TOLERANCE = 1e-3
 
 
-def measurement_jacobian(problem, x, y, target):
-    """dr/dx, shape (rows, m + 6): the residual is linear in the target, and the target in
-    x, so all columns at once."""
+def measurement_jacobian(problem, x, y, target, slack=()):
+    """dr/dx, shape (rows, m + 6), the cables ``slack`` held slack: the residual is linear
+    in the target, and the target in x, so all columns at once."""
     k = len(x)
     old = np.broadcast_to(target, (k, k))
     # The target is linear in x: each unit change moves it by the scale of its entry.
     return problem.measurement_change(old + np.diag(problem.target(np.ones(k))), old,
-                                      np.broadcast_to(y, (k, len(y)))).T
+                                      np.broadcast_to(y, (k, len(y))), slack).T
 
 
-def _propagation(problem, y, x, target):
-    """dy/dx, shape (n, m + 6), for the problem's active set, and its residual and
+def _propagation(problem, y, x, target, slack):
+    """dy/dx, shape (n, m + 6), the cables ``slack`` held slack, and the residual and its
     Jacobian at y."""
-    residual, jac = problem.evaluate(y, target)
-    return -np.linalg.solve(jac, measurement_jacobian(problem, x, y, target)), residual, jac
+    residual, jac = problem.evaluate(y, target, slack)
+    return (-np.linalg.solve(jac, measurement_jacobian(problem, x, y, target, slack)),
+            residual, jac)
 
 
 def solution_covariance(problem, result, x, measurement_covariance, boundary=True):
@@ -95,7 +97,7 @@ def solution_covariance(problem, result, x, measurement_covariance, boundary=Tru
     Parameters
     ----------
     problem : GeometricoStaticResidual or CatenaryResidual
-        The estimator's residual; it is not changed (a copy is used).
+        The estimator's residual (it holds no state: the active set is an argument).
     result : SolveResult
         Converged, with its ``solution`` and ``taut``.
     x : ndarray, shape (m + 6,)
@@ -110,10 +112,8 @@ def solution_covariance(problem, result, x, measurement_covariance, boundary=Tru
     ndarray, shape (6 + m, 6 + m)
     """
     y = result.solution
-    problem = copy.copy(problem)
-    problem.set_taut(result.taut)
     target = problem.target(x)
-    dy_dx = _propagation(problem, y, x, target)[0]
+    dy_dx = _propagation(problem, y, x, target, slack_cables(result.taut))[0]
     covariance = None
     if boundary and problem.models_slack:
         try:
@@ -140,7 +140,6 @@ def taut_tensions(problem, result, x, target=None):
     Parameters
     ----------
     problem : GeometricoStaticResidual
-        Not changed (a copy is used).
     result : SolveResult
         Converged, with its ``solution`` and ``taut``.
     x : ndarray, shape (m + 6,)
@@ -158,8 +157,6 @@ def taut_tensions(problem, result, x, target=None):
     """
     m = problem.m
     y = result.solution
-    problem = copy.copy(problem)
-    problem.set_taut(np.ones(m, dtype=bool))
     target = problem.target(x) if target is None else target
     residual, jac = problem.evaluate(y, target)
     dr_dx = measurement_jacobian(problem, x, y, target)
@@ -184,8 +181,7 @@ def _truncated_moment(problem, result, x, target, dy_dx, measurement_covariance)
     model = taut | near
     mean = y.copy()
     if not (model == taut).all():
-        problem.set_taut(model)
-        dy_dx, residual, jac = _propagation(problem, y, x, target)
+        dy_dx, residual, jac = _propagation(problem, y, x, target, slack_cables(model))
         # One Newton step from the estimate, on the rows of the cables newly held taut.
         step = np.zeros_like(residual)
         step[:problem.m][model & ~taut] = residual[:problem.m][model & ~taut]
