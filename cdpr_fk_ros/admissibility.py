@@ -53,7 +53,7 @@ from scipy.spatial import ConvexHull
 
 from .catenary import cable_span
 from .catenary_pulley import pulley_catenary_span
-from .kinematics import rotation_elements
+from .rotation import rotate, rotation_elements
 from .pulley import pulley_cables
 
 #: The body is the hull shrunk by this (m): a cable may touch the hull near its own
@@ -352,9 +352,9 @@ class Admissibility:
                     return Inadmissible('workspace', (), (
                         f'outside the workspace: P {axis} = {value:.6g} m is {side} '
                         f'robot.workspace_{key} {axis} = {bound:.6g} m'))
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_elements(*values[3:6])
-        points = [(px + r00 * bx + r01 * by + r02 * bz, py + r10 * bx + r11 * by + r12 * bz,
-                   pz + r20 * bx + r21 * by + r22 * bz) for bx, by, bz in self._arms]
+        rotation = rotation_elements(*values[3:6])
+        points = [(px + arm_x, py + arm_y, pz + arm_z) for arm_x, arm_y, arm_z in (
+            rotate(rotation, bx, by, bz) for bx, by, bz in self._arms)]
         curves = None
         ends, spans = self._exits, lengths.tolist()
         if self._pulleys:
@@ -365,8 +365,7 @@ class Admissibility:
                              self._weight, self._stiffness)
         refusal = self._crossing(points, curves, ends)
         if refusal is None and self._guard_normals:
-            refusal = self._body(points, curves, (px, py, pz),
-                                 (r00, r01, r02, r10, r11, r12, r20, r21, r22), ends)
+            refusal = self._body(points, curves, (px, py, pz), rotation, ends)
         return refusal
 
     def _free_ends(self, points, values, lengths):

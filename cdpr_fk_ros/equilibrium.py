@@ -38,35 +38,15 @@ import numpy as np
 from .catenary import cable_energy, solve_forces, span
 from .catenary_pulley import (pulley_cable_energy, pulley_catenary_span, pulley_constants,
                               pulley_solve_forces)
-from .kinematics import platform_weight, rotation_matrix
+from .kinematics import platform_weight
+from .rotation import (euler_angles, rotate_points, rotation_matrix,  # noqa: F401
+                       rotation_vector_matrix)
 from .pulley import pulley_cables
 
-_I3 = np.eye(3)
 # (a[:, :, None] * b[:, None, :]).reshape(n, 9) @ _CROSS is the row-wise cross product a x b.
 _CROSS = np.zeros((9, 3))
 _CROSS[5, 0] = _CROSS[6, 1] = _CROSS[1, 2] = 1.0
 _CROSS[7, 0] = _CROSS[2, 1] = _CROSS[3, 2] = -1.0
-# (w @ _SKEW).reshape(3, 3) is [w]x.
-_SKEW = np.zeros((3, 9))
-_SKEW[2, 1] = _SKEW[0, 5] = _SKEW[1, 6] = -1.0
-_SKEW[1, 2] = _SKEW[2, 3] = _SKEW[0, 7] = 1.0
-
-
-def rotation_vector_matrix(theta):
-    """exp([theta]x) (Rodrigues), ndarray shape (3, 3); theta in rad, shape (3,)."""
-    theta = np.asarray(theta, dtype=float)
-    angle = math.sqrt(float(theta @ theta))
-    k = (theta @ _SKEW).reshape(3, 3)
-    if angle < 1e-8:
-        return _I3 + k + 0.5 * (k @ k)
-    return _I3 + (math.sin(angle) / angle) * k + ((1.0 - math.cos(angle)) / angle ** 2) * (k @ k)
-
-
-def euler_angles(rotation):
-    """(roll, pitch, yaw) of R = Rz(yaw) Ry(pitch) Rx(roll), rad."""
-    return (math.atan2(rotation[2, 1], rotation[2, 2]),
-            math.asin(max(-1.0, min(1.0, -rotation[2, 0]))),
-            math.atan2(rotation[1, 0], rotation[0, 0]))
 
 
 class CableState:
@@ -90,7 +70,7 @@ class CableState:
 
     def __init__(self, robot, position, rotation, actuated):
         self._weight = _WeightState(robot, rotation)
-        self.arms = robot.attachment_points @ rotation.T
+        self.arms = rotate_points(robot.attachment_points, rotation)
         self._pulleys = None
         if robot.has_pulleys:
             self._pulleys = pulley_cables(robot, position + self.arms)
@@ -253,7 +233,7 @@ class CatenaryState:
     def __init__(self, robot, position, rotation, actuated, guess=None, forces=None):
         self._robot, self._actuated = robot, actuated
         self._weight = _WeightState(robot, rotation)
-        self.arms = robot.attachment_points @ rotation.T
+        self.arms = rotate_points(robot.attachment_points, rotation)
         self._b = position + self.arms
         d = self._b - robot.exit_points
         self._rho = np.hypot(d[:, 0], d[:, 1])

@@ -15,69 +15,19 @@ Conventions, used throughout the package:
   cables balance [f; tau + (R c) x (0, 0, -m_E g)]. With c = 0 it is zero.
 """
 
-import math
-
 import numpy as np
 from scipy.optimize import nnls
 
 from .pulley import pulley_cables
-
-
-def rotation_elements(roll, pitch, yaw):
-    """The nine elements of R = Rz(yaw) Ry(pitch) Rx(roll), row by row, as Python floats
-    (NaN if an angle is not finite): for code that works cable by cable."""
-    try:
-        cr, sr = math.cos(roll), math.sin(roll)
-        cp, sp = math.cos(pitch), math.sin(pitch)
-        cy, sy = math.cos(yaw), math.sin(yaw)
-    except ValueError:          # an infinite angle: a solver step that diverged
-        return (math.nan,) * 9
-    return (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr,
-            sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr,
-            -sp, cp * sr, cp * cr)
-
-
-def rotation_matrix(roll, pitch, yaw):
-    """R = Rz(yaw) Ry(pitch) Rx(roll), ndarray shape (3, 3); angles in rad (NaN if not finite)."""
-    # One flat tuple: half the cost of nested lists on a per-message path.
-    return np.array(rotation_elements(roll, pitch, yaw)).reshape(3, 3)
-
-
-def rotation_and_derivatives(roll, pitch, yaw):
-    """R and its derivatives with respect to roll, pitch and yaw.
-
-    Returns
-    -------
-    ndarray, shape (4, 3, 3)
-        R, dR/droll, dR/dpitch, dR/dyaw (NaN if an angle is not finite).
-    """
-    try:
-        cr, sr = math.cos(roll), math.sin(roll)
-        cp, sp = math.cos(pitch), math.sin(pitch)
-        cy, sy = math.cos(yaw), math.sin(yaw)
-    except ValueError:
-        return np.full((4, 3, 3), np.nan)
-    return np.array([
-        [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-         [-sp, cp * sr, cp * cr]],
-        [[0.0, cy * sp * cr + sy * sr, -cy * sp * sr + sy * cr],
-         [0.0, sy * sp * cr - cy * sr, -sy * sp * sr - cy * cr],
-         [0.0, cp * cr, -cp * sr]],
-        [[-cy * sp, cy * cp * sr, cy * cp * cr],
-         [-sy * sp, sy * cp * sr, sy * cp * cr],
-         [-cp, -sp * sr, -sp * cr]],
-        [[-sy * cp, -sy * sp * sr - cy * cr, -sy * sp * cr + cy * sr],
-         [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-         [0.0, 0.0, 0.0]],
-    ])
+from .rotation import (rotate, rotate_points, rotation_and_derivatives,  # noqa: F401
+                       rotation_elements, rotation_matrix)
 
 
 def cable_vectors(robot, pose):
     """Cable vectors l_i u_i = p + R b_i - a_i (Eq. 6), ndarray shape (m, 3), m, base frame."""
     pose = np.asarray(pose, dtype=float)
     rotation = rotation_matrix(*pose[3:6])
-    return pose[:3] + robot.attachment_points @ rotation.T - robot.exit_points
+    return pose[:3] + rotate_points(robot.attachment_points, rotation) - robot.exit_points
 
 
 def elongated_lengths(robot, pose):
@@ -100,7 +50,7 @@ def cable_units(robot, pose):
 def attachment_positions(robot, pose):
     """B_i = p + R b_i, the attachment points in the base frame, shape (m, 3), m."""
     pose = np.asarray(pose, dtype=float)
-    return pose[:3] + robot.attachment_points @ rotation_matrix(*pose[3:6]).T
+    return pose[:3] + rotate_points(robot.attachment_points, rotation_matrix(*pose[3:6]))
 
 
 def _pulley_cables(robot, pose):
@@ -130,7 +80,7 @@ def wrench_matrix(robot, pose):
     """
     pose = np.asarray(pose, dtype=float)
     rotation = rotation_matrix(*pose[3:6])
-    arms = robot.attachment_points @ rotation.T
+    arms = rotate_points(robot.attachment_points, rotation)
     units = cable_units(robot, pose)
     moments = np.cross(arms, units) / robot.characteristic_length
     return np.vstack([units.T, moments.T])
@@ -148,10 +98,7 @@ def weight_arm(center, rotation):
     ``center`` is c (three floats, platform frame, m), ``rotation`` R's nine elements row
     by row (:func:`rotation_elements`).
     """
-    cx, cy, cz = center
-    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation
-    return (r00 * cx + r01 * cy + r02 * cz, r10 * cx + r11 * cy + r12 * cz,
-            r20 * cx + r21 * cy + r22 * cz)
+    return rotate(rotation, *center)
 
 
 class PlatformWeight:

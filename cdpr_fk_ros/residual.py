@@ -11,6 +11,11 @@ length row replaced by sqrt(mu) t_i / (m_E g): it carries no tension, whatever i
 set is an argument, ``slack`` (the indices of the cables held slack, :func:`slack_cables`):
 a residual class holds the robot and nothing that changes between calls.
 
+The residual is assembled from the robot's cable model (:mod:`cdpr_fk_ros.cable_models`):
+per cable the model gives its rows, its pull and their derivatives; this module adds what
+every model shares, once: the arm R b_i and d = B_i - A_i, the pulls' sums and moments
+about P, the platform's weight, the slack rows and the homogenization.
+
 This module is the per-message hot path. A residual is computed cable by cable in Python
 floats: a robot has a few cables, and on arrays of 4-8 values each numpy call costs more
 than its arithmetic. :meth:`states` returns each cable's state with the residual, as a
@@ -26,14 +31,9 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from .catenary import cable_span, inverse_kinematics, length_rate
-from .catenary_pulley import (pulley_catenary_span, pulley_constants,
-                              pulley_inverse_kinematics)
-from .pulley import pulley_span
-from .equilibrium import catenary_stiffness, straight_stiffness
-from .kinematics import (actuated_lengths, balanced_wrench, platform_weight,
-                         rotation_and_derivatives, rotation_elements, rotation_matrix,
-                         weight_moment)
+from .cable_models import CatenaryCable, StraightCable, cable_model
+from .kinematics import platform_weight
+from .rotation import rotate, rotation_and_derivatives, rotation_elements
 
 DEFAULT_MU = 50.0
 
@@ -96,10 +96,66 @@ class CableStates(NamedTuple):
     crossed: Optional[dict] = None
 
 
-class _Residual:
-    """What both residual classes do alike: the residual, the Jacobian and (r, J) from one
-    :class:`CableStates` each, NaN where they have no value (no geometry, a division by
-    zero)."""
+class CableResidual:
+    """Residual r(y) and Jacobian dr/dy of the homogenized loss (Eq. 10) for one robot and
+    one cable model.
+
+    Unknowns y = [s; q] (6 + k m: the pose, then each cable's own unknowns, k per cable,
+    by kind); rows [the cables' rows (by kind); sqrt(mu) (w_e - [sum c_i; sum (R b_i) x
+    c_i / r]) / (m_E g)], c_i each cable's pull, with the weight's moment about P when the
+    centre of mass is away from P: a square system whose root is the geometrico-static
+    solution.
+
+    Parameters
+    ----------
+    robot : Robot
+    mu : float
+        Penalty weight of the static-equilibrium term (Table 1: 50), > 0.
+    model : CableModel, optional
+        The cable model (:mod:`cdpr_fk_ros.cable_models`); default the robot's.
+    """
+
+    def __init__(self, robot, mu=DEFAULT_MU, model=None):
+        if not np.isfinite(mu) or mu <= 0:
+            raise ValueError(f'mu must be finite and > 0, got {mu!r}')
+        self.robot = robot
+        self.mu = float(mu)
+        self.m = m = robot.m
+        self.model = cable_model(robot) if model is None else model
+        self.n_unknowns = 6 + self.model.unknowns * m
+        self.n_rows = self.model.rows * m + 6
+        self._b = robot.attachment_points
+        self._r = robot.characteristic_length
+        self._sw = np.sqrt(self.mu) / robot.weight
+        # Per-row scale of the wrench residual: forces / (m_E g), moments / (r m_E g).
+        self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
+        self._target_scale = np.concatenate([np.full(m, self.model.length_scale),
+                                             -self._wscale])
+        # The robot as floats, cable by cable (the per-message path).
+        self._cable_points = list(zip(self._b.tolist(), robot.exit_points.tolist()))
+        self._statics_scale = self._wscale.tolist()
+        self._weight = platform_weight(robot)
+        self.models_slack = self.model.models_slack
+
+    def target(self, x):
+        """Constant part of the residual for one measurement.
+
+        Parameters
+        ----------
+        x : ndarray, shape (m + 6,)
+            [l_hat; f; tau]: measured actuated cable lengths (m), then the wrench input on
+            the platform at P, base frame (N, N m).
+
+        Returns
+        -------
+        ndarray, shape (m + 6,)
+            [l_hat * length_scale; sqrt(mu) w_e / (m_E g)] with w_e = [f; tau / r].
+        """
+        return x * self._target_scale
+
+    def _key(self, y, x):
+        """The key of states computed at y for the measurement x."""
+        return y.tobytes() + (x[:self.m] * self._target_scale[:self.m]).tobytes()
 
     def states(self, y, target, slack=()):
         """The residual at y and each cable's state (:class:`CableStates`).
@@ -117,13 +173,54 @@ class _Residual:
         except ZeroDivisionError:
             return CableStates(y, b'', np.full(self.n_rows, math.nan), None, None, slack)
 
+    def _states(self, y, target, slack):
+        m = self.m
+        values = y.tolist()
+        px, py, pz = values[:3]
+        rotation = rotation_elements(*values[3:6])
+        span = self.model.span
+        per_cable, cables = [], []
+        fx = fy = fz = mx = my = mz = 0.0
+        for i, (((bx, by, bz), (ax, ay, az)), length) in enumerate(zip(
+                self._cable_points, target[:m].tolist())):
+            arm_x, arm_y, arm_z = rotate(rotation, bx, by, bz)
+            cable, cable_rows, (cx, cy, cz) = span(
+                i, arm_x, arm_y, arm_z, px + arm_x - ax, py + arm_y - ay, pz + arm_z - az,
+                values, length)
+            per_cable.append(cable_rows)
+            # The pull c and its moment (R b) x c.
+            fx += cx
+            fy += cy
+            fz += cz
+            mx += arm_y * cz - arm_z * cy
+            my += arm_z * cx - arm_x * cz
+            mz += arm_x * cy - arm_y * cx
+            cables.append(cable)
+        sums, load = (fx, fy, fz, mx, my, mz), None
+        if self._weight is not None:
+            arm = self._weight.arm(rotation)
+            sums, load = self._weight.add_moment(sums, arm), self._weight.load(arm)
+        # Row k of cable i is row k m + i.
+        rows = [cable_rows[0] for cable_rows in per_cable] if self.model.rows == 1 else \
+            [cable_rows[k] for k in range(self.model.rows) for cable_rows in per_cable]
+        for i in slack:
+            rows[i] = values[6 + i] * self._sw
+        return CableStates(y, y.tobytes() + target[:m].tobytes(),
+                           np.array(rows + _statics(sums, self._statics_scale, target[m:])),
+                           cables, load, slack)
+
     def residual(self, y, target, slack=()):
-        """r(y), ndarray shape (n_rows,); see :meth:`states` and :meth:`evaluate`."""
+        """r(y), ndarray shape (n_rows,); see :meth:`states`."""
         return self.states(y, target, slack).residual
 
     def jacobian(self, states):
         """dr/dy at the point of ``states`` (from :meth:`states`), on its cable states (not
-        computed again), shape (n_rows, n_unknowns); NaN where it has no value."""
+        computed again), shape (n_rows, n_unknowns); NaN where it has no value.
+
+        Per cable, d(B - A)/ds is the identity for the position and dR/dphi_k b for the
+        angles; the model gives its rows' and its pull's derivatives along them and along
+        its own unknowns, and the pull's moment changes by d(R b)/ds x c + (R b) x dc/ds.
+        """
         if states.cables is not None:
             try:
                 return self._jacobian(states)
@@ -131,247 +228,44 @@ class _Residual:
                 pass
         return np.full((self.n_rows, self.n_unknowns), math.nan)
 
-    def evaluate(self, y, target, slack=()):
-        """(r(y), dr/dy): :meth:`residual` and :meth:`jacobian` at y (see the class's
-        ``_jacobian`` for the formulas)."""
-        states = self.states(y, target, slack)
-        return states.residual, self.jacobian(states)
-
-
-class GeometricoStaticResidual(_Residual):
-    """Residual r(y) and Jacobian dr/dy of the homogenized loss (Eq. 10) for one robot.
-
-    Parameters
-    ----------
-    robot : Robot
-    mu : float
-        Penalty weight of the static-equilibrium term (Table 1: 50), > 0.
-    """
-
-    def __init__(self, robot, mu=DEFAULT_MU):
-        if not np.isfinite(mu) or mu <= 0:
-            raise ValueError(f'mu must be finite and > 0, got {mu!r}')
-        self.robot = robot
-        self.mu = float(mu)
-        self.m = robot.m
-        self.n_unknowns = 6 + robot.m
-        self.n_rows = robot.m + 6
-        self._a = robot.exit_points
-        self._b = robot.attachment_points
-        self._r = robot.characteristic_length
-        # E0 A0 cable by cable, floats (one value or one per cable in the robot file).
-        self._eas = robot.per_cable(robot.axial_stiffness)
-        # Per cable, (swivel axis, pulley radius), or None for a fixed exit point.
-        self._pulleys = list(zip(robot.pulley_axes.tolist(), robot.per_cable(
-            robot.pulley_radius))) if robot.has_pulleys else [None] * robot.m
-        self._sw = np.sqrt(self.mu) / robot.weight
-        # Per-row scale of the wrench residual: forces / (m_E g), moments / (r m_E g).
-        self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
-        self._target_scale = np.concatenate([np.full(self.m, 1.0 / self._r),
-                                             -self._wscale])
-        # The per-message residual and stiffness work cable by cable in Python floats
-        # (see CatenaryResidual): the robot as floats.
-        self._cable_points = list(zip(self._b.tolist(), self._a.tolist()))
-        self._statics_scale = self._wscale.tolist()
-        self._weight = platform_weight(robot)
-
-    #: The active set may hold cables slack.
-    models_slack = True
-
-    def tensions(self, y, x, states=None):
-        """Platform-end and exit-end tensions of a solution y, N: both y[6:] here (one
-        array, twice; ``states`` is not needed)."""
-        tensions = y[6:]
-        return tensions, tensions
-
-    def unknowns(self, pose, tensions):
-        """The unknowns y for a pose and platform-end tensions: [pose; tensions]."""
-        return np.concatenate([pose, tensions])
-
-    def pulls(self, y):
-        """Per cable, a value > 0 when the cable pulls: its tension t_i."""
-        return y[6:]
-
-    def inverse_kinematics(self, pose, tensions):
-        """Lengths, balanced wrench and exit-end tensions for a pose and tensions.
-
-        Returns
-        -------
-        lengths : ndarray, shape (m,)
-            Unstrained lengths (Eqs. 3 and 7), m.
-        wrench : ndarray, shape (6,)
-            The wrench input [f; tau] (N, N m) those tensions balance at the pose.
-        exit_tensions : ndarray, shape (m,)
-            N (the tensions here).
-        """
-        return (actuated_lengths(self.robot, pose, tensions),
-                balanced_wrench(self.robot, pose, tensions), np.array(tensions, dtype=float))
-
-    def measurement_change(self, new, old, y, slack=()):
-        """First-order change of the residual at y when the target goes from old to new.
-
-        The residual is target + model(y) here, so it is new - old (rows of 2-D arrays
-        alike), but for the rows of the cables held ``slack``, which do not depend on it.
-        """
-        change = new - old
-        if slack:
-            change[..., list(slack)] = 0.0
-        return change
-
-    def report_jacobian(self, y):
-        """d[pose; tensions]/dy: the identity, shape (6 + m, 6 + m)."""
-        return np.eye(self.n_unknowns)
-
-    def stiffness(self, y, x, states=None):
-        """Stiffness of the solution y for the measurement x, shape (6, 6) (see
-        :func:`cdpr_fk_ros.equilibrium.stiffness_matrix`; tensions from the elastic law).
-
-        On the cables' geometry in ``states`` when they were computed at y's pose (a
-        solver's last step), so that the per-message check does not compute it again;
-        otherwise a residual at y computes it.
-        """
-        if states is None or states.key != y[:6].tobytes():
-            states = self.states(y, self.target(x))
-            if states.cables is None:               # a residual with no value
-                return np.full((6, 6), math.nan)
-        cables = []
-        for cable, actuated, ea in zip(states.cables, x[:self.m].tolist(), self._eas):
-            k = ea / actuated
-            cables.append(cable + (k, max(k * (cable[6] - actuated), 0.0)))
-        return straight_stiffness(cables, states.load)
-
-    def target(self, x):
-        """Constant part of the residual for one measurement.
-
-        Parameters
-        ----------
-        x : ndarray, shape (m + 6,)
-            [l_hat; f; tau]: measured actuated cable lengths (m), then the external wrench
-            on the platform at P, base frame (N, N m).
-
-        Returns
-        -------
-        ndarray, shape (m + 6,)
-            [l_hat / r ; sqrt(mu) w_e / (m_E g)] with w_e = [f; tau / r].
-        """
-        return x * self._target_scale
-
-    def _states(self, y, target, slack):
-        """The residual and, per cable, (R b_i, u_i, l_i) and over a pulley the turn rates
-        of u (:func:`cdpr_fk_ros.pulley.pulley_span`), cable by cable in Python floats (a
-        per-message path). NaN where it has no value (a cable of no length, t = -E0 A0)."""
-        m = self.m
-        values = y.tolist()
-        px, py, pz = values[:3]
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_elements(*values[3:6])
-        scale = -self._r
-        rows, cables = [], []
-        fx = fy = fz = mx = my = mz = 0.0
-        for ((bx, by, bz), (ax, ay, az)), t, goal, ea, pulley in zip(
-                self._cable_points, values[6:], target[:m].tolist(), self._eas,
-                self._pulleys):
-            arm_x = r00 * bx + r01 * by + r02 * bz
-            arm_y = r10 * bx + r11 * by + r12 * bz
-            arm_z = r20 * bx + r21 * by + r22 * bz
-            dx, dy, dz = px + arm_x - ax, py + arm_y - ay, pz + arm_z - az
-            if pulley is None:
-                length = math.sqrt(dx * dx + dy * dy + dz * dz)
-                ux, uy, uz = (dx / length, dy / length, dz / length) if length > 0.0 else \
-                    (math.nan,) * 3
-                cable = (arm_x, arm_y, arm_z, ux, uy, uz, length)
-            else:
-                # Over a swivel pulley: the length includes the arc, u leaves the tangent
-                # point, and the turn rates of u follow (:func:`pulley_span`).
-                span = pulley_span(dx, dy, dz, *pulley)
-                length, ux, uy, uz = span[:4]
-                cable = (arm_x, arm_y, arm_z, ux, uy, uz, length) + span[4:12]
-            fx += t * ux
-            fy += t * uy
-            fz += t * uz
-            mx += t * (arm_y * uz - arm_z * uy)
-            my += t * (arm_z * ux - arm_x * uz)
-            mz += t * (arm_x * uy - arm_y * ux)
-            rows.append(length / ((1.0 + t / ea) * scale) + goal)
-            cables.append(cable)
-        sums, load = (fx, fy, fz, mx, my, mz), None
-        if self._weight is not None:
-            arm = self._weight.arm((r00, r01, r02, r10, r11, r12, r20, r21, r22))
-            sums, load = self._weight.add_moment(sums, arm), self._weight.load(arm)
-        for i in slack:
-            rows[i] = values[6 + i] * self._sw
-        return CableStates(y, y[:6].tobytes(),
-                           np.array(rows + _statics(sums, self._statics_scale, target[m:])),
-                           cables, load, slack)
-
-    def evaluate(self, y, target, slack=()):
-        """Residual and Jacobian at y.
-
-        Parameters
-        ----------
-        y : ndarray, shape (6 + m,)
-            [x, y, z, roll, pitch, yaw, t_1..t_m] in m, rad and N.
-        target : ndarray, shape (m + 6,)
-            From :meth:`target`.
-        slack : tuple of int
-            The cables held slack (:func:`slack_cables`).
-
-        Returns
-        -------
-        residual : ndarray, shape (m + 6,)
-        jacobian : ndarray, shape (m + 6, 6 + m)
-            dr/dy.
-
-        Cable by cable in Python floats, on the residual's geometry (a noisy measurement
-        needs a Jacobian on every message): per cable, d(B - A)/ds is the identity for the
-        position and dR/dphi_k b for the angles, dl/ds = u . dd and du/ds = (dd - u (u .
-        dd)) / l.
-        """
-        return super().evaluate(y, target, slack)
-
     def _jacobian(self, states):
         y = states.y
-        m = self.m
-        n = 6 + m
-        inv_r = 1.0 / self._r
-        rows = []
+        m, n = self.m, self.n_unknowns
+        derivatives = self.model.derivatives
+        values = y.tolist()
+        rows = [[0.0] * n for _ in range(self.n_rows - 6)]
         statics = [[0.0] * n for _ in range(6)]
         fx, fy, fz, mx, my, mz = statics
-        for i, (cable, columns, t, ea) in enumerate(
-                zip(states.cables, _columns(self._b, y), y[6:].tolist(), self._eas)):
-            ax, ay, az, ux, uy, uz, length = cable[:7]
-            turns = cable[7:]
-            stretch = 1.0 / (1.0 + t / ea)
-            row = [0.0] * n
-            scale = -stretch * inv_r
+        for i, (cable, columns) in enumerate(zip(states.cables, _columns(self._b, y))):
+            ax, ay, az = cable[:3]
+            gradients, (k00, k01, k02, k10, k11, k12, k20, k21, k22), by_own, own_pulls, \
+                (cx, cy, cz) = derivatives(i, cable, values)
+            for k, ((gx, gy, gz), own_part) in enumerate(zip(gradients, by_own)):
+                row = rows[k * m + i]
+                row[:6] = [gx * qx + gy * qy + gz * qz for qx, qy, qz in columns]
+                for j, value in enumerate(own_part):
+                    row[6 + j * m + i] = value
             for j, (qx, qy, qz) in enumerate(columns):
-                dl = ux * qx + uy * qy + uz * qz
-                row[j] = dl * scale
-                # t du/ds, and its moment's change t (d(R b)/ds x u + (R b) x du/ds).
-                if turns:
-                    # Over a pulley u turns in its plane (w) and with the plane (e).
-                    wx, wy, wz, ex, ey, ez, span, rate = turns
-                    dw = t * (wx * qx + wy * qy + wz * qz) / span
-                    de = t * (ex * qx + ey * qy + ez * qz) * rate
-                    dux, duy, duz = dw * wx + de * ex, dw * wy + de * ey, dw * wz + de * ez
-                else:
-                    dux = t * (qx - ux * dl) / length
-                    duy = t * (qy - uy * dl) / length
-                    duz = t * (qz - uz * dl) / length
-                fx[j] += dux
-                fy[j] += duy
-                fz[j] += duz
-                mx[j] += ay * duz - az * duy
-                my[j] += az * dux - ax * duz
-                mz[j] += ax * duy - ay * dux
-                if j >= 3:
-                    mx[j] += t * (qy * uz - qz * uy)
-                    my[j] += t * (qz * ux - qx * uz)
-                    mz[j] += t * (qx * uy - qy * ux)
-            ti = 6 + i
-            row[ti] = length * stretch * stretch * (inv_r / ea)
-            rows.append(row)
-            fx[ti], fy[ti], fz[ti] = ux, uy, uz
-            mx[ti], my[ti], mz[ti] = ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux
+                # dc = K dd at fixed own unknowns.
+                dcx = k00 * qx + k01 * qy + k02 * qz
+                dcy = k10 * qx + k11 * qy + k12 * qz
+                dcz = k20 * qx + k21 * qy + k22 * qz
+                fx[j] += dcx
+                fy[j] += dcy
+                fz[j] += dcz
+                mx[j] += ay * dcz - az * dcy
+                my[j] += az * dcx - ax * dcz
+                mz[j] += ax * dcy - ay * dcx
+                if j >= 3:                      # the arm turns: d(R b)/ds x c
+                    mx[j] += qy * cz - qz * cy
+                    my[j] += qz * cx - qx * cz
+                    mz[j] += qx * cy - qy * cx
+            for j, (dcx, dcy, dcz) in enumerate(own_pulls):
+                col = 6 + j * m + i
+                fx[col], fy[col], fz[col] = dcx, dcy, dcz
+                mx[col] = ay * dcz - az * dcy
+                my[col] = az * dcx - ax * dcz
+                mz[col] = ax * dcy - ay * dcx
         for i in states.slack:
             rows[i] = [0.0] * n
             rows[i][6 + i] = self._sw
@@ -380,25 +274,104 @@ class GeometricoStaticResidual(_Residual):
         return np.array(rows + [[value * k for value in row]
                                 for row, k in zip(statics, self._statics_scale)])
 
+    def evaluate(self, y, target, slack=()):
+        """Residual and Jacobian at y.
 
-class CatenaryResidual(_Residual):
-    """Residual and Jacobian of the elastic-catenary model, homogenized as Eq. (10).
+        Parameters
+        ----------
+        y : ndarray, shape (n_unknowns,)
+            [x, y, z, roll, pitch, yaw, then each cable's own unknowns] in m, rad and N.
+        target : ndarray, shape (m + 6,)
+            From :meth:`target`.
+        slack : tuple of int
+            The cables held slack (:func:`slack_cables`).
 
-    Unknowns y = [s; H; V] (6 + 2m): the pose and, per cable, the horizontal and vertical
-    components of its force on the platform at B (:mod:`cdpr_fk_ros.catenary`). Residual,
-    2m + 6 rows, a square system:
+        Returns
+        -------
+        residual : ndarray, shape (n_rows,)
+        jacobian : ndarray, shape (n_rows, n_unknowns)
+            dr/dy (a noisy measurement needs one on every message).
+        """
+        states = self.states(y, target, slack)
+        return states.residual, self.jacobian(states)
 
-        [ (rho_i(s) - x_i(H, V, L0)) / r ;  (z_BA,i(s) - z_i(H, V, L0)) / r ;
-          sqrt(mu) (w_e - [sum c_i; sum (R b_i) x c_i / r]) / (m_E g) ],
+    def stiffness(self, y, x, states=None):
+        """Stiffness of the solution y for the measurement x, shape (6, 6): the Hessian of
+        the cables' energy (see :func:`cdpr_fk_ros.equilibrium.stiffness_matrix`).
 
-    rho_i the horizontal distance from B_i to A_i, z_BA,i the height of A_i above B_i, and
-    c_i = H_i e_i' - V_i z_hat the cable's pull (minus its force on the platform; e_i' the
-    horizontal unit vector from A_i towards B_i). The lengths enter through the catenary,
-    so the target keeps them as they are: [L0; sqrt(mu) w_e / (m_E g)]. A cable over a
-    vertical-axis swivel pulley has A_i = D_i, where it meets the pulley, and the effective
-    span from B_i to D_i, arc and tangent point included, in place of (x_i, z_i)
-    (:func:`cdpr_fk_ros.catenary_pulley.pulley_catenary_span`); its L0 is the unstrained
-    length from D_i to B_i.
+        On the cable states of ``states`` when they were computed at y and these lengths
+        (a solver's last step), so that the per-message check does not compute them
+        again; otherwise a residual at y computes them.
+        """
+        if states is None or states.key != self._key(y, x):
+            states = self.states(y, self.target(x))
+        if states.cables is None:                   # a residual with no value
+            return np.full((6, 6), math.nan)
+        return self.model.stiffness(states.cables, x[:self.m], states.load)
+
+    def tensions(self, y, x, states=None):
+        """Platform-end and exit-end tensions of a solution y for the measurement x, N
+        (from ``states`` when it was computed at y and these lengths)."""
+        if states is not None and states.key != self._key(y, x):
+            states = None
+        if states is None and getattr(self.model, '_pulley_cables', None):
+            states = self.states(y, self.target(x))
+        return self.model.end_tensions(y, x[:self.m],
+                                       None if states is None else states.cables)
+
+    def unknowns(self, pose, tensions):
+        """The unknowns y for a pose and platform-end tensions (the model's)."""
+        return self.model.unknowns_for(pose, tensions)
+
+    def pulls(self, y):
+        """Per cable, a value > 0 when the cable pulls (t_i; H_i)."""
+        return self.model.pulls(y)
+
+    def report_jacobian(self, y):
+        """d[pose; tensions]/dy, shape (6 + m, n_unknowns)."""
+        return self.model.report_jacobian(y)
+
+    def measurement_change(self, new, old, y, slack=()):
+        """First-order change of the residual at y when the target goes from old to new
+        (rows of 2-D arrays alike), the cables ``slack`` held slack."""
+        return self.model.measurement_change(new, old, y, slack)
+
+    def inverse_kinematics(self, pose, tensions):
+        """Lengths, balanced wrench and exit-end tensions for a pose and platform-end
+        tensions.
+
+        Returns
+        -------
+        lengths : ndarray, shape (m,)
+            Unstrained lengths, m.
+        wrench : ndarray, shape (6,)
+            The wrench input [f; tau] (N, N m) those tensions balance at the pose.
+        exit_tensions : ndarray, shape (m,)
+            N.
+        """
+        return self.model.inverse_kinematics(pose, tensions)
+
+
+class GeometricoStaticResidual(CableResidual):
+    """The straight elastic cables' residual (:class:`cdpr_fk_ros.cable_models.
+    StraightCable`): y = [s; t], rows [(l_hat - xi(s, t)) / r; statics].
+
+    Parameters
+    ----------
+    robot : Robot
+        Its cables taken as straight, whatever its ``cable_model``.
+    mu : float
+    """
+
+    def __init__(self, robot, mu=DEFAULT_MU):
+        super().__init__(robot, mu, StraightCable(robot))
+
+
+class CatenaryResidual(CableResidual):
+    """The sagging cables' residual (:class:`cdpr_fk_ros.cable_models.CatenaryCable`):
+    y = [s; H; V], rows [(rho - x) / r; (z_BA - z) / r; statics]. The lengths enter
+    through the catenary, so the target keeps them as they are: [L0; sqrt(mu) w_e /
+    (m_E g)].
 
     Parameters
     ----------
@@ -410,304 +383,9 @@ class CatenaryResidual(_Residual):
     def __init__(self, robot, mu=DEFAULT_MU):
         if not np.isfinite(mu) or mu <= 0:
             raise ValueError(f'mu must be finite and > 0, got {mu!r}')
-        if robot.cable_model != 'catenary':
-            raise ValueError(f'CatenaryResidual needs a catenary robot, got {robot.cable_model}')
-        self.robot = robot
-        self.mu = float(mu)
-        self.m = m = robot.m
-        self.n_unknowns = 6 + 2 * m
-        self.n_rows = 2 * m + 6
-        self._a = robot.exit_points
-        self._b = robot.attachment_points
-        self._r = robot.characteristic_length
-        self._ea = robot.axial_stiffness
-        self._w = robot.cable_weight
-        # w and E0 A0 cable by cable, floats.
-        self._cable_constants = list(zip(robot.per_cable(robot.cable_weight),
-                                         robot.per_cable(robot.axial_stiffness)))
-        self._sw = np.sqrt(self.mu) / robot.weight
-        self._wscale = -self._sw * np.array([1.0, 1.0, 1.0] + [1.0 / self._r] * 3)
-        self._target_scale = np.concatenate([np.ones(m), -self._wscale])
-        self._diag = np.arange(m)
-        # The per-message residual, stiffness and length rates work cable by cable in
-        # Python floats (:func:`cdpr_fk_ros.catenary.cable_span`): the robot as floats.
-        self._cable_points = list(zip(self._b.tolist(), self._a.tolist()))
-        self._statics_scale = self._wscale.tolist()
-        self._weight = platform_weight(robot)
-        # Per cable, (r, sigma) of its vertical-axis swivel pulley, or None for a fixed exit
-        # point (:mod:`cdpr_fk_ros.catenary_pulley`); the indices of those with a pulley.
-        constants = pulley_constants(robot) or [(0.0, 1.0)] * m
-        self._pulleys = [None if radius == 0.0 else (radius, sigma)
-                         for radius, sigma in constants]
-        self._pulley_cables = [i for i, pulley in enumerate(self._pulleys) if pulley]
-
-    #: A slack catenary cable (one that piles up or hangs free) is not modelled: every
-    #: method's ``slack`` is ().
-    models_slack = False
-
-    def target(self, x):
-        """[L0; sqrt(mu) w_e / (m_E g)], shape (m + 6,), for x = [lengths; f; tau]."""
-        return x * self._target_scale
-
-    def tensions(self, y, x, states=None):
-        """Platform-end and exit-end tensions of a solution y for the measurement x, N
-        (those of ``states`` when it was computed at y and these lengths)."""
-        m = self.m
-        if states is not None and states.key == y.tobytes() + x[:m].tobytes():
-            return np.array(states.platform_end), np.array(states.exit_end)
-        if self._pulley_cables:                 # the exit end is at T: the catenaries'
-            states = self.states(y, self.target(x))
-            return np.array(states.platform_end), np.array(states.exit_end)
-        h, v = y[6:6 + m], y[6 + m:]
-        return np.hypot(h, v), np.hypot(h, v + self._w * x[:m])
-
-    def unknowns(self, pose, tensions):
-        """Unknowns y for a pose and platform-end tensions, the force along the chord from
-        B to A (a first guess: the sag turns it), at least 1 % of m_E g / m (a catenary
-        cable always pulls)."""
-        tensions = np.maximum(tensions, 0.01 * self.robot.weight / self.m)
-        d = self._vectors(np.asarray(pose, dtype=float))
-        chord = np.linalg.norm(d, axis=1)
-        rho = np.hypot(d[:, 0], d[:, 1])
-        return np.concatenate([pose, tensions * rho / chord, -tensions * d[:, 2] / chord])
-
-    def pulls(self, y):
-        """Per cable, a value > 0 when the cable pulls: H_i."""
-        return y[6:6 + self.m]
-
-    def inverse_kinematics(self, pose, tensions):
-        """Lengths, balanced wrench and exit-end tensions for a pose and platform-end
-        tensions (:func:`cdpr_fk_ros.catenary.inverse_kinematics`).
-
-        Returns
-        -------
-        lengths : ndarray, shape (m,)
-            L0, m.
-        wrench : ndarray, shape (6,)
-            [sum c_i; sum (R b_i) x c_i] less the weight's moment about P, N and N m: the
-            wrench input they balance.
-        exit_tensions : ndarray, shape (m,)
-            N.
-        """
-        pose = np.asarray(pose, dtype=float)
-        rotation = rotation_matrix(pose[3], pose[4], pose[5])
-        arms = self._b @ rotation.T
-        d = arms + (pose[:3] - self._a)
-        rho = np.hypot(d[:, 0], d[:, 1])
-        lengths, h, v = inverse_kinematics(rho, -d[:, 2], tensions, self._w, self._ea)
-        exit_tensions = np.hypot(h, v + self._w * lengths)
-        for i in self._pulley_cables:
-            # Over a pulley: the span from B to D is the effective one, and the exit-end
-            # tension the one at T (which the arc carries to the winch).
-            weight, ea = self._cable_constants[i]
-            lengths[i], h[i], v[i] = pulley_inverse_kinematics(
-                rho[i], -d[i, 2], float(tensions[i]), weight, ea, *self._pulleys[i])
-            exit_tensions[i] = pulley_catenary_span(h[i], v[i], lengths[i], weight, ea,
-                                                    *self._pulleys[i])[7]
-        pulls = np.column_stack([d[:, :2] * (h / rho)[:, None], -v])
-        wrench = np.concatenate([pulls.sum(axis=0), np.cross(arms, pulls).sum(axis=0)
-                                 - weight_moment(self.robot, pose)])
-        return lengths, wrench, exit_tensions
-
-    def _vectors(self, pose):
-        rotation = rotation_matrix(pose[3], pose[4], pose[5])
-        return pose[:3] + self._b @ rotation.T - self._a
-
-    def _states(self, y, target, slack):
-        """The residual and, per cable, (R b_i, e_i, rho_i, H_i, V_i, flexibility), its
-        tensions at both ends, the weight's load (or None) and over pulleys {cable: F_zH}
-        (the flexibility's F_xV is in the cable's tuple), cable by cable in Python floats
-        (a per-message path)."""
-        m = self.m
-        values = y.tolist()
-        px, py, pz = values[:3]
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_elements(*values[3:6])
-        inv_r = 1.0 / self._r
-        runs, rises, cables, platform_end, exit_end = [], [], [], [], []
-        crossed = {}
-        fx = fy = fz = mx = my = mz = 0.0
-        for i, (((bx, by, bz), (ax, ay, az)), h, v, length, (weight, ea), pulley) in enumerate(
-                zip(self._cable_points, values[6:6 + m], values[6 + m:], target[:m].tolist(),
-                    self._cable_constants, self._pulleys)):
-            if pulley is None:
-                x, z, f00, f01, f11, tb, ta = cable_span(h, v, length, weight, ea)
-            else:
-                # Over a swivel pulley: the effective span from B to D (arc and tangent
-                # point included) and its flexibility, whose F_zH is kept apart.
-                x, z, f00, f01, crossed[i], f11, tb, ta = pulley_catenary_span(
-                    h, v, length, weight, ea, *pulley)[:8]
-            arm_x = r00 * bx + r01 * by + r02 * bz
-            arm_y = r10 * bx + r11 * by + r12 * bz
-            arm_z = r20 * bx + r21 * by + r22 * bz
-            dx, dy = px + arm_x - ax, py + arm_y - ay
-            rho = math.hypot(dx, dy)
-            ex, ey = (dx / rho, dy / rho) if rho > 0.0 else (math.nan, math.nan)
-            cx, cy = h * ex, h * ey
-            # The pull c = [H e; -V] and its moment (R b) x c.
-            fx += cx
-            fy += cy
-            fz -= v
-            mx -= arm_y * v + arm_z * cy
-            my += arm_z * cx + arm_x * v
-            mz += arm_x * cy - arm_y * cx
-            runs.append((rho - x) * inv_r)
-            rises.append((az - pz - arm_z - z) * inv_r)
-            cables.append((arm_x, arm_y, arm_z, ex, ey, rho, h, v, f00, f01, f11))
-            platform_end.append(tb)
-            exit_end.append(ta)
-        sums, load = (fx, fy, fz, mx, my, mz), None
-        if self._weight is not None:
-            arm = self._weight.arm((r00, r01, r02, r10, r11, r12, r20, r21, r22))
-            sums, load = self._weight.add_moment(sums, arm), self._weight.load(arm)
-        return CableStates(
-            y, y.tobytes() + target[:m].tobytes(),
-            np.array(runs + rises + _statics(sums, self._statics_scale, target[m:])),
-            cables, load, (), platform_end, exit_end, crossed)
-
-    def evaluate(self, y, target, slack=()):
-        """Residual and Jacobian at y.
-
-        Parameters
-        ----------
-        y : ndarray, shape (6 + 2m,)
-            [x, y, z, roll, pitch, yaw, H_1..H_m, V_1..V_m] in m, rad and N.
-        target : ndarray, shape (m + 6,)
-            From :meth:`target`.
-
-        Returns
-        -------
-        residual : ndarray, shape (2m + 6,)
-        jacobian : ndarray, shape (2m + 6, 6 + 2m)
-            dr/dy.
-
-        Cable by cable in Python floats, on the residual's cable states (a noisy
-        measurement needs a Jacobian on every message). Per cable, d(B - A)/ds is the
-        identity for the position and dR/dphi_k b for the angles; rho and e follow from its
-        horizontal part, the height of A above B from its vertical one, and the pull
-        c = [H e; -V] and its moment (R b) x c from both.
-        """
-        return super().evaluate(y, target, slack)
-
-    def _jacobian(self, states):
-        y = states.y
-        m = self.m
-        n = 6 + 2 * m
-        inv_r = 1.0 / self._r
-        runs, rises = [], []
-        statics = [[0.0] * n for _ in range(6)]
-        fx, fy, fz, mx, my, mz = statics
-        for i, ((ax, ay, az, ex, ey, rho, h, v, f00, f01, f11), columns) in enumerate(
-                zip(states.cables, _columns(self._b, y))):
-            run, rise = [0.0] * n, [0.0] * n
-            cz = -v
-            for j, (qx, qy, qz) in enumerate(columns):
-                drho = ex * qx + ey * qy
-                run[j] = drho * inv_r
-                rise[j] = -qz * inv_r
-                # dc/ds = H de/ds, de/ds = (I - e e^T) dd_xy / rho; its moment's change
-                # d(R b)/ds x c + (R b) x dc/ds (the first only for the angles).
-                dcx = h * (qx - ex * drho) / rho
-                dcy = h * (qy - ey * drho) / rho
-                fx[j] += dcx
-                fy[j] += dcy
-                mx[j] -= az * dcy
-                my[j] += az * dcx
-                mz[j] += ax * dcy - ay * dcx
-                if j >= 3:
-                    mx[j] += qy * cz - qz * h * ey
-                    my[j] += qz * h * ex - qx * cz
-                    mz[j] += h * (qx * ey - qy * ex)
-            hi, vi = 6 + i, 6 + m + i
-            run[hi], run[vi], rise[hi], rise[vi] = (-f00 * inv_r, -f01 * inv_r, -f01 * inv_r,
-                                                    -f11 * inv_r)
-            runs.append(run)
-            rises.append(rise)
-            # dc/dH = [e; 0] and dc/dV = -z_hat, with their moments (R b) x dc.
-            fx[hi], fy[hi], mx[hi], my[hi], mz[hi] = ex, ey, -az * ey, az * ex, ax * ey - ay * ex
-            fz[vi], mx[vi], my[vi] = -1.0, -ay, ax
-        for i, crossed in states.crossed.items():      # over a pulley: F_zH, not F_xV
-            rises[i][6 + i] = -crossed * inv_r
-        if self._weight is not None:
-            self._weight.add_jacobian(statics, y)
-        return np.array(runs + rises + [[value * k for value in row]
-                                        for row, k in zip(statics, self._statics_scale)])
-
-    def measurement_change(self, new, old, y, slack=()):
-        """First-order change of the residual at y when the target goes from old to new.
-
-        The statics rows change by new - old; the span rows by -(dx, dz)/dL0 dL0 / r
-        (:func:`cdpr_fk_ros.catenary.length_rate`).
-        """
-        m = self.m
-        if new.ndim == old.ndim == y.ndim == 1:          # one measurement: per message
-            diff = (new - old).tolist()
-            values = y.tolist()
-            scale = -self._r
-            runs, rises = [], []
-            for h, v, length, change, (weight, ea), pulley in zip(
-                    values[6:6 + m], values[6 + m:], old[:m].tolist(), diff,
-                    self._cable_constants, self._pulleys):
-                if pulley is not None:          # d(x_eff, z_eff)/dL0 over the pulley
-                    rate_x, rate_z = pulley_catenary_span(h, v, length, weight, ea,
-                                                          *pulley)[8:10]
-                else:
-                    try:
-                        rate_x, rate_z = length_rate(h, v, length, weight, ea)
-                    except ZeroDivisionError:       # H = V_A = 0: no tangent
-                        rate_x = rate_z = math.nan
-                change /= scale
-                runs.append(rate_x * change)
-                rises.append(rate_z * change)
-            return np.array(runs + rises + diff[m:])
-        new2, old2, y2 = np.atleast_2d(new, old, y)
-        if self._pulley_cables:                 # row by row, as one measurement each
-            n = max(len(new2), len(old2), len(y2))
-            rows = [np.broadcast_to(a, (n, a.shape[1])) for a in (new2, old2, y2)]
-            out = np.array([self.measurement_change(*row, slack) for row in zip(*rows)])
-            return out[0] if np.ndim(old) == 1 and np.ndim(y) == 1 else out
-        rate_x, rate_z = length_rate(y2[:, 6:6 + m], y2[:, 6 + m:], old2[:, :m], self._w,
-                                     self._ea)
-        change = (new2 - old2)[:, :m] / -self._r
-        out = np.concatenate([rate_x * change, rate_z * change, (new2 - old2)[:, m:]],
-                             axis=1)
-        return out[0] if np.ndim(old) == 1 and np.ndim(y) == 1 else out
-
-    def report_jacobian(self, y):
-        """d[pose; tensions]/dy, shape (6 + m, 6 + 2m): T = sqrt(H^2 + V^2)."""
-        m = self.m
-        h, v = y[6:6 + m], y[6 + m:]
-        tension = np.hypot(h, v)
-        out = np.zeros((6 + m, 6 + 2 * m))
-        out[:6, :6] = np.eye(6)
-        out[6 + self._diag, 6 + self._diag] = h / tension
-        out[6 + self._diag, 6 + m + self._diag] = v / tension
-        return out
-
-    def stiffness(self, y, x, states=None):
-        """Stiffness of the solution y for the measurement x, shape (6, 6): the Hessian of
-        the cables' energy at its forces (:class:`cdpr_fk_ros.equilibrium.CatenaryState`).
-
-        On the geometry and the flexibility of ``states`` when they were computed at this
-        y and these lengths (a solver's last step), so that the per-message check does not
-        compute the catenaries again; otherwise a residual at y computes them.
-        """
-        m = self.m
-        if states is None or states.key != y.tobytes() + x[:m].tobytes():
-            states = self.states(y, self.target(x))
-        if states.cables is None:                   # a residual with no value
-            return np.full((6, 6), math.nan)
-        cables, crossed = states.cables, states.crossed
-        if crossed:
-            # Over a pulley the flexibility's F_xV and F_zH differ by ~ w / EA of them
-            # (the arc's neglected weight): the stiffness takes their mean.
-            cables = [cable if i not in crossed else
-                      cable[:9] + (0.5 * (cable[9] + crossed[i]), cable[10])
-                      for i, cable in enumerate(cables)]
-        return catenary_stiffness(cables, states.load)
+        super().__init__(robot, mu, CatenaryCable(robot))
 
 
 def make_residual(robot, mu=DEFAULT_MU):
     """The residual of the robot's cable model: straight elastic or catenary."""
-    if robot.cable_model == 'catenary':
-        return CatenaryResidual(robot, mu)
-    return GeometricoStaticResidual(robot, mu)
+    return CableResidual(robot, mu)

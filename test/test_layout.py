@@ -11,7 +11,8 @@ from conftest import ROOT
 PACKAGE = ROOT / 'cdpr_fk_ros'
 #: The ROS-free core: the robot, its models, the statics, the uncertainty and the sensors,
 #: the reference paths and the CSV column names that the nodes use too.
-CORE = {'__init__', 'admissibility', 'branches', 'catenary', 'catenary_pulley', 'columns',
+CORE = {'__init__', 'admissibility', 'branches', 'cable_models', 'catenary', 'catenary_pulley',
+        'columns',
         'dynamics', 'equilibrium', 'fusion', 'kinematics', 'learned', 'motion', 'pathfile',
         'pulley', 'residual', 'robot', 'rotation', 'sensors', 'trajectory', 'uncertainty',
         'workspace'}
