@@ -5,6 +5,8 @@ the core, because the nodes log and read them too (:mod:`cdpr_fk_ros.ros.recordi
 :mod:`cdpr_fk_ros.ros.winch_sim`, the parameter tables of :mod:`cdpr_fk_ros.ros.contract`).
 """
 
+from collections.abc import Collection
+
 WRENCH_COLUMNS = ('fx', 'fy', 'fz', 'tx', 'ty', 'tz')
 POSE_COLUMNS = ('x', 'y', 'z', 'roll', 'pitch', 'yaw')
 TIME_COLUMN = 'time'
@@ -17,32 +19,32 @@ SENSOR_KINDS = ('imu', 'loads', 'swivels')
 FUSION_COLUMNS = ('chi2', 'chi2_dof', 'chi2_p', 'suspect')
 
 
-def length_columns(m):
+def length_columns(m: int) -> list[str]:
     """``l_1..l_m``."""
     return [f'l_{i + 1}' for i in range(m)]
 
 
-def tension_columns(m):
+def tension_columns(m: int) -> list[str]:
     """``t_1..t_m``."""
     return [f't_{i + 1}' for i in range(m)]
 
 
-def exit_tension_columns(m):
+def exit_tension_columns(m: int) -> list[str]:
     """``te_1..te_m``."""
     return [f'te_{i + 1}' for i in range(m)]
 
 
-def load_columns(m):
+def load_columns(m: int) -> list[str]:
     """``load_1..load_m``."""
     return [f'load_{i + 1}' for i in range(m)]
 
 
-def measured_swivel_columns(m):
+def measured_swivel_columns(m: int) -> list[str]:
     """``meas_swivel_1..meas_swivel_m``."""
     return [f'meas_swivel_{i + 1}' for i in range(m)]
 
 
-def sensor_columns(m, kinds=SENSOR_KINDS):
+def sensor_columns(m: int, kinds: Collection[str] = SENSOR_KINDS) -> list[str]:
     """The columns of the sensors ``kinds`` (a subset of :data:`SENSOR_KINDS`), in order."""
     unknown = [kind for kind in kinds if kind not in SENSOR_KINDS]
     if unknown:
@@ -53,12 +55,12 @@ def sensor_columns(m, kinds=SENSOR_KINDS):
     return [name for kind in SENSOR_KINDS if kind in kinds for name in columns[kind]]
 
 
-def log_columns(m):
+def log_columns(m: int) -> list[str]:
     """Columns of a calibration log: ``l_1..l_m, fx..tz, time``, then :func:`sensor_columns`."""
     return length_columns(m) + list(WRENCH_COLUMNS) + [TIME_COLUMN] + sensor_columns(m)
 
 
-def output_columns(m):
+def output_columns(m: int) -> list[str]:
     """Columns of the bench output."""
     return list(POSE_COLUMNS) + tension_columns(m) + exit_tension_columns(m) + [
         'solve_time_s', 'iterations', 'loss', 'converged', 'slack', 'stability_margin',
@@ -68,6 +70,6 @@ def output_columns(m):
         list(FUSION_COLUMNS)
 
 
-def swivel_columns(m):
+def swivel_columns(m: int) -> list[str]:
     """``swivel_1..swivel_m``."""
     return [f'swivel_{i + 1}' for i in range(m)]

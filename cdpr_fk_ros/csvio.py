@@ -47,10 +47,15 @@ update there (NaN for lm); ``swivel_1..swivel_m`` are the swivel pulleys' angles
 chi^2).
 """
 
+from __future__ import annotations
+
+from collections.abc import Iterable
 import csv
 import math
+from typing import Any, TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from .kinematics import readings_from_actuated
 # The column names and the path-file reader are the core's (the nodes use them); imported
@@ -62,9 +67,14 @@ from .columns import (exit_tension_columns, FUSION_COLUMNS, IMU_FORCE_COLUMNS,  
                       TIME_COLUMN, WRENCH_COLUMNS)
 from .pathfile import (CsvFormatError, PathRow, read_path_csv,  # noqa: F401
                        read_sensor_columns, SensorColumns)
+from .typing_ import StrPath
+
+if TYPE_CHECKING:
+    from .robot import Robot
+    from .trajectory import GroundTruthPath
 
 
-def write_path_csv(filename, robot, path):
+def write_path_csv(filename: StrPath, robot: Robot, path: GroundTruthPath) -> None:
     """Write a :class:`~cdpr_fk_ros.trajectory.GroundTruthPath` in the input format, with truth,
     then ``time`` for a timed path and its sensor columns.
 
@@ -82,14 +92,14 @@ def write_path_csv(filename, robot, path):
     header += list(path.sensor_columns)
     table += [np.asarray(values, dtype=float)[:, None]
               for values in path.sensor_columns.values()]
-    table = np.hstack(table)
+    cells = np.hstack(table)
     with open(filename, 'w', newline='', encoding='utf-8') as stream:
         writer = csv.writer(stream)
         writer.writerow(header)
-        writer.writerows([[repr(float(v)) for v in row] for row in table])
+        writer.writerows([[repr(float(v)) for v in row] for row in cells])
 
 
-def write_results_csv(filename, m, results):
+def write_results_csv(filename: StrPath, m: int, results: Iterable[Any]) -> None:
     """Write solve results (:class:`~cdpr_fk_ros.estimator.SolveResult`) in the output format."""
     with open(filename, 'w', newline='', encoding='utf-8') as stream:
         writer = csv.writer(stream)
@@ -111,7 +121,7 @@ def write_results_csv(filename, m, results):
                                          else result.swivel_angles)] + _fusion_cells(result))
 
 
-def _fusion_cells(result):
+def _fusion_cells(result: Any) -> list[Any]:
     """The fused solve's columns: NaN, 0, NaN, '' without sensor rows or an estimate."""
     fusion = result.fusion
     if fusion is None or not result.converged:
@@ -119,7 +129,7 @@ def _fusion_cells(result):
     return [repr(float(fusion.chi2)), int(fusion.dof), repr(float(fusion.p)), fusion.suspect]
 
 
-def read_results_csv(filename):
+def read_results_csv(filename: StrPath) -> dict[str, npt.NDArray[Any]]:
     """Read a bench output file into a dict of column name -> ndarray.
 
     The ``slack`` and ``suspect`` columns stay text (ndarrays of str); every other column

@@ -31,11 +31,19 @@ paper's 5.6 kg platform and 0.5 degree), and turns the arm R c. See docs/method.
 "Quasi-dynamic statics", for what that does to the pose.
 """
 
-from typing import NamedTuple
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any, NamedTuple, TYPE_CHECKING
 
 import numpy as np
 
 from .kinematics import rotation_matrix
+from .typing_ import ArrayLike, FloatArray, Vector
+
+if TYPE_CHECKING:
+    from .robot import Robot
+    from .sensors import Sensors
 
 
 class InertialWrench(NamedTuple):
@@ -49,16 +57,17 @@ class InertialWrench(NamedTuple):
         N^2, N^2 m, N^2 m^2: first order in the IMU's noise.
     """
 
-    wrench: np.ndarray
-    covariance: np.ndarray
+    wrench: FloatArray
+    covariance: FloatArray
 
 
-def gravity_vector(robot):
+def gravity_vector(robot: Robot) -> FloatArray:
     """g_vec = (0, 0, -g), m/s^2, base frame, ndarray (3,)."""
     return np.array([0.0, 0.0, -robot.gravity])
 
 
-def point_acceleration(acceleration, arm, angular_velocity, angular_acceleration):
+def point_acceleration(acceleration: ArrayLike, arm: Vector, angular_velocity: ArrayLike,
+                       angular_acceleration: Vector) -> FloatArray:
     """a + alpha x r + omega x (omega x r): the acceleration of a point at ``arm`` r (m,
     base frame) from one whose acceleration is ``acceleration`` (m/s^2), on a body turning
     at omega (rad/s) with alpha (rad/s^2), all base frame, ndarray (3,)."""
@@ -67,13 +76,15 @@ def point_acceleration(acceleration, arm, angular_velocity, angular_acceleration
             + _cross(angular_acceleration, arm) + _cross(omega, _cross(omega, arm)))
 
 
-def body_inertia(rotation, inertia):
+def body_inertia(rotation: FloatArray, inertia: ArrayLike) -> FloatArray:
     """I_b = R I R^T, kg m^2, ndarray (3, 3), for I about G in the platform frame."""
     return rotation @ np.asarray(inertia, dtype=float) @ rotation.T
 
 
-def motion_wrench(robot, pose, acceleration, angular_velocity=None,
-                  angular_acceleration=None, inertia=None):
+def motion_wrench(robot: Robot, pose: ArrayLike, acceleration: ArrayLike,
+                  angular_velocity: ArrayLike | None = None,
+                  angular_acceleration: ArrayLike | None = None,
+                  inertia: ArrayLike | None = None) -> FloatArray:
     """The inertial wrench of a known motion, to add to the wrench input, ndarray (6,).
 
     [-m a_G; (R c) x (-m a_G) - (I_b alpha + omega x I_b omega)] at P, base frame, N and
@@ -105,20 +116,22 @@ def motion_wrench(robot, pose, acceleration, angular_velocity=None,
     return np.concatenate([force, moment])
 
 
-def _cross(a, b):
+def _cross(a: Iterable[float], b: Iterable[float]) -> FloatArray:
     """a x b of two 3-vectors, ndarray (3,) (np.cross costs 20 times as much)."""
     a0, a1, a2 = (float(v) for v in a)
     b0, b1, b2 = (float(v) for v in b)
     return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
-def _cross_matrix(v):
+def _cross_matrix(v: Vector) -> FloatArray:
     """[v]x, shape (3, 3): [v]x u = v x u."""
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
-def inertial_wrench(robot, sensors, pose, specific_force, angular_velocity=None,
-                    angular_acceleration=None, angular_acceleration_stddev=0.0):
+def inertial_wrench(robot: Robot, sensors: Sensors, pose: ArrayLike, specific_force: ArrayLike,
+                    angular_velocity: ArrayLike | None = None,
+                    angular_acceleration: ArrayLike | None = None,
+                    angular_acceleration_stddev: float = 0.0) -> InertialWrench:
     """The inertial wrench that an IMU's readings imply, with its covariance.
 
     Add ``wrench`` to the model's wrench input (:func:`cdpr_fk_ros.kinematics.wrench_input`)
@@ -176,7 +189,7 @@ def inertial_wrench(robot, sensors, pose, specific_force, angular_velocity=None,
     arm_cross = _cross_matrix(arm)
     d_force = {'f': -mass * to_base,
                'alpha': -mass * _cross_matrix(r) @ to_base}
-    d_moment = {}
+    d_moment: dict[str, Any] = {}
     if omega_imu is not None:
         # d/d omega of omega x (omega x r) = (omega . r) I + omega r^T - 2 r omega^T.
         d_force['omega'] = mass * ((omega @ r) * np.eye(3) + np.outer(omega, r)
@@ -196,8 +209,9 @@ def inertial_wrench(robot, sensors, pose, specific_force, angular_velocity=None,
     return InertialWrench(wrench, covariance)
 
 
-def imu_readings(robot, sensors, pose, acceleration, angular_velocity,
-                 angular_acceleration):
+def imu_readings(robot: Robot, sensors: Sensors, pose: ArrayLike, acceleration: ArrayLike,
+                 angular_velocity: ArrayLike, angular_acceleration: Vector
+                 ) -> tuple[FloatArray, FloatArray]:
     """What a perfect IMU reads on a platform in motion: its specific force and rate.
 
     Parameters
@@ -227,7 +241,7 @@ def imu_readings(robot, sensors, pose, acceleration, angular_velocity,
             to_base.T @ np.asarray(angular_velocity, dtype=float))
 
 
-def _vector(name, value):
+def _vector(name: str, value: ArrayLike) -> FloatArray:
     value = np.asarray(value, dtype=float)
     if value.shape != (3,) or not np.isfinite(value).all():
         raise ValueError(f'{name} must be 3 finite numbers, got {value.tolist()!r}')

@@ -24,7 +24,12 @@ start also runs the seed search and reports the lowest in energy, as a cold star
 the map does; elsewhere the map's answer stands.
 """
 
+from typing import Any
+
 import numpy as np
+import numpy.typing as npt
+
+from .typing_ import ArrayLike, FloatArray
 
 #: Corrector updates allowed from the predicted pose and the statics' tensions (step 1).
 LEARNED_ITERATIONS = 12
@@ -47,7 +52,8 @@ class LearnedSites:
         The network's input normalization: distances are taken in its units.
     """
 
-    def __init__(self, inputs, multiple, x_ref, x_scale):
+    def __init__(self, inputs: ArrayLike, multiple: ArrayLike, x_ref: ArrayLike,
+                 x_scale: ArrayLike) -> None:
         self.inputs = np.array(inputs, dtype=float)
         self.multiple = np.array(multiple, dtype=bool)
         if self.inputs.ndim != 2 or self.multiple.shape != (len(self.inputs),):
@@ -60,7 +66,7 @@ class LearnedSites:
         # when there are none (the usual case).
         self.any = bool(self.multiple.any())
 
-    def near_multiple(self, x):
+    def near_multiple(self, x: FloatArray) -> bool:
         """True when one of the NEIGHBOURS nearest training inputs to x had several
         stable equilibria."""
         if not self.any:
@@ -71,11 +77,11 @@ class LearnedSites:
         nearest = np.argpartition(distances, k - 1)[:k]
         return bool(self.multiple[nearest].any())
 
-    def arrays(self):
+    def arrays(self) -> dict[str, npt.NDArray[Any]]:
         """For the weights file: ``sites`` and ``sites_multiple``."""
         return {'sites': self.inputs, 'sites_multiple': self.multiple}
 
     @property
-    def share_multiple(self):
+    def share_multiple(self) -> float:
         """The share of training measurements with several stable equilibria."""
         return float(self.multiple.mean()) if len(self.multiple) else 0.0

@@ -9,8 +9,10 @@ their second difference, and reported as a fraction of g: at 0.01 g the inertial
 
 import numpy as np
 
+from .typing_ import ArrayLike, FloatArray
 
-def second_difference_acceleration(times, positions):
+
+def second_difference_acceleration(times: ArrayLike, positions: ArrayLike) -> FloatArray:
     """The acceleration of three positions at three times (second divided difference).
 
     Parameters

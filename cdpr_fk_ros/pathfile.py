@@ -4,6 +4,8 @@ In the core because the simulator node plays path files (:mod:`cdpr_fk_ros.ros.w
 as the bench and the trainer read them.
 """
 
+from __future__ import annotations
+
 import csv
 from dataclasses import dataclass
 import math
@@ -15,6 +17,7 @@ from .columns import (exit_tension_columns, IMU_FORCE_COLUMNS, IMU_ORIENTATION_C
                       POSE_COLUMNS, sensor_columns, tension_columns, TIME_COLUMN,
                       WRENCH_COLUMNS)
 from .sensors import Readings
+from .typing_ import FloatArray, StrPath
 
 
 class CsvFormatError(ValueError):
@@ -39,22 +42,22 @@ class PathRow:
         The row's optional sensors (:mod:`cdpr_fk_ros.sensors`); None: none.
     """
 
-    lengths: np.ndarray
-    wrench: np.ndarray
-    truth: object = None
+    lengths: FloatArray
+    wrench: FloatArray
+    truth: FloatArray | None = None
     error: str = ''
-    exit_truth: object = None
-    readings: object = None
+    exit_truth: FloatArray | None = None
+    readings: Readings | None = None
 
 
-def _number(text):
+def _number(text: str) -> float:
     try:
         return float(text)
     except (TypeError, ValueError):
         return math.nan
 
 
-def read_path_csv(filename, m):
+def read_path_csv(filename: StrPath, m: int) -> list[PathRow]:
     """Read a path file.
 
     Parameters
@@ -90,7 +93,7 @@ def read_path_csv(filename, m):
     exit_names = exit_tension_columns(m)
     if not all(name in index for name in exit_names):
         exit_names = tension_columns(m)
-    parsed = []
+    parsed: list[PathRow] = []
     for number, row in enumerate(rows[1:], start=2):
         if not row:
             continue
@@ -128,17 +131,17 @@ class SensorColumns:
         N and rad.
     """
 
-    time: object = None
-    imu_quaternion: object = None
-    angular_velocity: object = None
-    specific_force: object = None
-    loads: object = None
-    swivels: object = None
+    time: FloatArray | None = None
+    imu_quaternion: FloatArray | None = None
+    angular_velocity: FloatArray | None = None
+    specific_force: FloatArray | None = None
+    loads: FloatArray | None = None
+    swivels: FloatArray | None = None
 
-    def readings(self, i):
+    def readings(self, i: int) -> Readings:
         """Row i as :class:`~cdpr_fk_ros.sensors.Readings` (a group all empty in the row, or an
         orientation with NaN: None)."""
-        def row(values):
+        def row(values: FloatArray | None) -> FloatArray | None:
             # A group whose cells are all empty in this row: no reading.
             return None if values is None or not np.isfinite(values[i]).any() else values[i]
         quaternion = row(self.imu_quaternion)
@@ -149,7 +152,7 @@ class SensorColumns:
                         swivels=row(self.swivels))
 
 
-def read_sensor_columns(filename, m):
+def read_sensor_columns(filename: StrPath, m: int) -> SensorColumns:
     """Read a path file's ``time`` and sensor columns (see :mod:`cdpr_fk_ros.csvio`).
 
     Rows as :func:`read_path_csv` returns them (a row with the wrong number of fields is
@@ -170,7 +173,7 @@ def read_sensor_columns(filename, m):
               'angular_velocity': list(IMU_RATE_COLUMNS),
               'specific_force': list(IMU_FORCE_COLUMNS), 'loads': load_columns(m),
               'swivels': measured_swivel_columns(m)}
-    out = {}
+    out: dict[str, FloatArray] = {}
     for field_name, names in groups.items():
         present = [name for name in names if name in index]
         if not present:
@@ -185,7 +188,7 @@ def read_sensor_columns(filename, m):
     return SensorColumns(**out)
 
 
-def read_rows(filename):
+def read_rows(filename: StrPath) -> list[list[str]]:
     """Every row of a CSV file, the header first (empty rows kept, for line numbers), or
     CsvFormatError."""
     try:
@@ -198,7 +201,7 @@ def read_rows(filename):
     return rows
 
 
-def _read_table(filename):
+def _read_table(filename: StrPath) -> tuple[list[str], list[list[str]]]:
     """(header, non-empty rows) of a CSV file, or CsvFormatError."""
     rows = read_rows(filename)
     return [name.strip() for name in rows[0]], [row for row in rows[1:] if row]

@@ -27,15 +27,20 @@ Every entry point (:func:`load_robot_file` for tools, :func:`robot_from_paramete
 nodes, which read the same keys as ROS parameters) goes through the same validation.
 """
 
+from __future__ import annotations
+
 import dataclasses
 from dataclasses import dataclass
 import functools
 import json
 import math
 import re
+from typing import Any
 
 import numpy as np
 import yaml
+
+from .typing_ import ArrayLike, CableValue, FloatArray, Parameters, StrPath
 
 #: Keys of the robot description: key -> (required, description with unit and default).
 #: The one table: the loader, the nodes' parameter descriptions and the README use it.
@@ -151,74 +156,75 @@ class Robot:
         readings are actuated lengths; :func:`cdpr_fk_ros.kinematics.actuated_from_readings`).
     """
 
-    cable_names: tuple
-    exit_points: np.ndarray
-    attachment_points: np.ndarray
+    cable_names: tuple[str, ...]
+    exit_points: FloatArray
+    attachment_points: FloatArray
     platform_mass: float
     gravity: float
     characteristic_length: float
-    cable_young_modulus: object
-    cable_diameter: object
-    min_tension: object = 0.0
-    max_tension: object = math.inf
+    cable_young_modulus: CableValue
+    cable_diameter: CableValue
+    min_tension: CableValue = 0.0
+    max_tension: CableValue = math.inf
     cable_model: str = 'elastic'
-    cable_mass_per_length: object = 0.0
-    center_of_mass: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
-    pulley_radius: object = 0.0
-    pulley_axes: np.ndarray = None
-    workspace_min: tuple = (-math.inf,) * 3
-    workspace_max: tuple = (math.inf,) * 3
-    length_offsets: np.ndarray = None
+    cable_mass_per_length: CableValue = 0.0
+    center_of_mass: FloatArray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    pulley_radius: CableValue = 0.0
+    # None (the constructor's default) is replaced by __post_init__: an array afterwards.
+    pulley_axes: FloatArray = None  # type: ignore[assignment]
+    workspace_min: tuple[float, ...] = (-math.inf,) * 3
+    workspace_max: tuple[float, ...] = (math.inf,) * 3
+    length_offsets: FloatArray = None  # type: ignore[assignment]
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.pulley_axes is None:
             object.__setattr__(self, 'pulley_axes', np.tile([0.0, 0.0, 1.0], (self.m, 1)))
         if self.length_offsets is None:
             object.__setattr__(self, 'length_offsets', np.zeros(self.m))
 
     @functools.cached_property
-    def has_pulleys(self):
+    def has_pulleys(self) -> bool:
         """True when a cable leaves over a swivel pulley (:mod:`cdpr_fk_ros.pulley`)."""
         return bool(np.any(np.asarray(self.pulley_radius) > 0.0))
 
     @property
-    def m(self):
+    def m(self) -> int:
         """Number of cables."""
         return len(self.cable_names)
 
-    def per_cable(self, value):
+    def per_cable(self, value: ArrayLike) -> list[float]:
         """A cable property (one value or one per cable) as a list of m floats."""
         return np.broadcast_to(np.asarray(value, dtype=float), (self.m,)).tolist()
 
     @property
-    def axial_stiffness(self):
+    def axial_stiffness(self) -> CableValue:
         """E0 A0, N: tension that would double a cable's length (Eq. 2); a float, or one
         per cable."""
         return self.cable_young_modulus * math.pi * self.cable_diameter ** 2 / 4.0
 
-    def straight(self):
+    def straight(self) -> Robot:
         """The same robot with massless straight elastic cables (itself if it has them)."""
         if self.cable_model == 'elastic':
             return self
         return dataclasses.replace(self, cable_model='elastic', cable_mass_per_length=0.0)
 
     @property
-    def cable_weight(self):
+    def cable_weight(self) -> CableValue:
         """w, the cables' weight per length, N/m (0 for elastic cables); a float, or one
         per cable."""
         return self.cable_mass_per_length * self.gravity
 
     @functools.cached_property
-    def offset_mass(self):
+    def offset_mass(self) -> bool:
         """True when the centre of mass is away from P (the weight has a moment about P)."""
         return bool(np.any(self.center_of_mass != 0.0))
 
     @property
-    def weight(self):
+    def weight(self) -> float:
         """m_E g, N: the force unit of the homogenized loss (Eq. 10)."""
         return self.platform_mass * self.gravity
 
-    def gravity_wrench(self):
+    def gravity_wrench(self) -> FloatArray:
         """Gravity's wrench input: the weight's force at P, ndarray shape (6,), N and N m.
 
         Its moment about P from a centre of mass away from P turns with the platform: the
@@ -227,14 +233,14 @@ class Robot:
         return np.array([0.0, 0.0, -self.weight, 0.0, 0.0, 0.0])
 
 
-def robot_fingerprint(robot):
+def robot_fingerprint(robot: Robot) -> str:
     """The robot and cable model a learned network was trained for, as a string.
 
     Names, geometry, mass, gravity, r, cable and model; the tension limits are left out
     (they refuse solutions, they do not change the map). The centre of mass enters only
     when it is away from P, so that files without one keep their weights files.
     """
-    def numbers(values):
+    def numbers(values: ArrayLike) -> list[float]:
         return [float(f'{v:.12g}') for v in np.ravel(values)]
     extra = {'center_of_mass': numbers(robot.center_of_mass)} if robot.offset_mass else {}
     if robot.has_pulleys:
@@ -252,7 +258,7 @@ def robot_fingerprint(robot):
         'cable_mass_per_length': numbers(robot.cable_mass_per_length)}, sort_keys=True)
 
 
-def _positive(params, key, default=None):
+def _positive(params: Parameters, key: str, default: float | None = None) -> float:
     value = params.get(key, default)
     if value is None:
         raise RobotDescriptionError(f'{key} is required')
@@ -264,7 +270,8 @@ def _positive(params, key, default=None):
     return value
 
 
-def _cable_values(params, key, m, default=None, low=0.0, strict=True):
+def _cable_values(params: Parameters, key: str, m: int, default: Any = None,
+                  low: float = 0.0, strict: bool = True) -> CableValue:
     """A cable property: one number for every cable (a float) or m numbers (ndarray (m,)),
     each finite and > low (>= low unless ``strict``).
 
@@ -290,7 +297,7 @@ def _cable_values(params, key, m, default=None, low=0.0, strict=True):
     return float(values[0])
 
 
-def _axes(params, key, m):
+def _axes(params: Parameters, key: str, m: int) -> FloatArray:
     """Unit vectors, one per cable (3 m values); default [0, 0, 1] each."""
     axes = _points(params, key, m, [0.0, 0.0, 1.0] * m)
     norms = np.linalg.norm(axes, axis=1)
@@ -301,7 +308,7 @@ def _axes(params, key, m):
     return axes / norms[:, None]
 
 
-def _offsets(params, key, m):
+def _offsets(params: Parameters, key: str, m: int) -> FloatArray:
     """m finite numbers, one per cable (default zeros), ndarray (m,)."""
     value = params.get(key)
     if value is None:
@@ -317,7 +324,8 @@ def _offsets(params, key, m):
     return offsets
 
 
-def _points(params, key, m, default=None):
+def _points(params: Parameters, key: str, m: int, default: list[float] | None = None
+            ) -> FloatArray:
     value = params.get(key, default)
     if value is None:
         raise RobotDescriptionError(f'{key} is required')
@@ -333,17 +341,17 @@ def _points(params, key, m, default=None):
     return points
 
 
-def platform_mass_value(params):
+def platform_mass_value(params: Parameters) -> float:
     """robot.platform_mass of flat parameters, validated, kg."""
     return _positive(params, 'robot.platform_mass')
 
 
-def center_of_mass_value(params):
+def center_of_mass_value(params: Parameters) -> FloatArray:
     """robot.center_of_mass of flat parameters, validated, ndarray (3,), m (default P)."""
     return _points(params, 'robot.center_of_mass', 1, [0.0, 0.0, 0.0])[0]
 
 
-def robot_from_parameters(params):
+def robot_from_parameters(params: Parameters) -> Robot:
     """Build and validate a :class:`Robot` from flat ``robot.*`` parameters.
 
     Parameters
@@ -427,7 +435,7 @@ def robot_from_parameters(params):
             if not (math.isfinite(number) and 1e-100 < number < 1e100):
                 raise RobotDescriptionError(f'{what}{number!r}, out of range (1e-100, 1e100)')
     min_tension = _cable_values(params, 'robot.min_tension', m, 0.0, strict=False)
-    default_max = MAX_STRAIN * robot.axial_stiffness
+    default_max: object = MAX_STRAIN * robot.axial_stiffness
     if isinstance(default_max, np.ndarray):
         default_max = default_max.tolist()
     max_tension = _cable_values(params, 'robot.max_tension', m, default_max)
@@ -439,13 +447,14 @@ def robot_from_parameters(params):
     if model not in CABLE_MODELS:
         raise RobotDescriptionError(
             f'robot.cable_model must be one of {", ".join(CABLE_MODELS)}, got {model!r}')
-    mass = 0.0
+    mass_per_length: CableValue = 0.0
     if model == 'catenary':
-        mass = _cable_values(params, 'robot.cable_mass_per_length', m)
-        if not np.all((1e-100 < np.multiply(mass, gravity)) & (np.multiply(mass, gravity)
-                                                               < 1e100)):
+        mass_per_length = _cable_values(params, 'robot.cable_mass_per_length', m)
+        if not np.all((1e-100 < np.multiply(mass_per_length, gravity))
+                      & (np.multiply(mass_per_length, gravity) < 1e100)):
             raise RobotDescriptionError(
-                f'robot.cable_mass_per_length gives w = {_listed(np.multiply(mass, gravity))} '
+                'robot.cable_mass_per_length gives w = '
+                f'{_listed(np.multiply(mass_per_length, gravity))} '
                 'N/m, out of range (1e-100, 1e100)')
         # A catenary lies in the vertical plane through its ends: over a swivel pulley it
         # is modelled for vertical axes only (:mod:`cdpr_fk_ros.catenary_pulley`).
@@ -468,12 +477,12 @@ def robot_from_parameters(params):
                 f'robot.workspace_max {axis} must be > robot.workspace_min {axis} = {lo!r} m, '
                 f'got {hi!r}')
     robot = dataclasses.replace(robot, min_tension=min_tension, max_tension=max_tension,
-                                cable_model=model, cable_mass_per_length=mass,
+                                cable_model=model, cable_mass_per_length=mass_per_length,
                                 workspace_min=low, workspace_max=high)
     return robot
 
 
-def _corner(params, key, default):
+def _corner(params: Parameters, key: str, default: float) -> tuple[float, ...]:
     """A corner of the workspace box: 3 numbers, not NaN (an infinite one: no bound)."""
     value = params.get(key)
     if value is None:
@@ -485,7 +494,7 @@ def _corner(params, key, default):
     return tuple(float(v) for v in value)
 
 
-def _listed(value):
+def _listed(value: ArrayLike) -> str:
     """A cable property for a message: one number, or the list of them."""
     return repr(np.asarray(value).tolist())
 
@@ -520,13 +529,13 @@ class NoiseModel:
         m and rad, per component, of a reference pose (a tracker's; calibration logs).
     """
 
-    length_stddev: np.ndarray
+    length_stddev: FloatArray
     force_stddev: float
     torque_stddev: float
     reference_position_stddev: float = NOISE_KEYS['noise.reference_position_stddev'][0]
     reference_orientation_stddev: float = NOISE_KEYS['noise.reference_orientation_stddev'][0]
 
-    def covariance(self, wrench_known=False):
+    def covariance(self, wrench_known: bool = False) -> FloatArray:
         """Covariance of x, ndarray shape (m + 6, m + 6), diagonal.
 
         With ``wrench_known`` (gravity alone, no sensor) the wrench has no noise: the
@@ -537,7 +546,7 @@ class NoiseModel:
         return np.diag(np.concatenate([self.length_stddev, wrench]) ** 2)
 
 
-def noise_from_parameters(params, robot):
+def noise_from_parameters(params: Parameters, robot: Robot) -> NoiseModel:
     """The :class:`NoiseModel` of flat parameters (:data:`NOISE_KEYS`, defaults elsewhere).
 
     Raises
@@ -545,7 +554,7 @@ def noise_from_parameters(params, robot):
     RobotDescriptionError
         Naming the key and value.
     """
-    values = {}
+    values: dict[str, Any] = {}
     for key, (default, _) in NOISE_KEYS.items():
         value = params.get(key, default)
         array = value if isinstance(value, (list, tuple)) else [value]
@@ -564,8 +573,8 @@ def noise_from_parameters(params, robot):
                       values['noise.reference_orientation_stddev'])
 
 
-def _flatten(tree, prefix=''):
-    flat = {}
+def _flatten(tree: dict[str, Any], prefix: str = '') -> dict[str, Any]:
+    flat: dict[str, Any] = {}
     for key, value in tree.items():
         name = f'{prefix}{key}'
         if isinstance(value, dict):
@@ -575,7 +584,7 @@ def _flatten(tree, prefix=''):
     return flat
 
 
-def read_parameters_file(path, node_name=None):
+def read_parameters_file(path: StrPath, node_name: str | None = None) -> dict[str, Any]:
     """Read the flat ROS parameters of a ROS 2 parameters YAML file.
 
     Parameters of the wildcard section ``/**`` are read first, then those of the section
@@ -607,7 +616,7 @@ def read_parameters_file(path, node_name=None):
     sections = ['/**']
     if node_name:
         sections += [node_name.lstrip('/'), '/' + node_name.lstrip('/')]
-    flat = {}
+    flat: dict[str, Any] = {}
     found = False
     for section in sections:
         body = document.get(section)
@@ -621,7 +630,8 @@ def read_parameters_file(path, node_name=None):
     return flat
 
 
-def load_robot_file(path, node_name=None):
+def load_robot_file(path: StrPath, node_name: str | None = None
+                    ) -> tuple[Robot, dict[str, Any]]:
     """Load and validate the robot description of a ROS 2 parameters YAML file.
 
     Returns

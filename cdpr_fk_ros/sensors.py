@@ -33,14 +33,19 @@ length), so the fused solve, its covariance and its consistency test take them a
 take the cable equations.
 """
 
+from __future__ import annotations
+
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 import math
+from typing import Any, cast, Protocol, TypeGuard
 
 import numpy as np
 
 from .kinematics import rotation_and_derivatives, rotation_elements
 from .pulley import swivel_references
-from .robot import RobotDescriptionError
+from .robot import Robot, RobotDescriptionError
+from .typing_ import ArrayLike, FloatArray, Parameters
 
 IDENTITY_QUATERNION = (0.0, 0.0, 0.0, 1.0)
 LOAD_ENDS = ('exit', 'platform')
@@ -80,7 +85,7 @@ SENSOR_KEYS = {
 }
 
 
-def quaternion_matrix(q):
+def quaternion_matrix(q: Iterable[float]) -> FloatArray:
     """Rotation matrix of a quaternion (x, y, z, w), ndarray (3, 3) (normalized first)."""
     x, y, z, w = (float(v) for v in q)
     n = math.sqrt(x * x + y * y + z * z + w * w)
@@ -91,13 +96,14 @@ def quaternion_matrix(q):
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
-def matrix_quaternion(rotation):
+def matrix_quaternion(rotation: ArrayLike) -> FloatArray:
     """Quaternion (x, y, z, w) of a rotation matrix, w >= 0, ndarray (4,)."""
     r = np.asarray(rotation, dtype=float)
     trace = r[0, 0] + r[1, 1] + r[2, 2]
     if trace > 0.0:
         s = 2.0 * math.sqrt(trace + 1.0)
-        q = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, s / 4]
+        q: list[float] = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s,
+                          (r[1, 0] - r[0, 1]) / s, s / 4]
     else:
         i = int(np.argmax(np.diag(r)))
         j, k = (i + 1) % 3, (i + 2) % 3
@@ -107,11 +113,11 @@ def matrix_quaternion(rotation):
         q[j] = (r[j, i] + r[i, j]) / s
         q[k] = (r[k, i] + r[i, k]) / s
         q[3] = (r[k, j] - r[j, k]) / s
-    q = np.array(q)
-    return -q if q[3] < 0 else q
+    quaternion = np.array(q)
+    return -quaternion if quaternion[3] < 0 else quaternion
 
 
-def rotation_vector(rotation):
+def rotation_vector(rotation: ArrayLike) -> FloatArray:
     """log of a rotation matrix: the rotation vector (axis times angle, rad), ndarray (3,)."""
     r = np.asarray(rotation, dtype=float)
     cos = max(-1.0, min(1.0, 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)))
@@ -130,12 +136,13 @@ def rotation_vector(rotation):
     return angle / (2.0 * math.sin(angle)) * vee
 
 
-def _vee(matrix):
+def _vee(matrix: FloatArray) -> FloatArray:
     return np.array([matrix[2, 1] - matrix[1, 2], matrix[0, 2] - matrix[2, 0],
                      matrix[1, 0] - matrix[0, 1]]) / 2.0
 
 
-def _numbers(params, key, count, default, low=None):
+def _numbers(params: Parameters, key: str, count: tuple[int, ...], default: Any,
+             low: float | None = None) -> FloatArray:
     value = params.get(key, default)
     array = list(value) if isinstance(value, (list, tuple)) else [value]
     if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in array) or \
@@ -149,7 +156,7 @@ def _numbers(params, key, count, default, low=None):
     return np.asarray(array, dtype=float)
 
 
-def _quaternion(params, key):
+def _quaternion(params: Parameters, key: str) -> FloatArray:
     q = _numbers(params, key, (4,), SENSOR_KEYS[key][0])
     if abs(np.linalg.norm(q) - 1.0) > 1e-3:
         raise RobotDescriptionError(
@@ -158,7 +165,7 @@ def _quaternion(params, key):
     return quaternion_matrix(q)
 
 
-def _flag(params, key):
+def _flag(params: Parameters, key: str) -> bool:
     value = params.get(key, SENSOR_KEYS[key][0])
     if not isinstance(value, bool):
         raise RobotDescriptionError(f'{key} must be true or false, got {value!r}')
@@ -191,22 +198,22 @@ class Sensors:
         N and rad.
     """
 
-    imu_rotation: np.ndarray
-    imu_position: np.ndarray
-    world_rotation: np.ndarray
+    imu_rotation: FloatArray
+    imu_position: FloatArray
+    world_rotation: FloatArray
     use_yaw: bool
     use_acceleration: bool
     load_end: str
-    platform_inertia: object
-    swivel_names: tuple
-    orientation_stddev: np.ndarray
+    platform_inertia: FloatArray | None
+    swivel_names: tuple[str, ...]
+    orientation_stddev: FloatArray
     acceleration_stddev: float
     angular_velocity_stddev: float
-    load_stddev: np.ndarray
-    swivel_stddev: np.ndarray
+    load_stddev: FloatArray
+    swivel_stddev: FloatArray
 
 
-def sensors_from_parameters(params, robot):
+def sensors_from_parameters(params: Parameters, robot: Robot) -> Sensors:
     """The :class:`Sensors` of flat parameters (:data:`SENSOR_KEYS`; defaults for those
     absent).
 
@@ -220,6 +227,7 @@ def sensors_from_parameters(params, robot):
     if end not in LOAD_ENDS:
         raise RobotDescriptionError(f'loads.end must be exit or platform, got {end!r}')
     inertia = _numbers(params, 'robot.platform_inertia', (0, 6), [])
+    platform_inertia: FloatArray | None = None
     if inertia.size:
         ixx, iyy, izz, ixy, ixz, iyz = inertia.tolist()
         inertia = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
@@ -227,8 +235,7 @@ def sensors_from_parameters(params, robot):
             raise RobotDescriptionError(
                 f'robot.platform_inertia must be positive definite, got '
                 f'{params["robot.platform_inertia"]!r}')
-    else:
-        inertia = None
+        platform_inertia = inertia
     names = params.get('robot.swivel_names', [])
     if not isinstance(names, (list, tuple)) or not all(isinstance(n, str) and n
                                                        for n in names):
@@ -245,7 +252,7 @@ def sensors_from_parameters(params, robot):
         use_yaw=_flag(params, 'imu.use_yaw'),
         use_acceleration=_flag(params, 'imu.use_acceleration'),
         load_end=end,
-        platform_inertia=inertia,
+        platform_inertia=platform_inertia,
         swivel_names=tuple(names),
         orientation_stddev=np.broadcast_to(_numbers(
             params, 'noise.orientation_stddev', (1, 3),
@@ -284,20 +291,20 @@ class Readings:
         Swivel encoders, rad, in cable order; NaN: no reading.
     """
 
-    imu_quaternion: object = None
-    imu_covariance: object = None
-    specific_force: object = None
-    angular_velocity: object = None
-    loads: object = None
-    swivels: object = None
+    imu_quaternion: ArrayLike | None = None
+    imu_covariance: ArrayLike | None = None
+    specific_force: ArrayLike | None = None
+    angular_velocity: ArrayLike | None = None
+    loads: ArrayLike | None = None
+    swivels: ArrayLike | None = None
 
-    def empty(self):
+    def empty(self) -> bool:
         """True when no row-giving sensor (IMU orientation, load, swivel) is present."""
         return self.imu_quaternion is None and not _present(self.loads) and \
             not _present(self.swivels)
 
 
-def _present(values):
+def _present(values: ArrayLike | None) -> TypeGuard[ArrayLike]:
     return values is not None and bool(np.isfinite(np.asarray(values, dtype=float)).any())
 
 
@@ -318,13 +325,13 @@ class SensorRows:
         its rows: the units a fault is ascribed to.
     """
 
-    values: np.ndarray
-    jac_y: np.ndarray
-    jac_x: np.ndarray
-    groups: list = field(default_factory=list)
+    values: FloatArray
+    jac_y: FloatArray
+    jac_x: FloatArray
+    groups: list[tuple[str, list[int]]] = field(default_factory=list)
 
 
-def _whitener(covariance):
+def _whitener(covariance: ArrayLike) -> FloatArray:
     """L^-1 for covariance = L L^T (the rows it whitens), or ValueError."""
     covariance = np.asarray(covariance, dtype=float)
     k = len(covariance)
@@ -337,12 +344,21 @@ def _whitener(covariance):
                          f'{covariance.tolist()!r}') from None
 
 
-def _tilt_basis(vertical):
+def _tilt_basis(vertical: FloatArray) -> FloatArray:
     """Two unit vectors normal to ``vertical`` (unit, shape (3,)), rows of (2, 3)."""
     helper = np.eye(3)[int(np.argmin(np.abs(vertical)))]
     u1 = np.cross(vertical, helper)
     u1 /= np.linalg.norm(u1)
     return np.array([u1, np.cross(vertical, u1)])
+
+
+class TensionModel(Protocol):
+    """What :meth:`SensorModel.rows` needs of a cable model (``make_residual``'s): the
+    tensions at both ends of each cable at a solution y of a measurement x,
+    (at the platform (m,), at the exit (m,)), N."""
+
+    def tensions(self, y: FloatArray, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        ...
 
 
 class SensorModel:
@@ -354,7 +370,7 @@ class SensorModel:
     sensors : Sensors
     """
 
-    def __init__(self, robot, sensors):
+    def __init__(self, robot: Robot, sensors: Sensors) -> None:
         self.robot = robot
         self.sensors = sensors
         self.m = robot.m
@@ -362,7 +378,7 @@ class SensorModel:
         self._orientation_whitener = np.diag(1.0 / np.where(
             sensors.orientation_stddev > 0, sensors.orientation_stddev, np.inf))
 
-    def validate(self, readings):
+    def validate(self, readings: Readings) -> None:
         """Refuse readings of the wrong shape or value, naming the field.
 
         Raises
@@ -403,12 +419,13 @@ class SensorModel:
             raise ValueError('swivel readings need a robot with swivel pulleys '
                              '(robot.pulley_radius > 0)')
 
-    def imu_prediction(self, pose):
+    def imu_prediction(self, pose: ArrayLike) -> FloatArray:
         """R_imu = W^T R M: the IMU frame in its world frame at the pose, ndarray (3, 3)."""
         rotation = np.array(rotation_elements(*np.asarray(pose, dtype=float)[3:6])).reshape(3, 3)
         return self.sensors.world_rotation.T @ rotation @ self.sensors.imu_rotation
 
-    def rows(self, problem, y, x, readings):
+    def rows(self, problem: TensionModel, y: FloatArray, x: FloatArray,
+             readings: Readings) -> SensorRows:
         """The whitened rows of ``readings`` at the solution y of the measurement x.
 
         Parameters
@@ -425,9 +442,13 @@ class SensorModel:
         """
         n = len(y)
         m = self.m
-        values, jac_y, jac_x, groups = [], [], [], []
+        values: list[float] = []
+        jac_y: list[Any] = []
+        jac_x: list[Any] = []
+        groups: list[tuple[str, list[int]]] = []
 
-        def add(name, rows, dy, dx):
+        def add(name: str, rows: Iterable[float], dy: Iterable[Any],
+                dx: Iterable[Any]) -> None:
             start = len(values)
             values.extend(rows)
             jac_y.extend(dy)
@@ -453,9 +474,11 @@ class SensorModel:
                           np.array(jac_y, dtype=float).reshape(-1, n),
                           np.array(jac_x, dtype=float).reshape(-1, m + 6), groups)
 
-    def _imu_rows(self, y, readings):
+    def _imu_rows(self, y: FloatArray, readings: Readings
+                  ) -> tuple[list[float], FloatArray, FloatArray]:
         n = len(y)
-        measured = quaternion_matrix(readings.imu_quaternion)
+        # Not None: rows() asks only then.
+        measured = quaternion_matrix(cast('Iterable[float]', readings.imu_quaternion))
         turns = rotation_and_derivatives(*y[3:6])
         rotation = turns[0]
         predicted = self.sensors.world_rotation.T @ rotation @ self.sensors.imu_rotation
@@ -476,7 +499,8 @@ class SensorModel:
         dy[:, 3:6] = whitener @ dangle
         return rows.tolist(), dy, np.zeros((len(rows), self.m + 6))
 
-    def _load_derivatives(self, problem, y, x, i):
+    def _load_derivatives(self, problem: TensionModel, y: FloatArray, x: FloatArray,
+                          i: int) -> tuple[FloatArray, FloatArray]:
         """d T_i / dy and d T_i / dx of cable i's tension at the load cell's end."""
         n, m = len(y), self.m
         dy, dx = np.zeros(n), np.zeros(m + 6)
@@ -497,7 +521,7 @@ class SensorModel:
         # derivatives by central differences in (H, V, L0), three of its own values each.
         for column, (index, target) in enumerate(((6 + i, dy), (6 + m + i, dy), (i, dx))):
             step = 1e-6 * max(1.0, abs(float((y if column < 2 else x)[index])))
-            values = []
+            values: list[float] = []
             for sign in (1.0, -1.0):
                 yy, xx = y.copy(), x.copy()
                 if column < 2:
@@ -508,14 +532,15 @@ class SensorModel:
             target[index] = (values[0] - values[1]) / (2.0 * step)
         return dy, dx
 
-    def _swivel_rows(self, y, measured):
+    def _swivel_rows(self, y: FloatArray, measured: ArrayLike
+                     ) -> list[tuple[int, float, FloatArray]]:
         """(cable, wrapped predicted - measured, d gamma / dy) per swivel reading."""
         n = len(y)
         turns = rotation_and_derivatives(*y[3:6])
         rotation = turns[0]
         b = self.robot.attachment_points
         d = y[:3] + b @ rotation.T - self.robot.exit_points
-        out = []
+        out: list[tuple[int, float, FloatArray]] = []
         measured = np.asarray(measured, dtype=float)
         for i in np.flatnonzero(np.isfinite(measured)).tolist():
             axis = self.robot.pulley_axes[i]
@@ -535,6 +560,6 @@ class SensorModel:
         return out
 
 
-def sensor_model(params, robot):
+def sensor_model(params: Parameters, robot: Robot) -> SensorModel:
     """The :class:`SensorModel` of flat parameters (:func:`sensors_from_parameters`)."""
     return SensorModel(robot, sensors_from_parameters(params, robot))

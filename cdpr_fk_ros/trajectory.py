@@ -9,7 +9,11 @@ is the workspace's and the paths' under gravity; :mod:`cdpr_fk_ros.path` builds 
 (sampled, timed, with simulated sensors) and writes them to files.
 """
 
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any, TYPE_CHECKING
 
 import numpy as np
 
@@ -17,10 +21,14 @@ from scipy.optimize import root
 
 from .kinematics import applied_wrench, homogenized_wrench, wrench_matrix
 from .residual import make_residual
+from .typing_ import ArrayLike, FloatArray
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 #: The reference spiral: vertical, in the middle of the frame, 50 waypoints, like the path
 #: of Sect. 7. The paper gives no radius, heights or number of turns: these values are ours.
-PAPER_SPIRAL = {
+PAPER_SPIRAL: dict[str, Any] = {
     'center': (0.0, 0.0),
     'radius': 0.5,
     'z_start': 0.8,
@@ -58,26 +66,28 @@ class GroundTruthPath:
         :func:`cdpr_fk_ros.columns.sensor_columns`); empty: none.
     """
 
-    poses: np.ndarray
-    tensions: np.ndarray
-    lengths: np.ndarray
-    wrenches: np.ndarray
-    exit_tensions: object = None
-    motion: object = None
-    sensor_columns: dict = field(default_factory=dict)
+    poses: FloatArray
+    tensions: FloatArray
+    lengths: FloatArray
+    wrenches: FloatArray
+    # None (the constructor's default) is replaced by __post_init__: an array afterwards.
+    exit_tensions: FloatArray = None  # type: ignore[assignment]
+    motion: Motion | None = None
+    sensor_columns: dict[str, FloatArray] = field(default_factory=dict)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.exit_tensions is None:
             self.exit_tensions = self.tensions
 
-    def __len__(self):
+    def __len__(self) -> int:
         return len(self.poses)
 
 
-def spiral(center=PAPER_SPIRAL['center'], radius=PAPER_SPIRAL['radius'],
-           z_start=PAPER_SPIRAL['z_start'], z_end=PAPER_SPIRAL['z_end'],
-           turns=PAPER_SPIRAL['turns'], waypoints=PAPER_SPIRAL['waypoints'],
-           orientation=PAPER_SPIRAL['orientation']):
+def spiral(center: Sequence[float] = PAPER_SPIRAL['center'],
+           radius: float = PAPER_SPIRAL['radius'],
+           z_start: float = PAPER_SPIRAL['z_start'], z_end: float = PAPER_SPIRAL['z_end'],
+           turns: float = PAPER_SPIRAL['turns'], waypoints: int = PAPER_SPIRAL['waypoints'],
+           orientation: Sequence[float] = PAPER_SPIRAL['orientation']) -> FloatArray:
     """Poses along a vertical spiral at constant orientation.
 
     Parameters
@@ -114,14 +124,14 @@ def spiral(center=PAPER_SPIRAL['center'], radius=PAPER_SPIRAL['radius'],
     return poses
 
 
-def default_tensions(robot):
+def default_tensions(robot: Robot) -> FloatArray:
     """The paper's tensions for a 4-cable robot; otherwise m_E g / m * 1.4 each, N."""
     if robot.m == len(PAPER_TENSIONS):
         return np.array(PAPER_TENSIONS)
     return np.full(robot.m, 1.4 * robot.weight / robot.m)
 
 
-def ground_truth_path(robot, poses, tensions):
+def ground_truth_path(robot: Robot, poses: ArrayLike, tensions: ArrayLike) -> GroundTruthPath:
     """Lengths and wrenches that make ``poses`` and ``tensions`` the exact solution.
 
     The inverse kinematics of the robot's cable model: Eqs. 3 and 7 for straight cables,
@@ -159,7 +169,9 @@ WORKSPACE_HEIGHTS = (0.2, 0.8)
 WORKSPACE_YAW = 0.6
 
 
-def gravity_equilibrium(robot, pose, taut, inertial=None):
+def gravity_equilibrium(robot: Robot, pose: ArrayLike, taut: ArrayLike,
+                        inertial: Callable[[FloatArray], FloatArray] | None = None
+                        ) -> tuple[FloatArray, FloatArray, bool]:
     """Complete ``pose`` into an equilibrium under gravity alone, held by the taut cables.
 
     The statics W(s)[:, taut] t_taut = w_g (Eq. 4) are 6 equations; with n taut cables
@@ -191,7 +203,7 @@ def gravity_equilibrium(robot, pose, taut, inertial=None):
         raise ValueError(f'gravity_equilibrium needs 1 to 6 taut cables, got {n}')
     free = list(_FREED[:6 - n])
 
-    def unbalanced(z):
+    def unbalanced(z: FloatArray) -> FloatArray:
         s = pose.copy()
         s[free] = z[:len(free)]
         # The weight's moment about P turns with the platform (a centre of mass away from P).
@@ -225,7 +237,7 @@ class Motion:
         rad/s^2.
     """
 
-    time: np.ndarray
-    acceleration: np.ndarray
-    angular_velocity: np.ndarray
-    angular_acceleration: np.ndarray
+    time: FloatArray
+    acceleration: FloatArray
+    angular_velocity: FloatArray
+    angular_acceleration: FloatArray

@@ -10,11 +10,11 @@ from conftest import ROOT
 
 PACKAGE = ROOT / 'cdpr_fk_ros'
 #: The ROS-free core: the robot, its models, the statics, the uncertainty and the sensors,
-#: the reference paths and the CSV column names that the nodes use too.
+#: the reference paths and the CSV column names that the nodes use too, and the type aliases.
 CORE = {'__init__', 'admissibility', 'branches', 'catenary', 'catenary_pulley', 'columns',
         'dynamics', 'equilibrium', 'fusion', 'kinematics', 'learned', 'motion', 'pathfile',
-        'pulley', 'residual', 'robot', 'rotation', 'sensors', 'trajectory', 'uncertainty',
-        'workspace'}
+        'pulley', 'residual', 'robot', 'rotation', 'sensors', 'trajectory', 'typing_',
+        'uncertainty', 'workspace'}
 SOLVERS = {'estimator', 'lm', 'methods', 'ufknn'}
 #: Command-line programs and what only they use: ``ros/`` never imports these.
 TOOLS = {'bench', 'benchmarks', 'calibrate', 'calibrate_bench', 'csvio', 'demo',
