@@ -45,7 +45,7 @@ import numpy as np
 from .kinematics import rotation_and_derivatives, rotation_elements
 from .pulley import swivel_references
 from .robot import Robot, RobotDescriptionError
-from .typing_ import ArrayLike, FloatArray, Parameters
+from .typing_ import ArrayLike, FloatArray, Parameters, Vector
 
 IDENTITY_QUATERNION = (0.0, 0.0, 0.0, 1.0)
 LOAD_ENDS = ('exit', 'platform')
@@ -291,12 +291,12 @@ class Readings:
         Swivel encoders, rad, in cable order; NaN: no reading.
     """
 
-    imu_quaternion: ArrayLike | None = None
+    imu_quaternion: Vector | None = None
     imu_covariance: ArrayLike | None = None
-    specific_force: ArrayLike | None = None
-    angular_velocity: ArrayLike | None = None
-    loads: ArrayLike | None = None
-    swivels: ArrayLike | None = None
+    specific_force: Vector | None = None
+    angular_velocity: Vector | None = None
+    loads: Vector | None = None
+    swivels: Vector | None = None
 
     def empty(self) -> bool:
         """True when no row-giving sensor (IMU orientation, load, swivel) is present."""

@@ -15,6 +15,11 @@ report (as ``python -m cdpr_fk_ros.report`` does) into ``report_dir`` when ``pat
 arrives and at shutdown. The writer is a tool: it is passed in, not imported here.
 """
 
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.node import Node
@@ -23,6 +28,7 @@ from std_msgs.msg import Float64MultiArray, UInt32
 
 from ..estimator import SolveResult
 from ..trajectory import GroundTruthPath
+from ..typing_ import FloatArray
 from . import contract
 from .conversions import JointStateReader, msg_to_pose, msg_to_wrench, stamp_ns
 
@@ -41,7 +47,7 @@ class Comparison(Node):
         Passed to :class:`rclpy.node.Node` (``context``, ``parameter_overrides``).
     """
 
-    def __init__(self, report=None, **kwargs):
+    def __init__(self, report: Callable[..., Any] | None = None, **kwargs: Any) -> None:
         super().__init__('comparison', **kwargs)
         self.report = report
         self.robot, _ = contract.declare_robot(self)
@@ -49,17 +55,19 @@ class Comparison(Node):
         self.report_dir = params['report_dir']
         self.max_records = params['report_max_waypoints']
         self.reader = JointStateReader(self.robot.cable_names)
-        self.records = {}          # stamp ns -> what has arrived for that waypoint
+        # stamp ns -> what has arrived for that waypoint
+        self.records: dict[int, dict[str, Any]] = {}
         self.keys = ['lengths', 'wrench', 'truth_pose', 'truth_tensions', 'truth_exit']
-        self.report_rows = None
+        self.report_rows: Any = None
         self.errors_pub = self.create_publisher(Float64MultiArray, contract.COMPARISON_ERRORS,
                                                 contract.OUTPUT_QOS)
 
-        def subscribe(kind, topic, key, read):
-            self.create_subscription(kind, topic, lambda msg: self._file(
-                stamp_ns(msg.header.stamp), key, read(msg)), contract.RECORDER_QOS)
+        def subscribe(kind: Any, topic: str, key: str, read: Callable[[Any], object]) -> None:
+            def on_message(msg: Any) -> None:
+                self._file(stamp_ns(msg.header.stamp), key, read(msg))
+            self.create_subscription(kind, topic, on_message, contract.RECORDER_QOS)
 
-        def efforts(msg):
+        def efforts(msg: JointState) -> FloatArray:
             return self.reader.values(msg, msg.effort)
 
         subscribe(JointState, contract.JOINT_STATES, 'lengths', self.reader.lengths)
@@ -74,19 +82,21 @@ class Comparison(Node):
                       efforts)
             subscribe(JointState, prefix + contract.CABLE_EXIT_TENSIONS, method + '_exit',
                       efforts)
-            self.create_subscription(Float64MultiArray, prefix + contract.SOLVE_INFO,
-                                     lambda msg, key=method + '_info': self._on_info(msg, key),
+
+            def on_info(msg: Float64MultiArray, key: str = method + '_info') -> None:
+                self._on_info(msg, key)
+            self.create_subscription(Float64MultiArray, prefix + contract.SOLVE_INFO, on_info,
                                      contract.RECORDER_QOS)
             self.keys += [method + k for k in ('_pose', '_tensions', '_exit', '_info')]
         self.create_subscription(UInt32, contract.PATH_COMPLETE, self._on_path_complete, 10)
 
-    def _on_info(self, msg, key):
+    def _on_info(self, msg: Float64MultiArray, key: str) -> None:
         info = contract.decode(msg, contract.SOLVE_INFO_FIELDS)
         stamp = int(info['stamp_sec']) * 1_000_000_000 + int(info['stamp_nanosec'])
         if info['converged']:
             self._file(stamp, key, info)
 
-    def _file(self, stamp, key, value):
+    def _file(self, stamp: int, key: str, value: object) -> None:
         record = self.records.get(stamp)
         if record is None:
             record = self.records[stamp] = {}
@@ -98,9 +108,9 @@ class Comparison(Node):
             self.errors_pub.publish(contract.encode(contract.COMPARISON_FIELDS,
                                                     self._errors(record)))
 
-    def _errors(self, record):
+    def _errors(self, record: Mapping[str, Any]) -> list[Any]:
         truth = record['truth_pose']
-        errors = []
+        errors: list[Any] = []
         for method in contract.PREFIXES:
             pose = record[method + '_pose']
             errors += [np.linalg.norm(pose[:3] - truth[:3]), np.abs(pose[3:] - truth[3:]).max(),
@@ -108,12 +118,12 @@ class Comparison(Node):
                        record[method + '_info']['solve_time_s']]
         return errors
 
-    def complete_records(self):
+    def complete_records(self) -> list[dict[str, Any]]:
         """Waypoints with everything, in stamp order."""
         return [self.records[s] for s in sorted(self.records)
                 if self.records[s].get('published')]
 
-    def write_report(self, out_dir=None):
+    def write_report(self, out_dir: str | None = None) -> Any:
         """Write the report of the waypoints compared so far; return the summary rows (None
         without a ``report`` writer, a directory or a waypoint compared)."""
         out_dir = out_dir or self.report_dir
@@ -126,7 +136,7 @@ class Comparison(Node):
             lengths=np.array([r['lengths'] for r in records]),
             wrenches=np.array([r['wrench'] for r in records]),
             exit_tensions=np.array([r['truth_exit'] for r in records]))
-        results = {}
+        results: dict[str, list[SolveResult]] = {}
         for method in contract.PREFIXES:
             results[method] = [SolveResult(
                 r[method + '_pose'], r[method + '_tensions'], r[method + '_info']['loss'],
@@ -138,5 +148,5 @@ class Comparison(Node):
         self.get_logger().info(f'comparison of {len(records)} waypoints written to {out_dir}')
         return self.report_rows
 
-    def _on_path_complete(self, msg):
+    def _on_path_complete(self, msg: UInt32) -> None:
         self.write_report()

@@ -45,18 +45,23 @@ An output that nobody subscribes to is not built (the check costs under a micros
 Services: ``~/reset`` (std_srvs/Trigger): forget the warm start.
 """
 
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 import textwrap
+from typing import Any, cast
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..columns import length_columns, load_columns, measured_swivel_columns, WRENCH_COLUMNS
 from ..estimator import Status
 from ..methods import METHODS, SETTINGS
-from ..robot import NOISE_KEYS, ROBOT_KEYS, robot_from_parameters
-from ..sensors import SENSOR_KEYS, sensors_from_parameters
+from ..robot import NOISE_KEYS, Robot, ROBOT_KEYS, robot_from_parameters
+from ..sensors import SENSOR_KEYS, Sensors, sensors_from_parameters
 from ..trajectory import PAPER_SPIRAL
 from .pairing import SENSOR_PAIRINGS
 from .scheduler import WRENCH_SOURCES
@@ -95,7 +100,7 @@ PREFIXES = {'ufknn': '', 'lm': 'lm/'}
 # -- QoS ----------------------------------------------------------------------------------
 
 
-def input_qos(depth):
+def input_qos(depth: int) -> QoSProfile:
     """Best effort keep-last ``depth``: matches reliable and best-effort publishers alike."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth,
                       reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -140,7 +145,7 @@ COMPARISON_FIELDS = tuple(f'{method}_{what}' for method in PREFIXES for what in 
     'position_m', 'orientation_rad', 'tension_N', 'solve_time_s'))
 
 
-def measurement_names(m):
+def measurement_names(m: int) -> tuple[str, ...]:
     """Every measurement a fault can be ascribed to, by bench column name, in the order of
     ``solve_info``'s ``suspect`` bits: ``l_1..l_m, fx, fy, fz, tx, ty, tz, imu,
     load_1..load_m, meas_swivel_1..meas_swivel_m``, then ``other`` (a name not listed)."""
@@ -148,7 +153,7 @@ def measurement_names(m):
                  + measured_swivel_columns(m) + ['other'])
 
 
-def suspect_code(suspect, m):
+def suspect_code(suspect: str, m: int) -> float:
     """``suspect`` text (names joined by ``;``, '' for none) -> ``solve_info``'s bit mask,
     a float: bit k set for :func:`measurement_names` ``(m)[k]`` (exact up to 52 names)."""
     names = measurement_names(m)
@@ -158,13 +163,13 @@ def suspect_code(suspect, m):
     return float(code)
 
 
-def suspect_names(code, m):
+def suspect_names(code: float, m: int) -> list[str]:
     """``solve_info``'s ``suspect`` bit mask -> the names, a list (:func:`suspect_code`)."""
     code = int(code)
     return [name for k, name in enumerate(measurement_names(m)) if code >> k & 1]
 
 
-def array_msg(values, label):
+def array_msg(values: Sequence[float], label: str) -> Float64MultiArray:
     """Values -> std_msgs/Float64MultiArray with one dimension labelled ``label``."""
     msg = Float64MultiArray()
     msg.layout.dim = [MultiArrayDimension(label=label, size=len(values), stride=len(values))]
@@ -172,7 +177,7 @@ def array_msg(values, label):
     return msg
 
 
-def encode(fields, values):
+def encode(fields: Sequence[str], values: Sequence[float]) -> Float64MultiArray:
     """A Float64MultiArray of ``values`` in the layout ``fields`` (a tuple of names)."""
     if len(values) != len(fields):
         raise ValueError(f'{len(fields)} values expected ({",".join(fields)}), '
@@ -180,7 +185,7 @@ def encode(fields, values):
     return array_msg(values, ','.join(fields))
 
 
-def decode(msg, fields):
+def decode(msg: Float64MultiArray, fields: Iterable[str]) -> dict[str, float]:
     """A Float64MultiArray of layout ``fields`` -> dict name -> float, read by label.
 
     Raises
@@ -205,14 +210,14 @@ def decode(msg, fields):
 class Param:
     """One node parameter: default, meaning with its unit, range, whether it can change."""
 
-    default: object
+    default: Any
     description: str
     read_only: bool = True
-    low: object = None
-    high: object = None
-    choices: tuple = ()
+    low: float | None = None
+    high: float | None = None
+    choices: tuple[str, ...] = ()
 
-    def descriptor(self):
+    def descriptor(self) -> ParameterDescriptor:
         descriptor = ParameterDescriptor(description=self.description,
                                          read_only=self.read_only)
         if self.low is not None and isinstance(self.default, int):
@@ -220,12 +225,12 @@ class Param:
                                                      step=1)]
         elif self.low is not None:
             descriptor.floating_point_range = [FloatingPointRange(
-                from_value=float(self.low), to_value=float(self.high))]
+                from_value=float(self.low), to_value=float(cast(float, self.high)))]
         if self.choices:
             descriptor.additional_constraints = 'one of: ' + ', '.join(self.choices)
         return descriptor
 
-    def check(self, name, value):
+    def check(self, name: str, value: object) -> None:
         """Raise ValueError naming the parameter when a string is not among ``choices``."""
         if self.choices and value not in self.choices:
             raise ValueError(f'{name} must be one of {", ".join(self.choices)}, '
@@ -326,7 +331,7 @@ SIMULATOR_PARAMETERS = {
 }
 
 
-def declare(node, table):
+def declare(node: Node, table: Mapping[str, Param]) -> dict[str, Any]:
     """Declare every parameter of ``table`` on ``node``; return name -> value.
 
     Raises
@@ -334,7 +339,7 @@ def declare(node, table):
     ValueError
         Naming the parameter, for a string outside its choices.
     """
-    values = {}
+    values: dict[str, Any] = {}
     for name, param in table.items():
         values[name] = node.declare_parameter(name, param.default, param.descriptor()).value
         param.check(name, values[name])
@@ -346,7 +351,7 @@ def declare(node, table):
 LIVE_ROBOT_KEYS = ('robot.platform_mass', 'robot.center_of_mass')
 
 
-def declare_robot(node):
+def declare_robot(node: Node) -> tuple[Robot, dict[str, Any]]:
     """Declare the robot file's parameters (``robot.*``, ``noise.*`` and the sensors' keys,
     :data:`~cdpr_fk_ros.sensors.SENSOR_KEYS`), read-only but for :data:`LIVE_ROBOT_KEYS`.
 
@@ -365,8 +370,9 @@ def declare_robot(node):
     """
     # rclpy ignores an override nobody declares: a misspelt robot key would fall back to
     # its default unseen. Hand every robot.* override to the loader, which refuses it.
-    values = {key: None for key in getattr(node, '_parameter_overrides', {})
-              if key.startswith('robot.') and key not in ROBOT_KEYS and key not in SENSOR_KEYS}
+    values: dict[str, Any] = {
+        key: None for key in getattr(node, '_parameter_overrides', {})
+        if key.startswith('robot.') and key not in ROBOT_KEYS and key not in SENSOR_KEYS}
     for key, (_, description) in list(ROBOT_KEYS.items()) + list(NOISE_KEYS.items()) + [
             (key, (None, description)) for key, (_, description) in SENSOR_KEYS.items()
             if key not in ROBOT_KEYS and key not in NOISE_KEYS]:
@@ -382,7 +388,7 @@ def declare_robot(node):
                                   if key not in SENSOR_KEYS or key in ROBOT_KEYS}), values
 
 
-def declare_sensors(node, robot):
+def declare_sensors(node: Node, robot: Robot) -> Sensors:
     """Declare the sensors' keys of the robot file (:data:`~cdpr_fk_ros.sensors.SENSOR_KEYS`)
     that ``declare_robot`` does not, read-only.
 
@@ -395,7 +401,7 @@ def declare_sensors(node, robot):
     RobotDescriptionError
         Naming the key and value.
     """
-    values = {}
+    values: dict[str, Any] = {}
     for key, (_, description) in SENSOR_KEYS.items():
         if node.has_parameter(key):
             value = node.get_parameter(key).value
@@ -407,7 +413,7 @@ def declare_sensors(node, robot):
     return sensors_from_parameters(values, robot)
 
 
-def declare_settings(node):
+def declare_settings(node: Node) -> dict[str, Any]:
     """Declare the read-only solver settings (:data:`~cdpr_fk_ros.methods.SETTINGS`).
 
     Returns
@@ -415,7 +421,7 @@ def declare_settings(node):
     dict
         Name -> value, typed later by ``settings_from_parameters``.
     """
-    values = {}
+    values: dict[str, Any] = {}
     for key, (default, _, description) in SETTINGS.items():
         # Typed by settings_from_parameters (which takes 50 for 50.0), not by rclpy.
         values[key] = node.declare_parameter(key, default, ParameterDescriptor(
@@ -427,10 +433,10 @@ def declare_settings(node):
 SETTING_PREFIXES = {'ufknn': ('solver', 'ufknn'), 'lm': ('solver', 'lm')}
 
 
-def nodes_yaml():
+def nodes_yaml() -> str:
     """The text of ``config/nodes.yaml``: every node parameter at its default, described."""
-    def lines(table):
-        out = []
+    def lines(table: Mapping[str, Param]) -> list[str]:
+        out: list[str] = []
         for name, param in table.items():
             value = param.default
             text = ('""' if value == '' else str(value).lower() if isinstance(value, bool)
@@ -441,7 +447,7 @@ def nodes_yaml():
             out.append(f'    {name}: {text}')
         return out
 
-    def settings(method):
+    def settings(method: str) -> dict[str, Param]:
         return {key: Param(default, description) for key, (default, _, description)
                 in SETTINGS.items() if key.split('.')[0] in SETTING_PREFIXES[method]}
 

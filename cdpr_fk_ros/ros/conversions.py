@@ -22,8 +22,12 @@ left out; a value that is not finite, a name that is unknown or repeated, or cou
 differ raise ValueError naming the topic and the field.
 """
 
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
 import math
 import struct
+from typing import Any
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -32,6 +36,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, JointState
 
 from ..sensors import Readings
+from ..typing_ import ArrayLike, FloatArray, Vector
 
 # CDR encapsulation header of plain little-endian data (its kind, then two option bytes);
 # offsets align from after it.
@@ -47,12 +52,13 @@ _POSE = struct.Struct('<7d')
 _IMU = struct.Struct('<37d')
 
 
-def stamp_ns(stamp):
+def stamp_ns(stamp: Any) -> int:
     """builtin_interfaces/Time -> int nanoseconds."""
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
-def euler_to_quaternion(roll, pitch, yaw):
+def euler_to_quaternion(roll: float, pitch: float, yaw: float
+                        ) -> tuple[float, float, float, float]:
     """ZYX Euler angles (rad) -> unit quaternion (x, y, z, w)."""
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
@@ -61,7 +67,8 @@ def euler_to_quaternion(roll, pitch, yaw):
             cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
 
 
-def quaternion_to_euler(x, y, z, w):
+def quaternion_to_euler(x: float, y: float, z: float, w: float
+                        ) -> tuple[float, float, float]:
     """Unit quaternion (x, y, z, w) -> ZYX Euler angles (roll, pitch, yaw), rad."""
     norm = math.sqrt(x * x + y * y + z * z + w * w)
     x, y, z, w = x / norm, y / norm, z / norm, w / norm
@@ -71,7 +78,7 @@ def quaternion_to_euler(x, y, z, w):
     return roll, pitch, yaw
 
 
-def fill_pose(target, pose):
+def fill_pose(target: Any, pose: Vector) -> None:
     """Write [x, y, z, roll, pitch, yaw] into a geometry_msgs/Pose (reused messages too)."""
     position, orientation = target.position, target.orientation
     position.x, position.y, position.z = float(pose[0]), float(pose[1]), float(pose[2])
@@ -86,14 +93,14 @@ class PoseStampedWriter:
     estimator node's pose, on every solve, is written here.
     """
 
-    def __init__(self, frame_id):
+    def __init__(self, frame_id: str) -> None:
         encoded = frame_id.encode() + b'\x00'
         # The encapsulation, the stamp (8 bytes) and frame_id, then padding to the doubles'
         # alignment of 8 from the CDR origin (byte 4).
         size = 8 + 4 + len(encoded)
         self._frame = struct.pack('<I', len(encoded)) + encoded + b'\x00' * (-size % 8)
 
-    def serialize(self, stamp, pose):
+    def serialize(self, stamp: Any, pose: Vector) -> bytes:
         """builtin_interfaces/Time and [x, y, z, roll, pitch, yaw] (m, rad) -> bytes."""
         x, y, z, roll, pitch, yaw = (float(v) for v in pose[:6])
         return b''.join((_CDR_LE_HEADER, _STAMP.pack(stamp.sec, stamp.nanosec),
@@ -101,7 +108,7 @@ class PoseStampedWriter:
                          _POSE.pack(x, y, z, *euler_to_quaternion(roll, pitch, yaw))))
 
 
-def pose_to_msg(pose, stamp, frame_id):
+def pose_to_msg(pose: Vector, stamp: Any, frame_id: str) -> PoseStamped:
     """[x, y, z, roll, pitch, yaw] -> geometry_msgs/PoseStamped."""
     msg = PoseStamped()
     msg.header.stamp = stamp
@@ -110,13 +117,13 @@ def pose_to_msg(pose, stamp, frame_id):
     return msg
 
 
-def msg_to_pose(msg):
+def msg_to_pose(msg: Any) -> FloatArray:
     """geometry_msgs/PoseStamped -> ndarray [x, y, z, roll, pitch, yaw]."""
     p, o = msg.pose.position, msg.pose.orientation
     return np.array([p.x, p.y, p.z, *quaternion_to_euler(o.x, o.y, o.z, o.w)])
 
 
-def wrench_to_msg(wrench, stamp, frame_id):
+def wrench_to_msg(wrench: Iterable[float], stamp: Any, frame_id: str) -> WrenchStamped:
     """[fx, fy, fz, tx, ty, tz] (N, N m) -> geometry_msgs/WrenchStamped."""
     msg = WrenchStamped()
     msg.header.stamp = stamp
@@ -126,7 +133,9 @@ def wrench_to_msg(wrench, stamp, frame_id):
     return msg
 
 
-def imu_to_msg(quaternion, angular_velocity, specific_force, stddevs, stamp, frame_id):
+def imu_to_msg(quaternion: Iterable[float], angular_velocity: Iterable[float],
+               specific_force: Iterable[float], stddevs: tuple[ArrayLike, float, float],
+               stamp: Any, frame_id: str) -> Imu:
     """An IMU's readings -> sensor_msgs/Imu.
 
     Parameters
@@ -154,24 +163,24 @@ def imu_to_msg(quaternion, angular_velocity, specific_force, stddevs, stamp, fra
     return msg
 
 
-def msg_to_wrench(msg):
+def msg_to_wrench(msg: WrenchStamped) -> FloatArray:
     """geometry_msgs/WrenchStamped -> ndarray [fx, fy, fz, tx, ty, tz]."""
     f, t = msg.wrench.force, msg.wrench.torque
     return np.array((f.x, f.y, f.z, t.x, t.y, t.z))
 
 
-def _after_header(data):
+def _after_header(data: bytes) -> tuple[int, int, int]:
     """(sec, nanosec, offset after header.frame_id) of serialized little-endian CDR."""
     sec, nanosec, size = _HEADER.unpack_from(data, 4)
     return sec, nanosec, 16 + size
 
 
-def _align(offset, alignment):
+def _align(offset: int, alignment: int) -> int:
     """Offset rounded up to a multiple of ``alignment`` from the CDR origin (byte 4)."""
     return offset + (-(offset - 4) % alignment)
 
 
-def read_serialized_wrench(data):
+def read_serialized_wrench(data: bytes) -> tuple[int, FloatArray]:
     """Serialized geometry_msgs/WrenchStamped -> (stamp, int ns; wrench, shape (6,)).
 
     The wrench is [fx, fy, fz, tx, ty, tz], N and N m.
@@ -186,9 +195,11 @@ def read_serialized_wrench(data):
     return stamp_ns(msg.header.stamp), msg_to_wrench(msg)
 
 
-def imu_readings(orientation, orientation_covariance, angular_velocity,
-                 angular_velocity_covariance, linear_acceleration,
-                 linear_acceleration_covariance):
+def imu_readings(orientation: Sequence[float], orientation_covariance: Sequence[float],
+                 angular_velocity: Sequence[float],
+                 angular_velocity_covariance: Sequence[float],
+                 linear_acceleration: Sequence[float],
+                 linear_acceleration_covariance: Sequence[float]) -> Readings:
     """The fields of a sensor_msgs/Imu (sequences of floats) -> :class:`Readings`.
 
     A field whose covariance starts with -1 is absent (the ROS convention) and left None;
@@ -202,7 +213,8 @@ def imu_readings(orientation, orientation_covariance, angular_velocity,
         Naming the field, for a value that is not finite or an orientation covariance that
         is not symmetric positive definite.
     """
-    def field(name, values, covariance):
+    def field(name: str, values: Sequence[float], covariance: Sequence[float]
+              ) -> FloatArray | None:
         if covariance[0] == -1.0:
             return None
         if not all(map(math.isfinite, values)):
@@ -210,7 +222,7 @@ def imu_readings(orientation, orientation_covariance, angular_velocity,
         return np.array(values, dtype=float)
 
     quaternion = field('orientation', orientation, orientation_covariance)
-    covariance = None
+    covariance: FloatArray | None = None
     if quaternion is not None and any(orientation_covariance):
         covariance = np.array(orientation_covariance, dtype=float).reshape(3, 3)
         if not np.isfinite(covariance).all() or \
@@ -229,7 +241,7 @@ def imu_readings(orientation, orientation_covariance, angular_velocity,
                                          linear_acceleration_covariance))
 
 
-def msg_imu_readings(msg):
+def msg_imu_readings(msg: Imu) -> Readings:
     """sensor_msgs/Imu -> :class:`Readings` (:func:`imu_readings`)."""
     o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
     return imu_readings((o.x, o.y, o.z, o.w), tuple(msg.orientation_covariance),
@@ -237,7 +249,7 @@ def msg_imu_readings(msg):
                         (a.x, a.y, a.z), tuple(msg.linear_acceleration_covariance))
 
 
-def read_serialized_imu(data):
+def read_serialized_imu(data: bytes) -> tuple[int, Readings]:
     """Serialized sensor_msgs/Imu -> (stamp, int ns; :class:`Readings`).
 
     Raises
@@ -269,13 +281,13 @@ class NamedReader:
         For the error messages (``cable_loads``, ``effort``).
     """
 
-    def __init__(self, names, topic, field):
+    def __init__(self, names: Iterable[str], topic: str, field: str) -> None:
         self.names = tuple(names)
         self.topic = topic
         self.field = field
         self._index = {name: i for i, name in enumerate(self.names)}
 
-    def read(self, names, values):
+    def read(self, names: Iterable[str], values: Iterable[float]) -> FloatArray:
         """Names and values of one message -> ndarray shape (len(self.names),), NaN absent.
 
         Raises
@@ -301,12 +313,12 @@ class NamedReader:
             out[i] = value
         return out
 
-    def read_msg(self, msg):
+    def read_msg(self, msg: JointState) -> FloatArray:
         """A sensor_msgs/JointState -> its ``field`` by name (:meth:`read`)."""
         return self.read(msg.name, getattr(msg, self.field))
 
 
-def euler_rate_matrix(roll, pitch, yaw):
+def euler_rate_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
     """E with omega = E d(roll, pitch, yaw): small Euler changes as a rotation about the
     fixed axes, ndarray shape (3, 3).
 
@@ -318,7 +330,7 @@ def euler_rate_matrix(roll, pitch, yaw):
     return np.array([[cy * cp, -sy, 0.0], [sy * cp, cy, 0.0], [-sp, 0.0, 1.0]])
 
 
-def ros_pose_covariance(pose, covariance):
+def ros_pose_covariance(pose: Vector, covariance: FloatArray) -> FloatArray:
     """Covariance over [x, y, z, roll, pitch, yaw] -> the ROS convention's, shape (6, 6).
 
     The ROS convention (geometry_msgs/PoseWithCovariance) is over (x, y, z, rotation about
@@ -344,7 +356,7 @@ class JointStateReader:
         swivel angles, rad, not lengths; any subset may be present.
     """
 
-    def __init__(self, cable_names, swivel_names=()):
+    def __init__(self, cable_names: Iterable[str], swivel_names: Sequence[str] = ()) -> None:
         self.swivels = NamedReader(swivel_names, 'joint_states', 'position') \
             if swivel_names else None
         self.names = tuple(cable_names)
@@ -355,7 +367,7 @@ class JointStateReader:
                          for name in self.names]
         self._positions = struct.Struct(f'<{len(self.names)}d')
 
-    def read_serialized(self, data):
+    def read_serialized(self, data: bytes) -> tuple[Any, FloatArray, FloatArray | None]:
         """Serialized sensor_msgs/JointState -> (builtin_interfaces/Time, lengths (m,),
         swivel angles (m,) or None).
 
@@ -377,7 +389,7 @@ class JointStateReader:
             return (msg.header.stamp, *self.read(msg))
         return Time(sec=sec, nanosec=nanosec), lengths, None
 
-    def read(self, msg):
+    def read(self, msg: JointState) -> tuple[FloatArray, FloatArray | None]:
         """Lengths (m,) and swivel angles ((m,) with NaN where absent, or None when the
         message has none) of a JointState.
 
@@ -399,7 +411,7 @@ class JointStateReader:
                               'positions'),
                 swivels.read([names[i] for i in others], [positions[i] for i in others]))
 
-    def _read_positions(self, data, offset):
+    def _read_positions(self, data: bytes, offset: int) -> FloatArray | None:
         """The positions after the names at ``offset``, or None if they are not the usual."""
         end = len(data)
         if offset + 4 > end or _COUNT.unpack_from(data, offset)[0] != len(self.names):
@@ -419,7 +431,7 @@ class JointStateReader:
             return None
         return np.array(self._positions.unpack_from(data, offset))
 
-    def lengths(self, msg):
+    def lengths(self, msg: JointState) -> FloatArray:
         """Actuated lengths (``position``) in robot order, ndarray shape (m,).
 
         Raises
@@ -429,7 +441,8 @@ class JointStateReader:
         """
         return self.values(msg, msg.position, 'positions')
 
-    def values(self, msg, values, what='efforts'):
+    def values(self, msg: JointState, values: Sequence[float], what: str = 'efforts'
+               ) -> FloatArray:
         """A JointState field (``msg.position``, ``msg.effort``) in robot order, shape (m,).
 
         Raises
@@ -439,7 +452,8 @@ class JointStateReader:
         """
         return self._by_name(msg.name, values, what)
 
-    def _by_name(self, names, values, what):
+    def _by_name(self, names: Sequence[str], values: Sequence[float], what: str
+                 ) -> FloatArray:
         if names == self._names and len(values) == len(names):
             return np.array(values, dtype=float)       # the usual case: robot order
         names, values = list(names), list(values)

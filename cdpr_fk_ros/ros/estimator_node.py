@@ -39,13 +39,17 @@ counted, logged (throttled) and shown in diagnostics, and ``solve_info`` carries
 computed only for ``pose_with_covariance``, ``cable_tension_stddev`` and the diagnostics.
 """
 
+from __future__ import annotations
+
 import collections
+from collections.abc import Callable, Mapping
 import dataclasses
 import functools
 import math
 import os
 import re
 import time
+from typing import Any, cast
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import (Point, PoseStamped, PoseWithCovarianceStamped,
@@ -54,6 +58,8 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -64,8 +70,9 @@ from ..kinematics import (actuated_from_readings, attachment_positions,
 from ..pulley import pulley_cables, tangent_points
 from ..methods import make_estimator
 from ..motion import second_difference_acceleration
-from ..robot import center_of_mass_value, noise_from_parameters, platform_mass_value
+from ..robot import center_of_mass_value, noise_from_parameters, platform_mass_value, Robot
 from ..sensors import Readings, sensor_model
+from ..typing_ import FloatArray
 from ..uncertainty import (solution_covariance, standard_deviations,
                            undetermined_tensions)
 from . import contract
@@ -73,7 +80,7 @@ from .conversions import (fill_pose, JointStateReader, msg_to_pose, NamedReader,
                           PoseStampedWriter, read_serialized_imu, read_serialized_wrench,
                           ros_pose_covariance, stamp_ns)
 from .recording import CalibrationLog
-from .scheduler import Scheduler
+from .scheduler import Measurement, Scheduler
 
 _NUMBERS = re.compile(r'[-+]?[0-9][0-9.e+-]*|nan|inf')
 #: Parameters read on every message, kept as attributes and updated when they are set:
@@ -99,12 +106,17 @@ class EstimatorNode(Node):
         Passed to rclpy's Node (``context``, ``parameter_overrides``, ...).
     """
 
-    def __init__(self, name, default_method, prefix='', **kwargs):
+    #: The live parameters of ``_LIVE``, set by :meth:`_build` and on a parameter change.
+    diagnostics_max_position_stddev: float
+    diagnostics_max_orientation_stddev: float
+
+    def __init__(self, name: str, default_method: str, prefix: str = '',
+                 **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
         self.active = True      # answering (the lifecycle variant starts inactive)
         self._build(default_method, prefix)
 
-    def _build(self, default_method, prefix):
+    def _build(self, default_method: str, prefix: str) -> None:
         """Load and validate the robot and settings; make the estimator, scheduler,
         publishers, subscriptions, timers and services (:mod:`.managed` undoes it)."""
         self.robot, robot_values = contract.declare_robot(self)
@@ -154,24 +166,24 @@ class EstimatorNode(Node):
         self.logged = 0                 # measurements that could be logged, so far
         # The last three solved positions (the scheduler's clock, ns: the stamps while they
         # are trusted; m): how far from quasi-static.
-        self.positions = collections.deque(maxlen=3)
-        self.last_readings = None
+        self.positions: collections.deque[tuple[int, FloatArray]] = collections.deque(maxlen=3)
+        self.last_readings: Readings | None = None
         self.last_sensor_rejection = ''
 
-        self.last_result = None
-        self.last_x = None
+        self.last_result: Any = None        # SolveResult
+        self.last_x: tuple[FloatArray, FloatArray] | None = None
         self.cold_start_solutions = 0
         self.cold_start_complete = 0
         self.cold_start_gap = math.nan
         if self.estimator.watch is not None:
             # The branch watch's slices run when the queue is empty, not after each solve.
             self.estimator.watch.inline = False
-        self.solve_times = collections.deque(maxlen=1000)
-        self.answered_times = collections.deque(maxlen=1000)
+        self.solve_times: collections.deque[float] = collections.deque(maxlen=1000)
+        self.answered_times: collections.deque[float] = collections.deque(maxlen=1000)
         self._last_marker = 0.0
-        self._last_warning = {}
+        self._last_warning: dict[str, float] = {}
 
-        def publisher(kind, topic):
+        def publisher(kind: Any, topic: str) -> Publisher:
             return self.create_publisher(kind, prefix + topic, contract.OUTPUT_QOS)
         self.pose_pub = publisher(PoseStamped, contract.POSE)
         self.pose_cov_pub = publisher(PoseWithCovarianceStamped,
@@ -229,31 +241,32 @@ class EstimatorNode(Node):
             f'sensors {", ".join(contract.SENSOR_TOPICS[k] for k in self.sensor_kinds) or "none"}'
             + (f'; logging to {self.log.path}' if self.log is not None else ''))
 
-    def _set_fusion(self):
+    def _set_fusion(self) -> None:
         """Give the estimator the sensor model and the noise of the measurement x (the
         wrench exact with ``wrench_source`` gravity)."""
         self.estimator.set_fusion(self.sensor_model, self.noise.covariance(
             wrench_known=self.scheduler.wrench_source == 'gravity'))
 
-    def close_log(self):
+    def close_log(self) -> None:
         """Flush and close the calibration log, if any."""
-        if getattr(self, 'log', None) is not None:
-            self.log.close()
-            self.get_logger().info(f'{self.log.rows} rows logged to {self.log.path}')
+        log = getattr(self, 'log', None)
+        if log is not None:
+            log.close()
+            self.get_logger().info(f'{log.rows} rows logged to {log.path}')
             self.log = None
 
-    def destroy_node(self):
+    def destroy_node(self) -> None:
         self.close_log()
         return super().destroy_node()
 
-    def _messages(self):
+    def _messages(self) -> None:
         """The output messages, built once and filled per solve (rclpy serializes on
         publish, so a message can be reused)."""
         names = list(self.robot.cable_names)
         self._label = ','.join(names)
         self._pose_writer = PoseStampedWriter(self.base_frame)     # written as bytes
         self._pose_cov_msg = PoseWithCovarianceStamped()
-        self._joint_msgs = {}
+        self._joint_msgs: dict[Publisher, JointState] = {}
         for pub in (self.cable_tensions_pub, self.cable_exit_pub, self.stddev_pub,
                     self.swivel_pub):
             if pub is not None:
@@ -263,7 +276,7 @@ class EstimatorNode(Node):
 
     # -- parameters -------------------------------------------------------------------
 
-    def _on_set_parameters(self, parameters):
+    def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         """Validate new values (nothing is applied here: see :meth:`_after_set_parameters`)."""
         new = {parameter.name: parameter.value for parameter in parameters}
         try:
@@ -277,7 +290,7 @@ class EstimatorNode(Node):
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
 
-    def _after_set_parameters(self, parameters):
+    def _after_set_parameters(self, parameters: list[Parameter]) -> None:
         """Apply values the on-set callback accepted."""
         new = {parameter.name: parameter.value for parameter in parameters}
         for name, value in new.items():
@@ -303,7 +316,7 @@ class EstimatorNode(Node):
                 f'platform now {self.robot.platform_mass:g} kg, centre of mass '
                 f'{self.robot.center_of_mass.tolist()} m (warm start kept)')
 
-    def _platform(self, new):
+    def _platform(self, new: Mapping[str, Any]) -> Robot:
         """The robot with the platform's mass and centre of mass of ``new`` (flat parameter
         values), validated: RobotDescriptionError names the key and the value."""
         if not any(name in contract.LIVE_ROBOT_KEYS for name in new):
@@ -315,7 +328,7 @@ class EstimatorNode(Node):
         return dataclasses.replace(self.robot, platform_mass=platform_mass_value(params),
                                    center_of_mass=center_of_mass_value(params))
 
-    def _load_weights(self):
+    def _load_weights(self) -> None:
         if not self.weights_file or not hasattr(self.estimator, 'load'):
             return
         if os.path.exists(self.weights_file):
@@ -325,7 +338,7 @@ class EstimatorNode(Node):
             except (OSError, KeyError, ValueError) as error:
                 self.get_logger().warning(f'ignoring weights file: {error}')
 
-    def save_weights(self):
+    def save_weights(self) -> None:
         """Save the learned weights to ``weights_file`` (ufknn, when set and trained)."""
         if self.weights_file and getattr(self.estimator, 'trained', False):
             self.estimator.save(self.weights_file)
@@ -333,7 +346,7 @@ class EstimatorNode(Node):
 
     # -- inputs -----------------------------------------------------------------------
 
-    def _warn(self, message):
+    def _warn(self, message: str) -> None:
         """Log a warning at most once a second for each kind of problem."""
         key = _NUMBERS.sub('#', message)
         now = time.monotonic()
@@ -341,13 +354,13 @@ class EstimatorNode(Node):
             self._last_warning[key] = now
             self.get_logger().warning(message)
 
-    def _schedule(self):
+    def _schedule(self) -> None:
         """Queue the solve as an executor task: it runs after the events already queued."""
         if not self._scheduled and self.executor is not None:
             self._scheduled = True
             self.executor.create_task(self._solve_pending)
 
-    def _on_wrench(self, data):
+    def _on_wrench(self, data: bytes) -> None:
         if not self.active:
             return
         stamp, wrench = read_serialized_wrench(data)
@@ -357,7 +370,7 @@ class EstimatorNode(Node):
         if self.scheduler.wrench(stamp, wrench):
             self._schedule()
 
-    def _on_joint_state(self, data):
+    def _on_joint_state(self, data: bytes) -> None:
         arrival = time.monotonic_ns()
         if not self.active:
             self.counts['ignored inactive'] += 1
@@ -376,26 +389,27 @@ class EstimatorNode(Node):
                                       swivels):
             self._schedule()
 
-    def _reject_sensor(self, kind, error):
+    def _reject_sensor(self, kind: str, error: Exception) -> None:
         self.counts[kind + ' rejected'] += 1
         self.counts['sensor rejected'] += 1
         self.last_sensor_rejection = f'{contract.SENSOR_TOPICS[kind]} rejected: {error}'
         self._warn(self.last_sensor_rejection)
 
-    def _read_imu(self, data):
+    def _read_imu(self, data: bytes) -> tuple[int, Readings, Readings]:
         """(stamp ns, Readings, value for the scheduler) of a serialized Imu."""
         stamp, readings = read_serialized_imu(data)
         return stamp, readings, readings
 
-    def _read_loads(self, msg):
+    def _read_loads(self, msg: JointState) -> tuple[int, Readings, FloatArray]:
         loads = self.load_reader.read_msg(msg)
         return stamp_ns(msg.header.stamp), Readings(loads=loads), loads
 
-    def _read_swivels(self, msg):
+    def _read_swivels(self, msg: JointState) -> tuple[int, Readings, FloatArray]:
         swivels = self.swivel_reader.read_msg(msg)
         return stamp_ns(msg.header.stamp), Readings(swivels=swivels), swivels
 
-    def _on_sensor(self, kind, read, msg):
+    def _on_sensor(self, kind: str, read: Callable[[Any], tuple[int, Readings, object]],
+                   msg: Any) -> None:
         """One optional sensor's message: read (``read`` gives its stamp, its Readings for
         the sensor model's validation and the value for the scheduler), validated and
         handed to the scheduler; a bad one is counted and logged, naming why."""
@@ -411,11 +425,12 @@ class EstimatorNode(Node):
             return
         self.scheduler.sensor(kind, stamp, arrival, value)
 
-    def _expire(self):
+    def _expire(self) -> None:
         """Reject the JointStates that waited ``wrench_timeout`` for their wrench."""
         self.scheduler.expire(time.monotonic_ns())
 
-    def _on_reset(self, request, response):
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response
+                  ) -> Trigger.Response:
         self.estimator.reset()
         self.counts['resets'] += 1
         response.success = True
@@ -423,7 +438,7 @@ class EstimatorNode(Node):
         self.get_logger().info(response.message)
         return response
 
-    def _on_initial_pose(self, msg):
+    def _on_initial_pose(self, msg: PoseWithCovarianceStamped) -> None:
         """Start the next solve from this pose, tensions from the statics there."""
         if msg.header.frame_id not in ('', self.base_frame):
             self._warn(f'initial_pose ignored: frame_id {msg.header.frame_id!r} is not '
@@ -444,7 +459,7 @@ class EstimatorNode(Node):
 
     # -- solve and publish ------------------------------------------------------------
 
-    def _solve_pending(self):
+    def _solve_pending(self) -> None:
         """Solve the oldest fresh measurement (the scheduler skips the stale); queue again
         while any is left."""
         self._scheduled = False
@@ -459,7 +474,7 @@ class EstimatorNode(Node):
             self.estimator.watch.step()
 
     @staticmethod
-    def readings(measurement):
+    def readings(measurement: Measurement) -> Readings | None:
         """The optional sensors paired with ``measurement`` as one
         :class:`~cdpr_fk_ros.sensors.Readings`, or None when it has none. Swivel angles
         the JointState carried win over the ``swivel_encoders`` paired with it."""
@@ -478,8 +493,9 @@ class EstimatorNode(Node):
             readings.angular_velocity = imu.angular_velocity
         return readings
 
-    def _solve(self, measurement):
-        lengths, wrench = measurement.lengths, measurement.wrench
+    def _solve(self, measurement: Measurement) -> None:
+        # The wrench is set: the scheduler hands out complete measurements only.
+        lengths, wrench = measurement.lengths, cast(FloatArray, measurement.wrench)
         readings = self.readings(measurement)
         result = self.estimator.solve(lengths, wrench, measurement.time * 1e-9,
                                       readings=readings)
@@ -528,7 +544,7 @@ class EstimatorNode(Node):
         self._publish(result, stamp)
         self.on_solved(measurement.stamp, lengths, wrench, result)
 
-    def _publish(self, result, stamp):
+    def _publish(self, result: Any, stamp: Any) -> None:
         """Fill and publish each output somebody subscribes to."""
         pose = result.pose
         if self._subscribed[self.pose_pub]():
@@ -571,14 +587,14 @@ class EstimatorNode(Node):
                 self._last_marker = now
                 self.marker_pub.publish(self._markers(result, stamp))
 
-    def _publish_joints(self, pub, stamp, values):
+    def _publish_joints(self, pub: Publisher, stamp: Any, values: FloatArray) -> None:
         """Publish ``values`` (one per cable) as the effort of ``pub``'s reused JointState."""
         msg = self._joint_msgs[pub]
         msg.header.stamp = stamp
         msg.effort = values.tolist()
         pub.publish(msg)
 
-    def covariance(self, result):
+    def covariance(self, result: Any) -> FloatArray:
         """Covariance of [pose; tensions] of the last solved measurement, shape (6 + m,) * 2.
 
         From the robot file's noise model (``noise.*``); with ``wrench_source`` gravity
@@ -587,15 +603,17 @@ class EstimatorNode(Node):
         """
         if result.fusion is not None:
             return result.fusion.covariance
-        lengths, wrench = self.last_x
+        # Set: the result is that of the last solve.
+        lengths, wrench = cast('tuple[FloatArray, FloatArray]', self.last_x)
         return solution_covariance(
             self.estimator.problem, result, np.concatenate([lengths, wrench]),
             self.noise.covariance(wrench_known=self.scheduler.wrench_source == 'gravity'))
 
-    def on_solved(self, stamp, lengths, wrench, result):
+    def on_solved(self, stamp: int, lengths: FloatArray, wrench: FloatArray,
+                  result: Any) -> None:
         """Hook for subclasses and tests: called after each published solution."""
 
-    def _markers(self, result, header_stamp):
+    def _markers(self, result: Any, header_stamp: Any) -> MarkerArray:
         points = attachment_positions(self.robot, result.pose)
         # Straight from where each cable leaves: its exit point, or its pulley's tangent.
         exits = tangent_points(self.robot, points) if self.robot.has_pulleys else \
@@ -624,7 +642,7 @@ class EstimatorNode(Node):
 
     # -- diagnostics ------------------------------------------------------------------
 
-    def _publish_diagnostics(self):
+    def _publish_diagnostics(self) -> None:
         # Like every output, built only when somebody subscribes: it costs 1-2 ms (the
         # covariance), which would hold up the messages arriving meanwhile.
         if not self.diagnostics_pub.handle.get_subscription_count():
@@ -633,19 +651,21 @@ class EstimatorNode(Node):
         msg.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_pub.publish(msg)
 
-    def _pulley_values(self, result):
+    def _pulley_values(self, result: Any) -> dict[str, object]:
         """Diagnostics of the swivel pulleys: angles, wrap angles, undefined swivels."""
-        values = {'swivel angles (rad)': ', '.join(f'{v:.6g}' for v in self.swivel_angles),
-                  'swivel angle undefined (attachment point on the axis)':
-                      self.counts['swivel undefined']}
+        values: dict[str, object] = {
+            'swivel angles (rad)': ', '.join(f'{v:.6g}' for v in self.swivel_angles),
+            'swivel angle undefined (attachment point on the axis)':
+                self.counts['swivel undefined']}
         if result is not None and result.converged:
             cables = pulley_cables(self.robot, attachment_positions(self.robot, result.pose))
             values['wrap angles (rad)'] = ', '.join(f'{cable[12]:.6g}' for cable in cables)
         return values
 
-    def _consistency_values(self, result):
+    def _consistency_values(self, result: Any) -> dict[str, object]:
         """Diagnostics of the last solve's chi^2 test, or why there is none."""
         fusion = result.fusion
+        values: dict[str, object]
         if fusion is None or fusion.dof == 0:
             values = {'chi2': 'no chi2: no redundant measurement'}
         else:
@@ -660,7 +680,7 @@ class EstimatorNode(Node):
                 'not yet' if acceleration is None else f'{acceleration:.3g}'
         return values
 
-    def platform_acceleration(self):
+    def platform_acceleration(self) -> float | None:
         """|a| / g of the last three solved positions (second difference), or None."""
         if len(self.positions) < 3:
             return None
@@ -671,10 +691,10 @@ class EstimatorNode(Node):
             return None
         return float(np.linalg.norm(acceleration)) / self.robot.gravity
 
-    def _sensor_values(self):
+    def _sensor_values(self) -> dict[str, object]:
         """Diagnostics of the optional sensors: messages received, rejected, and solves
         with and without one paired."""
-        values = {}
+        values: dict[str, object] = {}
         for kind, topic in contract.SENSOR_TOPICS.items():
             if kind not in self.sensor_kinds:
                 values[f'{topic}'] = 'not subscribed'
@@ -694,13 +714,14 @@ class EstimatorNode(Node):
             values['log rows'] = self.log.rows
         return values
 
-    def diagnostic_status(self):
+    def diagnostic_status(self) -> DiagnosticStatus:
         """The node's DiagnosticStatus now: level, message and values (README, Nodes)."""
         status = DiagnosticStatus(name=f'{self.get_name()}: forward kinematics',
                                   hardware_id=','.join(self.robot.cable_names))
         result = self.last_result
         last_rejection = self.scheduler.last_rejection
-        sd, undetermined = None, ''
+        sd: Any = None
+        undetermined = ''
         if result is not None and result.converged:
             sd = standard_deviations(self.covariance(result))
             undetermined = ', '.join(self.robot.cable_names[i] for i in np.flatnonzero(
@@ -758,7 +779,7 @@ class EstimatorNode(Node):
             status.level, status.message = DiagnosticStatus.OK, 'solving'
         now = time.monotonic()
         rate = sum(1 for t in self.answered_times if now - t <= 1.0)
-        values = {
+        values: dict[str, object] = {
             'method': self.estimator.method,
             'received': self.counts['received'],
             'answered': self.counts['answered'],

@@ -7,6 +7,7 @@ See :mod:`cdpr_fk_ros.ros.contract` for topics, parameters and QoS, and
 """
 
 import sys
+from typing import Any
 
 from .estimator_node import EstimatorNode
 from .runner import run_node
@@ -15,11 +16,11 @@ from .runner import run_node
 class FKNode(EstimatorNode):
     """The package's estimator node (default method ``ufknn``)."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('fk_node', 'ufknn', '', **kwargs)
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     return run_node(FKNode, args, on_shutdown=lambda node: node.save_weights())
 
 

@@ -8,6 +8,7 @@ The estimator node of :mod:`cdpr_fk_ros.ros.estimator_node` with ``estimator.met
 """
 
 import sys
+from typing import Any
 
 from .estimator_node import EstimatorNode
 from .runner import run_node
@@ -16,11 +17,11 @@ from .runner import run_node
 class LMNode(EstimatorNode):
     """The baseline estimator node (default method ``lm``)."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('lm_node', 'lm', 'lm/', **kwargs)
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     return run_node(LMNode, args)
 
 

@@ -26,13 +26,17 @@ installed package's (``share/cdpr_fk_ros/config`` under a prefix of ``AMENT_PREF
 or the source tree's.
 """
 
+from __future__ import annotations
+
 import argparse
+from collections.abc import Collection
 import os
 import signal
 import subprocess
 import sys
 import threading
 import time
+from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
@@ -61,14 +65,14 @@ TARGETS = {
 PAPER_YAML = config_file('paper_robot.yaml')
 
 
-def cpu_time(pid):
+def cpu_time(pid: int) -> float:
     """User + system CPU time of a process so far, s (/proc/PID/stat, fields 14 and 15)."""
     with open(f'/proc/{pid}/stat', encoding='utf-8') as stream:
         fields = stream.read().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def resident_memory(pid):
+def resident_memory(pid: int) -> int:
     """VmRSS of a process, bytes."""
     with open(f'/proc/{pid}/status', encoding='utf-8') as stream:
         for line in stream:
@@ -81,7 +85,9 @@ def resident_memory(pid):
 SENSORS = ('imu', 'loads')
 
 
-def run_target(name, rate, duration, domain_id, params_file, stamp_step=None, sensors=()):
+def run_target(name: str, rate: float, duration: float, domain_id: int, params_file: str,
+               stamp_step: float | None = None, sensors: Collection[str] = ()
+               ) -> dict[str, Any]:
     """Feed one target for ``duration`` s at ``rate`` Hz; return a dict of results.
 
     Stamps are the sample times, or ``stamp_step`` s apart when given. ``sensors``: the
@@ -98,9 +104,11 @@ def run_target(name, rate, duration, domain_id, params_file, stamp_step=None, se
     context = Context()
     rclpy.init(context=context, domain_id=domain_id)
     node = Node('load_driver', context=context)
-    received = {}
-    node.create_subscription(PoseStamped, topic, lambda msg: received.__setitem__(
-        stamp_ns(msg.header.stamp), time.perf_counter()), 1000)
+    received: dict[int, float] = {}
+
+    def on_pose(msg: PoseStamped) -> None:
+        received.__setitem__(stamp_ns(msg.header.stamp), time.perf_counter())
+    node.create_subscription(PoseStamped, topic, on_pose, 1000)
     joints_pub = node.create_publisher(JointState, 'joint_states', qos_profile_sensor_data)
     wrench_pub = node.create_publisher(WrenchStamped, 'wrench', qos_profile_sensor_data)
     executor = SingleThreadedExecutor(context=context)
@@ -117,7 +125,7 @@ def run_target(name, rate, duration, domain_id, params_file, stamp_step=None, se
     imu_msg.linear_acceleration_covariance[0] = -1.0
     loads_msg = JointState(name=names)
 
-    def publish(i, stamp):
+    def publish(i: int, stamp: Any) -> None:
         wrench_pub.publish(wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))
         if imu_pub is not None:
             o = imu_msg.orientation
@@ -143,7 +151,7 @@ def run_target(name, rate, duration, domain_id, params_file, stamp_step=None, se
         memory_start = resident_memory(process.pid)
         cpu_start = cpu_time(process.pid)
         received.clear()
-        sent = {}
+        sent: dict[int, float] = {}
         period = 1.0 / rate
         origin = node.get_clock().now().nanoseconds
         start = time.perf_counter()
@@ -187,7 +195,7 @@ def run_target(name, rate, duration, domain_id, params_file, stamp_step=None, se
     }
 
 
-def main(argv=None):
+def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.ros.load_bench',
                                      description=__doc__.split('\n\n')[0])
     parser.add_argument('--rate', type=float, default=1000.0, help='Hz')

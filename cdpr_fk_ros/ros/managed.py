@@ -16,11 +16,15 @@ unconfigured, when the parameters do not describe a robot, with the error logged
 again. The plain nodes stay the default.
 """
 
+from __future__ import annotations
+
 import sys
+from typing import Any
 
 from rclpy.exceptions import ParameterException
-from rclpy.lifecycle import LifecycleNodeMixin, TransitionCallbackReturn
+from rclpy.lifecycle import LifecycleNodeMixin, LifecycleState, TransitionCallbackReturn
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 
 from ..robot import RobotDescriptionError
 from .estimator_node import EstimatorNode
@@ -42,20 +46,22 @@ class ManagedEstimatorNode(LifecycleNodeMixin, EstimatorNode):
         Passed to rclpy's Node (``context``, ``parameter_overrides``, ...).
     """
 
-    def __init__(self, name, default_method, prefix='', **kwargs):
+    def __init__(self, name: str, default_method: str, prefix: str = '',
+                 **kwargs: Any) -> None:
         Node.__init__(self, name, **kwargs)
         LifecycleNodeMixin.__init__(self)
         self.active = False
         self._setup = (default_method, prefix)
-        self._built = None              # what configure made: {kind: [entities]}
+        # What configure made: {kind: [entities]}.
+        self._built: dict[str, list[Any]] | None = None
 
-    def declare_parameter(self, name, *args, **kwargs):
+    def declare_parameter(self, name: str, *args: Any, **kwargs: Any) -> Parameter:
         """Declare once: a configure after cleanup reads the parameters already declared."""
         if self.has_parameter(name):
             return self.get_parameter(name)
         return super().declare_parameter(name, *args, **kwargs)
 
-    def on_configure(self, state):
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         before = {kind: set(getattr(self, kind)) for kind, _ in _ENTITIES}
         try:
             self._build(*self._setup)
@@ -69,28 +75,28 @@ class ManagedEstimatorNode(LifecycleNodeMixin, EstimatorNode):
                        for kind, _ in _ENTITIES}
         return TransitionCallbackReturn.SUCCESS
 
-    def on_activate(self, state):
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.active = True
         if self.scheduler.pending:
             self._schedule()
         return TransitionCallbackReturn.SUCCESS
 
-    def on_deactivate(self, state):
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.active = False
         return TransitionCallbackReturn.SUCCESS
 
-    def on_cleanup(self, state):
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._forget()
         return TransitionCallbackReturn.SUCCESS
 
-    def on_shutdown(self, state):
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.active = False
         if self._built is not None:
             self.save_weights()
             self._forget()
         return TransitionCallbackReturn.SUCCESS
 
-    def _forget(self):
+    def _forget(self) -> None:
         """Destroy what configure made; drop the robot, estimator and scheduler."""
         self.active = False
         self.close_log()
@@ -112,7 +118,7 @@ class ManagedEstimatorNode(LifecycleNodeMixin, EstimatorNode):
             self.__dict__.pop(attribute, None)
 
     @property
-    def configured(self):
+    def configured(self) -> bool:
         """True between a successful configure and the next cleanup."""
         return self._built is not None
 
@@ -120,23 +126,23 @@ class ManagedEstimatorNode(LifecycleNodeMixin, EstimatorNode):
 class ManagedFKNode(ManagedEstimatorNode):
     """fk_node (UFKNN) as a lifecycle node."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('fk_node', 'ufknn', '', **kwargs)
 
 
 class ManagedLMNode(ManagedEstimatorNode):
     """lm_node (Levenberg-Marquardt) as a lifecycle node, outputs under ``lm/``."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('lm_node', 'lm', 'lm/', **kwargs)
 
 
-def fk_main(args=None):
+def fk_main(args: list[str] | None = None) -> int:
     return run_node(ManagedFKNode, args, on_shutdown=lambda node: node.configured
                     and node.save_weights())
 
 
-def lm_main(args=None):
+def lm_main(args: list[str] | None = None) -> int:
     return run_node(ManagedLMNode, args)
 
 

@@ -7,13 +7,21 @@ load cells, swivel encoders) never hold a JointState up: :class:`SensorPairing` 
 for a reading when the JointState is solved, and one that has not come is left out.
 """
 
-import bisect
+from __future__ import annotations
 
+import bisect
+from collections.abc import Callable
+from typing import Generic, TypeVar
+
+from ..typing_ import FloatArray
+
+#: A value kept by stamp: a wrench, a sensor's reading, a waiting JointState.
+V = TypeVar('V')
 #: How an optional sensor is paired (``<sensor>.pairing``).
 SENSOR_PAIRINGS = ('stamped', 'latest', 'off')
 
 
-class StampedBuffer:
+class StampedBuffer(Generic[V]):
     """Values by stamp (integer nanoseconds), the newest ``depth`` kept.
 
     Parameters
@@ -22,15 +30,15 @@ class StampedBuffer:
         Most values kept.
     """
 
-    def __init__(self, depth):
+    def __init__(self, depth: int) -> None:
         self.depth = depth
-        self.stamps = []
-        self._values = {}
+        self.stamps: list[int] = []
+        self._values: dict[int, V] = {}
 
-    def __len__(self):
+    def __len__(self) -> int:
         return len(self.stamps)
 
-    def add(self, stamp, value):
+    def add(self, stamp: int, value: V) -> None:
         """Keep ``value`` at ``stamp`` (replacing one of the same stamp); the oldest goes
         beyond ``depth``, which may be this one (older than every value kept)."""
         if stamp not in self._values:
@@ -39,14 +47,14 @@ class StampedBuffer:
         if len(self.stamps) > self.depth:
             del self._values[self.stamps.pop(0)]
 
-    def latest(self):
+    def latest(self) -> tuple[int, V] | None:
         """(stamp, value) of the newest stamp, or None."""
         if not self.stamps:
             return None
         stamp = self.stamps[-1]
         return stamp, self._values[stamp]
 
-    def nearest(self, stamp, tolerance):
+    def nearest(self, stamp: int, tolerance: float) -> tuple[int, V] | None:
         """(stamp, value) nearest ``stamp`` within ``tolerance`` (ns), or None.
 
         The nearest, not the first within tolerance: with stamps closer together than the
@@ -54,7 +62,7 @@ class StampedBuffer:
         """
         stamps = self.stamps
         i = bisect.bisect_left(stamps, stamp)
-        nearest = None
+        nearest: int | None = None
         if i < len(stamps) and stamps[i] - stamp <= tolerance:
             nearest = stamps[i]
         if i and stamp - stamps[i - 1] <= tolerance and (
@@ -63,30 +71,31 @@ class StampedBuffer:
         return None if nearest is None else (nearest, self._values[nearest])
 
 
-class WrenchPairing:
+class WrenchPairing(Generic[V]):
     """Wrenches and waiting JointStates by stamp (integer nanoseconds).
 
     Parameters
     ----------
     depth : int
-        Most wrenches kept, and most JointStates waiting.
+        Most wrenches kept, and most JointStates waiting (payloads of type V).
     """
 
-    def __init__(self, depth):
+    def __init__(self, depth: int) -> None:
         self.depth = depth
-        self.wrenches = StampedBuffer(depth)
-        self._waiting_stamps = []
-        self._waiting = {}
+        self.wrenches: StampedBuffer[FloatArray] = StampedBuffer(depth)
+        self._waiting_stamps: list[int] = []
+        self._waiting: dict[int, V] = {}
 
-    def __len__(self):
+    def __len__(self) -> int:
         """Number of JointStates waiting for their wrench."""
         return len(self._waiting_stamps)
 
-    def latest(self):
+    def latest(self) -> tuple[int, FloatArray] | None:
         """(stamp, wrench) of the newest wrench, or None."""
         return self.wrenches.latest()
 
-    def add_wrench(self, stamp, wrench, tolerance):
+    def add_wrench(self, stamp: int, wrench: FloatArray, tolerance: float
+                   ) -> list[tuple[int, V, FloatArray]]:
         """Keep a wrench; return the waiting JointStates it completes.
 
         Returns
@@ -100,7 +109,8 @@ class WrenchPairing:
         del self._waiting_stamps[first:last]
         return [(s, self._waiting.pop(s), wrench) for s in matched]
 
-    def add_joint_state(self, stamp, payload, tolerance):
+    def add_joint_state(self, stamp: int, payload: V, tolerance: float
+                        ) -> tuple[FloatArray | None, list[tuple[int, V]]]:
         """The wrench nearest this stamp within tolerance, or None after putting the
         JointState to wait.
 
@@ -115,20 +125,20 @@ class WrenchPairing:
             return match[1], []
         bisect.insort(self._waiting_stamps, stamp)
         self._waiting[stamp] = payload
-        dropped = []
+        dropped: list[tuple[int, V]] = []
         while len(self._waiting_stamps) > self.depth:
             oldest = self._waiting_stamps.pop(0)
             dropped.append((oldest, self._waiting.pop(oldest)))
         return None, dropped
 
-    def expire(self, is_stale):
+    def expire(self, is_stale: Callable[[int, V], bool]) -> list[tuple[int, V]]:
         """Let go of the oldest waiting JointStates while ``is_stale(stamp, payload)``.
 
         Returns
         -------
         list of (stamp, payload)
         """
-        expired = []
+        expired: list[tuple[int, V]] = []
         while self._waiting_stamps:
             stamp = self._waiting_stamps[0]
             if not is_stale(stamp, self._waiting[stamp]):
@@ -138,7 +148,7 @@ class WrenchPairing:
         return expired
 
 
-class SensorPairing:
+class SensorPairing(Generic[V]):
     """One optional sensor's readings, looked up for a JointState when it is solved.
 
     Parameters
@@ -154,21 +164,22 @@ class SensorPairing:
         s.
     """
 
-    def __init__(self, depth, pairing='stamped', tolerance=1e-3):
+    def __init__(self, depth: int, pairing: str = 'stamped', tolerance: float = 1e-3) -> None:
         if pairing not in SENSOR_PAIRINGS:
             raise ValueError(f'pairing must be one of {", ".join(SENSOR_PAIRINGS)}, '
                              f'got {pairing!r}')
         self.pairing = pairing
         self.tolerance = tolerance
-        self.readings = StampedBuffer(depth)
-        self._last = None               # (arrival ns, value) of the reading received last
+        self.readings: StampedBuffer[V] = StampedBuffer(depth)
+        # (arrival ns, value) of the reading received last
+        self._last: tuple[int, V] | None = None
 
-    def add(self, stamp, arrival, value):
+    def add(self, stamp: int, arrival: int, value: V) -> None:
         """Keep a reading (stamp and arrival, ns)."""
         self.readings.add(stamp, value)
         self._last = (arrival, value)
 
-    def match(self, stamp, arrival):
+    def match(self, stamp: int, arrival: int) -> V | None:
         """The reading for a JointState of this stamp and arrival (ns), or None."""
         limit = self.tolerance * 1e9
         if self.pairing == 'stamped':

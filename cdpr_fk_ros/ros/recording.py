@@ -9,13 +9,19 @@ once, buffered, and written by the operating system when the buffer fills or on
 formatting and a copy into the buffer, never a write or an fsync in the callback.
 """
 
+from __future__ import annotations
+
+from collections.abc import Iterable
+
 from ..columns import log_columns
+from ..sensors import Readings
+from ..typing_ import StrPath
 
 #: Bytes buffered before the operating system is handed them.
 BUFFER_SIZE = 1 << 16
 
 
-def _cells(values, count):
+def _cells(values: Iterable[float] | None, count: int) -> str:
     """``count`` CSV cells of ``values`` (None: all empty; NaN: that one empty)."""
     if values is None:
         return ',' * (count - 1)
@@ -41,7 +47,7 @@ class CalibrationLog:
         Naming the file, when it exists with another header or cannot be opened.
     """
 
-    def __init__(self, path, m):
+    def __init__(self, path: StrPath, m: int) -> None:
         self.path = str(path)
         self.m = m
         self.columns = log_columns(m)
@@ -61,7 +67,8 @@ class CalibrationLog:
             raise ValueError(f'log_file {self.path}: cannot open: {error}') from None
         self.rows = 0
 
-    def write(self, lengths, wrench, time, readings=None):
+    def write(self, lengths: Iterable[float], wrench: Iterable[float], time: float,
+              readings: Readings | None = None) -> None:
         """Append one row.
 
         Parameters
@@ -87,12 +94,12 @@ class CalibrationLog:
                                      sensors)) + '\n')
         self.rows += 1
 
-    def flush(self):
+    def flush(self) -> None:
         """Hand the buffered rows to the operating system (no fsync)."""
         if not self._stream.closed:
             self._stream.flush()
 
-    def close(self):
+    def close(self) -> None:
         """Flush and close; later writes raise ValueError."""
         if not self._stream.closed:
             self._stream.close()

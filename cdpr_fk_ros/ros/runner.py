@@ -1,12 +1,18 @@
 """main() of every node: init, build, spin, and a quiet, clean shutdown; the config files."""
 
+from __future__ import annotations
+
+from collections.abc import Callable
 import gc
 import os
 import sys
+from typing import Any
 
 import rclpy
+from rclpy.context import Context
 from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
 from rclpy.task import Future
 
 from ..robot import RobotDescriptionError
@@ -17,10 +23,10 @@ try:
     # runs events in arrival order, which the estimator's freshness rule relies on.
     from rclpy.experimental import EventsExecutor
 except ImportError:
-    EventsExecutor = None
+    EventsExecutor = None  # type: ignore[assignment]
 
 
-def config_file(name):
+def config_file(name: str) -> str:
     """A file of the package's ``config/``: the installed one (``share/cdpr_fk_ros/config``
     under a prefix of ``AMENT_PREFIX_PATH``, as ``colcon build`` installs it), else the
     source tree's."""
@@ -32,14 +38,14 @@ def config_file(name):
                                          name))
 
 
-def make_executor(context=None):
+def make_executor(context: Context | None = None) -> Executor:
     """The fastest executor this rclpy has."""
     if EventsExecutor is not None:
         return EventsExecutor(context=context)
     return SingleThreadedExecutor(context=context)
 
 
-def spin(executor):
+def spin(executor: Executor) -> None:
     """Spin until shutdown, in slices of 0.1 s: signals are handled between two.
 
     The events executor runs a slice in C++ (waiting on a future that never completes),
@@ -54,7 +60,8 @@ def spin(executor):
             executor.spin_once(timeout_sec=0.1)
 
 
-def run_node(factory, args=None, on_shutdown=None):
+def run_node(factory: Callable[[], Node | list[Node]], args: list[str] | None = None,
+             on_shutdown: Callable[[Any], object] | None = None) -> int:
     """Spin the node(s) made by ``factory()`` until shutdown; return a process exit status.
 
     ``factory`` returns a node or a list of nodes (spun by one executor). A node that
@@ -62,7 +69,7 @@ def run_node(factory, args=None, on_shutdown=None):
     spinning is not caught here.
     """
     rclpy.init(args=args)
-    nodes = []
+    nodes: list[Node] = []
     try:
         try:
             made = factory()

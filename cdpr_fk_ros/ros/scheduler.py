@@ -43,12 +43,15 @@ burst does not change it (the messages were sent at the rate, whenever they were
 and after a pause in the stream the pause soon leaves it.
 """
 
+from __future__ import annotations
+
 import collections
+from collections.abc import Callable, Mapping
 import dataclasses
 import math
+from typing import Any, cast
 
-import numpy as np
-
+from ..typing_ import FloatArray
 from .pairing import SensorPairing, WrenchPairing
 
 #: A stamp advancing by less than this fraction of the mean arrival interval is suspect.
@@ -97,14 +100,14 @@ class Measurement:
     """
 
     stamp: int
-    header_stamp: object
-    lengths: np.ndarray
+    header_stamp: Any
+    lengths: FloatArray
     arrival: int
     time: int
-    wrench: object = None
+    wrench: FloatArray | None = None
     skipped: int = 0
-    swivels: object = None
-    sensors: object = None
+    swivels: FloatArray | None = None
+    sensors: dict[str, Any] | None = None
 
 
 class Scheduler:
@@ -147,8 +150,10 @@ class Scheduler:
         Kind -> :class:`~.pairing.SensorPairing`.
     """
 
-    def __init__(self, depth, gravity_wrench, max_age=0.01, wrench_source='stamped',
-                 stamp_tolerance=1e-4, wrench_timeout=0.5, warn=None, sensors=None):
+    def __init__(self, depth: int, gravity_wrench: FloatArray, max_age: float = 0.01,
+                 wrench_source: str = 'stamped', stamp_tolerance: float = 1e-4,
+                 wrench_timeout: float = 0.5, warn: Callable[[str], None] | None = None,
+                 sensors: Mapping[str, tuple[str, float]] | None = None) -> None:
         if wrench_source not in WRENCH_SOURCES:
             raise ValueError(f'wrench_source must be one of {", ".join(WRENCH_SOURCES)}, '
                              f'got {wrench_source!r}')
@@ -157,50 +162,51 @@ class Scheduler:
         self.wrench_source = wrench_source
         self.stamp_tolerance = stamp_tolerance
         self.wrench_timeout = wrench_timeout
-        self.warn = warn or (lambda message: None)
-        self.counts = collections.Counter()
+        self.warn: Callable[[str], None] = warn or (lambda message: None)
+        self.counts: collections.Counter[str] = collections.Counter()
         self.last_rejection = ''
-        self.pending = []
-        self.pairing = WrenchPairing(depth)
-        self.sensors = {kind: SensorPairing(depth, pairing, tolerance)
-                        for kind, (pairing, tolerance) in (sensors or {}).items()}
-        self.last_stamp = None          # newest JointState stamp accepted, ns
+        self.pending: list[Measurement] = []
+        self.pairing: WrenchPairing[Measurement] = WrenchPairing(depth)
+        self.sensors: dict[str, SensorPairing[Any]] = {
+            kind: SensorPairing(depth, pairing, tolerance)
+            for kind, (pairing, tolerance) in (sensors or {}).items()}
+        self.last_stamp: int | None = None      # newest JointState stamp accepted, ns
         self.newest_stamp = 0           # newest stamp of either input, ns
         self._skipped = 0               # stale ones skipped since the last handed out
-        self._arrivals = collections.deque(maxlen=ARRIVAL_WINDOW)
-        self._time = None               # predictor's clock at the last accepted, ns
-        self._step = None               # its last step for a suspect stamp, ns
+        self._arrivals: collections.deque[int] = collections.deque(maxlen=ARRIVAL_WINDOW)
+        self._time: int | None = None   # predictor's clock at the last accepted, ns
+        self._step: float | None = None     # its last step for a suspect stamp, ns
 
-    def __len__(self):
+    def __len__(self) -> int:
         """Measurements queued, complete, waiting for their solve."""
         return len(self.pending)
 
-    def reject(self, kind, message):
+    def reject(self, kind: str, message: str) -> None:
         """Count a JointState that gets no pose, by ``kind``, and pass ``message`` on."""
         self.counts['rejected'] += 1
         self.counts['rejected.' + kind] += 1
         self.last_rejection = message
         self.warn(message)
 
-    def unreadable(self, message):
+    def unreadable(self, message: str) -> None:
         """A JointState that could not be read (names): received and rejected."""
         self.counts['received'] += 1
         self.reject('names', message)
 
-    def mean_arrival_interval(self):
+    def mean_arrival_interval(self) -> float | None:
         """Mean time between the last :data:`ARRIVAL_WINDOW` JointStates, ns; None before
         two have come."""
         arrivals = self._arrivals
         count = len(arrivals)
         return (arrivals[-1] - arrivals[0]) / (count - 1) if count > 1 else None
 
-    def latest_wrench(self):
+    def latest_wrench(self) -> tuple[int, FloatArray] | None:
         """(stamp ns, wrench) of the newest wrench received, or None."""
         return self.pairing.latest()
 
     # -- inputs ---------------------------------------------------------------------------
 
-    def wrench(self, stamp, wrench):
+    def wrench(self, stamp: int, wrench: FloatArray) -> bool:
         """Take a wrench (stamp ns, shape (6,)); return True when a measurement was queued."""
         if not all(map(math.isfinite, wrench.tolist())):
             self.counts['wrench rejected'] += 1
@@ -214,13 +220,14 @@ class Scheduler:
             self.pending.append(measurement)
         return bool(matched)
 
-    def sensor(self, kind, stamp, arrival, value):
+    def sensor(self, kind: str, stamp: int, arrival: int, value: object) -> None:
         """Keep an optional sensor's reading (``kind`` among :attr:`sensors`; stamp and
         arrival ns; ``value`` whatever the node pairs), for the measurements handed out
         from now on."""
         self.sensors[kind].add(stamp, arrival, value)
 
-    def joint_state(self, stamp, header_stamp, lengths, arrival, swivels=None):
+    def joint_state(self, stamp: int, header_stamp: Any, lengths: FloatArray, arrival: int,
+                    swivels: FloatArray | None = None) -> bool:
         """Take a JointState (read: stamp ns, lengths (m,), and the swivel angles it carried,
         (m,) or None) that arrived at ``arrival`` ns.
 
@@ -269,17 +276,19 @@ class Scheduler:
         self.pending.append(measurement)
         return True
 
-    def _predictor_time(self, stamp, last):
+    def _predictor_time(self, stamp: int, last: int) -> int:
         """The predictor's clock for an accepted JointState (stamp after ``last``), ns."""
         advance = stamp - last
         arrivals = self._arrivals
         count = len(arrivals)
+        # Set: a JointState was accepted before this one.
+        time = cast(int, self._time)
         if count < 2:
-            return self._time + advance
+            return time + advance
         interval = (arrivals[-1] - arrivals[0]) / (count - 1)
         if advance >= SUSPECT_FRACTION * interval:
             self._step = None
-            return self._time + advance
+            return time + advance
         # The mean, slew-limited: a stall entering or leaving the window would otherwise
         # change the step at once, which the predictor would take for a gap or a reversal.
         step = self._step
@@ -287,13 +296,13 @@ class Scheduler:
             min(max(interval, step * (1.0 - STEP_SLEW)), step * (1.0 + STEP_SLEW))
         self.counts['stamp suspect'] += 1
         if self.counts['stamp suspect'] % SUSPECT_WARNING_EVERY != 1:
-            return self._time + round(step)
+            return time + round(step)
         self.warn(f'joint_states stamp {stamp * 1e-9:.9f} s advances by {advance * 1e-9:.3g} '
                   f's, under {SUSPECT_FRACTION:g} of the mean arrival interval '
                   f'{interval * 1e-9:.3g} s: freshness and the predictor use arrival time')
-        return self._time + round(step)
+        return time + round(step)
 
-    def expire(self, now):
+    def expire(self, now: int) -> None:
         """Reject the JointStates that waited ``wrench_timeout`` for their wrench.
 
         The wait is measured in stamps (newer messages have come) or on the steady clock
@@ -311,7 +320,7 @@ class Scheduler:
 
     # -- output ---------------------------------------------------------------------------
 
-    def next(self, now):
+    def next(self, now: int) -> Measurement | None:
         """The oldest fresh measurement, removed from the queue, or None; the stale are
         dropped and counted (module docstring). ``now``: the steady clock, ns."""
         pending = self.pending
@@ -319,7 +328,9 @@ class Scheduler:
             return None
         if self.max_age > 0:
             age = self.max_age * 1e9
-            oldest_stamp, oldest_time = self.last_stamp - age, self._time - age
+            # Both set: a measurement is queued.
+            oldest_stamp = cast(int, self.last_stamp) - age
+            oldest_time = cast(int, self._time) - age
             if len(pending) == 1:               # the newest: not stale by its wait
                 if pending[0].stamp < oldest_stamp or pending[0].time < oldest_time:
                     self._skip(1, 0)
@@ -328,7 +339,7 @@ class Scheduler:
             else:
                 oldest_arrival = now - age
                 newest = max([m.stamp for m in pending])
-                fresh = []
+                fresh: list[Measurement] = []
                 waited = 0
                 for m in pending:
                     if m.stamp < oldest_stamp or m.time < oldest_time:
@@ -347,13 +358,14 @@ class Scheduler:
         measurement = pending.pop(0)
         measurement.skipped, self._skipped = self._skipped, 0
         if self.sensors:
-            measurement.sensors = found = {}
+            found: dict[str, Any] = {}
+            measurement.sensors = found
             for kind, sensor in self.sensors.items():
                 found[kind] = reading = sensor.match(measurement.stamp, measurement.arrival)
                 self.counts[kind + (' missing' if reading is None else ' paired')] += 1
         return measurement
 
-    def _skip(self, stale, waited):
+    def _skip(self, stale: int, waited: int) -> None:
         """Count ``stale`` measurements skipped, ``waited`` of them for their wait alone."""
         self._skipped += stale
         self.counts['skipped stale'] += stale

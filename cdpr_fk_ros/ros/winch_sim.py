@@ -33,12 +33,17 @@ than by 1 / ``rate``; ``rate`` still sets how fast it is played (1 / its time st
 time).
 """
 
+from __future__ import annotations
+
 import sys
+from typing import Any, cast
 
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 import numpy as np
 from rclpy.duration import Duration
 from rclpy.node import Node
+from rclpy.publisher import Publisher
+from rclpy.time import Time
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import UInt32
 
@@ -46,6 +51,7 @@ from ..kinematics import (actuated_from_readings, check_weight_convention,
                           readings_from_actuated, wrench_input)
 from ..pathfile import read_path_csv, read_sensor_columns, SensorColumns
 from ..trajectory import GroundTruthPath, default_tensions, ground_truth_path, spiral
+from ..typing_ import FloatArray
 from . import contract
 from .conversions import imu_to_msg, pose_to_msg, wrench_to_msg
 from .runner import run_node
@@ -54,7 +60,7 @@ from .runner import run_node
 class WinchSim(Node):
     """Simulated winches and wrench sensor along the reference spiral (trajectory.PAPER_SPIRAL)."""
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__('winch_sim', **kwargs)
         self.robot, _ = contract.declare_robot(self)
         p = contract.declare(self, contract.SIMULATOR_PARAMETERS)
@@ -83,7 +89,7 @@ class WinchSim(Node):
         self.index = 0
         self.done = False
 
-        def publisher(kind, topic):
+        def publisher(kind: Any, topic: str) -> Publisher:
             return self.create_publisher(kind, topic, contract.SIMULATOR_QOS)
         truth = contract.GROUND_TRUTH
         self.joint_pub = publisher(JointState, contract.JOINT_STATES)
@@ -100,10 +106,10 @@ class WinchSim(Node):
             if p['publish_loads'] and columns.loads is not None else None
         self.swivel_pub = publisher(JointState, contract.SWIVEL_ENCODERS) \
             if p['publish_swivels'] and columns.swivels is not None else None
-        self.start = None
+        self.start: Time | None = None
         self.timer = self.create_timer(1.0 / self.rate, self._tick)
 
-    def _read_path(self, filename):
+    def _read_path(self, filename: str) -> GroundTruthPath:
         """The path of a bench input CSV; every row must be complete, with ground truth."""
         rows = read_path_csv(filename, self.robot.m)
         bad = next((row.error for row in rows if row.error), None)
@@ -117,7 +123,7 @@ class WinchSim(Node):
                                                       self.includes_weight) for r in rows]),
                                np.array([r.exit_truth for r in rows]))
 
-    def _tick(self):
+    def _tick(self) -> None:
         if self.done:
             return
         if self.start is None:
@@ -153,7 +159,7 @@ class WinchSim(Node):
             self.complete_pub.publish(UInt32(data=len(self.path)))
             self.get_logger().info(f'path of {len(self.path)} waypoints played')
 
-    def _offset_ns(self, index):
+    def _offset_ns(self, index: int) -> int:
         """The stamp of the index-th waypoint played, ns after the start: exactly index /
         rate (repeatable pairing downstream), or a timed path's own times."""
         times = self.columns.time
@@ -164,29 +170,31 @@ class WinchSim(Node):
         passes, i = divmod(index, count)
         return int(round((passes * (times[-1] - times[0] + step) + times[i] - times[0]) * 1e9))
 
-    def _publish_sensors(self, i, header):
+    def _publish_sensors(self, i: int, header: Any) -> None:
         """Row i's sensor columns, stamped as its JointState."""
+        # A sensor's publisher exists only when the path file has its columns.
         columns, sensors = self.columns, self.sensors
         if self.imu_pub is not None:
             self.imu_pub.publish(imu_to_msg(
-                columns.imu_quaternion[i], columns.angular_velocity[i],
-                columns.specific_force[i], (sensors.orientation_stddev,
-                                            sensors.angular_velocity_stddev,
-                                            sensors.acceleration_stddev),
+                cast(FloatArray, columns.imu_quaternion)[i],
+                cast(FloatArray, columns.angular_velocity)[i],
+                cast(FloatArray, columns.specific_force)[i],
+                (sensors.orientation_stddev, sensors.angular_velocity_stddev,
+                 sensors.acceleration_stddev),
                 header.stamp, self.imu_frame))
         if self.loads_pub is not None:
             msg = JointState(name=list(self.robot.cable_names),
-                             effort=[float(v) for v in columns.loads[i]])
+                             effort=[float(v) for v in cast(FloatArray, columns.loads)[i]])
             msg.header = header
             self.loads_pub.publish(msg)
         if self.swivel_pub is not None:
             msg = JointState(name=list(sensors.swivel_names),
-                             position=[float(v) for v in columns.swivels[i]])
+                             position=[float(v) for v in cast(FloatArray, columns.swivels)[i]])
             msg.header = header
             self.swivel_pub.publish(msg)
 
 
-def main(args=None):
+def main(args: list[str] | None = None) -> int:
     return run_node(WinchSim, args)
 
 
