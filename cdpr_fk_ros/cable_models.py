@@ -114,6 +114,7 @@ class StraightCable:
         self.robot = robot
         self.m = robot.m
         self._r = robot.characteristic_length
+        self._inv_r, self._neg_r = 1.0 / self._r, -self._r
         self.length_scale = 1.0 / self._r
         # E0 A0 cable by cable, floats (one value or one per cable in the robot file).
         self._eas = robot.per_cable(robot.axial_stiffness)
@@ -137,7 +138,7 @@ class StraightCable:
             span = pulley_span(dx, dy, dz, *pulley)
             length, ux, uy, uz = span[:4]
             state = (arm_x, arm_y, arm_z, ux, uy, uz, length) + span[4:12]
-        return (state, (length / ((1.0 + t / self._eas[i]) * -self._r) + goal,),
+        return (state, (length / ((1.0 + t / self._eas[i]) * self._neg_r) + goal,),
                 (t * ux, t * uy, t * uz))
 
     def derivatives(self, i, state, values):
@@ -147,7 +148,7 @@ class StraightCable:
         ux, uy, uz, length = state[3:7]
         t = values[6 + i]
         ea = self._eas[i]
-        inv_r = 1.0 / self._r
+        inv_r = self._inv_r
         stretch = 1.0 / (1.0 + t / ea)
         scale = -stretch * inv_r
         if len(state) > 7:
@@ -233,6 +234,7 @@ class CatenaryCable:
         self.robot = robot
         self.m = m = robot.m
         self._r = robot.characteristic_length
+        self._inv_r = 1.0 / self._r
         self._w = robot.cable_weight
         self._ea = robot.axial_stiffness
         # w and E0 A0 cable by cable, floats.
@@ -262,7 +264,7 @@ class CatenaryCable:
                 h, v, length, weight, ea, *pulley)[:8]
         rho = math.hypot(dx, dy)
         ex, ey = (dx / rho, dy / rho) if rho > 0.0 else (math.nan, math.nan)
-        inv_r = 1.0 / self._r
+        inv_r = self._inv_r
         return ((arm_x, arm_y, arm_z, ex, ey, rho, h, v, f00, f01, f11, crossed, tb, ta),
                 ((rho - x) * inv_r, (-dz - z) * inv_r), (h * ex, h * ey, -v))
 
@@ -272,7 +274,7 @@ class CatenaryCable:
         d(H, V) is the flexibility (over a pulley its F_zH, not F_xV, in the rise row), and
         dc/d(H, V) = ([e; 0], -z_hat)."""
         ex, ey, rho, h, v, f00, f01, f11, crossed = state[3:12]
-        inv_r = 1.0 / self._r
+        inv_r = self._inv_r
         c = h / rho
         f_zh = f01 if crossed is None else crossed
         return (((ex * inv_r, ey * inv_r, 0.0), (0.0, 0.0, -inv_r)),

@@ -37,16 +37,12 @@ from .rotation import rotate, rotation_and_derivatives, rotation_elements
 
 DEFAULT_MU = 50.0
 
-# d(B_i - A_i)/d(x, y, z): the position columns of the per-cable Jacobians.
-_POSITION_COLUMNS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
 
-
-def _columns(attachment_points, y):
-    """Per cable, the six columns of d(B_i - A_i)/ds: the identity's for the position,
-    dR/dphi_k b_i for the angles (triples of floats)."""
-    turns = (attachment_points @ rotation_and_derivatives(y[3], y[4], y[5])[1:]
-             .transpose(0, 2, 1)).transpose(1, 0, 2).tolist()
-    return [_POSITION_COLUMNS + tuple(turn) for turn in turns]
+def _turns(attachment_points, y):
+    """Per cable, dR/dphi_k b_i for the three angles: the angle columns of d(B_i - A_i)/ds
+    (triples of floats; the position columns are the identity's)."""
+    return (attachment_points @ rotation_and_derivatives(y[3], y[4], y[5])[1:]
+            .transpose(0, 2, 1)).transpose(1, 0, 2).tolist()
 
 
 def _statics(sums, scale, target):
@@ -229,43 +225,92 @@ class CableResidual:
         return np.full((self.n_rows, self.n_unknowns), math.nan)
 
     def _jacobian(self, states):
+        """The Jacobian on ``states``' cables. Long, as its sums are written out in local
+        floats, column by column: it runs on every message, and list updates cost more
+        than the arithmetic."""
         y = states.y
         m, n = self.m, self.n_unknowns
         derivatives = self.model.derivatives
         values = y.tolist()
         rows = [[0.0] * n for _ in range(self.n_rows - 6)]
         statics = [[0.0] * n for _ in range(6)]
-        fx, fy, fz, mx, my, mz = statics
-        for i, (cable, columns) in enumerate(zip(states.cables, _columns(self._b, y))):
+        # Sums over the cables of dc/ds (forces, f) and of the moments' change (g), for the
+        # position columns (0-2: dd/dp = I, so dc/dp = K and the moment's (R b) x K) and the
+        # angle columns (3-5: dd/dphi = t = dR/dphi b, dc = K t, and the moment's
+        # t x c + (R b) x K t).
+        f00 = f01 = f02 = f03 = f04 = f05 = 0.0
+        f10 = f11 = f12 = f13 = f14 = f15 = 0.0
+        f20 = f21 = f22 = f23 = f24 = f25 = 0.0
+        g00 = g01 = g02 = g03 = g04 = g05 = 0.0
+        g10 = g11 = g12 = g13 = g14 = g15 = 0.0
+        g20 = g21 = g22 = g23 = g24 = g25 = 0.0
+        for i, (cable, ((ux, uy, uz), (vx, vy, vz), (wx, wy, wz))) in enumerate(
+                zip(states.cables, _turns(self._b, y))):
             ax, ay, az = cable[:3]
             gradients, (k00, k01, k02, k10, k11, k12, k20, k21, k22), by_own, own_pulls, \
                 (cx, cy, cz) = derivatives(i, cable, values)
             for k, ((gx, gy, gz), own_part) in enumerate(zip(gradients, by_own)):
                 row = rows[k * m + i]
-                row[:6] = [gx * qx + gy * qy + gz * qz for qx, qy, qz in columns]
+                row[:6] = (gx, gy, gz, gx * ux + gy * uy + gz * uz, gx * vx + gy * vy + gz * vz,
+                           gx * wx + gy * wy + gz * wz)
                 for j, value in enumerate(own_part):
                     row[6 + j * m + i] = value
-            for j, (qx, qy, qz) in enumerate(columns):
-                # dc = K dd at fixed own unknowns.
-                dcx = k00 * qx + k01 * qy + k02 * qz
-                dcy = k10 * qx + k11 * qy + k12 * qz
-                dcz = k20 * qx + k21 * qy + k22 * qz
-                fx[j] += dcx
-                fy[j] += dcy
-                fz[j] += dcz
-                mx[j] += ay * dcz - az * dcy
-                my[j] += az * dcx - ax * dcz
-                mz[j] += ax * dcy - ay * dcx
-                if j >= 3:                      # the arm turns: d(R b)/ds x c
-                    mx[j] += qy * cz - qz * cy
-                    my[j] += qz * cx - qx * cz
-                    mz[j] += qx * cy - qy * cx
-            for j, (dcx, dcy, dcz) in enumerate(own_pulls):
+            f00 += k00
+            f01 += k01
+            f02 += k02
+            f10 += k10
+            f11 += k11
+            f12 += k12
+            f20 += k20
+            f21 += k21
+            f22 += k22
+            g00 += ay * k20 - az * k10
+            g01 += ay * k21 - az * k11
+            g02 += ay * k22 - az * k12
+            g10 += az * k00 - ax * k20
+            g11 += az * k01 - ax * k21
+            g12 += az * k02 - ax * k22
+            g20 += ax * k10 - ay * k00
+            g21 += ax * k11 - ay * k01
+            g22 += ax * k12 - ay * k02
+            dx, dy, dz = k00 * ux + k01 * uy + k02 * uz, k10 * ux + k11 * uy + k12 * uz, \
+                k20 * ux + k21 * uy + k22 * uz
+            f03 += dx
+            f13 += dy
+            f23 += dz
+            g03 += ay * dz - az * dy + uy * cz - uz * cy
+            g13 += az * dx - ax * dz + uz * cx - ux * cz
+            g23 += ax * dy - ay * dx + ux * cy - uy * cx
+            dx, dy, dz = k00 * vx + k01 * vy + k02 * vz, k10 * vx + k11 * vy + k12 * vz, \
+                k20 * vx + k21 * vy + k22 * vz
+            f04 += dx
+            f14 += dy
+            f24 += dz
+            g04 += ay * dz - az * dy + vy * cz - vz * cy
+            g14 += az * dx - ax * dz + vz * cx - vx * cz
+            g24 += ax * dy - ay * dx + vx * cy - vy * cx
+            dx, dy, dz = k00 * wx + k01 * wy + k02 * wz, k10 * wx + k11 * wy + k12 * wz, \
+                k20 * wx + k21 * wy + k22 * wz
+            f05 += dx
+            f15 += dy
+            f25 += dz
+            g05 += ay * dz - az * dy + wy * cz - wz * cy
+            g15 += az * dx - ax * dz + wz * cx - wx * cz
+            g25 += ax * dy - ay * dx + wx * cy - wy * cx
+            # The cable's own unknowns: dc/dq, and its moment (R b) x dc/dq.
+            for j, (dx, dy, dz) in enumerate(own_pulls):
                 col = 6 + j * m + i
-                fx[col], fy[col], fz[col] = dcx, dcy, dcz
-                mx[col] = ay * dcz - az * dcy
-                my[col] = az * dcx - ax * dcz
-                mz[col] = ax * dcy - ay * dcx
+                statics[0][col], statics[1][col], statics[2][col] = dx, dy, dz
+                statics[3][col] = ay * dz - az * dy
+                statics[4][col] = az * dx - ax * dz
+                statics[5][col] = ax * dy - ay * dx
+        for row, block in zip(statics, ((f00, f01, f02, f03, f04, f05),
+                                        (f10, f11, f12, f13, f14, f15),
+                                        (f20, f21, f22, f23, f24, f25),
+                                        (g00, g01, g02, g03, g04, g05),
+                                        (g10, g11, g12, g13, g14, g15),
+                                        (g20, g21, g22, g23, g24, g25))):
+            row[:6] = block
         for i in states.slack:
             rows[i] = [0.0] * n
             rows[i][6 + i] = self._sw
