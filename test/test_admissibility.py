@@ -75,7 +75,8 @@ def test_straight_cables_closer_than_their_diameter_are_refused(factor, crossing
     refusal = Admissibility(robot).check(solution, np.full(4, 3.0))
     if crossing:
         assert refusal.check == 'crossing' and refusal.cables == ('w0', 'w1')
-        assert 'w0 and w1' in refusal.message and 'robot.cable_diameter' in refusal.message
+        # The message names the cables and the key.
+        assert all(name in refusal.message for name in ('w0', 'w1', 'robot.cable_diameter'))
     else:
         assert refusal is None or refusal.check != 'crossing'
 
@@ -125,7 +126,10 @@ def test_the_issue_cases_are_refused_by_the_cold_start(method, path):
     result = make_estimator(method, robot).solve(GRAVITY_LENGTHS, robot.gravity_wrench())
     assert not result.converged
     assert result.inadmissible.check == 'workspace'
-    assert 'P z = -0.17' in result.message and 'robot.workspace_min z = 0 m' in result.message
+    assert Status.INADMISSIBLE in (result.status, result.cause)
+    # The message names the coordinate, its value and the limit.
+    names = ('P z', '-0.17', 'robot.workspace_min z', '0 m')
+    assert all(name in result.message for name in names), result.message
 
 
 def test_the_cold_start_goes_on_to_the_admissible_equilibrium():
@@ -245,7 +249,7 @@ def test_a_cable_through_the_body_is_refused():
     # c4 goes up across the box, out through its top face.
     refusal = Admissibility(box_robot((2.0, 1.0, 3.7))).check(solution, np.full(8, 2.0))
     assert refusal.check == 'body' and refusal.cables == ('c4',)
-    assert 'c4 passes through the platform body' in refusal.message
+    assert 'c4' in refusal.message                          # it names the cable
     # A cable along a face of the body touches it and goes through nothing: c4 along the
     # bottom face, rising 0.1 mm over 3 m.
     robot = box_robot((3.0, 1.5, -0.1 + 1e-4))
@@ -343,11 +347,12 @@ def test_the_workspace_box_is_validated_and_refuses_poses_outside():
     tensions = np.full(4, 20.0)
     assert checks.check(np.concatenate([[0.0, 0.0, 1.0, 0, 0, 0], tensions]),
                         GRAVITY_LENGTHS) is None
-    for pose, message in (([1.5, 0.0, 1.0], 'P x = 1.5 m is above robot.workspace_max x = 1'),
-                          ([0.0, -1.2, 1.0], 'P y = -1.2 m is below robot.workspace_min y'),
-                          ([0.0, 0.0, -0.1], 'P z = -0.1 m is below robot.workspace_min z')):
+    for pose, names in (([1.5, 0.0, 1.0], ('P x', '1.5 m', 'robot.workspace_max x', '1')),
+                        ([0.0, -1.2, 1.0], ('P y', '-1.2 m', 'robot.workspace_min y')),
+                        ([0.0, 0.0, -0.1], ('P z', '-0.1 m', 'robot.workspace_min z'))):
         refusal = checks.check(np.concatenate([pose, [0, 0, 0], tensions]), GRAVITY_LENGTHS)
-        assert refusal.check == 'workspace' and message in refusal.message
+        assert refusal.check == 'workspace'
+        assert all(name in refusal.message for name in names), refusal.message
     # One corner alone bounds one side; absent, there is no box.
     floor = robot_from_parameters(paper_parameters(**{
         'robot.workspace_min': [-math.inf, -math.inf, 0.0]}))

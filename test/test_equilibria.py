@@ -178,14 +178,15 @@ def test_warm_start_carries_the_taut_set_and_lets_it_change(method, paper_robot)
 
 def test_tensions_outside_the_robot_limits_are_refused(paper_robot):
     path = ground_truth_path(paper_robot, spiral(waypoints=4), default_tensions(paper_robot))
-    for limits, message in (({'max_tension': 20.0}, 'cable_3 at 25 N, robot.max_tension = 20'),
-                            ({'min_tension': 16.0}, 'cable_1 at 15 N, robot.min_tension = 16')):
+    for limits, names in (({'max_tension': 20.0}, ('cable_3', '25 N', 'robot.max_tension', '20')),
+                          ({'min_tension': 16.0}, ('cable_1', '15 N', 'robot.min_tension', '16'))):
         robot = dataclasses.replace(paper_robot, **limits)
         for method in ('lm', 'ufknn'):
             result = make_estimator(method, robot).solve(path.lengths[0], path.wrenches[0])
             assert not result.converged
             assert Status.IMPLAUSIBLE_TENSION in (result.status, result.cause)
-            assert message in result.message              # it names the cable and the limit
+            # The message names the cable, its tension and the limit.
+            assert all(name in result.message for name in names), result.message
     # Within the paper's 1-86 N the same measurement is solved.
     assert make_estimator('lm', paper_robot).solve(path.lengths[0], path.wrenches[0]).converged
 

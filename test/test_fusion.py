@@ -12,6 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from conftest import random_robot_parameters, ROOT
 from cdpr_fk_ros.csvio import read_results_csv
+from cdpr_fk_ros.estimator import Status
 from cdpr_fk_ros.fusion import ALARM_P
 from cdpr_fk_ros.fusion_bench import bench_robot_parameters, spiral_path
 from cdpr_fk_ros.kinematics import attachment_positions, rotation_matrix
@@ -225,12 +226,13 @@ def test_bad_readings_refused(readings, message):
     with pytest.raises(ValueError) as error:
         model.validate(readings)
     assert message in str(error.value)
-    # The estimator refuses it the same way, as a failed result.
+    # The estimator refuses it the same way, as a refused input, saying what validate said.
     estimator = make_estimator('lm', robot, params)
     estimator.set_fusion(model, noise_from_parameters(params, robot).covariance(True))
     problem, y, x = _state(robot)
     result = estimator.solve(x[:4], x[4:], readings=readings)
-    assert not result.converged and message in result.message
+    assert result.status is Status.INPUT_REFUSED and not result.converged
+    assert result.message == str(error.value)
 
 
 def test_zero_sd_only_matters_where_a_reading_is():
@@ -257,7 +259,8 @@ def test_bad_imu_covariance_refused(covariance):
     estimator.seed(np.concatenate([y[:6], y[6:]]))
     readings = _imu_reading(model, y, imu_covariance=covariance)
     result = estimator.solve(x[:4], x[4:], readings=readings)
-    assert not result.converged and 'imu_covariance' in result.message
+    assert result.status is Status.INPUT_REFUSED and not result.converged
+    assert 'imu_covariance' in result.message                   # it names the field
 
 
 @pytest.mark.parametrize('key, value, message', [

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from cdpr_fk_ros.equilibrium import potential_energy, relax
-from cdpr_fk_ros.estimator import seed_guesses
+from cdpr_fk_ros.estimator import Status, seed_guesses
 from cdpr_fk_ros.learned import LearnedSites
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import gravity_equilibrium, sample_gravity_path
@@ -19,7 +19,20 @@ from conftest import PAPER_YAML, random_robot
 
 CONFIG_DIR = PAPER_YAML.parent
 
-LEARNED = 'cold start from the learned prediction'
+
+def learned_solve(estimator, lengths, wrench):
+    """One solve, and whether its answer is the learned cold start's: the learned start
+    converged (no fallback to the seeds) and the seeds did not check it (the estimator's
+    ``health()`` counters, public API)."""
+    # needs: a SolveResult field naming where a cold start came from (the learned
+    # prediction, the seeds, the LM re-seed); until then the counters say it.
+    before = estimator.health()
+    result = estimator.solve(lengths, wrench)
+    after = estimator.health()
+    learned = after['learned_starts'] == before['learned_starts'] + 1 and \
+        after['learned_fallbacks'] == before['learned_fallbacks'] and \
+        after['learned_seed_checks'] == before['learned_seed_checks']
+    return result, learned
 
 
 def _trained(robot, samples=40, hidden=8, steps=30):
@@ -47,8 +60,9 @@ def test_a_learned_cold_start_does_not_need_the_predicted_tensions():
         x = np.concatenate([held_out.lengths[i], held_out.wrenches[i]])
         prediction = estimator.learned.forward(estimator.learned.normalize(x))[1]
         assert np.abs(prediction[6:] - held_out.tensions[i]).max() > 10.0
-        result = estimator.solve(held_out.lengths[i], held_out.wrenches[i])
-        assert _exact(result, held_out, i) and result.message == LEARNED, (i, result.message)
+        result, learned = learned_solve(estimator, held_out.lengths[i], held_out.wrenches[i])
+        assert _exact(result, held_out, i) and learned, (i, result.status)
+        assert result.status is Status.CONVERGED and result.recovered
         np.testing.assert_allclose(result.prediction, prediction)
     assert estimator.learned_cold_starts == len(held_out)
     assert estimator.learned_fallbacks == 0 and estimator.learned_seed_checks == 0
@@ -61,8 +75,9 @@ def test_a_learned_cold_start_that_fails_falls_back_to_the_seeds_and_is_counted(
     estimator.learned.offset[:3] += 1000.0          # a map that predicts a kilometre off
     for i in range(len(held_out)):
         estimator.reset()
-        result = estimator.solve(held_out.lengths[i], held_out.wrenches[i])
-        assert _exact(result, held_out, i) and result.message != LEARNED
+        result, learned = learned_solve(estimator, held_out.lengths[i], held_out.wrenches[i])
+        assert _exact(result, held_out, i) and not learned
+        assert result.status is Status.CONVERGED and result.recovered
         assert estimator.learned_fallbacks == i + 1
     assert estimator.learned_cold_starts == len(held_out)
     # The counters are the estimator's, not the weights file's.

@@ -10,6 +10,7 @@ from cdpr_fk_ros.csvio import write_path_csv
 from cdpr_fk_ros.equilibrium import (CableState, CatenaryState, potential_energy,
                                      rotation_vector_matrix, stability_margin,
                                      stiffness_matrix)
+from cdpr_fk_ros.estimator import Status
 from cdpr_fk_ros.kinematics import (balanced_wrench, elongated_lengths, rotation_matrix,
                                     weight_moment, wrench_input, wrench_matrix)
 from cdpr_fk_ros.methods import make_estimator
@@ -280,7 +281,8 @@ def test_mixed_cables_round_trip_and_keep_their_own_limits(model):
         assert np.all(np.maximum(result.tensions, result.exit_tensions)
                       <= low.max_tension + 1e-9)
     else:
-        assert 'robot.max_tension = ' in result.message, result.message
+        assert Status.IMPLAUSIBLE_TENSION in (result.status, result.cause), result.status
+        assert 'robot.max_tension' in result.message, result.message    # it names the limit
 
 
 @pytest.mark.parametrize('method', ['lm', 'ufknn'])

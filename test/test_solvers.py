@@ -59,15 +59,18 @@ def test_invalid_measurements_are_refused_and_do_not_poison_the_warm_start(paper
     for method in ('lm', 'ufknn'):
         estimator = make_estimator(method, paper_robot)
         assert_matches_truth(estimator.solve(path.lengths[0], path.wrenches[0]), path, 0)
-        bad = [(np.array([np.nan, 1, 1, 1.0]), path.wrenches[1], 'lengths must be finite'),
-               (path.lengths[1], np.full(6, np.inf), 'wrench must be finite'),
-               (-path.lengths[1], path.wrenches[1], 'lengths must be > 0 m'),
-               (path.lengths[1] * 100, path.wrenches[1], 'lengths must be <='),
-               (path.lengths[1][:3], path.wrenches[1], 'lengths must have shape (4,)')]
-        for lengths, wrench, message in bad:
+        # Each with the names its refusal gives: the field, the value, the limit.
+        too_long = path.lengths[1] * 100
+        bad = [(np.array([np.nan, 1, 1, 1.0]), path.wrenches[1], ('lengths', 'nan')),
+               (path.lengths[1], np.full(6, np.inf), ('wrench', 'inf')),
+               (-path.lengths[1], path.wrenches[1], ('lengths', repr(float(-path.lengths[1][0])))),
+               (too_long, path.wrenches[1],
+                ('lengths', repr(float(too_long[0])), f'{estimator.max_length:.6g}')),
+               (path.lengths[1][:3], path.wrenches[1], ('lengths', '(4,)', '(3,)'))]
+        for lengths, wrench, names in bad:
             result = estimator.solve(lengths, wrench)
             assert result.status is Status.INPUT_REFUSED and not result.converged
-            assert message in result.message          # it names the field and the value
+            assert all(name in result.message for name in names), (names, result.message)
             assert np.all(np.isnan(result.y))
         result = estimator.solve(path.lengths[1], path.wrenches[1])
         assert_matches_truth(result, path, 1)
@@ -128,9 +131,11 @@ def test_failed_result_has_nan_outputs():
 
 def test_absurd_wrench_is_refused_naming_the_limit(paper_robot):
     path = ground_truth_path(paper_robot, spiral(waypoints=2), default_tensions(paper_robot))
-    result = make_estimator('lm', paper_robot).solve(path.lengths[0],
-                                                     [0, 0, -1e200, 0, 0, 0])
-    assert result.input_error and 'wrench components must be <=' in result.message
+    estimator = make_estimator('lm', paper_robot)
+    result = estimator.solve(path.lengths[0], [0, 0, -1e200, 0, 0, 0])
+    assert result.status is Status.INPUT_REFUSED and result.input_error
+    names = ('wrench', '-1e+200', f'{estimator.max_wrench:.6g}')
+    assert all(name in result.message for name in names), result.message
 
 
 def test_the_predictor_counts_a_skip_as_a_gap_and_jitter_as_one_step():
