@@ -172,8 +172,8 @@ def z_scores(rows, results):
         return np.where(error == 0.0, 0.0, error / sd)
 
 
-def main(argv=None):
-    """Command line; see the module docstring."""
+def _parser():
+    """The command line's options (see the module docstring)."""
     parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.bench',
                                      description=__doc__.split('\n\n')[0])
     parser.add_argument('--params', required=True, help='robot parameters YAML file')
@@ -196,7 +196,87 @@ def main(argv=None):
                         help='solve every row from a cold start (no warm start)')
     parser.add_argument('--weights-in', help='ufknn: load learned weights (.npz) first')
     parser.add_argument('--weights-out', help='ufknn: save learned weights (.npz) at the end')
-    args = parser.parse_args(argv)
+    return parser
+
+
+def _print_truth(robot, rows, results):
+    """Print the errors against the ground truth: the largest, the rows converged to it,
+    the swivel angles' and the z-scores (nothing for rows without truth)."""
+    errors = truth_errors(rows, results)
+    if not (len(errors) and np.isfinite(errors).any()):
+        return
+    worst = np.nanmax(errors, axis=0)
+    print(f'max error vs ground truth: position {worst[0]:.3g} m, '
+          f'orientation {worst[1]:.3g} rad, tension {worst[2]:.3g} N, '
+          f'exit-end tension {worst[3]:.3g} N')
+    exact = sum(bool(r.converged and e[0] <= 1e-6 and e[1] <= 1e-6 and e[2] <= 1e-4
+                     and e[3] <= 1e-4) for r, e in zip(results, errors))
+    wrong = sum(bool(r.converged and e[0] > 1e-3) for r, e in zip(results, errors))
+    print(f'rows converged to the truth (1e-6 m, 1e-6 rad, 1e-4 N at both ends): '
+          f'{exact}/{len(rows)}; '
+          f'converged but more than 1 mm off: {wrong}')
+    swivel = swivel_errors(robot, rows, results)
+    if len(swivel):
+        print(f'swivel angles vs the truth pose\'s: largest error {swivel.max():.3g} rad '
+              f'over {len(swivel)} converged rows')
+    z = z_scores(rows, results)
+    if len(z):
+        names = list(POSE_COLUMNS) + tension_columns(robot.m)
+        rms = np.sqrt(np.mean(z ** 2, axis=0))
+        print(f'z-score RMS, (estimate - truth) / sd over {len(z)} rows: ' + ', '.join(
+            f'{name} {value:.3f}' for name, value in zip(names, rms)))
+        print('z-score largest |z|: ' + ', '.join(
+            f'{name} {value:.3g}' for name, value in zip(names, np.abs(z).max(axis=0))))
+
+
+def _print_fusion(results):
+    """Print the fused rows' consistency test: chi2 per dof, the alarms and their suspects
+    (nothing without sensor rows)."""
+    fused = [r.fusion for r in results if r.converged and r.fusion is not None]
+    if not fused:
+        return
+    tested = [f for f in fused if f.dof > 0]
+    alarms = [f for f in tested if f.alarm]
+    named = {}
+    for f in alarms:
+        named[f.suspect] = named.get(f.suspect, 0) + 1
+    print(f'fused rows: {len(fused)}; with a chi2 test: {len(tested)} (dof '
+          f'{min(f.dof for f in tested) if tested else 0}-'
+          f'{max(f.dof for f in tested) if tested else 0}), mean chi2 / dof '
+          f'{np.mean([f.chi2 / f.dof for f in tested]) if tested else math.nan:.3f}; '
+          f'alarms (p < {ALARM_P:g}): {len(alarms)}' + (
+              '; suspects: ' + ', '.join(f'{name} x{count}' for name, count in sorted(
+                  named.items(), key=lambda item: -item[1])[:5]) if named else ''))
+
+
+def _print_summary(method, robot, estimator, rows, results):
+    """Print the run's summary to stdout: converged rows and solve times, the errors
+    against the truth, the fused rows', the branch watch's cost, solve plus covariance."""
+    times = np.array([r.solve_time for r in results if r.converged])
+    converged = sum(r.converged for r in results)
+    median, p95 = (np.percentile(times, [50, 95]) * 1e3 if len(times)
+                   else (float('nan'),) * 2)
+    print(f'{method}: {converged}/{len(results)} rows converged; '
+          f'solve time median {median:.3f} ms, p95 {p95:.3f} ms, total {times.sum():.3f} s')
+    _print_truth(robot, rows, results)
+    _print_fusion(results)
+    watch = estimator.watch
+    if watch is not None and watch.solve_time > 0.0:
+        above = sum(bool(r.branch_excess > 0.0) for r in results)
+        print(f'branch watch: {watch.watches} watches; time {watch.watch_time:.3f} s, '
+              f'(warm solves + watch) / warm solves = '
+              f'{1.0 + watch.watch_time / watch.solve_time:.4f}; rows whose branch was above '
+              f'another equilibrium: {above}')
+    both = np.array([r.solve_time + r.covariance_time for r in results if r.converged])
+    if len(both):
+        print(f'solve + covariance: median {np.median(both) * 1e3:.3f} ms, p99 '
+              f'{np.percentile(both, 99) * 1e3:.3f} ms; solve alone: median {median:.3f} ms, '
+              f'p99 {np.percentile(times, 99) * 1e3:.3f} ms')
+
+
+def main(argv=None):
+    """Command line; see the module docstring."""
+    args = _parser().parse_args(argv)
 
     def fail(message):
         print(f'error: {message}', file=sys.stderr)
@@ -227,63 +307,7 @@ def main(argv=None):
     write_results_csv(args.out, robot.m, results)
     if args.weights_out and estimator.trained:
         estimator.save(args.weights_out)
-
-    times = np.array([r.solve_time for r in results if r.converged])
-    converged = sum(r.converged for r in results)
-    median, p95 = (np.percentile(times, [50, 95]) * 1e3 if len(times)
-                   else (float('nan'),) * 2)
-    print(f'{args.method}: {converged}/{len(results)} rows converged; '
-          f'solve time median {median:.3f} ms, p95 {p95:.3f} ms, total {times.sum():.3f} s')
-    errors = truth_errors(rows, results)
-    if len(errors) and np.isfinite(errors).any():
-        worst = np.nanmax(errors, axis=0)
-        print(f'max error vs ground truth: position {worst[0]:.3g} m, '
-              f'orientation {worst[1]:.3g} rad, tension {worst[2]:.3g} N, '
-              f'exit-end tension {worst[3]:.3g} N')
-        exact = sum(bool(r.converged and e[0] <= 1e-6 and e[1] <= 1e-6 and e[2] <= 1e-4
-                         and e[3] <= 1e-4) for r, e in zip(results, errors))
-        wrong = sum(bool(r.converged and e[0] > 1e-3) for r, e in zip(results, errors))
-        print(f'rows converged to the truth (1e-6 m, 1e-6 rad, 1e-4 N at both ends): '
-              f'{exact}/{len(rows)}; '
-              f'converged but more than 1 mm off: {wrong}')
-        swivel = swivel_errors(robot, rows, results)
-        if len(swivel):
-            print(f'swivel angles vs the truth pose\'s: largest error {swivel.max():.3g} rad '
-                  f'over {len(swivel)} converged rows')
-        z = z_scores(rows, results)
-        if len(z):
-            names = list(POSE_COLUMNS) + tension_columns(robot.m)
-            rms = np.sqrt(np.mean(z ** 2, axis=0))
-            print(f'z-score RMS, (estimate - truth) / sd over {len(z)} rows: ' + ', '.join(
-                f'{name} {value:.3f}' for name, value in zip(names, rms)))
-            print('z-score largest |z|: ' + ', '.join(
-                f'{name} {value:.3g}' for name, value in zip(names, np.abs(z).max(axis=0))))
-    fused = [r.fusion for r in results if r.converged and r.fusion is not None]
-    if fused:
-        tested = [f for f in fused if f.dof > 0]
-        alarms = [f for f in tested if f.alarm]
-        named = {}
-        for f in alarms:
-            named[f.suspect] = named.get(f.suspect, 0) + 1
-        print(f'fused rows: {len(fused)}; with a chi2 test: {len(tested)} (dof '
-              f'{min(f.dof for f in tested) if tested else 0}-'
-              f'{max(f.dof for f in tested) if tested else 0}), mean chi2 / dof '
-              f'{np.mean([f.chi2 / f.dof for f in tested]) if tested else math.nan:.3f}; '
-              f'alarms (p < {ALARM_P:g}): {len(alarms)}' + (
-                  '; suspects: ' + ', '.join(f'{name} x{count}' for name, count in sorted(
-                      named.items(), key=lambda item: -item[1])[:5]) if named else ''))
-    watch = estimator.watch
-    if watch is not None and watch.solve_time > 0.0:
-        above = sum(bool(r.branch_excess > 0.0) for r in results)
-        print(f'branch watch: {watch.watches} watches; time {watch.watch_time:.3f} s, '
-              f'(warm solves + watch) / warm solves = '
-              f'{1.0 + watch.watch_time / watch.solve_time:.4f}; rows whose branch was above '
-              f'another equilibrium: {above}')
-    both = np.array([r.solve_time + r.covariance_time for r in results if r.converged])
-    if len(both):
-        print(f'solve + covariance: median {np.median(both) * 1e3:.3f} ms, p99 '
-              f'{np.percentile(both, 99) * 1e3:.3f} ms; solve alone: median {median:.3f} ms, '
-              f'p99 {np.percentile(times, 99) * 1e3:.3f} ms')
+    _print_summary(args.method, robot, estimator, rows, results)
     return 0
 
 

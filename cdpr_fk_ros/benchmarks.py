@@ -166,28 +166,39 @@ def load_section(args):
         verdicts.append(f'- {robot}: the four thresholds hold together in {sum(held)} of '
                         f'{len(held)} repetitions.')
         if args.bad_stamps > 0 and args.overload > 0 and params_file == args.load_robots[0]:
-            bad = []
-            for repeat in range(args.repeats):
-                print(f'load, {params_file}, stamps {args.bad_stamps:g} s apart, repetition '
-                      f'{repeat + 1}', flush=True)
-                bad.append(load_bench.run_target(
-                    'fk_node', args.overload * args.rate, args.overload_duration, domain,
-                    params_file, stamp_step=args.bad_stamps))
-                domain = 1 + (domain + 1) % 58
-            met = [r['p99'] <= BAD_STAMPS_P99 and r['share'] >= BAD_STAMPS_SHARE for r in bad]
-            lines.append(f'| {robot}, {args.overload * args.rate:g} Hz, stamps '
-                         f'{args.bad_stamps:g} s apart | share % / p50 ms / p99 ms | | '
-                         f'{spread([100 * r["share"] for r in bad], ".1f")} / '
-                         f'{spread([1e3 * r["p50"] for r in bad])} / '
-                         f'{spread([1e3 * r["p99"] for r in bad])} | | p99 <= '
-                         f'{BAD_STAMPS_P99 * 1e3:g} ms, share >= {BAD_STAMPS_SHARE * 100:g} % '
-                         f'| {sum(met)}/{len(met)} |')
-            verdicts.append(f'- {robot}, stamps {args.bad_stamps:g} s apart at '
-                            f'{args.overload * args.rate:g} Hz: p99 <= '
-                            f'{BAD_STAMPS_P99 * 1e3:g} ms with at least '
-                            f'{BAD_STAMPS_SHARE * 100:g} % answered in {sum(met)} of '
-                            f'{len(met)} repetitions.')
+            line, verdict, domain = _bad_stamps(load_bench, args, params_file, domain)
+            lines.append(line)
+            verdicts.append(verdict)
     return lines + [''] + verdicts
+
+
+def _bad_stamps(load_bench, args, params_file, domain):
+    """The bad-stamps runs of :func:`load_section` (fk_node alone, at the overload rate,
+    stamps ``--bad-stamps`` s apart): its table row, its verdict line and the next domain
+    id."""
+    robot = os.path.basename(params_file)
+    bad = []
+    for repeat in range(args.repeats):
+        print(f'load, {params_file}, stamps {args.bad_stamps:g} s apart, repetition '
+              f'{repeat + 1}', flush=True)
+        bad.append(load_bench.run_target(
+            'fk_node', args.overload * args.rate, args.overload_duration, domain,
+            params_file, stamp_step=args.bad_stamps))
+        domain = 1 + (domain + 1) % 58
+    met = [r['p99'] <= BAD_STAMPS_P99 and r['share'] >= BAD_STAMPS_SHARE for r in bad]
+    line = (f'| {robot}, {args.overload * args.rate:g} Hz, stamps '
+            f'{args.bad_stamps:g} s apart | share % / p50 ms / p99 ms | | '
+            f'{spread([100 * r["share"] for r in bad], ".1f")} / '
+            f'{spread([1e3 * r["p50"] for r in bad])} / '
+            f'{spread([1e3 * r["p99"] for r in bad])} | | p99 <= '
+            f'{BAD_STAMPS_P99 * 1e3:g} ms, share >= {BAD_STAMPS_SHARE * 100:g} % '
+            f'| {sum(met)}/{len(met)} |')
+    verdict = (f'- {robot}, stamps {args.bad_stamps:g} s apart at '
+               f'{args.overload * args.rate:g} Hz: p99 <= '
+               f'{BAD_STAMPS_P99 * 1e3:g} ms with at least '
+               f'{BAD_STAMPS_SHARE * 100:g} % answered in {sum(met)} of '
+               f'{len(met)} repetitions.')
+    return line, verdict, domain
 
 
 def _load_rows(title, runs, thresholds):

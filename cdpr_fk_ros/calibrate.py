@@ -1160,8 +1160,8 @@ def write_row_residuals(report, result):
     return name
 
 
-def main(argv=None):
-    """Command line; see the module docstring."""
+def _parser():
+    """The command line's options (see the module docstring)."""
     parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.calibrate',
                                      description=__doc__.split('\n\n')[0])
     parser.add_argument('--params', required=True, help='robot parameters YAML file (prior)')
@@ -1180,7 +1180,34 @@ def main(argv=None):
                         help='the loss\'s soft margin, in sd (default 3)')
     parser.add_argument('--max-seconds', type=float, help='stop with the best estimate so far')
     parser.add_argument('--report', help='JSON report to write (and the per-row residuals)')
-    args = parser.parse_args(argv)
+    return parser
+
+
+def _print_result(args, result):
+    """Print the estimate (the table, the gauge, the residuals, the most correlated pair)
+    and write the ``--report`` files, saying which files were written."""
+    print(format_table(result))
+    print(f'gauge: {"; ".join(result.gauge)}')
+    print(f'{result.rows} rows, {result.evaluations} evaluations, {result.seconds:.1f} s; '
+          f'whitened residual RMS {result.rms_before:.4g} -> {result.rms_after:.4g}; '
+          f'statics hold to {result.statics_error:.2g} m_E g; rows with a residual RMS '
+          f'above {OUTLIER_RMS:g} (outliers, down-weighted by the loss): '
+          f'{int((result.row_rms_after > OUTLIER_RMS).sum())}, the others\' RMS '
+          f'{_inlier_rms(result):.4g}')
+    if result.worst_pair is not None:
+        print(f'most correlated: {result.worst_pair[0]} and {result.worst_pair[1]}, '
+              f'{result.worst_pair[2]:+.3f}')
+    print(f'wrote {args.out}')
+    if args.report:
+        with open(args.report, 'w', encoding='utf-8') as stream:
+            json.dump(report_dict(result, args.log), stream, indent=2)
+        rows_file = write_row_residuals(args.report, result)
+        print(f'wrote {args.report} and {rows_file}')
+
+
+def main(argv=None):
+    """Command line; see the module docstring."""
+    args = _parser().parse_args(argv)
 
     def fail(message):
         print(f'error: {message}', file=sys.stderr)
@@ -1224,23 +1251,7 @@ def main(argv=None):
         write_robot_file(args.params, args.out, result, args.log)
     except (CalibrationError, RobotDescriptionError, OSError) as error:
         return fail(error)
-    print(format_table(result))
-    print(f'gauge: {"; ".join(result.gauge)}')
-    print(f'{result.rows} rows, {result.evaluations} evaluations, {result.seconds:.1f} s; '
-          f'whitened residual RMS {result.rms_before:.4g} -> {result.rms_after:.4g}; '
-          f'statics hold to {result.statics_error:.2g} m_E g; rows with a residual RMS '
-          f'above {OUTLIER_RMS:g} (outliers, down-weighted by the loss): '
-          f'{int((result.row_rms_after > OUTLIER_RMS).sum())}, the others\' RMS '
-          f'{_inlier_rms(result):.4g}')
-    if result.worst_pair is not None:
-        print(f'most correlated: {result.worst_pair[0]} and {result.worst_pair[1]}, '
-              f'{result.worst_pair[2]:+.3f}')
-    print(f'wrote {args.out}')
-    if args.report:
-        with open(args.report, 'w', encoding='utf-8') as stream:
-            json.dump(report_dict(result, args.log), stream, indent=2)
-        rows_file = write_row_residuals(args.report, result)
-        print(f'wrote {args.report} and {rows_file}')
+    _print_result(args, result)
     return 0
 
 

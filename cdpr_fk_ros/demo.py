@@ -27,15 +27,22 @@ from .ros.runner import config_file
 from .ros.winch_sim import WinchSim
 
 
-def main(args=None):
-    argv = rclpy.utilities.remove_ros_args(args if args is not None else sys.argv)[1:]
+def _parser():
+    """The command line's options (see the module docstring)."""
     parser = argparse.ArgumentParser(prog='demo', description=__doc__.split('\n\n')[0])
     parser.add_argument('--params', default=None, help='robot parameters YAML file')
     parser.add_argument('--out', default='cdpr_fk_report', help='report directory')
     parser.add_argument('--waypoints', type=int, default=50)
     parser.add_argument('--rate', type=float, default=50.0, help='Hz')
     parser.add_argument('--timeout', type=float, default=120.0, help='s')
-    options = parser.parse_args(argv)
+    return parser
+
+
+def main(args=None):
+    """Run the demo (see the module docstring); ``args``: the command line with any ROS
+    arguments, ``sys.argv`` by default. Returns the exit status."""
+    argv = rclpy.utilities.remove_ros_args(args if args is not None else sys.argv)[1:]
+    options = _parser().parse_args(argv)
     params_file = options.params or config_file('paper_robot.yaml')
     try:
         values = read_parameters_file(params_file)

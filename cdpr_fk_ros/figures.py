@@ -31,11 +31,21 @@ def pulley_figure(filename, radius=0.3, attachment=(1.6, 0.9, -1.8)):
     u, span, beta, normal = np.array(cable[1:4]), cable[10], cable[12], np.array(cable[13:16])
     reference = swivel_references([axis])[0]
     gamma = swivel_angle(normal, axis, reference)
-    # In the pulley's plane: coordinates along n (horizontal) and a (vertical).
+    figure, (side, top) = plt.subplots(1, 2, figsize=(10, 4.8))
+    _plane_view(side, b, radius, u, span, beta, normal)
+    _axis_view(top, b, reference, normal, gamma)
+    figure.tight_layout()
+    figure.savefig(filename, dpi=110)
+    plt.close(figure)
+    return filename
+
+
+def _plane_view(side, b, radius, u, span, beta, normal):
+    """Draw, on the axes ``side``, the cable in the pulley's plane: the coordinates along
+    the normal n (horizontal) and the axis a (vertical); D, M, T, B, the wrap and the pull."""
     bn, ba = b @ normal, b[2]
     centre = np.array([radius, 0.0])
     tangent = np.array([bn, ba]) - span * np.array([u @ normal, u[2]])
-    figure, (side, top) = plt.subplots(1, 2, figsize=(10, 4.8))
     angles = np.linspace(0.0, 2.0 * math.pi, 200)
     side.plot(centre[0] + radius * np.cos(angles), radius * np.sin(angles), color='0.7')
     arc = np.linspace(0.0, beta, 100)
@@ -68,6 +78,11 @@ def pulley_figure(filename, radius=0.3, attachment=(1.6, 0.9, -1.8)):
     side.legend(loc='lower left', fontsize=8)
     side.set_xlabel('along n')
     side.set_ylabel('along a')
+
+
+def _axis_view(top, b, reference, normal, gamma):
+    """Draw, on the axes ``top``, the view along the swivel axis: the reference direction,
+    the normal n, B and the swivel angle gamma between them."""
     top.plot(0.0, 0.0, 'ko')
     top.text(0.05, -0.15, 'axis a (out of the page)')
     top.annotate('', xy=tuple(reference[:2]), xytext=(0, 0),
@@ -86,10 +101,6 @@ def pulley_figure(filename, radius=0.3, attachment=(1.6, 0.9, -1.8)):
     top.set_ylim(-0.5, 1.3)
     top.set_aspect('equal')
     top.set_title('Along the axis: the swivel angle')
-    figure.tight_layout()
-    figure.savefig(filename, dpi=110)
-    plt.close(figure)
-    return filename
 
 
 def main(argv=None):

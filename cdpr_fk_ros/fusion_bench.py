@@ -261,8 +261,8 @@ def cost(robot, params, path, rows):
     return out
 
 
-def main(argv=None):
-    """Command line; see the module docstring."""
+def _parser():
+    """The command line's options (see the module docstring)."""
     parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.fusion_bench',
                                      description=__doc__.split('\n\n')[0])
     parser.add_argument('--robots', type=int, default=3)
@@ -271,56 +271,68 @@ def main(argv=None):
     parser.add_argument('--spiral', type=int, default=200, help='slip path waypoints')
     parser.add_argument('--seed', type=int, default=2026)
     parser.add_argument('--method', default='ufknn')
-    args = parser.parse_args(argv)
+    return parser
+
+
+def bench_robot(args, number, rng):
+    """Run the bench on robot ``number`` (0-based) and print its lines: the calibration per
+    sensor set, the cost of the fused warm solve, a slipping encoder, a moving platform.
+    ``args``: the command line's; ``rng``: the run's generator, drawn from in that order."""
+    m = 4
+    params = bench_robot_parameters(m, args.seed + number)
+    robot = robot_from_parameters(params)
+    path = sample_gravity_path(robot, args.rows, rng=rng)
+    rows = noisy_rows(robot, params, path, rng)
+    print(f'robot {number + 1}: m = {m}, {robot.platform_mass:.2f} kg, exit points up to '
+          f'{np.abs(robot.exit_points[:, :2]).max():.2f} m out, '
+          f'{robot.exit_points[:, 2].min():.2f}-{robot.exit_points[:, 2].max():.2f} m '
+          f'high; {len(path)} random gravity equilibria')
+    for kind, (rms, position, orientation, alarms, used) in calibration(
+            robot, params, path, rows, args.method).items():
+        print(f'  {kind:8s} z RMS {rms.min():.3f}-{rms.max():.3f} (pose '
+              + ' '.join(f'{v:.2f}' for v in rms[:6]) + '; tensions '
+              + ' '.join(f'{v:.2f}' for v in rms[6:]) + f') over {used} rows; sd '
+              f'position {position * 1e3:.3f} mm, orientation '
+              f'{math.degrees(orientation):.4f} deg'
+              + (f'; alarms {alarms}/{used} (p < {ALARM_P:g})' if kind != 'lengths'
+                 else ''))
+    spiral = spiral_path(robot, args.spiral)
+    spiral_rows = noisy_rows(robot, params, spiral, rng)
+    times = cost(robot, params, spiral, spiral_rows)
+    print('  warm solve along the spiral, median: ' + '; '.join(
+        f'{method} {times[method, False] * 1e3:.3f} ms square, '
+        f'{times[method, True] * 1e3:.3f} ms with IMU and loads '
+        f'({times[method, True] / times[method, False]:.2f}x)' for method in ('lm', 'ufknn')))
+    start = len(spiral) // 4
+    for cable in range(0, m, max(1, m // 4)):
+        first, share, before = slip(robot, params, spiral, spiral_rows, cable, start,
+                                    args.method)
+        print(f'  slip of l_{cable + 1} (+{SLIP * 1e3:g} mm from row {start} of '
+              f'{len(spiral)}): alarm after {first} rows; named alone on '
+              f'{100 * share:.0f} % of rows from {SUSPECT_WINDOW} rows after; '
+              f'alarms before the slip {before}/{start}')
+    try:
+        motion = moving(robot, params, rng, float(np.median(spiral.poses[:, 5])),
+                        method=args.method)
+    except ValueError as error:
+        print(f'  moving at 1 m/s^2: no path ({error})')
+        motion = {}
+    for use, (rms, p50, pmax, o50, omax, used, total) in motion.items():
+        print(f'  moving at 1 m/s^2, imu.use_acceleration {str(use).lower()}: z RMS '
+              f'{rms.min():.3f}-{rms.max():.3f} (pose ' + ' '.join(
+                  f'{v:.2f}' for v in rms[:6]) + f'); error position median '
+              f'{p50 * 1e3:.3f} mm, max {pmax * 1e3:.3f} mm; orientation median '
+              f'{math.degrees(o50):.3f} deg, max {math.degrees(omax):.3f} deg; '
+              f'{used}/{total} rows')
+
+
+def main(argv=None):
+    """Command line; see the module docstring."""
+    args = _parser().parse_args(argv)
     rng = np.random.default_rng(args.seed)
     start_time = time.perf_counter()
     for number in range(args.first - 1, args.first - 1 + args.robots):
-        m = 4
-        params = bench_robot_parameters(m, args.seed + number)
-        robot = robot_from_parameters(params)
-        path = sample_gravity_path(robot, args.rows, rng=rng)
-        rows = noisy_rows(robot, params, path, rng)
-        print(f'robot {number + 1}: m = {m}, {robot.platform_mass:.2f} kg, exit points up to '
-              f'{np.abs(robot.exit_points[:, :2]).max():.2f} m out, '
-              f'{robot.exit_points[:, 2].min():.2f}-{robot.exit_points[:, 2].max():.2f} m '
-              f'high; {len(path)} random gravity equilibria')
-        for kind, (rms, position, orientation, alarms, used) in calibration(
-                robot, params, path, rows, args.method).items():
-            print(f'  {kind:8s} z RMS {rms.min():.3f}-{rms.max():.3f} (pose '
-                  + ' '.join(f'{v:.2f}' for v in rms[:6]) + '; tensions '
-                  + ' '.join(f'{v:.2f}' for v in rms[6:]) + f') over {used} rows; sd '
-                  f'position {position * 1e3:.3f} mm, orientation '
-                  f'{math.degrees(orientation):.4f} deg'
-                  + (f'; alarms {alarms}/{used} (p < {ALARM_P:g})' if kind != 'lengths'
-                     else ''))
-        spiral = spiral_path(robot, args.spiral)
-        spiral_rows = noisy_rows(robot, params, spiral, rng)
-        times = cost(robot, params, spiral, spiral_rows)
-        print('  warm solve along the spiral, median: ' + '; '.join(
-            f'{method} {times[method, False] * 1e3:.3f} ms square, '
-            f'{times[method, True] * 1e3:.3f} ms with IMU and loads '
-            f'({times[method, True] / times[method, False]:.2f}x)' for method in ('lm', 'ufknn')))
-        start = len(spiral) // 4
-        for cable in range(0, m, max(1, m // 4)):
-            first, share, before = slip(robot, params, spiral, spiral_rows, cable, start,
-                                        args.method)
-            print(f'  slip of l_{cable + 1} (+{SLIP * 1e3:g} mm from row {start} of '
-                  f'{len(spiral)}): alarm after {first} rows; named alone on '
-                  f'{100 * share:.0f} % of rows from {SUSPECT_WINDOW} rows after; '
-                  f'alarms before the slip {before}/{start}')
-        try:
-            motion = moving(robot, params, rng, float(np.median(spiral.poses[:, 5])),
-                            method=args.method)
-        except ValueError as error:
-            print(f'  moving at 1 m/s^2: no path ({error})')
-            motion = {}
-        for use, (rms, p50, pmax, o50, omax, used, total) in motion.items():
-            print(f'  moving at 1 m/s^2, imu.use_acceleration {str(use).lower()}: z RMS '
-                  f'{rms.min():.3f}-{rms.max():.3f} (pose ' + ' '.join(
-                      f'{v:.2f}' for v in rms[:6]) + f'); error position median '
-                  f'{p50 * 1e3:.3f} mm, max {pmax * 1e3:.3f} mm; orientation median '
-                  f'{math.degrees(o50):.3f} deg, max {math.degrees(omax):.3f} deg; '
-                  f'{used}/{total} rows')
+        bench_robot(args, number, rng)
     print(f'total {time.perf_counter() - start_time:.0f} s')
     return 0
 

@@ -213,6 +213,24 @@ def moving_path(robot, sensors, peak_acceleration, center=PAPER_SPIRAL['center']
     ValueError
         For an argument out of range, or a waypoint with no equilibrium, naming its time.
     """
+    _check_moving_arguments(robot, peak_acceleration, radius, turns, waypoints)
+    times, positions, accelerations, dt, stride = _spiral_in_time(
+        peak_acceleration, center, radius, z_start, z_end, turns, int(waypoints))
+    poses, tensions, omega, alpha = _settled_equilibria(
+        robot, sensors, times, positions, accelerations, orientation, dt, stride,
+        max_iterations)
+    pad = 2 * stride
+    keep = slice(pad, -pad)
+    poses, tensions = poses[keep], tensions[keep]
+    lengths = np.array([actuated_lengths(robot, pose, t) for pose, t in zip(poses, tensions)])
+    return GroundTruthPath(poses, tensions, lengths,
+                           np.tile(robot.gravity_wrench(), (len(poses), 1)),
+                           motion=Motion(times[keep] - times[pad], accelerations[keep],
+                                         omega[keep], alpha[keep]))
+
+
+def _check_moving_arguments(robot, peak_acceleration, radius, turns, waypoints):
+    """Refuse what :func:`moving_path` cannot take (ValueError, naming it)."""
     if robot.cable_model != 'elastic':
         raise ValueError('moving_path takes straight elastic cables only, not '
                          f'robot.cable_model {robot.cable_model}')
@@ -222,18 +240,56 @@ def moving_path(robot, sensors, peak_acceleration, center=PAPER_SPIRAL['center']
             raise ValueError(f'{name} must be > 0 for a moving path, got {value!r}')
     if int(waypoints) < 2:
         raise ValueError(f'waypoints must be >= 2 for a moving path, got {waypoints}')
+
+
+def _spiral_in_time(peak_acceleration, center, radius, z_start, z_end, turns, waypoints):
+    """P's motion along the spiral of :func:`moving_path`, its waypoints padded with
+    2 ``stride`` beyond each end for the rates' central differences.
+
+    Returns
+    -------
+    times : ndarray, shape (waypoints + 4 stride,)
+        s, 0 at the first waypoint kept.
+    positions, accelerations : ndarray, shape (waypoints + 4 stride, 3)
+        P's, m and m/s^2, base frame.
+    dt : float
+        The waypoints' spacing, s.
+    stride : int
+        The differences' half span, in waypoints (:data:`RATE_SPAN`).
+    """
     rate = math.sqrt(peak_acceleration / radius)
     duration = 2.0 * math.pi * turns / rate
-    dt = duration / (int(waypoints) - 1)
+    dt = duration / (waypoints - 1)
     stride = max(1, math.ceil(RATE_SPAN / (2.0 * dt)))
     pad = 2 * stride
-    times = np.arange(-pad, int(waypoints) + pad) * dt
+    times = np.arange(-pad, waypoints + pad) * dt
     angle = rate * times
     positions = np.column_stack([center[0] + radius * np.cos(angle),
                                  center[1] + radius * np.sin(angle),
                                  z_start + (z_end - z_start) * times / duration])
     accelerations = -peak_acceleration * np.column_stack(
         [np.cos(angle), np.sin(angle), np.zeros_like(angle)])
+    return times, positions, accelerations, dt, stride
+
+
+def _settled_equilibria(robot, sensors, times, positions, accelerations, orientation, dt,
+                        stride, max_iterations):
+    """The quasi-dynamic equilibria at ``positions`` (:func:`_moving_equilibria`) with the
+    platform's rates those of the solved orientations: repeated, by Anderson mixing, until
+    they settle to 1e-7 (relative) when the statics depend on them; once otherwise.
+
+    Returns
+    -------
+    poses : ndarray, shape (n, 6)
+    tensions : ndarray, shape (n, m)
+    omega, alpha : ndarray, shape (n, 3)
+        The rates, rad/s and rad/s^2, base frame.
+
+    Raises
+    ------
+    ValueError
+        When the rates do not settle in ``max_iterations`` passes.
+    """
     taut = np.ones(robot.m, dtype=bool)
     depends = robot.offset_mass or sensors.platform_inertia is not None
     rates = np.zeros(2 * positions.size)
@@ -254,13 +310,7 @@ def moving_path(robot, sensors, peak_acceleration, center=PAPER_SPIRAL['center']
     else:
         raise ValueError(f'the quasi-dynamic rates did not settle in {max_iterations} '
                          f'passes (last change {change:.3g})')
-    keep = slice(pad, -pad)
-    poses, tensions = poses[keep], tensions[keep]
-    lengths = np.array([actuated_lengths(robot, pose, t) for pose, t in zip(poses, tensions)])
-    return GroundTruthPath(poses, tensions, lengths,
-                           np.tile(robot.gravity_wrench(), (len(poses), 1)),
-                           motion=Motion(times[keep] - times[pad], accelerations[keep],
-                                         omega[keep], alpha[keep]))
+    return poses, tensions, omega, alpha
 
 
 def _anderson_step(history, x, image, depth=5):
@@ -434,8 +484,8 @@ def sensor_kinds(text):
     return kinds
 
 
-def main(argv=None):
-    """Command line: write a ground-truth spiral in the bench CSV format."""
+def _parser():
+    """The command line's options (see the module docstring and :func:`main`)."""
     parser = argparse.ArgumentParser(
         prog='python -m cdpr_fk_ros.path', description=__doc__.split('\n\n')[0])
     parser.add_argument('--params', required=True, help='robot parameters YAML file')
@@ -463,7 +513,12 @@ def main(argv=None):
                         help="write the external wrench other than the platform's weight "
                              '(needed with a centre of mass away from P); default: the '
                              'wrench includes the weight at P')
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    """Command line: write a ground-truth spiral in the bench CSV format."""
+    args = _parser().parse_args(argv)
     try:
         robot, params = load_robot_file(args.params)
         sensors = sensors_from_parameters(params, robot)

@@ -189,36 +189,10 @@ def write_report(out_dir, robot, path, results, note='', learned=None):
     _plot({k: {'cartesian': v['cartesian'] * 1e3} for k, v in errors.items()}, 'cartesian',
           'Cartesian error (mm)', 'Cartesian pose error',
           os.path.join(out_dir, 'cartesian_error.png'), log=True)
-    m = robot.m
-    with open(os.path.join(out_dir, 'per_waypoint.csv'), 'w', newline='',
-              encoding='utf-8') as stream:
-        writer = csv.writer(stream)
-        header = ['waypoint', 'method', 'solve_time_s', 'iterations', 'converged',
-                  'cartesian_error_m', 'orientation_error_rad', 'wrench_residual'] + \
-            [f'length_error_{i + 1}_m' for i in range(m)] + \
-            [f'tension_error_{i + 1}_N' for i in range(m)]
-        writer.writerow(header)
-        for method, err in errors.items():
-            for i in range(len(path)):
-                writer.writerow([i + 1, method, err['time'][i], int(err['iterations'][i]),
-                                 int(err['converged'][i]), err['cartesian'][i],
-                                 err['orientation'][i], err['wrench'][i],
-                                 *err['length'][i], *err['tension'][i]])
+    _write_per_waypoint(os.path.join(out_dir, 'per_waypoint.csv'), robot.m, path, errors)
     rows = summarize(errors, results)
+    _add_prediction_rows(rows, path, results)
     methods = list(results)
-    for method, method_results in results.items():
-        # Does the network learn the map along the path? Its own output for waypoint k,
-        # before any update there, against simply reusing the solution of waypoint k - 1.
-        predicted = [np.linalg.norm(r.prediction[:3] - path.poses[k, :3])
-                     for k, r in enumerate(method_results)
-                     if k > 0 and r.prediction is not None]
-        if predicted:
-            reuse = [np.linalg.norm(path.poses[k - 1, :3] - path.poses[k, :3])
-                     for k in range(1, len(path))]
-            rows.setdefault('network prediction error, median (mm)', {})[method] = \
-                f'{np.median(predicted) * 1e3:.3g}'
-            rows.setdefault('previous-solution error, median (mm)', {})[method] = \
-                f'{np.median(reuse) * 1e3:.3g}'
     lines = ['# UFKNN vs Levenberg-Marquardt on the reference path', '',
              f'Machine: {machine_description()}. {len(path)} waypoints. {note}', '',
              '| metric | ' + ' | '.join(methods) + ' | paper (LM / UFKNN) |',
@@ -239,6 +213,42 @@ def write_report(out_dir, robot, path, results, note='', learned=None):
     with open(os.path.join(out_dir, 'summary.md'), 'w', encoding='utf-8') as stream:
         stream.write('\n'.join(lines) + '\n')
     return rows
+
+
+def _write_per_waypoint(filename, m, path, errors):
+    """Write ``per_waypoint.csv``: one row per waypoint and method, from
+    :func:`waypoint_errors`'s ``errors`` ({method: errors}) on an m-cable robot."""
+    with open(filename, 'w', newline='', encoding='utf-8') as stream:
+        writer = csv.writer(stream)
+        header = ['waypoint', 'method', 'solve_time_s', 'iterations', 'converged',
+                  'cartesian_error_m', 'orientation_error_rad', 'wrench_residual'] + \
+            [f'length_error_{i + 1}_m' for i in range(m)] + \
+            [f'tension_error_{i + 1}_N' for i in range(m)]
+        writer.writerow(header)
+        for method, err in errors.items():
+            for i in range(len(path)):
+                writer.writerow([i + 1, method, err['time'][i], int(err['iterations'][i]),
+                                 int(err['converged'][i]), err['cartesian'][i],
+                                 err['orientation'][i], err['wrench'][i],
+                                 *err['length'][i], *err['tension'][i]])
+
+
+def _add_prediction_rows(rows, path, results):
+    """Add to the summary ``rows`` (in place), for each method with a network, its
+    prediction error and that of reusing the previous solution, medians in mm."""
+    for method, method_results in results.items():
+        # Does the network learn the map along the path? Its own output for waypoint k,
+        # before any update there, against simply reusing the solution of waypoint k - 1.
+        predicted = [np.linalg.norm(r.prediction[:3] - path.poses[k, :3])
+                     for k, r in enumerate(method_results)
+                     if k > 0 and r.prediction is not None]
+        if predicted:
+            reuse = [np.linalg.norm(path.poses[k - 1, :3] - path.poses[k, :3])
+                     for k in range(1, len(path))]
+            rows.setdefault('network prediction error, median (mm)', {})[method] = \
+                f'{np.median(predicted) * 1e3:.3g}'
+            rows.setdefault('previous-solution error, median (mm)', {})[method] = \
+                f'{np.median(reuse) * 1e3:.3g}'
 
 
 def sag_cost(out_dir, robot, path):
@@ -330,29 +340,45 @@ def learned_map(out_dir, robot, path, weights_file, params=None, samples=200, rn
     errors = {}
     for name, sampled in (('reference path under gravity', gravity_path(robot, path.poses)),
                           ('random workspace', workspace)):
-        x = np.hstack([sampled.lengths, sampled.wrenches])
-        predicted = np.array([learned.learned.forward(learned.learned.normalize(row))[1][:3]
-                              for row in x])
-        error = np.linalg.norm(predicted - sampled.poses[:, :3], axis=1)
-        reuse = np.linalg.norm(sampled.poses[:-1, :3] - sampled.poses[1:, :3], axis=1)
-        times = {'with': [], 'without': []}
-        right = {'with': 0, 'without': 0}
-        for k in range(len(sampled)):
-            for key, estimator in (('with', learned), ('without', plain)):
-                estimator.reset()
-                start = time.perf_counter()
-                result = estimator.solve(sampled.lengths[k], sampled.wrenches[k])
-                times[key].append(time.perf_counter() - start)
-                right[key] += bool(result.converged and np.linalg.norm(
-                    result.pose[:3] - sampled.poses[k, :3]) <= 1e-6)
+        line, error = _learned_row(name, sampled, learned, plain)
         errors[name] = (sampled, error)
-        n = len(sampled)
-        lines.append(
-            f'| {name} ({n}) | {np.median(error) * 1e3:.3g} / '
+        lines.append(line)
+    _learned_figure(os.path.join(out_dir, 'learned_map.png'), robot, errors)
+    return lines + ['', 'Figure: `learned_map.png`.']
+
+
+def _learned_row(name, sampled, learned, plain):
+    """One row of :func:`learned_map`'s table: the ``learned`` estimator's prediction error
+    over the measurements ``sampled`` (a GroundTruthPath) against reusing the previous
+    solution, and both estimators' cold solves, interleaved. Returns the markdown line and
+    the prediction errors (m, ndarray)."""
+    x = np.hstack([sampled.lengths, sampled.wrenches])
+    predicted = np.array([learned.learned.forward(learned.learned.normalize(row))[1][:3]
+                          for row in x])
+    error = np.linalg.norm(predicted - sampled.poses[:, :3], axis=1)
+    reuse = np.linalg.norm(sampled.poses[:-1, :3] - sampled.poses[1:, :3], axis=1)
+    times = {'with': [], 'without': []}
+    right = {'with': 0, 'without': 0}
+    for k in range(len(sampled)):
+        for key, estimator in (('with', learned), ('without', plain)):
+            estimator.reset()
+            start = time.perf_counter()
+            result = estimator.solve(sampled.lengths[k], sampled.wrenches[k])
+            times[key].append(time.perf_counter() - start)
+            right[key] += bool(result.converged and np.linalg.norm(
+                result.pose[:3] - sampled.poses[k, :3]) <= 1e-6)
+    n = len(sampled)
+    line = (f'| {name} ({n}) | {np.median(error) * 1e3:.3g} / '
             f'{np.percentile(error, 95) * 1e3:.3g} | {np.median(reuse) * 1e3:.3g} / '
             f'{np.percentile(reuse, 95) * 1e3:.3g} | {right["with"]}/{n} / '
             f'{right["without"]}/{n} | {np.median(times["with"]) * 1e3:.3g} / '
             f'{np.median(times["without"]) * 1e3:.3g} |')
+    return line, error
+
+
+def _learned_figure(filename, robot, errors):
+    """Draw :func:`learned_map`'s figure to ``filename``: the prediction error over the
+    workspace and along the path (``errors``: {row name: (sampled, error)})."""
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib.colors import LogNorm
@@ -379,9 +405,8 @@ def learned_map(out_dir, robot, path, weights_file, params=None, samples=200, rn
     axes[1].grid(True, alpha=0.3)
     axes[1].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, 'learned_map.png'), dpi=110)
+    fig.savefig(filename, dpi=110)
     plt.close(fig)
-    return lines + ['', 'Figure: `learned_map.png`.']
 
 
 def calibration(out_dir, robot, path, results):
