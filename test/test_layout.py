@@ -1,5 +1,6 @@
 """The layout: a ROS-free core, the solvers, the tools, and ``ros/``, which imports the core
-and the solvers only, never the tools (issue 18, section 4)."""
+and the solvers only, never the tools (issue 18, section 4); no function over
+:data:`MAX_LINES` lines without a reason in its docstring (issue 18, acceptance)."""
 
 import ast
 import importlib
@@ -20,6 +21,40 @@ SOLVERS = {'estimator', 'lm', 'methods', 'ufknn'}
 TOOLS = {'bench', 'benchmarks', 'calibrate', 'calibrate_bench', 'csvio', 'demo',
          'doc_tables', 'figures', 'fusion_bench', 'lm_comparison', 'load_bench',
          'loop_bench', 'path', 'report', 'sag_bench', 'train'}
+
+#: The longest a function may be, in lines from its ``def`` to the end of its body
+#: (docstring included), unless its docstring gives the reason: a sentence with the word
+#: "long" or "lines" (:data:`REASON`).
+MAX_LINES = 60
+REASON = re.compile(r'\b(long|lines)\b', re.IGNORECASE)
+#: The files of the core rewrite and of the type hints under way (issue 18): their long
+#: functions are listed in LONG_PENDING until those changes shorten them.
+PENDING_FILES = {'catenary', 'catenary_pulley', 'dynamics', 'equilibrium', 'estimator',
+                 'fusion', 'kinematics', 'lm', 'pulley', 'residual', 'robot', 'sensors',
+                 'train', 'trajectory', 'uncertainty', 'ufknn', 'workspace', 'pathfile',
+                 'columns', 'csvio', 'ros'}
+#: Pending the core rewrite (and, in ros/, the type hints): functions over MAX_LINES whose
+#: docstring gives no reason, by module-qualified name. Remove an entry once its function
+#: is split or says why it is long; test_the_pending_list_holds_only_long_functions says
+#: which.
+LONG_PENDING = {
+    'catenary_pulley.pulley_catenary_span',
+    'dynamics.inertial_wrench',
+    'equilibrium.relax',
+    'estimator.Estimator.solve',
+    'estimator.Estimator._solve_active',
+    'fusion.Fusion.fuse',
+    'robot.robot_from_parameters',
+    'ros.estimator_node.EstimatorNode._build',
+    'ros.estimator_node.EstimatorNode.diagnostic_status',
+    'ros.load_bench.run_target',
+    'train._fit_solutions',
+    'train.train',
+    'train.main',
+    'ufknn.UFKNNEstimator.__init__',
+    'ufknn.UFKNNEstimator._newton',
+    'workspace.sample_workspace',
+}
 
 
 def imported_modules(path, root=PACKAGE):
@@ -94,3 +129,69 @@ def test_every_console_script_names_a_function_that_exists():
                                                 'comparison', 'lm_comparison', 'load_bench'}
     for name, module, function in scripts:
         assert callable(getattr(importlib.import_module(module), function, None)), name
+
+
+def functions(path, root=PACKAGE):
+    """(qualified name, lines, docstring) of every function in ``path`` (methods and nested
+    functions included): the name dotted from the module's path under ``root``, the lines
+    from ``def`` to the end of the body."""
+    module = '.'.join(path.relative_to(root).with_suffix('').parts)
+    out = []
+
+    def walk(node, prefix):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                name = f'{prefix}.{child.name}'
+                out.append((name, child.end_lineno - child.lineno + 1,
+                            ast.get_docstring(child) or ''))
+                walk(child, name)
+            elif isinstance(child, ast.ClassDef):
+                walk(child, f'{prefix}.{child.name}')
+            else:
+                walk(child, prefix)
+
+    walk(ast.parse(path.read_text(), str(path)), module)
+    return out
+
+
+def long_functions(paths, root=PACKAGE):
+    """{qualified name: lines} of each function in ``paths`` over MAX_LINES whose docstring
+    gives no reason."""
+    return {name: lines for path in paths for name, lines, doc in functions(path, root)
+            if lines > MAX_LINES and not REASON.search(doc)}
+
+
+def test_no_function_is_over_60_lines_without_a_reason_in_its_docstring():
+    found = long_functions(sorted(PACKAGE.rglob('*.py')))
+    offenders = sorted(f'cdpr_fk_ros.{name}: {lines} lines' for name, lines in found.items()
+                       if name not in LONG_PENDING)
+    assert not offenders, (
+        f'functions over {MAX_LINES} lines whose docstring gives no reason (a sentence with '
+        '"long" or "lines"): split them, or say why they are long:\n' + '\n'.join(offenders))
+
+
+def test_the_pending_list_holds_only_long_functions_of_the_pending_files():
+    outside = sorted(name for name in LONG_PENDING if name.split('.')[0] not in PENDING_FILES)
+    assert not outside, f'not a pending file, split these instead: {outside}'
+    found = long_functions(sorted(PACKAGE.rglob('*.py')))
+    stale = sorted(set(LONG_PENDING) - set(found))
+    assert not stale, ('no longer over the limit without a reason (or renamed): remove '
+                       f'from LONG_PENDING in {__file__}:\n' + '\n'.join(stale))
+
+
+def test_the_length_check_counts_def_to_end_and_reads_the_reason(tmp_path):
+    body = ''.join(f'    x{k} = {k}\n' for k in range(58))
+    package = tmp_path / 'cdpr_fk_ros'
+    package.mkdir()
+    module = package / 'sample.py'
+    module.write_text(
+        'def fits():\n    """Along the path: no reason needed."""\n' + body +
+        'class Shape:\n    def grown(self):\n        """Along the path."""\n' +
+        body.replace('    ', '        ') + '        x = 1\n'
+        '\n    def explained(self):\n        """One pass over the rows: 61 lines."""\n' +
+        body.replace('    ', '        ') + '        x = 1\n')
+    lengths = {name: lines for name, lines, _ in functions(module, package)}
+    assert lengths == {'sample.fits': 60, 'sample.Shape.grown': 61,
+                       'sample.Shape.explained': 61}
+    # "along" is not the word "long"; "lines" is.
+    assert long_functions([module], package) == {'sample.Shape.grown': 61}
