@@ -44,7 +44,6 @@ LONG_PENDING = {
     'equilibrium.relax',
     'estimator.Estimator.solve',
     'estimator.Estimator._solve_active',
-    'fusion.Fusion.fuse',
     'robot.robot_from_parameters',
     'ros.estimator_node.EstimatorNode._build',
     'ros.estimator_node.EstimatorNode.diagnostic_status',
