@@ -61,13 +61,14 @@ class CableModel(Protocol):
     models_slack: bool
     length_scale: float
 
-    def span(self, i: int, arm_x: float, arm_y: float, arm_z: float, dx: float, dy: float,
-             dz: float, values: Sequence[float], length: float) -> tuple:
-        """Cable i's state at its arm R b (m), d = B - A (m), the unknowns y (as floats:
-        the cable reads its own) and its target length entry: (state, rows, pull), the
-        state a tuple beginning with the arm, ``rows`` the cable's residual rows and
-        ``pull`` (c_x, c_y, c_z), the cable's pull c on the platform (minus its force on
-        it), N."""
+    def spans(self, arms: Sequence[tuple], vectors: Sequence[tuple], values: Sequence[float],
+              lengths: Sequence[float]) -> tuple:
+        """Each cable's state at its arm R b (m), d = B - A (m), the unknowns y (as floats:
+        each cable reads its own) and its target length entry: (states, rows, pulls), each
+        state a tuple beginning with the arm, ``rows`` the cables' residual rows (row k of
+        cable i at k m + i) and ``pulls`` each cable's (c_x, c_y, c_z), its pull c on the
+        platform (minus its force on it), N. The per-cable kernel, in a loop over the
+        cables: one call per residual."""
 
     def derivatives(self, i: int, state: tuple, values: Sequence[float]) -> tuple:
         """Cable i's derivatives at ``state``: (row gradients, K, rows by own, pulls by own,
@@ -122,24 +123,27 @@ class StraightCable:
         self._pulleys = list(zip(robot.pulley_axes.tolist(), robot.per_cable(
             robot.pulley_radius))) if robot.has_pulleys else [None] * robot.m
 
-    def span(self, i, arm_x, arm_y, arm_z, dx, dy, dz, values, goal):
-        """State (R b, u, l [, w, e, span, rate over a pulley]), the length row
-        l / ((1 + t / E0 A0) (-r)) + l_hat / r and the pull t u."""
-        t = values[6 + i]
-        pulley = self._pulleys[i]
-        if pulley is None:
-            length = math.sqrt(dx * dx + dy * dy + dz * dz)
-            ux, uy, uz = (dx / length, dy / length, dz / length) if length > 0.0 else \
-                (math.nan,) * 3
-            state = (arm_x, arm_y, arm_z, ux, uy, uz, length)
-        else:
-            # Over a swivel pulley: the length includes the arc, u leaves the tangent
-            # point, and the turn rates of u follow (:func:`pulley_span`).
-            span = pulley_span(dx, dy, dz, *pulley)
-            length, ux, uy, uz = span[:4]
-            state = (arm_x, arm_y, arm_z, ux, uy, uz, length) + span[4:12]
-        return (state, (length / ((1.0 + t / self._eas[i]) * self._neg_r) + goal,),
-                (t * ux, t * uy, t * uz))
+    def spans(self, arms, vectors, values, goals):
+        """Per cable, the state (R b, u, l [, w, e, span, rate over a pulley]), the length
+        row l / ((1 + t / E0 A0) (-r)) + l_hat / r and the pull t u."""
+        states, rows, pulls = [], [], []
+        neg_r = self._neg_r
+        for arm, (dx, dy, dz), t, goal, ea, pulley in zip(arms, vectors, values[6:], goals,
+                                                          self._eas, self._pulleys):
+            if pulley is None:
+                length = math.sqrt(dx * dx + dy * dy + dz * dz)
+                ux, uy, uz = (dx / length, dy / length, dz / length) if length > 0.0 else \
+                    (math.nan,) * 3
+                states.append(arm + (ux, uy, uz, length))
+            else:
+                # Over a swivel pulley: the length includes the arc, u leaves the tangent
+                # point, and the turn rates of u follow (:func:`pulley_span`).
+                span = pulley_span(dx, dy, dz, *pulley)
+                length, ux, uy, uz = span[:4]
+                states.append(arm + (ux, uy, uz, length) + span[4:12])
+            rows.append(length / ((1.0 + t / ea) * neg_r) + goal)
+            pulls.append((t * ux, t * uy, t * uz))
+        return states, rows, pulls
 
     def derivatives(self, i, state, values):
         """dl/dd = u and dc/dd = t du/dd = t (I - u u^T) / l (over a pulley u turns in its
@@ -248,25 +252,31 @@ class CatenaryCable:
         self._pulley_cables = [i for i, pulley in enumerate(self._pulleys) if pulley]
         self._diag = np.arange(m)
 
-    def span(self, i, arm_x, arm_y, arm_z, dx, dy, dz, values, length):
-        """State (R b, e, rho, H, V, F_xH, F_xV, F_zV, F_zH over a pulley or None, T_B,
-        T_A), the rows (rho - x) / r and (-d_z - z) / r and the pull [H e; -V]."""
-        h, v = values[6 + i], values[6 + self.m + i]
-        weight, ea = self._constants[i]
-        pulley = self._pulleys[i]
-        if pulley is None:
-            x, z, f00, f01, f11, tb, ta = cable_span(h, v, length, weight, ea)
-            crossed = None
-        else:
-            # Over a swivel pulley: the effective span from B to D (arc and tangent point
-            # included) and its flexibility, whose F_zH is kept apart.
-            x, z, f00, f01, crossed, f11, tb, ta = pulley_catenary_span(
-                h, v, length, weight, ea, *pulley)[:8]
-        rho = math.hypot(dx, dy)
-        ex, ey = (dx / rho, dy / rho) if rho > 0.0 else (math.nan, math.nan)
+    def spans(self, arms, vectors, values, lengths):
+        """Per cable, the state (R b, e, rho, H, V, F_xH, F_xV, F_zV, F_zH over a pulley or
+        None, T_B, T_A), the rows (rho - x) / r (all cables') then (-d_z - z) / r, and the
+        pull [H e; -V]."""
+        m = self.m
+        states, runs, rises, pulls = [], [], [], []
         inv_r = self._inv_r
-        return ((arm_x, arm_y, arm_z, ex, ey, rho, h, v, f00, f01, f11, crossed, tb, ta),
-                ((rho - x) * inv_r, (-dz - z) * inv_r), (h * ex, h * ey, -v))
+        for arm, (dx, dy, dz), h, v, length, (weight, ea), pulley in zip(
+                arms, vectors, values[6:6 + m], values[6 + m:], lengths, self._constants,
+                self._pulleys):
+            if pulley is None:
+                x, z, f00, f01, f11, tb, ta = cable_span(h, v, length, weight, ea)
+                crossed = None
+            else:
+                # Over a swivel pulley: the effective span from B to D (arc and tangent
+                # point included) and its flexibility, whose F_zH is kept apart.
+                x, z, f00, f01, crossed, f11, tb, ta = pulley_catenary_span(
+                    h, v, length, weight, ea, *pulley)[:8]
+            rho = math.hypot(dx, dy)
+            ex, ey = (dx / rho, dy / rho) if rho > 0.0 else (math.nan, math.nan)
+            states.append(arm + (ex, ey, rho, h, v, f00, f01, f11, crossed, tb, ta))
+            runs.append((rho - x) * inv_r)
+            rises.append((-dz - z) * inv_r)
+            pulls.append((h * ex, h * ey, -v))
+        return states, runs + rises, pulls
 
     def derivatives(self, i, state, values):
         """rho and e follow d's horizontal part (drho/dd = [e; 0], dc/dd = H (I - e e^T) /

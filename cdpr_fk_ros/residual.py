@@ -33,7 +33,7 @@ import numpy as np
 
 from .cable_models import CatenaryCable, StraightCable, cable_model
 from .kinematics import platform_weight
-from .rotation import rotate, rotation_and_derivatives, rotation_elements
+from .rotation import rotate_each, rotation_and_derivatives, rotation_elements
 
 DEFAULT_MU = 50.0
 
@@ -128,7 +128,8 @@ class CableResidual:
         self._target_scale = np.concatenate([np.full(m, self.model.length_scale),
                                              -self._wscale])
         # The robot as floats, cable by cable (the per-message path).
-        self._cable_points = list(zip(self._b.tolist(), robot.exit_points.tolist()))
+        self._attachments = self._b.tolist()
+        self._exits = robot.exit_points.tolist()
         self._statics_scale = self._wscale.tolist()
         self._weight = platform_weight(robot)
         self.models_slack = self.model.models_slack
@@ -174,31 +175,23 @@ class CableResidual:
         values = y.tolist()
         px, py, pz = values[:3]
         rotation = rotation_elements(*values[3:6])
-        span = self.model.span
-        per_cable, cables = [], []
+        arms = rotate_each(rotation, self._attachments)
+        cables, rows, pulls = self.model.spans(
+            arms, [(px + arm_x - ax, py + arm_y - ay, pz + arm_z - az) for (arm_x, arm_y, arm_z),
+                   (ax, ay, az) in zip(arms, self._exits)], values, target[:m].tolist())
+        # The pulls c and their moments (R b) x c.
         fx = fy = fz = mx = my = mz = 0.0
-        for i, (((bx, by, bz), (ax, ay, az)), length) in enumerate(zip(
-                self._cable_points, target[:m].tolist())):
-            arm_x, arm_y, arm_z = rotate(rotation, bx, by, bz)
-            cable, cable_rows, (cx, cy, cz) = span(
-                i, arm_x, arm_y, arm_z, px + arm_x - ax, py + arm_y - ay, pz + arm_z - az,
-                values, length)
-            per_cable.append(cable_rows)
-            # The pull c and its moment (R b) x c.
+        for (arm_x, arm_y, arm_z), (cx, cy, cz) in zip(arms, pulls):
             fx += cx
             fy += cy
             fz += cz
             mx += arm_y * cz - arm_z * cy
             my += arm_z * cx - arm_x * cz
             mz += arm_x * cy - arm_y * cx
-            cables.append(cable)
         sums, load = (fx, fy, fz, mx, my, mz), None
         if self._weight is not None:
             arm = self._weight.arm(rotation)
             sums, load = self._weight.add_moment(sums, arm), self._weight.load(arm)
-        # Row k of cable i is row k m + i.
-        rows = [cable_rows[0] for cable_rows in per_cable] if self.model.rows == 1 else \
-            [cable_rows[k] for k in range(self.model.rows) for cable_rows in per_cable]
         for i in slack:
             rows[i] = values[6 + i] * self._sw
         return CableStates(y, y.tobytes() + target[:m].tobytes(),

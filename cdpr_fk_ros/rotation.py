@@ -2,8 +2,9 @@
 
 * R = Rz(yaw) Ry(pitch) Rx(roll) maps the platform frame to the base frame; a pose's
   angles are [roll, pitch, yaw] in rad (:func:`rotation_matrix`, :func:`euler_angles`).
-* R b, a platform-frame point b turned into the base frame: :func:`rotate` (Python floats,
-  for code that works cable by cable) and :func:`rotate_points` (arrays).
+* R b, a platform-frame point b turned into the base frame: :func:`rotate_each` (Python
+  floats, for code that works cable by cable; :func:`rotate` for one point) and
+  :func:`rotate_points` (arrays).
 * Quaternions are (x, y, z, w), as ROS writes them (:func:`quaternion_matrix`,
   :func:`matrix_quaternion`, :func:`euler_to_quaternion`, :func:`quaternion_to_euler`).
 * A small turn theta (rad, base frame) is the rotation vector of exp([theta]x) R
@@ -71,12 +72,19 @@ def rotation_and_derivatives(roll, pitch, yaw):
     ])
 
 
-def rotate(rotation, x, y, z):
-    """R b for R's nine elements row by row (:func:`rotation_elements`) and b = (x, y, z),
-    as three Python floats (m in, m out): the arm of an attachment point, cable by cable."""
+def rotate_each(rotation, points):
+    """R b_i for R's nine elements row by row (:func:`rotation_elements`) and each b_i of
+    ``points`` (triples of floats, m), as a list of triples of Python floats (m): the arms
+    of the attachment points, for code that works cable by cable."""
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation
-    return (r00 * x + r01 * y + r02 * z, r10 * x + r11 * y + r12 * z,
-            r20 * x + r21 * y + r22 * z)
+    return [(r00 * x + r01 * y + r02 * z, r10 * x + r11 * y + r12 * z,
+             r20 * x + r21 * y + r22 * z) for x, y, z in points]
+
+
+def rotate(rotation, x, y, z):
+    """R b for R's nine elements row by row and b = (x, y, z), as three Python floats
+    (:func:`rotate_each` of one point)."""
+    return rotate_each(rotation, ((x, y, z),))[0]
 
 
 def rotate_points(points, rotation):

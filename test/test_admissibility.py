@@ -3,6 +3,7 @@ through the platform's body (a solid and a flat one), and the cold start that go
 an admissible equilibrium."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -127,9 +128,11 @@ def test_the_issue_cases_are_refused_by_the_cold_start(method, path):
     assert not result.converged
     assert result.inadmissible.check == 'workspace'
     assert Status.INADMISSIBLE in (result.status, result.cause)
-    # The message names the coordinate, its value and the limit.
-    names = ('P z', '-0.17', 'robot.workspace_min z', '0 m')
-    assert all(name in result.message for name in names), result.message
+    # The message names the coordinate, its value (a pose under the floor: which of the
+    # seeds' refused solutions is the last one named is not part of the claim) and the limit.
+    found = re.search(r'P z = (-?[0-9.e+-]+) m is below robot\.workspace_min z = 0 m',
+                      result.message)
+    assert found and float(found.group(1)) < 0.0, result.message
 
 
 def test_the_cold_start_goes_on_to_the_admissible_equilibrium():
