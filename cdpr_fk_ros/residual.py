@@ -53,7 +53,8 @@ def _statics(sums, scale, target):
 def slack_cables(taut):
     """The active set as the residuals take it: the indices of the cables held slack
     (tuple of int) where ``taut`` (bool, shape (m,)) is False."""
-    return tuple(np.flatnonzero(~np.asarray(taut, dtype=bool)).tolist())
+    flags = taut.tolist() if isinstance(taut, np.ndarray) else taut
+    return tuple(i for i, held in enumerate(flags) if not held)
 
 
 class CableStates(NamedTuple):
