@@ -3,13 +3,17 @@
 ROS-free core (numpy and scipy only):
 
 - ``robot``: the robot description and its one loader (ROS 2 parameters YAML);
-- ``kinematics``: rotation, cable vectors, elastic cables, inverse kinematics, wrench
-  matrix (Eqs. 1-7);
+- ``rotation``: every SO(3) convention (Euler angles, R b, quaternions, small turns);
+- ``kinematics``: cable vectors, elastic cables, inverse kinematics, wrench matrix (Eqs.
+  1-7), the platform's weight away from P;
 - ``catenary``: Irvine's elastic catenary, a sagging cable (span, flexibility, inverses);
 - ``pulley``: swivel pulleys (the exit geometry); ``catenary_pulley``: the catenary leaving
   a vertical-axis swivel pulley (its effective span, flexibility and inverses);
+- ``cable_models``: the ``CableModel`` protocol and its kernels, ``StraightCable`` and
+  ``CatenaryCable``: per cable its rows, pull, derivatives, stiffness and tensions;
 - ``residual``: the homogenized loss of Eq. 10 as a residual, with its analytic Jacobian,
-  for straight elastic cables and for catenaries (one interface, ``make_residual``);
+  assembled from the robot's cable model (``make_residual``); it holds no state: the
+  active set is an argument, each evaluation's cable states a value the caller keeps;
 - ``equilibrium``: potential energy, stiffness and stability margin, the energy descent;
 - ``admissibility``, ``branches``, ``uncertainty``, ``sensors``, ``fusion``, ``dynamics``,
   ``motion``, ``learned``, ``workspace``: a solution's geometric admissibility, the branch
