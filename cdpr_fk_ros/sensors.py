@@ -42,7 +42,8 @@ from typing import Any, cast, Protocol, TypeGuard
 
 import numpy as np
 
-from .kinematics import rotation_and_derivatives, rotation_elements
+from .rotation import (matrix_quaternion, quaternion_matrix,  # noqa: F401 (exported)
+                       rotation_and_derivatives, rotation_elements)
 from .pulley import swivel_references
 from .robot import Robot, RobotDescriptionError
 from .typing_ import ArrayLike, FloatArray, Parameters, Vector
@@ -83,38 +84,6 @@ SENSOR_KEYS = {
     'noise.swivel_stddev': (1e-3, 'swivel-encoder noise, rad: one value or one per cable '
                             '(default 0.001)'),
 }
-
-
-def quaternion_matrix(q: Iterable[float]) -> FloatArray:
-    """Rotation matrix of a quaternion (x, y, z, w), ndarray (3, 3) (normalized first)."""
-    x, y, z, w = (float(v) for v in q)
-    n = math.sqrt(x * x + y * y + z * z + w * w)
-    x, y, z, w = x / n, y / n, z / n, w / n
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-
-
-def matrix_quaternion(rotation: ArrayLike) -> FloatArray:
-    """Quaternion (x, y, z, w) of a rotation matrix, w >= 0, ndarray (4,)."""
-    r = np.asarray(rotation, dtype=float)
-    trace = r[0, 0] + r[1, 1] + r[2, 2]
-    if trace > 0.0:
-        s = 2.0 * math.sqrt(trace + 1.0)
-        q: list[float] = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s,
-                          (r[1, 0] - r[0, 1]) / s, s / 4]
-    else:
-        i = int(np.argmax(np.diag(r)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
-        q = [0.0] * 4
-        q[i] = s / 4
-        q[j] = (r[j, i] + r[i, j]) / s
-        q[k] = (r[k, i] + r[i, k]) / s
-        q[3] = (r[k, j] - r[j, k]) / s
-    quaternion = np.array(q)
-    return -quaternion if quaternion[3] < 0 else quaternion
 
 
 def rotation_vector(rotation: ArrayLike) -> FloatArray:
