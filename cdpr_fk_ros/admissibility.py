@@ -45,8 +45,11 @@ keeps to the vertical plane of its chord), a cable by a face of the body at its 
 point that it leaves outward.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
 import math
-from typing import NamedTuple
+from typing import NamedTuple, TYPE_CHECKING, TypeAlias
 
 import numpy as np
 from scipy.spatial import ConvexHull
@@ -55,6 +58,17 @@ from .catenary import cable_span
 from .catenary_pulley import pulley_catenary_span
 from .rotation import rotate, rotation_elements
 from .pulley import pulley_cables
+from .typing_ import ArrayLike, FloatArray
+
+if TYPE_CHECKING:
+    from .robot import Robot
+
+#: A point or a vector, three Python floats (m), as a tuple or a list.
+Point: TypeAlias = Sequence[float]
+#: A face of the body, (n_x, n_y, n_z, h): the half-space n . x <= h (:func:`body_faces`).
+Face: TypeAlias = tuple[float, ...]
+#: A piece of a sagging cable, (s0, s1, X(s0), X(s1), e) (:class:`_Curve`).
+Piece: TypeAlias = tuple[float, float, Point, Point, float]
 
 #: The body is the hull shrunk by this (m): a cable may touch the hull near its own
 #: attachment point, where it leaves the platform.
@@ -80,11 +94,11 @@ class Inadmissible(NamedTuple):
     """
 
     check: str
-    cables: tuple
+    cables: tuple[str, ...]
     message: str
 
 
-def body_faces(points, shrink=BODY_SHRINK):
+def body_faces(points: ArrayLike, shrink: float = BODY_SHRINK) -> list[Face]:
     """Half-spaces n . x <= h of the convex hull of ``points``, each moved in by ``shrink``.
 
     Parameters
@@ -115,7 +129,7 @@ def body_faces(points, shrink=BODY_SHRINK):
         rank -= 1
     if rank == 3:
         equations = ConvexHull(points).equations
-        faces = [(nx, ny, nz, -offset - shrink) for nx, ny, nz, offset in equations]
+        faces: list[Face] = [(nx, ny, nz, -offset - shrink) for nx, ny, nz, offset in equations]
     elif rank == 2:
         plane = axes[:2]
         hull = ConvexHull((points - centre) @ plane.T)
@@ -129,14 +143,14 @@ def body_faces(points, shrink=BODY_SHRINK):
             faces.append(tuple(n) + (float(n @ centre) - offset - shrink,))
     else:
         return []
-    unique = []
+    unique: list[Face] = []
     for face in faces:
         if not any(max(abs(a - b) for a, b in zip(face, other)) < 1e-9 for other in unique):
             unique.append(tuple(float(v) for v in face))
     return unique
 
 
-def clips(faces, q0, q1, inflate=0.0):
+def clips(faces: Sequence[Face], q0: Point, q1: Point, inflate: float = 0.0) -> bool:
     """Whether the segment q0-q1 meets {x : n . x <= h + inflate for every face}.
 
     Cyrus-Beck clipping, in Python floats; ``faces`` as :func:`body_faces` returns them
@@ -159,7 +173,7 @@ def clips(faces, q0, q1, inflate=0.0):
     return True
 
 
-def segment_distance(p0, p1, q0, q1):
+def segment_distance(p0: Point, p1: Point, q0: Point, q1: Point) -> float:
     """Shortest distance between the segments p0-p1 and q0-q1 (triples of floats), m.
 
     The closest points' parameters, clamped to the segments (Ericson, Real-Time Collision
@@ -196,7 +210,8 @@ def segment_distance(p0, p1, q0, q1):
 class _Curve:
     """A sagging cable as a function of its unstrained arc length s from B, base frame."""
 
-    def __init__(self, b, a, h, v, length, weight, stiffness):
+    def __init__(self, b: Point, a: Point, h: float, v: float, length: float, weight: float,
+                 stiffness: float) -> None:
         self.b, self.a, self.length = b, a, length
         self.h, self.v, self.weight, self.stiffness = h, v, weight, stiffness
         rx, ry = b[0] - a[0], b[1] - a[1]
@@ -212,7 +227,7 @@ class _Curve:
         #: The whole curve's distance from its chord at most, m.
         self.sag = self.deviation(length)
 
-    def point(self, s):
+    def point(self, s: float) -> Point:
         """X(s), base frame: B + x(s) towards A horizontally, z(s) up."""
         if s >= self.length:
             return self.a
@@ -220,14 +235,14 @@ class _Curve:
         b = self.b
         return (b[0] - x * self.ex, b[1] - x * self.ey, b[2] + z)
 
-    def pieces(self):
+    def pieces(self) -> Piece:
         """The whole cable as one piece (s0, s1, X(s0), X(s1), e)."""
         return (0.0, self.length, self.b, self.a, self.sag)
 
-    def deviation(self, span):
+    def deviation(self, span: float) -> float:
         return self.bound * span * span / 8.0
 
-    def halves(self, piece):
+    def halves(self, piece: Piece) -> tuple[Piece, Piece]:
         s0, s1, p0, p1, e = piece
         middle = 0.5 * (s0 + s1)
         pm = self.point(middle)
@@ -239,14 +254,17 @@ class _Curves:
     """The sagging cables of one solution, each :class:`_Curve` built when first asked
     for (most messages need none); ``forces`` holds each cable's (H, V, V_A), N."""
 
-    def __init__(self, points, exits, horizontal, vertical, lengths, weights, stiffnesses):
+    def __init__(self, points: Sequence[Point], exits: Sequence[Point],
+                 horizontal: Sequence[float], vertical: Sequence[float],
+                 lengths: Sequence[float], weights: Sequence[float],
+                 stiffnesses: Sequence[float]) -> None:
         self._cables = list(zip(points, exits, horizontal, vertical, lengths, weights,
                                 stiffnesses))
-        self._built = [None] * len(points)
+        self._built: list[_Curve | None] = [None] * len(points)
         self.forces = [(h, v, v + weight * length)
                        for h, v, length, weight in zip(horizontal, vertical, lengths, weights)]
 
-    def __getitem__(self, i):
+    def __getitem__(self, i: int) -> _Curve:
         curve = self._built[i]
         if curve is None:
             curve = self._built[i] = _Curve(*self._cables[i])
@@ -269,7 +287,7 @@ class Admissibility:
     robot : Robot
     """
 
-    def __init__(self, robot):
+    def __init__(self, robot: Robot) -> None:
         self.robot = robot
         self._names = robot.cable_names
         diameters = robot.per_cable(robot.cable_diameter)
@@ -290,7 +308,7 @@ class Admissibility:
         # Pairs that share no end point, each with the unit normal n of a plane between
         # their exit points and n . a_i, n . a_j: the pair is apart when
         # max(n . A_i, n . B_i) + d0 <= min(n . A_j, n . B_j), d0 the larger diameter.
-        self._pairs = []
+        self._pairs: list[tuple[int, int, float, float, float, float, float, float]] = []
         m = robot.m
         for i in range(m):
             for j in range(i + 1, m):
@@ -301,16 +319,17 @@ class Admissibility:
                 n = gap / np.linalg.norm(gap)
                 if abs(n[2]) < 1e-12:           # exit points at one height: n horizontal
                     n[2] = 0.0
-                self._pairs.append((i, j, d, *n.tolist(), float(n @ a[i]) + 2.0 * radii[i],
+                nx, ny, nz = n.tolist()
+                self._pairs.append((i, j, d, nx, ny, nz, float(n @ a[i]) + 2.0 * radii[i],
                                     float(n @ a[j]) - 2.0 * radii[j]))
         self._faces = body_faces(np.vstack([b, np.zeros(3)]))
         guards = [self._guard(i) for i in range(m)] if self._faces else [None] * m
         # The guard faces' normals, once each; per cable, its guard's place among them.
-        used = sorted(set(guards) - {None})
+        used = sorted({k for k in guards if k is not None})
         self._guard_normals = [self._faces[k][:3] for k in used]
         self._guards = [None if k is None else used.index(k) for k in guards]
 
-    def _guard(self, i):
+    def _guard(self, i: int) -> int | None:
         """The face that cable i most likely leaves outward, of those b_i is not inside
         (None when b_i is inside them all: see the class docstring)."""
         robot = self.robot
@@ -326,7 +345,7 @@ class Admissibility:
         direction = a[i] - (centre - [0.0, 0.0, reach]) - b
         return max(outside, key=lambda k: float(np.dot(self._faces[k][:3], direction)))
 
-    def check(self, solution, lengths):
+    def check(self, solution: FloatArray, lengths: FloatArray) -> Inadmissible | None:
         """The first check that a solution fails, or None when it is admissible.
 
         Parameters
@@ -368,11 +387,13 @@ class Admissibility:
             refusal = self._body(points, curves, (px, py, pz), rotation, ends)
         return refusal
 
-    def _free_ends(self, points, values, lengths):
+    def _free_ends(self, points: Sequence[Point], values: list[float],
+                   lengths: list[float]) -> tuple[Sequence[Point], list[float]]:
         """Where each cable leaves its pulley (T_i; D_i without a pulley), and the unstrained
         length of its free part (a sagging cable's span from T_i; the rest is on the arc)."""
         robot, m = self.robot, len(points)
-        ends, spans = [], []
+        ends: list[Point] = []
+        spans: list[float] = []
         if not self._catenary:
             for b, cable in zip(points, pulley_cables(robot, np.array(points))):
                 span, ux, uy, uz = cable[10], cable[1], cable[2], cable[3]
@@ -397,7 +418,8 @@ class Admissibility:
             spans.append(span)
         return ends, spans
 
-    def _crossing(self, points, curves, exits):
+    def _crossing(self, points: Sequence[Point], curves: _Curves | None,
+                  exits: Sequence[Point]) -> Inadmissible | None:
         for i, j, d, nx, ny, nz, ai, aj in self._pairs:
             bi, bj = points[i], points[j]
             far_i = nx * bi[0] + ny * bi[1] + nz * bi[2]
@@ -427,7 +449,8 @@ class Admissibility:
                     f'closer than robot.cable_diameter = {d:.6g} m'))
         return None
 
-    def _body(self, points, curves, position, rotation, exits):
+    def _body(self, points: Sequence[Point], curves: _Curves | None, position: Point,
+              rotation: Sequence[float], exits: Sequence[Point]) -> Inadmissible | None:
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation
         # Each guard face's outward normal in the base frame (R n), once per message.
         normals = [(r00 * nx + r01 * ny + r02 * nz, r10 * nx + r11 * ny + r12 * nz,
@@ -461,7 +484,8 @@ class Admissibility:
         return None
 
 
-def _curve_extent(at_b, at_a, nz, zb, za, sag, side):
+def _curve_extent(at_b: float, at_a: float, nz: float, zb: float, za: float, sag: float,
+                  side: float) -> float:
     """The largest (side 1) or least (side -1) n . X over a sagging cable, bounded: n . B
     and n . A given, nz the normal's vertical part, zb and za the ends' heights. The curve
     lies in the vertical plane of its chord, its horizontal place moving from B's to A's,
@@ -476,7 +500,8 @@ def _curve_extent(at_b, at_a, nz, zb, za, sag, side):
                                               else nz * top)
 
 
-def _to_platform(q, position, rotation):
+def _to_platform(q: Point, position: Point,
+                 rotation: Sequence[float]) -> tuple[float, float, float]:
     """A base-frame point in the platform frame: R^T (q - p) (floats)."""
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation
     x, y, z = q[0] - position[0], q[1] - position[1], q[2] - position[2]
@@ -484,7 +509,7 @@ def _to_platform(q, position, rotation):
             r02 * x + r12 * y + r22 * z)
 
 
-def _curves_distance(first, second, diameter):
+def _curves_distance(first: _Curve, second: _Curve, diameter: float) -> float:
     """Distance between two sagging cables, decided against ``diameter`` (module docstring):
     when they are closer, the chord distance of two pieces that are (to CURVE_TOLERANCE,
     the curves' distance there), else a value >= it."""
@@ -511,7 +536,8 @@ def _curves_distance(first, second, diameter):
     return least
 
 
-def _curve_in_body(curve, faces, position, rotation):
+def _curve_in_body(curve: _Curve, faces: Sequence[Face], position: Point,
+                   rotation: Sequence[float]) -> bool:
     """Whether a sagging cable enters the body (module docstring), its pieces' chords in
     the platform frame."""
     stack = [curve.pieces()]

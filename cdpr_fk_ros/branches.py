@@ -27,10 +27,23 @@ slice at the end of each solve (the bench); a node sets it False and calls
 :meth:`BranchWatch.step` when it is idle.
 """
 
+from __future__ import annotations
+
+from collections.abc import Generator, Iterable
 import math
 import time
+from typing import TYPE_CHECKING
 
 from .equilibrium import potential_energy
+from .typing_ import BoolArray, FloatArray
+
+if TYPE_CHECKING:
+    from .estimator import EquilibriumSearch, SolveResult
+    from .lm import LMEstimator
+    from .robot import Robot
+
+#: A watch under way: one slice per step, the search's result at its end.
+Search = Generator[None, None, 'EquilibriumSearch']
 
 #: Warm solves between the starts of two watches (1 s at 1 kHz).
 PERIOD = 1000
@@ -74,8 +87,9 @@ class BranchWatch:
         Run a slice at the end of each solve.
     """
 
-    def __init__(self, robot, mu, period=PERIOD, margin_every=MARGIN_EVERY,
-                 margin_drop=MARGIN_DROP, share=SHARE, full_every=FULL_EVERY):
+    def __init__(self, robot: Robot, mu: float, period: int = PERIOD,
+                 margin_every: int = MARGIN_EVERY, margin_drop: float = MARGIN_DROP,
+                 share: float = SHARE, full_every: int = FULL_EVERY) -> None:
         if not (isinstance(period, int) and period >= 1):
             raise ValueError(f'period must be an int >= 1, got {period!r}')
         if not (0.0 < share < math.inf):
@@ -85,29 +99,30 @@ class BranchWatch:
         self.margin_drop, self.share = margin_drop, share
         self.full_every = full_every
         self.inline = True
-        self._searcher = None
+        self._searcher: LMEstimator | None = None
         self.forget()
         self.watches = 0
         self.solve_time = self.watch_time = 0.0
 
-    def set_robot(self, robot):
+    def set_robot(self, robot: Robot) -> None:
         """Watch another platform (the estimator's changed mass or centre of mass): the
         searcher and everything found are the previous one's."""
         self.robot, self._searcher = robot, None
         self.forget()
 
-    def forget(self):
+    def forget(self) -> None:
         """Drop the watch under way and the verdict: the branch has changed (a cold start)."""
-        self._search = None
+        self._search: Search | None = None
         self._since = 0
         self._margin = math.nan
-        self._branches = []
+        self._branches: list[tuple[FloatArray, BoolArray]] = []
         self._followed = 0
         self.excess = math.nan
-        self.lower_pose = None
-        self.watched_stamp = None
+        self.lower_pose: FloatArray | None = None
+        self.watched_stamp: float | None = None
 
-    def after(self, result, x, stamp=None, branches=()):
+    def after(self, result: SolveResult, x: FloatArray, stamp: float | None = None,
+              branches: Iterable[tuple[FloatArray, BoolArray]] = ()) -> None:
         """After a solve: set ``result.branch_excess``, start a watch when due, and run a
         slice when ``inline``.
 
@@ -140,7 +155,7 @@ class BranchWatch:
         if self.inline:
             self.step()
 
-    def _start(self, result, x, stamp):
+    def _start(self, result: SolveResult, x: FloatArray, stamp: float | None) -> None:
         if self._searcher is None:
             from .lm import LMEstimator
             self._searcher = LMEstimator(self.robot, self.mu)
@@ -154,16 +169,17 @@ class BranchWatch:
         target = self._searcher.problem.target(x)
         if self._branches and self._followed < self.full_every - 1:
             self._followed += 1
-            self._search = self._follow(target, x)
+            self._search = self._follow(self._searcher, target, x)
         else:
             self._followed = 0
             self._search = self._searcher._equilibria(target, x)
 
-    def _follow(self, target, x):
-        """Continuation: solve x from each equilibrium the last search found (a generator,
-        one solve per step); returns an EquilibriumSearch of those still there."""
+    def _follow(self, searcher: LMEstimator, target: FloatArray, x: FloatArray) -> Search:
+        """Continuation: solve x from each equilibrium the last search found, on
+        ``searcher`` (a generator, one solve per step); returns an EquilibriumSearch of
+        those still there."""
         from .estimator import EquilibriumSearch, SAME_EQUILIBRIUM
-        searcher, m = self._searcher, self.robot.m
+        m = self.robot.m
         search = EquilibriumSearch()
         for solution, taut in self._branches:
             result = searcher._solve_active(solution, taut, target, x, warm=True)
@@ -178,11 +194,11 @@ class BranchWatch:
         return search
 
     @property
-    def running(self):
+    def running(self) -> bool:
         """True while a watch is under way."""
         return self._search is not None
 
-    def step(self):
+    def step(self) -> bool:
         """Run one slice of the watch under way, if the time budget allows.
 
         Returns
@@ -209,7 +225,7 @@ class BranchWatch:
         self.excess, self.lower_pose = self._verdict(done)
         return True
 
-    def _verdict(self, search):
+    def _verdict(self, search: EquilibriumSearch) -> tuple[float, FloatArray | None]:
         """(excess, lower pose) of a finished search against the watched warm branch."""
         from .estimator import BASIN_TOLERANCE, Estimator
         if not search.found:

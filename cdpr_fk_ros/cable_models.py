@@ -25,8 +25,11 @@ k of cable i is r[k m + i] (straight: [s; t], rows [lengths; statics]; catenary:
 [s; H; V], rows [runs; rises; statics]).
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
 import math
-from typing import Protocol, Sequence
+from typing import Any, Protocol, TYPE_CHECKING, TypeAlias
 
 import numpy as np
 
@@ -37,10 +40,28 @@ from .equilibrium import catenary_stiffness, straight_stiffness
 from .kinematics import actuated_lengths, balanced_wrench, cable_vectors, weight_moment
 from .pulley import pulley_span
 from .rotation import rotate_points, rotation_matrix
+from .typing_ import ArrayLike, FloatArray
+
+if TYPE_CHECKING:
+    from .robot import Robot
+
+#: Three Python floats: a point, a vector or a pull (m, N).
+Triple: TypeAlias = tuple[float, float, float]
+#: One cable's state at one point, as :meth:`CableModel.spans` makes it: the arm R b
+#: (three floats) and then what the model keeps, floats (the catenary's F_zH over a
+#: pulley, or None).
+SpanState: TypeAlias = tuple[Any, ...]
+#: :meth:`CableModel.derivatives`: (row gradients, K (nine floats), rows by own, pulls by
+#: own, pull).
+Derivatives: TypeAlias = tuple[tuple[Triple, ...], tuple[float, ...],
+                               tuple[tuple[float, ...], ...], tuple[Triple, ...], Triple]
 
 
 class CableModel(Protocol):
     """One cable model for one robot: per-cable kernels and the array forms built on them.
+
+    The residual calls its methods with their arguments by position (positional-only
+    here: a model names them as it likes).
 
     Attributes
     ----------
@@ -61,8 +82,8 @@ class CableModel(Protocol):
     models_slack: bool
     length_scale: float
 
-    def spans(self, arms: Sequence[tuple], vectors: Sequence[tuple], values: Sequence[float],
-              lengths: Sequence[float]) -> tuple:
+    def spans(self, arms: Sequence[Triple], vectors: Sequence[Triple], values: Sequence[float],
+              lengths: Sequence[float], /) -> tuple[list[SpanState], list[float], list[Triple]]:
         """Each cable's state at its arm R b (m), d = B - A (m), the unknowns y (as floats:
         each cable reads its own) and its target length entry: (states, rows, pulls), each
         state a tuple beginning with the arm, ``rows`` the cables' residual rows (row k of
@@ -70,31 +91,36 @@ class CableModel(Protocol):
         platform (minus its force on it), N. The per-cable kernel, in a loop over the
         cables: one call per residual."""
 
-    def derivatives(self, i: int, state: tuple, values: Sequence[float]) -> tuple:
+    def derivatives(self, i: int, state: SpanState, values: Sequence[float], /) -> Derivatives:
         """Cable i's derivatives at ``state``: (row gradients, K, rows by own, pulls by own,
         pull). Row gradients: per row, d(row)/dd (three floats, d = B - A); K: dc/dd at
         fixed own unknowns, nine floats row by row; rows by own: per row, one float per own
         unknown; pulls by own: per own unknown, dc/dq (a triple); pull: c."""
 
-    def stiffness(self, states: list, lengths: np.ndarray, load) -> np.ndarray:
+    def stiffness(self, states: Sequence[SpanState], lengths: FloatArray,
+                  load: tuple[float, ...] | None, /) -> FloatArray:
         """The cables' stiffness, shape (6, 6), for their states and measured lengths."""
 
-    def end_tensions(self, y: np.ndarray, lengths: np.ndarray, states) -> tuple:
+    def end_tensions(self, y: FloatArray, lengths: FloatArray,
+                     states: Sequence[SpanState] | None, /) -> tuple[FloatArray, FloatArray]:
         """Platform-end and exit-end tensions, N (from ``states`` when not None)."""
 
-    def unknowns_for(self, pose: np.ndarray, tensions: np.ndarray) -> np.ndarray:
+    def unknowns_for(self, pose: ArrayLike, tensions: ArrayLike, /) -> FloatArray:
         """y for a pose and platform-end tensions (a first guess where the model needs one)."""
 
-    def pulls(self, y: np.ndarray) -> np.ndarray:
+    def pulls(self, y: FloatArray, /) -> FloatArray:
         """Per cable, a value > 0 when the cable pulls."""
 
-    def report_jacobian(self, y: np.ndarray) -> np.ndarray:
+    def report_jacobian(self, y: FloatArray, /) -> FloatArray:
         """d[pose; tensions]/dy, shape (6 + m, n_unknowns)."""
 
-    def measurement_change(self, new, old, y, slack, length_scale) -> np.ndarray:
+    def measurement_change(self, new: FloatArray, old: FloatArray, y: FloatArray,
+                           slack: Sequence[int], length_scale: float | None = None,
+                           /) -> FloatArray:
         """First-order change of the residual at y when the target goes from old to new."""
 
-    def inverse_kinematics(self, pose: np.ndarray, tensions: np.ndarray) -> tuple:
+    def inverse_kinematics(self, pose: ArrayLike,
+                           tensions: FloatArray, /) -> tuple[FloatArray, FloatArray, FloatArray]:
         """(lengths, balanced wrench, exit-end tensions) for a pose and tensions."""
 
 
@@ -110,8 +136,9 @@ class StraightCable:
     unknowns = 1
     rows = 1
     models_slack = True
+    _pulleys: list[tuple[list[float], float] | None]
 
-    def __init__(self, robot):
+    def __init__(self, robot: Robot) -> None:
         self.robot = robot
         self.m = robot.m
         self._r = robot.characteristic_length
@@ -123,7 +150,8 @@ class StraightCable:
         self._pulleys = list(zip(robot.pulley_axes.tolist(), robot.per_cable(
             robot.pulley_radius))) if robot.has_pulleys else [None] * robot.m
 
-    def spans(self, arms, vectors, values, goals):
+    def spans(self, arms: Sequence[Triple], vectors: Sequence[Triple], values: Sequence[float],
+              goals: Sequence[float]) -> tuple[list[SpanState], list[float], list[Triple]]:
         """Per cable, the state (R b, u, l [, w, e, span, rate over a pulley]), the length
         row l / ((1 + t / E0 A0) (-r)) + l_hat / r and the pull t u."""
         states, rows, pulls = [], [], []
@@ -145,7 +173,7 @@ class StraightCable:
             pulls.append((t * ux, t * uy, t * uz))
         return states, rows, pulls
 
-    def derivatives(self, i, state, values):
+    def derivatives(self, i: int, state: SpanState, values: Sequence[float]) -> Derivatives:
         """dl/dd = u and dc/dd = t du/dd = t (I - u u^T) / l (over a pulley u turns in its
         plane, w, and with the plane, e: t (w w^T / span + rate e e^T)); d(row)/dt =
         l / (1 + t / E0 A0)^2 / (E0 A0 r), dc/dt = u."""
@@ -170,7 +198,8 @@ class StraightCable:
                 ((length * stretch * stretch * (inv_r / ea),),), ((ux, uy, uz),),
                 (t * ux, t * uy, t * uz))
 
-    def stiffness(self, states, lengths, load):
+    def stiffness(self, states: Sequence[SpanState], lengths: FloatArray,
+                  load: tuple[float, ...] | None) -> FloatArray:
         """:func:`cdpr_fk_ros.equilibrium.straight_stiffness`, tensions from the elastic law
         at the measured lengths."""
         cables = []
@@ -179,24 +208,26 @@ class StraightCable:
             cables.append(state + (k, max(k * (state[6] - actuated), 0.0)))
         return straight_stiffness(cables, load)
 
-    def end_tensions(self, y, lengths, states):
+    def end_tensions(self, y: FloatArray, lengths: FloatArray,
+                     states: Sequence[SpanState] | None) -> tuple[FloatArray, FloatArray]:
         """Both y[6:] (one array, twice): a straight cable's tension is one."""
         tensions = y[6:]
         return tensions, tensions
 
-    def unknowns_for(self, pose, tensions):
+    def unknowns_for(self, pose: ArrayLike, tensions: ArrayLike) -> FloatArray:
         """[pose; tensions]."""
         return np.concatenate([pose, tensions])
 
-    def pulls(self, y):
+    def pulls(self, y: FloatArray) -> FloatArray:
         """t_i."""
         return y[6:]
 
-    def report_jacobian(self, y):
+    def report_jacobian(self, y: FloatArray) -> FloatArray:
         """The identity, shape (6 + m, 6 + m)."""
         return np.eye(6 + self.m)
 
-    def measurement_change(self, new, old, y, slack, length_scale=None):
+    def measurement_change(self, new: FloatArray, old: FloatArray, y: FloatArray,
+                           slack: Sequence[int], length_scale: float | None = None) -> FloatArray:
         """new - old (the residual is target + model(y)), but for the rows of the cables
         held ``slack``, which do not depend on it."""
         change = new - old
@@ -204,7 +235,8 @@ class StraightCable:
             change[..., list(slack)] = 0.0
         return change
 
-    def inverse_kinematics(self, pose, tensions):
+    def inverse_kinematics(self, pose: ArrayLike,
+                           tensions: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Lengths (Eqs. 3 and 7), the wrench those tensions balance, and the tensions."""
         return (actuated_lengths(self.robot, pose, tensions),
                 balanced_wrench(self.robot, pose, tensions), np.array(tensions, dtype=float))
@@ -231,8 +263,9 @@ class CatenaryCable:
     #: A slack catenary cable (one that piles up or hangs free) is not modelled.
     models_slack = False
     length_scale = 1.0
+    _pulleys: list[tuple[float, float] | None]
 
-    def __init__(self, robot):
+    def __init__(self, robot: Robot) -> None:
         if robot.cable_model != 'catenary':
             raise ValueError(f'CatenaryCable needs a catenary robot, got {robot.cable_model}')
         self.robot = robot
@@ -252,7 +285,8 @@ class CatenaryCable:
         self._pulley_cables = [i for i, pulley in enumerate(self._pulleys) if pulley]
         self._diag = np.arange(m)
 
-    def spans(self, arms, vectors, values, lengths):
+    def spans(self, arms: Sequence[Triple], vectors: Sequence[Triple], values: Sequence[float],
+              lengths: Sequence[float]) -> tuple[list[SpanState], list[float], list[Triple]]:
         """Per cable, the state (R b, e, rho, H, V, F_xH, F_xV, F_zV, F_zH over a pulley or
         None, T_B, T_A), the rows (rho - x) / r (all cables') then (-d_z - z) / r, and the
         pull [H e; -V]."""
@@ -278,7 +312,7 @@ class CatenaryCable:
             pulls.append((h * ex, h * ey, -v))
         return states, runs + rises, pulls
 
-    def derivatives(self, i, state, values):
+    def derivatives(self, i: int, state: SpanState, values: Sequence[float]) -> Derivatives:
         """rho and e follow d's horizontal part (drho/dd = [e; 0], dc/dd = H (I - e e^T) /
         rho in the horizontal plane), the height of A above B its vertical one; d(x, z)/
         d(H, V) is the flexibility (over a pulley its F_zH, not F_xV, in the rise row), and
@@ -293,7 +327,8 @@ class CatenaryCable:
                 ((-f00 * inv_r, -f01 * inv_r), (-f_zh * inv_r, -f11 * inv_r)),
                 ((ex, ey, 0.0), (0.0, 0.0, -1.0)), (h * ex, h * ey, -v))
 
-    def stiffness(self, states, lengths, load):
+    def stiffness(self, states: Sequence[SpanState], lengths: FloatArray,
+                  load: tuple[float, ...] | None) -> FloatArray:
         """:func:`cdpr_fk_ros.equilibrium.catenary_stiffness` on the states' flexibility.
         Over a pulley the flexibility's F_xV and F_zH differ by ~ w / EA of them (the
         arc's neglected weight): it takes their mean."""
@@ -301,7 +336,8 @@ class CatenaryCable:
             state[:11] if state[11] is None else
             state[:9] + (0.5 * (state[9] + state[11]), state[10]) for state in states], load)
 
-    def end_tensions(self, y, lengths, states):
+    def end_tensions(self, y: FloatArray, lengths: FloatArray,
+                     states: Sequence[SpanState] | None) -> tuple[FloatArray, FloatArray]:
         """T_B and T_A: the states' (over a pulley T_A is at the tangent point T, which the
         arc carries to the winch), else from (H, V) and w L0."""
         m = self.m
@@ -313,7 +349,7 @@ class CatenaryCable:
         h, v = y[6:6 + m], y[6 + m:]
         return np.hypot(h, v), np.hypot(h, v + self._w * lengths)
 
-    def unknowns_for(self, pose, tensions):
+    def unknowns_for(self, pose: ArrayLike, tensions: ArrayLike) -> FloatArray:
         """The force along the chord from B to A (a first guess: the sag turns it), at
         least 1 % of m_E g / m (a catenary cable always pulls)."""
         tensions = np.maximum(tensions, 0.01 * self.robot.weight / self.m)
@@ -322,11 +358,11 @@ class CatenaryCable:
         rho = np.hypot(d[:, 0], d[:, 1])
         return np.concatenate([pose, tensions * rho / chord, -tensions * d[:, 2] / chord])
 
-    def pulls(self, y):
+    def pulls(self, y: FloatArray) -> FloatArray:
         """H_i."""
         return y[6:6 + self.m]
 
-    def report_jacobian(self, y):
+    def report_jacobian(self, y: FloatArray) -> FloatArray:
         """T = sqrt(H^2 + V^2): shape (6 + m, 6 + 2m)."""
         m = self.m
         h, v = y[6:6 + m], y[6 + m:]
@@ -337,7 +373,9 @@ class CatenaryCable:
         out[6 + self._diag, 6 + m + self._diag] = v / tension
         return out
 
-    def measurement_change(self, new, old, y, slack=(), length_scale=None):
+    def measurement_change(self, new: FloatArray, old: FloatArray, y: FloatArray,
+                           slack: Sequence[int] = (),
+                           length_scale: float | None = None) -> FloatArray:
         """The statics rows change by new - old; the span rows by -(dx, dz)/dL0 dL0 / r
         (:func:`cdpr_fk_ros.catenary.length_rate`)."""
         m = self.m
@@ -374,7 +412,8 @@ class CatenaryCable:
                              axis=1)
         return out[0] if np.ndim(old) == 1 and np.ndim(y) == 1 else out
 
-    def inverse_kinematics(self, pose, tensions):
+    def inverse_kinematics(self, pose: ArrayLike,
+                           tensions: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """L0 (:func:`cdpr_fk_ros.catenary.inverse_kinematics`; over a pulley the span from
         B to D is the effective one, and the exit-end tension the one at T), the wrench
         [sum c_i; sum (R b_i) x c_i] less the weight's moment about P, and T_A."""
@@ -385,18 +424,20 @@ class CatenaryCable:
         rho = np.hypot(d[:, 0], d[:, 1])
         lengths, h, v = inverse_kinematics(rho, -d[:, 2], tensions, self._w, self._ea)
         exit_tensions = np.hypot(h, v + self._w * lengths)
+        # (The cables of _pulley_cables have a pulley: not None.)
         for i in self._pulley_cables:
             weight, ea = self._constants[i]
             lengths[i], h[i], v[i] = pulley_inverse_kinematics(
-                rho[i], -d[i, 2], float(tensions[i]), weight, ea, *self._pulleys[i])
-            exit_tensions[i] = pulley_catenary_span(h[i], v[i], lengths[i], weight, ea,
-                                                    *self._pulleys[i])[7]
+                rho[i], -d[i, 2], float(tensions[i]), weight, ea,
+                *self._pulleys[i])  # type: ignore[misc]
+            exit_tensions[i] = pulley_catenary_span(
+                h[i], v[i], lengths[i], weight, ea, *self._pulleys[i])[7]  # type: ignore[misc]
         pulls = np.column_stack([d[:, :2] * (h / rho)[:, None], -v])
         wrench = np.concatenate([pulls.sum(axis=0), np.cross(arms, pulls).sum(axis=0)
                                  - weight_moment(robot, pose)])
         return lengths, wrench, exit_tensions
 
 
-def cable_model(robot):
+def cable_model(robot: Robot) -> CableModel:
     """The robot's cable model: :class:`CatenaryCable` or :class:`StraightCable`."""
     return CatenaryCable(robot) if robot.cable_model == 'catenary' else StraightCable(robot)

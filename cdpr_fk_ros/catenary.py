@@ -25,16 +25,22 @@ the straight elastic cable, x = (H / T) L0 (1 + T / EA), z = (V / T) L0 (1 + T /
 H -> 0 (a vertical cable) x -> 0 and z -> the hanging elastic rod.
 """
 
+from __future__ import annotations
+
 import math
+from typing import Any, overload
 
 import numpy as np
+
+from .typing_ import ArrayLike, CableValue, FloatArray
 
 #: |w g| below which asinh(w g) / (w g) is its series 1 - (w g)^2 / 6 (exact to 1e-17).
 _SERIES = 1e-5
 _NAN_SPAN = (math.nan,) * 7
 
 
-def cable_span(h, v, length, weight, stiffness):
+def cable_span(h: float, v: float, length: float, weight: float,
+               stiffness: float) -> tuple[float, ...]:
     """:func:`span` of one cable, in Python floats.
 
     The per-message residual and stiffness work cable by cable with this: a robot has a
@@ -73,7 +79,9 @@ def cable_span(h, v, length, weight, stiffness):
         return _NAN_SPAN
 
 
-def span(horizontal, vertical, lengths, weight, stiffness):
+def span(horizontal: ArrayLike, vertical: ArrayLike, lengths: ArrayLike, weight: CableValue,
+         stiffness: CableValue) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray,
+                                         FloatArray]:
     """Position of A relative to B, the flexibility and the tensions at both ends.
 
     Parameters
@@ -110,7 +118,18 @@ def span(horizontal, vertical, lengths, weight, stiffness):
     return x, z, flexibility, tb, ta
 
 
-def length_rate(horizontal, vertical, lengths, weight, stiffness):
+@overload
+def length_rate(horizontal: float, vertical: float, lengths: float, weight: float,
+                stiffness: float) -> tuple[float, float]: ...
+
+
+@overload
+def length_rate(horizontal: FloatArray, vertical: FloatArray, lengths: FloatArray,
+                weight: CableValue, stiffness: CableValue) -> tuple[FloatArray, FloatArray]: ...
+
+
+def length_rate(horizontal: CableValue, vertical: CableValue, lengths: CableValue,
+                weight: CableValue, stiffness: CableValue) -> tuple[Any, Any]:
     """d(x, z)/dL0 at fixed forces: the stretched unit tangent at A, (H, V_A) / T_A
     (1 + T_A / EA). Python floats (one cable) or arrays of any matching shape; returns the
     pair."""
@@ -120,8 +139,10 @@ def length_rate(horizontal, vertical, lengths, weight, stiffness):
     return horizontal * stretch, va * stretch
 
 
-def solve_forces(x, z, lengths, weight, stiffness, horizontal=None, vertical=None,
-                 iterations=50):
+def solve_forces(x: ArrayLike, z: ArrayLike, lengths: ArrayLike, weight: CableValue,
+                 stiffness: CableValue, horizontal: ArrayLike | None = None,
+                 vertical: ArrayLike | None = None,
+                 iterations: int = 50) -> tuple[FloatArray, FloatArray, bool]:
     """The forces (H, V) for which a cable of unstrained length L0 spans (x, z).
 
     Newton's method on :func:`span`, from the straight cable along the chord unless a
@@ -147,11 +168,7 @@ def solve_forces(x, z, lengths, weight, stiffness, horizontal=None, vertical=Non
     """
     x, z, lengths = (np.asarray(a, dtype=float) for a in (x, z, lengths))
     if horizontal is None:
-        chord = np.hypot(x, z)
-        # Along the chord, at the tension that stretches L0 to it, and at least the
-        # cable's own weight (a sagging cable's chord can be shorter than L0).
-        tension = np.maximum(stiffness * (chord / lengths - 1.0), weight * lengths)
-        horizontal, vertical = tension * x / chord, tension * z / chord - 0.5 * weight * lengths
+        horizontal, vertical = _chord_forces(x, z, lengths, weight, stiffness)
     h, v = np.array(horizontal, dtype=float), np.array(vertical, dtype=float)
     sx, sz, flex, _, _ = span(h, v, lengths, weight, stiffness)
     error = np.hypot(sx - x, sz - z)
@@ -181,7 +198,19 @@ def solve_forces(x, z, lengths, weight, stiffness, horizontal=None, vertical=Non
     return h, v, bool((error < tolerance).all())
 
 
-def inverse_kinematics(x, z, tensions, weight, stiffness, iterations=50):
+def _chord_forces(x: FloatArray, z: FloatArray, lengths: FloatArray, weight: CableValue,
+                  stiffness: CableValue) -> tuple[FloatArray, FloatArray]:
+    """(H, V), N, shape (m,): the start of :func:`solve_forces` without a guess."""
+    chord = np.hypot(x, z)
+    # Along the chord, at the tension that stretches L0 to it, and at least the
+    # cable's own weight (a sagging cable's chord can be shorter than L0).
+    tension = np.maximum(stiffness * (chord / lengths - 1.0), weight * lengths)
+    return tension * x / chord, tension * z / chord - 0.5 * weight * lengths
+
+
+def inverse_kinematics(x: ArrayLike, z: ArrayLike, tensions: ArrayLike, weight: CableValue,
+                       stiffness: CableValue,
+                       iterations: int = 50) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Unstrained lengths and forces of cables that span (x, z) with platform tension t.
 
     Newton's method on the angle phi of the force at B (H = t cos phi, V = t sin phi) and
@@ -231,7 +260,8 @@ _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(12)
 _NODES, _WEIGHTS = 0.5 * (_NODES + 1.0), 0.5 * _WEIGHTS
 
 
-def cable_energy(horizontal, vertical, lengths, weight, stiffness):
+def cable_energy(horizontal: FloatArray, vertical: FloatArray, lengths: FloatArray,
+                 weight: CableValue, stiffness: CableValue) -> FloatArray:
     """Potential energy of each cable, its end B at height 0, J.
 
     The strain energy, the integral of T(s)^2 / (2 EA) over the unstrained length,

@@ -30,8 +30,12 @@ The stability margin is the smallest eigenvalue of S K S with S = diag(1, 1, 1, 
 1/r) (r the characteristic length), in N/m: rotations count as arcs of radius r.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
 import functools
 import math
+from typing import Protocol, TYPE_CHECKING
 
 import numpy as np
 
@@ -42,6 +46,10 @@ from .kinematics import platform_weight
 from .rotation import (euler_angles, rotate_points, rotation_matrix,  # noqa: F401
                        rotation_vector_matrix)
 from .pulley import pulley_cables
+from .typing_ import ArrayLike, FloatArray
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 # (a[:, :, None] * b[:, None, :]).reshape(n, 9) @ _CROSS is the row-wise cross product a x b.
 _CROSS = np.zeros((9, 3))
@@ -68,10 +76,11 @@ class CableState:
         l_i > l_hat_i.
     """
 
-    def __init__(self, robot, position, rotation, actuated):
+    def __init__(self, robot: Robot, position: FloatArray, rotation: FloatArray,
+                 actuated: FloatArray) -> None:
         self._weight = _WeightState(robot, rotation)
         self.arms = rotate_points(robot.attachment_points, rotation)
-        self._pulleys = None
+        self._pulleys: list[tuple[float, ...]] | None = None
         if robot.has_pulleys:
             self._pulleys = pulley_cables(robot, position + self.arms)
             self.lengths = np.array([cable[0] for cable in self._pulleys])
@@ -85,13 +94,13 @@ class CableState:
         self.taut = self.stretch > 0.0
         self.tensions = np.maximum(self.stiffness * self.stretch, 0.0)
 
-    def energy(self):
+    def energy(self) -> float:
         """sum_i E0 A0 (l_i - l_hat_i)^2 / (2 l_hat_i) over taut cables, J, plus the
         weight's potential beyond its force's at P (:class:`_WeightState`)."""
         return 0.5 * float(self.stiffness @ (np.where(self.taut, self.stretch, 0.0) ** 2)) \
             + self._weight.energy()
 
-    def cable_wrench(self):
+    def cable_wrench(self) -> FloatArray:
         """sum_i t_i [u_i; R b_i x u_i], shape (6,), N and N m, plus the weight's moment
         about P as a pull: the gradient of the energy."""
         m = len(self.tensions)
@@ -99,7 +108,7 @@ class CableState:
         return self._weight.add(
             np.concatenate([self.tensions @ self.units, self.tensions @ moments]))
 
-    def hessian(self):
+    def hessian(self) -> FloatArray:
         """Hessian of the energy in the chart [dp; theta], shape (6, 6)
         (:func:`straight_stiffness`)."""
         stiffness = np.broadcast_to(self.stiffness, self.lengths.shape).tolist()
@@ -111,11 +120,19 @@ class CableState:
                 stiffness, self.tensions.tolist())], self._weight.load)
 
 
-def _guarded(stiffness):
+class _StiffnessForm(Protocol):
+    """A stiffness form: the cables (per cable a tuple of floats) and a load -> (6, 6)."""
+
+    def __call__(self, cables: Sequence[tuple[float, ...]],
+                 load: tuple[float, ...] | None = None) -> FloatArray: ...
+
+
+def _guarded(stiffness: _StiffnessForm) -> _StiffnessForm:
     """A stiffness form that returns NaN (6, 6) where it has no value (a division by
     zero: a cable of no length, an exactly vertical catenary) instead of raising."""
     @functools.wraps(stiffness)
-    def guarded(cables, load=None):
+    def guarded(cables: Sequence[tuple[float, ...]],
+                load: tuple[float, ...] | None = None) -> FloatArray:
         try:
             return stiffness(cables, load)
         except ZeroDivisionError:
@@ -124,7 +141,8 @@ def _guarded(stiffness):
 
 
 @_guarded
-def straight_stiffness(cables, load=None):
+def straight_stiffness(cables: Sequence[tuple[float, ...]],
+                       load: tuple[float, ...] | None = None) -> FloatArray:
     """Hessian of the straight elastic cables' energy in the chart [dp; theta], (6, 6).
 
     sum_i D_i^T K_i D_i plus the arms' own turn (as :func:`catenary_stiffness`), with each
@@ -152,7 +170,8 @@ def straight_stiffness(cables, load=None):
     ndarray, shape (6, 6)
         N/m, N and N m / rad blocks.
     """
-    rows, weights = [], []
+    rows: list[float] = []
+    weights: list[float] = []
     turn = [0.0] * 9
     if load is not None:
         _add_pull(turn, *load)
@@ -175,14 +194,15 @@ def straight_stiffness(cables, load=None):
     return _hessian(rows, weights, turn)
 
 
-def _d_rows(ax, ay, az):
+def _d_rows(ax: float, ay: float, az: float) -> tuple[float, ...]:
     """The three rows of D = [I, -[R b]x] for the arm R b = (ax, ay, az), flat."""
     return (1.0, 0.0, 0.0, 0.0, az, -ay,
             0.0, 1.0, 0.0, -az, 0.0, ax,
             0.0, 0.0, 1.0, ay, -ax, 0.0)
 
 
-def _add_pull(turn, cx, cy, cz, ax, ay, az):
+def _add_pull(turn: list[float], cx: float, cy: float, cz: float, ax: float, ay: float,
+              az: float) -> None:
     """turn += c (R b)^T, row by row (a list of 9 floats)."""
     turn[0] += cx * ax
     turn[1] += cx * ay
@@ -195,12 +215,12 @@ def _add_pull(turn, cx, cy, cz, ax, ay, az):
     turn[8] += cz * az
 
 
-def _hessian(rows, weights, turn):
+def _hessian(rows: list[float], weights: list[float], turn: list[float]) -> FloatArray:
     """sum_k weights_k g_k g_k^T over the rows g_k (a flat list of 6 floats each), plus the
     arms' own turn (p + p^T) / 2 - tr(p) I in the rotation block, p = ``turn`` (9 floats,
     row by row)."""
-    rows = np.array(rows).reshape(-1, 6)
-    hess = (rows.T * np.array(weights)) @ rows
+    matrix = np.array(rows).reshape(-1, 6)
+    hess = (matrix.T * np.array(weights)) @ matrix
     p00, p01, p02, p10, p11, p12, p20, p21, p22 = turn
     trace = p00 + p11 + p22
     hess[3:, 3:] += np.array((
@@ -230,7 +250,9 @@ class CatenaryState:
     valid : bool
     """
 
-    def __init__(self, robot, position, rotation, actuated, guess=None, forces=None):
+    def __init__(self, robot: Robot, position: FloatArray, rotation: FloatArray,
+                 actuated: FloatArray, guess: CatenaryState | None = None,
+                 forces: Sequence[FloatArray] | None = None) -> None:
         self._robot, self._actuated = robot, actuated
         self._weight = _WeightState(robot, rotation)
         self.arms = rotate_points(robot.attachment_points, rotation)
@@ -253,7 +275,7 @@ class CatenaryState:
         self._pulls = np.column_stack([self._unit * self.horizontal[:, None],
                                        -self.vertical])
 
-    def _solve_over_pulleys(self, d, guess):
+    def _solve_over_pulleys(self, d: FloatArray, guess: CatenaryState | None) -> None:
         robot = self._robot
         forces, valid = [], True
         for i, (rho, z, length, w, ea, (radius, sigma)) in enumerate(zip(
@@ -268,7 +290,7 @@ class CatenaryState:
         self.horizontal, self.vertical = (np.array(column) for column in zip(*forces))
         self.valid = valid
 
-    def _pulley_spans(self):
+    def _pulley_spans(self) -> list[tuple[float, ...]]:
         robot = self._robot
         return [pulley_catenary_span(h, v, length, w, ea, radius, sigma)
                 for h, v, length, w, ea, (radius, sigma) in zip(
@@ -276,7 +298,7 @@ class CatenaryState:
                     robot.per_cable(robot.cable_weight), robot.per_cable(robot.axial_stiffness),
                     self._pulleys)]
 
-    def energy(self):
+    def energy(self) -> float:
         """Strain and weight energy of the cables (their weight's from z = 0), J; over a
         pulley the arc's strain energy too (its weight neglected)."""
         if not self.valid:
@@ -295,14 +317,14 @@ class CatenaryState:
                                          robot.axial_stiffness)
                             + w * self._actuated * self._b[:, 2])) + self._weight.energy()
 
-    def cable_wrench(self):
+    def cable_wrench(self) -> FloatArray:
         """sum_i [c_i; R b_i x c_i], shape (6,), plus the weight's moment about P as a
         pull: the gradient of the energy."""
         pulls = self._pulls
         return self._weight.add(
             np.concatenate([pulls.sum(axis=0), (self.arms.T @ pulls).ravel() @ _CROSS]))
 
-    def hessian(self):
+    def hessian(self) -> FloatArray:
         """Hessian of the energy in the chart [dp; theta] (:func:`catenary_stiffness`)."""
         robot = self._robot
         if self._pulleys is not None:
@@ -324,40 +346,44 @@ class _WeightState:
     """The platform's weight at a centre of mass away from P, at one rotation, for the
     cable states (:class:`cdpr_fk_ros.kinematics.PlatformWeight`); nothing with c at P."""
 
-    def __init__(self, robot, rotation):
+    def __init__(self, robot: Robot, rotation: FloatArray) -> None:
         self._weight = platform_weight(robot)
-        self._arm = None if self._weight is None else \
+        # R c (unused with c at P).
+        self._arm = (0.0, 0.0, 0.0) if self._weight is None else \
             self._weight.arm(rotation.ravel().tolist())
         #: (pull, arm) for the stiffness forms, or None.
         self.load = None if self._weight is None else self._weight.load(self._arm)
 
-    def energy(self):
+    def energy(self) -> float:
         """m_E g (R c)_z, J (0 with c at P)."""
         return 0.0 if self._weight is None else self._weight.energy(self._arm)
 
-    def add(self, wrench):
+    def add(self, wrench: FloatArray) -> FloatArray:
         """``wrench`` (6,) plus the weight's pull's moment about P."""
         if self._weight is None:
             return wrench
         return np.array(self._weight.add_moment(wrench.tolist(), self._arm))
 
 
-def cable_state(robot, position, rotation, actuated, guess=None):
+def cable_state(robot: Robot, position: FloatArray, rotation: FloatArray, actuated: FloatArray,
+                guess: CableState | CatenaryState | None = None) -> CableState | CatenaryState:
     """The cables' state by the robot's model: :class:`CableState` (straight elastic) or
-    :class:`CatenaryState`."""
+    :class:`CatenaryState` (whose forces a catenary ``guess`` starts)."""
     if robot.cable_model == 'catenary':
-        return CatenaryState(robot, position, rotation, actuated, guess)
+        return CatenaryState(robot, position, rotation, actuated,
+                             guess if isinstance(guess, CatenaryState) else None)
     return CableState(robot, position, rotation, actuated)
 
 
 @functools.lru_cache(maxsize=16)
-def _scales(characteristic_length):
+def _scales(characteristic_length: float) -> tuple[FloatArray, FloatArray]:
     """S = diag(1, 1, 1, 1/r, 1/r, 1/r) as a vector, and S_i S_j as a matrix."""
     scales = np.repeat([1.0, 1.0 / characteristic_length], 3)
     return scales, np.outer(scales, scales)
 
 
-def potential_energy(robot, pose, actuated, wrench):
+def potential_energy(robot: Robot, pose: ArrayLike, actuated: ArrayLike,
+                     wrench: ArrayLike) -> float:
     """U(s) = elastic energy of the taut cables - f . p + m_E g (R c)_z, J (the rule that
     ranks equilibria; the last term is the weight's offset from P, 0 with c at P).
 
@@ -378,7 +404,7 @@ def potential_energy(robot, pose, actuated, wrench):
     return state.energy() - float(np.asarray(wrench, dtype=float)[:3] @ pose[:3])
 
 
-def stiffness_matrix(robot, pose, actuated):
+def stiffness_matrix(robot: Robot, pose: ArrayLike, actuated: ArrayLike) -> FloatArray:
     """Stiffness K = Hessian of U in the chart [dp; theta] at ``pose``, shape (6, 6).
 
     Units: N/m (translation block), N (cross blocks), N m / rad (rotation block). The
@@ -389,17 +415,17 @@ def stiffness_matrix(robot, pose, actuated):
                        np.asarray(actuated, dtype=float)).hessian()
 
 
-def scale_stiffness(stiffness, characteristic_length):
+def scale_stiffness(stiffness: FloatArray, characteristic_length: float) -> FloatArray:
     """S K S for a stiffness K (6, 6), N/m: rotations as arcs of radius r (module docstring)."""
     return stiffness * _scales(characteristic_length)[1]
 
 
-def margin(stiffness, characteristic_length):
+def margin(stiffness: FloatArray, characteristic_length: float) -> float:
     """Smallest eigenvalue of S K S for a stiffness K (6, 6), N/m (module docstring)."""
     return float(np.linalg.eigvalsh(scale_stiffness(stiffness, characteristic_length))[0])
 
 
-def stability_margin(robot, pose, actuated):
+def stability_margin(robot: Robot, pose: ArrayLike, actuated: ArrayLike) -> float:
     """Smallest eigenvalue of S K S, N/m; > 0 for a stable equilibrium (module docstring).
 
     Forces from the robot's cable model at ``pose`` (the elastic law, or the catenary).
@@ -407,7 +433,8 @@ def stability_margin(robot, pose, actuated):
     return margin(stiffness_matrix(robot, pose, actuated), robot.characteristic_length)
 
 
-def relax(robot, actuated, wrench, pose, max_iterations=60):
+def relax(robot: Robot, actuated: ArrayLike, wrench: ArrayLike, pose: ArrayLike,
+          max_iterations: int = 60) -> tuple[FloatArray, FloatArray, int]:
     """Descend the potential energy from ``pose`` to a stable equilibrium (a local minimum).
 
     Damped Newton steps in the chart [dp; theta], with the stiffness's eigenvalues taken
@@ -450,34 +477,53 @@ def relax(robot, actuated, wrench, pose, max_iterations=60):
     steps = 0
     # No catenary spans the ends at the start (B beyond a cable's reach): nothing to descend.
     for steps in range(1, max_iterations + 1 if math.isfinite(energy) else 1):
-        gradient = state.cable_wrench() - wrench
-        values, vectors = np.linalg.eigh(state.hessian() * outer)
-        values = np.maximum(np.abs(values), 1e-9 * max(1.0, float(np.abs(values).max())))
-        step = -scales * (vectors @ ((vectors.T @ (scales * gradient)) / values))
-        # Bound the step: 0.2 m in translation, 0.5 rad in rotation.
-        bound = max(1.0, np.abs(step[:3]).max() / 0.2, np.abs(step[3:]).max() / 0.5)
-        step /= bound
-        slope = float(gradient @ step)
-        alpha = 1.0
-        while True:
-            trial_position = position + alpha * step[:3]
-            trial_rotation = rotation_vector_matrix(alpha * step[3:]) @ rotation
-            trial = cable_state(robot, trial_position, trial_rotation, actuated, state)
-            trial_energy = trial.energy()
-            # U changes by the elastic energy less the dead-load wrench's work.
-            change = trial_energy - energy - alpha * float(wrench @ step)
-            if change <= 1e-4 * alpha * slope or alpha < 1e-10:
-                break
-            alpha *= 0.5
-        position, rotation, state, energy = trial_position, trial_rotation, trial, trial_energy
+        gradient, step = _descent_step(state, wrench, scales, outer)
+        alpha, position, rotation, state, energy = _line_search(
+            robot, actuated, wrench, position, rotation, state, energy, step,
+            float(gradient @ step))
         if alpha * np.abs(step / scales).max() < small:
             break
     return (np.concatenate([position, euler_angles(rotation)]), state.tensions.copy(),
             iterations + steps)
 
 
+def _descent_step(state: CableState | CatenaryState, wrench: FloatArray, scales: FloatArray,
+                  outer: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(gradient, step) of one step of :func:`relax` at ``state``: the damped Newton step
+    in the chart [dp; theta], the stiffness's eigenvalues in absolute value, bounded."""
+    gradient = state.cable_wrench() - wrench
+    values, vectors = np.linalg.eigh(state.hessian() * outer)
+    values = np.maximum(np.abs(values), 1e-9 * max(1.0, float(np.abs(values).max())))
+    step = -scales * (vectors @ ((vectors.T @ (scales * gradient)) / values))
+    # Bound the step: 0.2 m in translation, 0.5 rad in rotation.
+    bound = max(1.0, np.abs(step[:3]).max() / 0.2, np.abs(step[3:]).max() / 0.5)
+    step /= bound
+    return gradient, step
+
+
+def _line_search(robot: Robot, actuated: FloatArray, wrench: FloatArray, position: FloatArray,
+                 rotation: FloatArray, state: CableState | CatenaryState, energy: float,
+                 step: FloatArray, slope: float
+                 ) -> tuple[float, FloatArray, FloatArray, CableState | CatenaryState, float]:
+    """Armijo backtracking on U along ``step`` from ``state`` (its energy ``energy``,
+    ``slope`` the gradient along the step): (alpha, position, rotation, state, energy)
+    where it stops."""
+    alpha = 1.0
+    while True:
+        trial_position = position + alpha * step[:3]
+        trial_rotation = rotation_vector_matrix(alpha * step[3:]) @ rotation
+        trial = cable_state(robot, trial_position, trial_rotation, actuated, state)
+        trial_energy = trial.energy()
+        # U changes by the elastic energy less the dead-load wrench's work.
+        change = trial_energy - energy - alpha * float(wrench @ step)
+        if change <= 1e-4 * alpha * slope or alpha < 1e-10:
+            return alpha, trial_position, trial_rotation, trial, trial_energy
+        alpha *= 0.5
+
+
 @_guarded
-def catenary_stiffness(cables, load=None):
+def catenary_stiffness(cables: Sequence[tuple[float, ...]],
+                       load: tuple[float, ...] | None = None) -> FloatArray:
     """Hessian of sagging cables' energy in the chart [dp; theta], (6, 6).
 
     Cable i, attached at B_i = p + R b_i, pulls the platform with -c_i, c_i = H e - V z_hat
@@ -512,7 +558,8 @@ def catenary_stiffness(cables, load=None):
     ndarray, shape (6, 6)
         N/m, N and N m / rad blocks.
     """
-    rows, weights = [], []
+    rows: list[float] = []
+    weights: list[float] = []
     turn = [0.0] * 9
     if load is not None:
         _add_pull(turn, *load)

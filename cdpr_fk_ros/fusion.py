@@ -47,19 +47,39 @@ every candidate within that margin is listed (joined by ``;``). A row names a su
 when it raises the alarm, p < ALARM_P.
 """
 
+from __future__ import annotations
+
 from collections import deque
+from collections.abc import Mapping, Sequence
 import functools
 from dataclasses import dataclass, field
 import math
 from types import SimpleNamespace
+from typing import TYPE_CHECKING, TypeAlias
 
 import numpy as np
+import numpy.typing as npt
 from scipy.linalg.lapack import dgesv
 from scipy.special import chdtrc
 
 from .columns import length_columns, WRENCH_COLUMNS
-from .residual import slack_cables
+from .residual import CableResidual, slack_cables
+from .typing_ import ArrayLike, BoolArray, FloatArray
 from .uncertainty import measurement_jacobian, solution_covariance
+
+if TYPE_CHECKING:
+    from .sensors import Readings, SensorModel, SensorRows
+
+#: Indices into an array.
+IndexArray: TypeAlias = npt.NDArray[np.intp]
+#: (soft, L^-1, their names) of an input covariance (:meth:`Fusion._weights`).
+Weights: TypeAlias = tuple[IndexArray, FloatArray, list[str]]
+#: What :meth:`Fusion._descend` finds: (y, inputs, loss, dy/dx, A, rho, rows, steps, chi2,
+#: p).
+Descent: TypeAlias = tuple[FloatArray, FloatArray, float, FloatArray, FloatArray, FloatArray,
+                           'SensorRows', int, float, float]
+#: (s, M, scores) of :meth:`FaultTracker._evidence`.
+Evidence: TypeAlias = tuple[FloatArray, FloatArray, list[tuple[str, float]]]
 
 #: A row raises the alarm when its chi^2 p-value is below this.
 ALARM_P = 1e-3
@@ -117,16 +137,19 @@ class FusionResult:
     p: float
     alarm: bool
     suspect: str
-    inputs: np.ndarray
-    input_covariance: np.ndarray
-    residuals: dict = field(default_factory=dict)
+    inputs: FloatArray
+    input_covariance: FloatArray
+    residuals: dict[str, tuple[float, ...]] = field(default_factory=dict)
     steps: int = 0
     #: (problem, y, taut): the fused solution, for the covariance.
-    solution: tuple = field(default=None, repr=False)
+    solution: tuple[CableResidual, FloatArray, BoolArray] | None = field(
+        default=None, repr=False)
 
     @functools.cached_property
-    def covariance(self):
+    def covariance(self) -> FloatArray:
         """See the class docstring."""
+        if self.solution is None:
+            raise ValueError('a FusionResult without its solution has no covariance')
         problem, y, taut = self.solution
         return solution_covariance(problem, SimpleNamespace(solution=y, taut=taut),
                                    self.inputs, self.input_covariance)
@@ -151,20 +174,23 @@ class FaultTracker:
     window : int
     """
 
-    def __init__(self, channels, candidates, window=SUSPECT_WINDOW):
+    def __init__(self, channels: Sequence[str], candidates: Mapping[str, Sequence[int]],
+                 window: int = SUSPECT_WINDOW) -> None:
         self.window = int(window)
         self.channels = {name: i for i, name in enumerate(channels)}
-        self.candidates = {name: np.array(index) for name, index in candidates.items()}
+        self.candidates: dict[str, IndexArray] = {name: np.array(index)
+                                                  for name, index in candidates.items()}
         self._single = [(name, int(index[0])) for name, index in self.candidates.items()
                         if len(index) == 1]
-        self._rows = deque(maxlen=self.window)
+        self._rows: deque[tuple[FloatArray, FloatArray]] = deque(maxlen=self.window)
         self._size = len(channels)
 
-    def reset(self):
+    def reset(self) -> None:
         """Forget the evidence (a new segment, another robot)."""
         self._rows.clear()
 
-    def add(self, channels, projected, projection):
+    def add(self, channels: Sequence[str], projected: FloatArray,
+            projection: FloatArray) -> None:
         """Keep one row's evidence: ``projected`` (P rho) and ``projection`` (P) on its
         ``channels`` (names, in the order of its rows)."""
         index = np.array([self.channels[name] for name in channels], dtype=int)
@@ -175,19 +201,20 @@ class FaultTracker:
         self._rows.append((s, m))
 
     @staticmethod
-    def _ratio(s, m, index):
+    def _ratio(s: FloatArray, m: FloatArray, index: IndexArray) -> float:
         s, m = s[index], m[np.ix_(index, index)]
         return float(s @ np.linalg.pinv(m, rcond=1e-9, hermitian=True) @ s)
 
-    def _evidence(self):
+    def _evidence(self) -> Evidence | None:
         """(s, M) summed over the suffix whose best single candidate scores highest, and
-        the candidates' scores there [(name, T_g - its rows)], best first."""
+        the candidates' scores there [(name, T_g - its rows)], best first; None without
+        a score (no rows)."""
         if not self._rows:
-            return None, None, []
+            return None
         rows = list(self._rows)[::-1]
         sums = np.cumsum(np.array([s for s, _ in rows]), axis=0)
         informations = np.cumsum(np.array([m for _, m in rows]), axis=0)
-        best = None
+        best: Evidence | None = None
         for k in SUFFIXES:
             if k > len(rows):
                 k = len(rows)
@@ -203,19 +230,21 @@ class FaultTracker:
                 best = (s, m, scores)
             if k == len(rows):
                 break
-        return best if best is not None else (None, None, [])
+        return best
 
-    def scores(self):
+    def scores(self) -> list[tuple[str, float]]:
         """[(name, T_g - its rows)], best first, over the judged suffix."""
-        return self._evidence()[2]
+        evidence = self._evidence()
+        return [] if evidence is None else evidence[2]
 
-    def suspect(self):
+    def suspect(self) -> str:
         """The best candidate alone when it is separated from every other: for each other
         h, adding the best to h explains the judged rows better by NAMING_MARGIN
         (T_{best,h} - T_h); else the best and those not yet separated from it, best first."""
-        s, m, scores = self._evidence()
-        if not scores:
+        evidence = self._evidence()
+        if evidence is None:
             return ''
+        s, m, scores = evidence
         best = scores[0][0]
         tied = []
         for name, score in scores[1:]:
@@ -239,7 +268,8 @@ class Fusion:
         Rows of evidence for naming a persistent fault.
     """
 
-    def __init__(self, sensor_model, measurement_covariance, window=SUSPECT_WINDOW):
+    def __init__(self, sensor_model: SensorModel, measurement_covariance: ArrayLike,
+                 window: int = SUSPECT_WINDOW) -> None:
         self.model = sensor_model
         m = sensor_model.m
         covariance = np.asarray(measurement_covariance, dtype=float)
@@ -259,9 +289,9 @@ class Fusion:
             candidates[name] = [channels.index(c) for c in rows]
         self.tracker = FaultTracker(channels, candidates, window)
         # The last fused estimate: (y, its soft inputs' correction, active set), or None.
-        self._carry = None
+        self._carry: tuple[FloatArray, FloatArray, BoolArray] | None = None
 
-    def _weights(self, covariance):
+    def _weights(self, covariance: FloatArray) -> Weights:
         """(soft, L^-1, their names) of an input covariance: the inputs with noise, the
         whitener of their block, and their bench column names."""
         soft = np.flatnonzero(np.diag(covariance) > 0.0)
@@ -273,17 +303,19 @@ class Fusion:
                              'inputs with noise') from None
         return soft, whitener, [self._inputs[i] for i in soft]
 
-    def last_estimate(self):
+    def last_estimate(self) -> tuple[FloatArray, BoolArray] | None:
         """(y, active set) of the last message's fused estimate, or None."""
         return None if self._carry is None else (self._carry[0], self._carry[2])
 
-    def reset(self):
+    def reset(self) -> None:
         """Forget the evidence of past rows and the last estimate."""
         self.tracker.reset()
         self._carry = None
 
-    def fuse(self, problem, solution, taut, x, readings, loss_threshold=1e-14,
-             covariance=None, track=True):
+    def fuse(self, problem: CableResidual, solution: FloatArray, taut: BoolArray, x: FloatArray,
+             readings: Readings, loss_threshold: float = 1e-14,
+             covariance: ArrayLike | None = None, track: bool = True
+             ) -> tuple[FloatArray | None, FloatArray, FusionResult | None, float, BoolArray]:
         """The fused estimate for one message, from the square solution.
 
         Parameters
@@ -340,7 +372,9 @@ class Fusion:
         info = self._result(problem, y, taut, inputs, a, rho, rows, steps, weights, track)
         return y, inputs, info, loss, np.array(taut)
 
-    def _descend(self, problem, slack, solution, start, x, readings, loss_threshold, weights):
+    def _descend(self, problem: CableResidual, slack: tuple[int, ...], solution: FloatArray,
+                 start: FloatArray, x: FloatArray, readings: Readings, loss_threshold: float,
+                 weights: Weights) -> Descent | None:
         """Gauss-Newton over the soft inputs from ``start`` (y ``solution`` near its
         root), the cables ``slack`` held slack: (y, inputs, loss, dy/dx, A, rho, rows,
         steps, chi2, p), or None when the cable equations could not be solved along the
@@ -380,7 +414,9 @@ class Fusion:
         return (y, inputs, loss, dy_dx, a, rho, rows, steps, chi2,
                 float(chdtrc(dof, chi2)) if dof else math.nan)
 
-    def _resolve(self, problem, slack, y, inputs, loss_threshold):
+    def _resolve(self, problem: CableResidual, slack: tuple[int, ...], y: FloatArray,
+                 inputs: FloatArray,
+                 loss_threshold: float) -> tuple[FloatArray, float, FloatArray] | None:
         """(y, loss, dr/dy) solving the cable equations at ``inputs`` by Newton from y (the
         cables ``slack`` held slack), or None."""
         target = problem.target(inputs)
@@ -397,7 +433,9 @@ class Fusion:
             y = y - step
         return None
 
-    def _result(self, problem, y, taut, inputs, a, rho, rows, steps, weights, track=True):
+    def _result(self, problem: CableResidual, y: FloatArray, taut: BoolArray, inputs: FloatArray,
+                a: FloatArray, rho: FloatArray, rows: SensorRows, steps: int, weights: Weights,
+                track: bool = True) -> FusionResult:
         soft, _, names = weights
         k = len(rows.values)
         information = a.T @ a

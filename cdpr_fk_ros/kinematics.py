@@ -15,22 +15,31 @@ Conventions, used throughout the package:
   cables balance [f; tau + (R c) x (0, 0, -m_E g)]. With c = 0 it is zero.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
 from scipy.optimize import nnls
 
 from .pulley import pulley_cables
 from .rotation import (rotate, rotate_points, rotation_and_derivatives,  # noqa: F401
                        rotation_elements, rotation_matrix)
+from .typing_ import ArrayLike, FloatArray
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 
-def cable_vectors(robot, pose):
+def cable_vectors(robot: Robot, pose: ArrayLike) -> FloatArray:
     """Cable vectors l_i u_i = p + R b_i - a_i (Eq. 6), ndarray shape (m, 3), m, base frame."""
     pose = np.asarray(pose, dtype=float)
     rotation = rotation_matrix(*pose[3:6])
     return pose[:3] + rotate_points(robot.attachment_points, rotation) - robot.exit_points
 
 
-def elongated_lengths(robot, pose):
+def elongated_lengths(robot: Robot, pose: ArrayLike) -> FloatArray:
     """Elongated (loaded) cable lengths l_i (Eq. 7), ndarray shape (m,), m: from the exit
     point to B_i, over the pulley's arc with swivel pulleys (:mod:`cdpr_fk_ros.pulley`)."""
     if robot.has_pulleys:
@@ -38,7 +47,7 @@ def elongated_lengths(robot, pose):
     return np.linalg.norm(cable_vectors(robot, pose), axis=1)
 
 
-def cable_units(robot, pose):
+def cable_units(robot: Robot, pose: ArrayLike) -> FloatArray:
     """u_i, each cable's unit vector towards B_i where it reaches the platform, shape
     (m, 3): from A_i, or from the tangent point T_i of a swivel pulley."""
     if robot.has_pulleys:
@@ -47,17 +56,17 @@ def cable_units(robot, pose):
     return vectors / np.linalg.norm(vectors, axis=1)[:, None]
 
 
-def attachment_positions(robot, pose):
+def attachment_positions(robot: Robot, pose: ArrayLike) -> FloatArray:
     """B_i = p + R b_i, the attachment points in the base frame, shape (m, 3), m."""
     pose = np.asarray(pose, dtype=float)
     return pose[:3] + rotate_points(robot.attachment_points, rotation_matrix(*pose[3:6]))
 
 
-def _pulley_cables(robot, pose):
+def _pulley_cables(robot: Robot, pose: ArrayLike) -> list[tuple[float, ...]]:
     return pulley_cables(robot, attachment_positions(robot, pose))
 
 
-def actuated_lengths(robot, pose, tensions):
+def actuated_lengths(robot: Robot, pose: ArrayLike, tensions: ArrayLike) -> FloatArray:
     """Inverse kinematics xi(s, t): undeformed lengths l_a (Eqs. 3 and 7), shape (m,), m.
 
     Parameters
@@ -72,7 +81,7 @@ def actuated_lengths(robot, pose, tensions):
     return elongated_lengths(robot, pose) / (1.0 + tensions / robot.axial_stiffness)
 
 
-def wrench_matrix(robot, pose):
+def wrench_matrix(robot: Robot, pose: ArrayLike) -> FloatArray:
     """Normalized wrench matrix W(s) (Eq. 5), ndarray shape (6, m).
 
     Column i is [u_i; (R b_i) x u_i / r]; W(s) t is the wrench the cables balance (u_i
@@ -86,13 +95,14 @@ def wrench_matrix(robot, pose):
     return np.vstack([units.T, moments.T])
 
 
-def homogenized_wrench(robot, wrench):
+def homogenized_wrench(robot: Robot, wrench: ArrayLike) -> FloatArray:
     """w_e = [f; tau / r] of Eq. (4) from a wrench [f; tau] in N and N m, shape (6,)."""
     wrench = np.asarray(wrench, dtype=float)
     return np.concatenate([wrench[:3], wrench[3:] / robot.characteristic_length])
 
 
-def weight_arm(center, rotation):
+def weight_arm(center: Sequence[float],
+               rotation: Sequence[float]) -> tuple[float, float, float]:
     """R c: the centre of mass relative to P in the base frame, m, as three floats.
 
     ``center`` is c (three floats, platform frame, m), ``rotation`` R's nine elements row
@@ -111,21 +121,22 @@ class PlatformWeight:
     cable's, and its potential beyond the force's at P is m_E g (R c)_z.
     """
 
-    def __init__(self, robot):
-        self.center = robot.center_of_mass.tolist()
+    def __init__(self, robot: Robot) -> None:
+        self.center: list[float] = robot.center_of_mass.tolist()
         self.weight = robot.weight
 
-    def arm(self, rotation):
+    def arm(self, rotation: Sequence[float]) -> tuple[float, float, float]:
         """R c, three floats, for R's nine elements row by row."""
         return weight_arm(self.center, rotation)
 
-    def add_moment(self, sums, arm):
+    def add_moment(self, sums: Sequence[float],
+                   arm: Sequence[float]) -> tuple[float, float, float, float, float, float]:
         """sums (6 floats: the cables' pulls, forces then moments) plus the weight's pull's
         moment (R c) x (0, 0, m_E g)."""
         fx, fy, fz, mx, my, mz = sums
         return fx, fy, fz, mx + self.weight * arm[1], my - self.weight * arm[0], mz
 
-    def add_jacobian(self, statics, y):
+    def add_jacobian(self, statics: list[list[float]], y: FloatArray) -> None:
         """Add d/d(roll, pitch, yaw) of that moment to the six rows ``statics`` (lists of
         floats, columns y: the angles are columns 3-5)."""
         turns = rotation_and_derivatives(y[3], y[4], y[5])[1:] @ np.array(self.center)
@@ -133,23 +144,23 @@ class PlatformWeight:
             statics[3][j] += self.weight * dy
             statics[4][j] -= self.weight * dx
 
-    def load(self, arm):
+    def load(self, arm: Sequence[float]) -> tuple[float, ...]:
         """(pull, arm), six floats, as the stiffness forms take a load
         (:func:`cdpr_fk_ros.equilibrium.straight_stiffness`)."""
         return (0.0, 0.0, self.weight) + tuple(arm)
 
-    def energy(self, arm):
+    def energy(self, arm: Sequence[float]) -> float:
         """m_E g (R c)_z, J: the weight's potential beyond that of its force at P."""
         return self.weight * arm[2]
 
 
-def platform_weight(robot):
+def platform_weight(robot: Robot) -> PlatformWeight | None:
     """A :class:`PlatformWeight` when the centre of mass is away from P, else None: with c at
     P there is nothing to add, and the results are those of a weight at P to the last bit."""
     return PlatformWeight(robot) if robot.offset_mass else None
 
 
-def weight_moment(robot, pose):
+def weight_moment(robot: Robot, pose: ArrayLike) -> FloatArray:
     """(R c) x (0, 0, -m_E g): the platform weight's moment about P, base frame, shape (3,),
     N m; zeros when the centre of mass is at P. The model adds it to the wrench input."""
     if not robot.offset_mass:
@@ -159,7 +170,7 @@ def weight_moment(robot, pose):
     return np.array([-robot.weight * gy, robot.weight * gx, 0.0])
 
 
-def actuated_from_readings(robot, readings):
+def actuated_from_readings(robot: Robot, readings: ArrayLike) -> FloatArray:
     """The model's actuated lengths from encoder readings: reading + ``robot.length_offsets``.
 
     The one place where readings (the bench's ``l_i`` columns, the JointState positions)
@@ -179,13 +190,13 @@ def actuated_from_readings(robot, readings):
     return np.asarray(readings, dtype=float) + robot.length_offsets
 
 
-def readings_from_actuated(robot, actuated):
+def readings_from_actuated(robot: Robot, actuated: ArrayLike) -> FloatArray:
     """What the encoders read for actuated lengths, shape (..., m), m: the inverse of
     :func:`actuated_from_readings` (simulators and path writers write readings)."""
     return np.asarray(actuated, dtype=float) - robot.length_offsets
 
 
-def wrench_input(robot, wrench, includes_weight=True):
+def wrench_input(robot: Robot, wrench: ArrayLike, includes_weight: bool = True) -> FloatArray:
     """The model's wrench input from a measured or logged wrench, shape (6,), N and N m.
 
     Parameters
@@ -211,7 +222,7 @@ def wrench_input(robot, wrench, includes_weight=True):
     return wrench + robot.gravity_wrench()
 
 
-def check_weight_convention(robot, includes_weight):
+def check_weight_convention(robot: Robot, includes_weight: bool) -> None:
     """Refuse a wrench that includes the weight at P when the centre of mass is not at P.
 
     Raises
@@ -228,7 +239,7 @@ def check_weight_convention(robot, includes_weight):
             'alone (wrench_source gravity, bench --gravity)')
 
 
-def applied_wrench(robot, pose, wrench):
+def applied_wrench(robot: Robot, pose: ArrayLike, wrench: ArrayLike) -> FloatArray:
     """The wrench the cables balance at a pose: the input plus the weight's moment about P
     (:func:`weight_moment`), [f; tau], shape (6,), N and N m."""
     wrench = np.asarray(wrench, dtype=float)
@@ -237,7 +248,7 @@ def applied_wrench(robot, pose, wrench):
     return np.concatenate([wrench[:3], wrench[3:] + weight_moment(robot, pose)])
 
 
-def balanced_wrench(robot, pose, tensions):
+def balanced_wrench(robot: Robot, pose: ArrayLike, tensions: ArrayLike) -> FloatArray:
     """The wrench input [f; tau] (N, N m) in equilibrium with tensions t at pose s, shape (6,).
 
     W(s) t less the weight's moment about P (:func:`weight_moment`), which the model adds.
@@ -247,7 +258,7 @@ def balanced_wrench(robot, pose, tensions):
                            - weight_moment(robot, pose)])
 
 
-def statics_tensions(robot, pose, wrench):
+def statics_tensions(robot: Robot, pose: ArrayLike, wrench: ArrayLike) -> FloatArray:
     """Tensions t >= 0 that best balance a wrench at a pose: min |W(s) t - w_e| (Eq. 4).
 
     Non-negative least squares: exact when the pose is an equilibrium of ``wrench``; else

@@ -26,12 +26,21 @@ the projection of the base x axis on the plane normal to a_i (of the base y axis
 is within 0.1 rad of x). When B_i lies on the axis, n_i has no value: the geometry is NaN.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .typing_ import ArrayLike, FloatArray
 
-def swivel_references(axes):
+if TYPE_CHECKING:
+    from .robot import Robot
+
+
+def swivel_references(axes: ArrayLike) -> FloatArray:
     """Per axis, the unit vector from which its swivel angle is measured, ndarray (m, 3):
     the base x axis projected on the plane normal to the axis (base y when the axis is
     within 0.1 rad of x)."""
@@ -46,7 +55,8 @@ def swivel_references(axes):
     return np.array(out).reshape(-1, 3)
 
 
-def pulley_span(dx, dy, dz, axis, radius):
+def pulley_span(dx: float, dy: float, dz: float, axis: Sequence[float],
+                radius: float) -> tuple[float, ...]:
     """One cable over its swivel pulley, in Python floats (a per-message path).
 
     Parameters
@@ -90,7 +100,8 @@ def pulley_span(dx, dy, dz, axis, radius):
             span, sb / rho, beta, nx, ny, nz)
 
 
-def _on_the_axis(dx, dy, dz, length, axis):
+def _on_the_axis(dx: float, dy: float, dz: float, length: float,
+                 axis: Sequence[float]) -> tuple[float, ...]:
     """A cable with no pulley whose attachment point lies on its (unused) axis: the fixed
     exit point's geometry (u turns at 1 / l every way); the swivel has no angle (n NaN)."""
     ux, uy, uz = dx / length, dy / length, dz / length
@@ -105,7 +116,8 @@ def _on_the_axis(dx, dy, dz, length, axis):
             math.nan, math.nan, math.nan)
 
 
-def swivel_angle(normal, axis, reference):
+def swivel_angle(normal: Sequence[float], axis: Sequence[float],
+                 reference: Sequence[float]) -> float:
     """gamma: the angle of the pulley's normal n about its axis a from ``reference``, rad,
     in (-pi, pi] (three floats each)."""
     nx, ny, nz = normal
@@ -115,7 +127,7 @@ def swivel_angle(normal, axis, reference):
     return math.atan2(cross, rx * nx + ry * ny + rz * nz)
 
 
-def pulley_cables(robot, points):
+def pulley_cables(robot: Robot, points: ArrayLike) -> list[tuple[float, ...]]:
     """Every cable's pulley geometry, as :func:`pulley_span` gives it.
 
     Parameters
@@ -129,18 +141,19 @@ def pulley_cables(robot, points):
     list of tuple, length m
     """
     d = np.asarray(points, dtype=float) - robot.exit_points
-    return [pulley_span(*row, axis, radius) for row, axis, radius in zip(
+    return [pulley_span(dx, dy, dz, axis, radius) for (dx, dy, dz), axis, radius in zip(
         d.tolist(), robot.pulley_axes.tolist(), robot.per_cable(robot.pulley_radius))]
 
 
-def tangent_points(robot, points):
+def tangent_points(robot: Robot, points: ArrayLike) -> FloatArray:
     """T_i, where each cable leaves its pulley, ndarray shape (m, 3), base frame, m, for
     the attachment points B_i (m, 3)."""
     return np.array([b - cable[10] * np.array(cable[1:4]) for b, cable in zip(
         np.asarray(points, dtype=float), pulley_cables(robot, points))]).reshape(-1, 3)
 
 
-def swivel_angles(robot, points, references=None):
+def swivel_angles(robot: Robot, points: ArrayLike,
+                  references: Sequence[Sequence[float]] | None = None) -> FloatArray:
     """gamma_i, each pulley's swivel angle, ndarray shape (m,), rad (NaN where B_i is on
     the axis), for the attachment points B_i (m, 3). ``references``: the robot's
     :func:`swivel_references` as lists, when the caller keeps them (a per-message path)."""

@@ -26,31 +26,38 @@ Where the formulas have no value (a cable of no length, a catenary exactly verti
 result is NaN, which the solvers refuse.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
 import math
-from typing import NamedTuple, Optional
+from typing import NamedTuple, TYPE_CHECKING
 
 import numpy as np
 
-from .cable_models import CatenaryCable, StraightCable, cable_model
+from .cable_models import CableModel, CatenaryCable, SpanState, StraightCable, cable_model
 from .kinematics import platform_weight
 from .rotation import rotate_each, rotation_and_derivatives, rotation_elements
+from .typing_ import ArrayLike, FloatArray
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 DEFAULT_MU = 50.0
 
 
-def _turns(attachment_points, y):
+def _turns(attachment_points: FloatArray, y: FloatArray) -> list[list[list[float]]]:
     """Per cable, dR/dphi_k b_i for the three angles: the angle columns of d(B_i - A_i)/ds
     (triples of floats; the position columns are the identity's)."""
     return (attachment_points @ rotation_and_derivatives(y[3], y[4], y[5])[1:]
             .transpose(0, 2, 1)).transpose(1, 0, 2).tolist()
 
 
-def _statics(sums, scale, target):
+def _statics(sums: Sequence[float], scale: Sequence[float], target: FloatArray) -> list[float]:
     """The wrench rows, scale * [sum of forces; sum of moments] + target (6 floats)."""
     return [value * k + goal for value, k, goal in zip(sums, scale, target.tolist())]
 
 
-def slack_cables(taut):
+def slack_cables(taut: ArrayLike) -> tuple[int, ...]:
     """The active set as the residuals take it: the indices of the cables held slack
     (tuple of int) where ``taut`` (bool, shape (m,)) is False."""
     return tuple(np.flatnonzero(~np.asarray(taut, dtype=bool)).tolist())
@@ -81,15 +88,15 @@ class CableStates(NamedTuple):
     crossed : dict, or None
         Over pulleys, {cable: F_zH} (catenary).
     """
-    y: np.ndarray
+    y: FloatArray
     key: bytes
-    residual: np.ndarray
-    cables: Optional[list]
-    load: Optional[tuple]
-    slack: tuple = ()
-    platform_end: Optional[list] = None
-    exit_end: Optional[list] = None
-    crossed: Optional[dict] = None
+    residual: FloatArray
+    cables: list[SpanState] | None
+    load: tuple[float, ...] | None
+    slack: tuple[int, ...] = ()
+    platform_end: list[float] | None = None
+    exit_end: list[float] | None = None
+    crossed: dict[int, float] | None = None
 
 
 class CableResidual:
@@ -111,13 +118,14 @@ class CableResidual:
         The cable model (:mod:`cdpr_fk_ros.cable_models`); default the robot's.
     """
 
-    def __init__(self, robot, mu=DEFAULT_MU, model=None):
+    def __init__(self, robot: Robot, mu: float = DEFAULT_MU,
+                 model: CableModel | None = None) -> None:
         if not np.isfinite(mu) or mu <= 0:
             raise ValueError(f'mu must be finite and > 0, got {mu!r}')
         self.robot = robot
         self.mu = float(mu)
         self.m = m = robot.m
-        self.model = cable_model(robot) if model is None else model
+        self.model: CableModel = cable_model(robot) if model is None else model
         self.n_unknowns = 6 + self.model.unknowns * m
         self.n_rows = self.model.rows * m + 6
         self._b = robot.attachment_points
@@ -134,7 +142,7 @@ class CableResidual:
         self._weight = platform_weight(robot)
         self.models_slack = self.model.models_slack
 
-    def target(self, x):
+    def target(self, x: FloatArray) -> FloatArray:
         """Constant part of the residual for one measurement.
 
         Parameters
@@ -150,11 +158,12 @@ class CableResidual:
         """
         return x * self._target_scale
 
-    def _key(self, y, x):
+    def _key(self, y: FloatArray, x: FloatArray) -> bytes:
         """The key of states computed at y for the measurement x."""
         return y.tobytes() + (x[:self.m] * self._target_scale[:self.m]).tobytes()
 
-    def states(self, y, target, slack=()):
+    def states(self, y: FloatArray, target: FloatArray,
+               slack: tuple[int, ...] = ()) -> CableStates:
         """The residual at y and each cable's state (:class:`CableStates`).
 
         Parameters
@@ -170,7 +179,8 @@ class CableResidual:
         except ZeroDivisionError:
             return CableStates(y, b'', np.full(self.n_rows, math.nan), None, None, slack)
 
-    def _states(self, y, target, slack):
+    def _states(self, y: FloatArray, target: FloatArray,
+                slack: tuple[int, ...]) -> CableStates:
         m = self.m
         values = y.tolist()
         px, py, pz = values[:3]
@@ -198,11 +208,12 @@ class CableResidual:
                            np.array(rows + _statics(sums, self._statics_scale, target[m:])),
                            cables, load, slack)
 
-    def residual(self, y, target, slack=()):
+    def residual(self, y: FloatArray, target: FloatArray,
+                 slack: tuple[int, ...] = ()) -> FloatArray:
         """r(y), ndarray shape (n_rows,); see :meth:`states`."""
         return self.states(y, target, slack).residual
 
-    def jacobian(self, states):
+    def jacobian(self, states: CableStates) -> FloatArray:
         """dr/dy at the point of ``states`` (from :meth:`states`), on its cable states (not
         computed again), shape (n_rows, n_unknowns); NaN where it has no value.
 
@@ -217,7 +228,7 @@ class CableResidual:
                 pass
         return np.full((self.n_rows, self.n_unknowns), math.nan)
 
-    def _jacobian(self, states):
+    def _jacobian(self, states: CableStates) -> FloatArray:
         """The Jacobian on ``states``' cables. Long, as its sums are written out in local
         floats, column by column: it runs on every message, and list updates cost more
         than the arithmetic."""
@@ -237,8 +248,9 @@ class CableResidual:
         g00 = g01 = g02 = g03 = g04 = g05 = 0.0
         g10 = g11 = g12 = g13 = g14 = g15 = 0.0
         g20 = g21 = g22 = g23 = g24 = g25 = 0.0
+        # (states.cables is not None: :meth:`jacobian` sees to it.)
         for i, (cable, ((ux, uy, uz), (vx, vy, vz), (wx, wy, wz))) in enumerate(
-                zip(states.cables, _turns(self._b, y))):
+                zip(states.cables, _turns(self._b, y))):  # type: ignore[arg-type]
             ax, ay, az = cable[:3]
             gradients, (k00, k01, k02, k10, k11, k12, k20, k21, k22), by_own, own_pulls, \
                 (cx, cy, cz) = derivatives(i, cable, values)
@@ -312,7 +324,8 @@ class CableResidual:
         return np.array(rows + [[value * k for value in row]
                                 for row, k in zip(statics, self._statics_scale)])
 
-    def evaluate(self, y, target, slack=()):
+    def evaluate(self, y: FloatArray, target: FloatArray,
+                 slack: tuple[int, ...] = ()) -> tuple[FloatArray, FloatArray]:
         """Residual and Jacobian at y.
 
         Parameters
@@ -333,7 +346,8 @@ class CableResidual:
         states = self.states(y, target, slack)
         return states.residual, self.jacobian(states)
 
-    def stiffness(self, y, x, states=None):
+    def stiffness(self, y: FloatArray, x: FloatArray,
+                  states: CableStates | None = None) -> FloatArray:
         """Stiffness of the solution y for the measurement x, shape (6, 6): the Hessian of
         the cables' energy (see :func:`cdpr_fk_ros.equilibrium.stiffness_matrix`).
 
@@ -347,7 +361,8 @@ class CableResidual:
             return np.full((6, 6), math.nan)
         return self.model.stiffness(states.cables, x[:self.m], states.load)
 
-    def tensions(self, y, x, states=None):
+    def tensions(self, y: FloatArray, x: FloatArray,
+                 states: CableStates | None = None) -> tuple[FloatArray, FloatArray]:
         """Platform-end and exit-end tensions of a solution y for the measurement x, N
         (from ``states`` when it was computed at y and these lengths)."""
         if states is not None and states.key != self._key(y, x):
@@ -357,24 +372,26 @@ class CableResidual:
         return self.model.end_tensions(y, x[:self.m],
                                        None if states is None else states.cables)
 
-    def unknowns(self, pose, tensions):
+    def unknowns(self, pose: ArrayLike, tensions: ArrayLike) -> FloatArray:
         """The unknowns y for a pose and platform-end tensions (the model's)."""
         return self.model.unknowns_for(pose, tensions)
 
-    def pulls(self, y):
+    def pulls(self, y: FloatArray) -> FloatArray:
         """Per cable, a value > 0 when the cable pulls (t_i; H_i)."""
         return self.model.pulls(y)
 
-    def report_jacobian(self, y):
+    def report_jacobian(self, y: FloatArray) -> FloatArray:
         """d[pose; tensions]/dy, shape (6 + m, n_unknowns)."""
         return self.model.report_jacobian(y)
 
-    def measurement_change(self, new, old, y, slack=()):
+    def measurement_change(self, new: FloatArray, old: FloatArray, y: FloatArray,
+                           slack: Sequence[int] = ()) -> FloatArray:
         """First-order change of the residual at y when the target goes from old to new
         (rows of 2-D arrays alike), the cables ``slack`` held slack."""
         return self.model.measurement_change(new, old, y, slack)
 
-    def inverse_kinematics(self, pose, tensions):
+    def inverse_kinematics(self, pose: ArrayLike,
+                           tensions: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Lengths, balanced wrench and exit-end tensions for a pose and platform-end
         tensions.
 
@@ -401,7 +418,7 @@ class GeometricoStaticResidual(CableResidual):
     mu : float
     """
 
-    def __init__(self, robot, mu=DEFAULT_MU):
+    def __init__(self, robot: Robot, mu: float = DEFAULT_MU) -> None:
         super().__init__(robot, mu, StraightCable(robot))
 
 
@@ -418,12 +435,12 @@ class CatenaryResidual(CableResidual):
     mu : float
     """
 
-    def __init__(self, robot, mu=DEFAULT_MU):
+    def __init__(self, robot: Robot, mu: float = DEFAULT_MU) -> None:
         if not np.isfinite(mu) or mu <= 0:
             raise ValueError(f'mu must be finite and > 0, got {mu!r}')
         super().__init__(robot, mu, CatenaryCable(robot))
 
 
-def make_residual(robot, mu=DEFAULT_MU):
+def make_residual(robot: Robot, mu: float = DEFAULT_MU) -> CableResidual:
     """The residual of the robot's cable model: straight elastic or catenary."""
     return CableResidual(robot, mu)

@@ -11,9 +11,14 @@
   (:func:`rotation_vector_matrix`): the chart of the stiffness and the energy descent.
 """
 
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
 import math
 
 import numpy as np
+
+from .typing_ import ArrayLike, FloatArray
 
 _I3 = np.eye(3)
 # (w @ _SKEW).reshape(3, 3) is [w]x.
@@ -22,7 +27,7 @@ _SKEW[2, 1] = _SKEW[0, 5] = _SKEW[1, 6] = -1.0
 _SKEW[1, 2] = _SKEW[2, 3] = _SKEW[0, 7] = 1.0
 
 
-def rotation_elements(roll, pitch, yaw):
+def rotation_elements(roll: float, pitch: float, yaw: float) -> tuple[float, ...]:
     """The nine elements of R = Rz(yaw) Ry(pitch) Rx(roll), row by row, as Python floats
     (NaN if an angle is not finite): for code that works cable by cable."""
     try:
@@ -36,13 +41,13 @@ def rotation_elements(roll, pitch, yaw):
             -sp, cp * sr, cp * cr)
 
 
-def rotation_matrix(roll, pitch, yaw):
+def rotation_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
     """R = Rz(yaw) Ry(pitch) Rx(roll), ndarray shape (3, 3); angles in rad (NaN if not finite)."""
     # One flat tuple: half the cost of nested lists on a per-message path.
     return np.array(rotation_elements(roll, pitch, yaw)).reshape(3, 3)
 
 
-def rotation_and_derivatives(roll, pitch, yaw):
+def rotation_and_derivatives(roll: float, pitch: float, yaw: float) -> FloatArray:
     """R and its derivatives with respect to roll, pitch and yaw.
 
     Returns
@@ -72,7 +77,8 @@ def rotation_and_derivatives(roll, pitch, yaw):
     ])
 
 
-def rotate_each(rotation, points):
+def rotate_each(rotation: Sequence[float],
+                points: Iterable[Sequence[float]]) -> list[tuple[float, float, float]]:
     """R b_i for R's nine elements row by row (:func:`rotation_elements`) and each b_i of
     ``points`` (triples of floats, m), as a list of triples of Python floats (m): the arms
     of the attachment points, for code that works cable by cable."""
@@ -81,19 +87,20 @@ def rotate_each(rotation, points):
              r20 * x + r21 * y + r22 * z) for x, y, z in points]
 
 
-def rotate(rotation, x, y, z):
+def rotate(rotation: Sequence[float], x: float, y: float,
+           z: float) -> tuple[float, float, float]:
     """R b for R's nine elements row by row and b = (x, y, z), as three Python floats
     (:func:`rotate_each` of one point)."""
     return rotate_each(rotation, ((x, y, z),))[0]
 
 
-def rotate_points(points, rotation):
+def rotate_points(points: ArrayLike, rotation: FloatArray) -> FloatArray:
     """R b_i for each row b_i of ``points`` (shape (k, 3), platform frame) and R (3, 3),
     shape (k, 3), base frame."""
     return np.asarray(points, dtype=float) @ rotation.T
 
 
-def rotation_vector_matrix(theta):
+def rotation_vector_matrix(theta: ArrayLike) -> FloatArray:
     """exp([theta]x) (Rodrigues), ndarray shape (3, 3); theta in rad, shape (3,)."""
     theta = np.asarray(theta, dtype=float)
     angle = math.sqrt(float(theta @ theta))
@@ -103,14 +110,14 @@ def rotation_vector_matrix(theta):
     return _I3 + (math.sin(angle) / angle) * k + ((1.0 - math.cos(angle)) / angle ** 2) * (k @ k)
 
 
-def euler_angles(rotation):
+def euler_angles(rotation: FloatArray) -> tuple[float, float, float]:
     """(roll, pitch, yaw) of R = Rz(yaw) Ry(pitch) Rx(roll), rad."""
     return (math.atan2(rotation[2, 1], rotation[2, 2]),
             math.asin(max(-1.0, min(1.0, -rotation[2, 0]))),
             math.atan2(rotation[1, 0], rotation[0, 0]))
 
 
-def quaternion_matrix(q):
+def quaternion_matrix(q: Iterable[float]) -> FloatArray:
     """Rotation matrix of a quaternion (x, y, z, w), ndarray (3, 3) (normalized first)."""
     x, y, z, w = (float(v) for v in q)
     n = math.sqrt(x * x + y * y + z * z + w * w)
@@ -121,10 +128,11 @@ def quaternion_matrix(q):
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
-def matrix_quaternion(rotation):
+def matrix_quaternion(rotation: ArrayLike) -> FloatArray:
     """Quaternion (x, y, z, w) of a rotation matrix, w >= 0, ndarray (4,)."""
     r = np.asarray(rotation, dtype=float)
     trace = r[0, 0] + r[1, 1] + r[2, 2]
+    q: list[float] | FloatArray
     if trace > 0.0:
         s = 2.0 * math.sqrt(trace + 1.0)
         q = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, s / 4]
@@ -141,7 +149,8 @@ def matrix_quaternion(rotation):
     return -q if q[3] < 0 else q
 
 
-def euler_to_quaternion(roll, pitch, yaw):
+def euler_to_quaternion(roll: float, pitch: float,
+                        yaw: float) -> tuple[float, float, float, float]:
     """ZYX Euler angles (rad) -> unit quaternion (x, y, z, w)."""
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
@@ -150,7 +159,8 @@ def euler_to_quaternion(roll, pitch, yaw):
             cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
 
 
-def quaternion_to_euler(x, y, z, w):
+def quaternion_to_euler(x: float, y: float, z: float,
+                        w: float) -> tuple[float, float, float]:
     """Unit quaternion (x, y, z, w) -> ZYX Euler angles (roll, pitch, yaw), rad."""
     norm = math.sqrt(x * x + y * y + z * z + w * w)
     x, y, z, w = x / norm, y / norm, z / norm, w / norm

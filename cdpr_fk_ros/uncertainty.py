@@ -55,12 +55,21 @@ never changes what the next solve does. The pose block is in m and rad over [x, 
 pitch, yaw] (Euler angles of the package's convention); tensions in N.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
 import math
+from typing import Any, Protocol, TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 from scipy.special import log_ndtr
 
-from .residual import slack_cables
+from .residual import CableResidual, slack_cables
+from .typing_ import ArrayLike, BoolArray, FloatArray
+
+if TYPE_CHECKING:
+    from .robot import Robot
 
 #: A cable is near the slack boundary when |tau_i| < NEAR_BOUNDARY sd(tau_i).
 NEAR_BOUNDARY = 4.0
@@ -73,7 +82,20 @@ EP_SWEEPS = 10
 EP_TOLERANCE = 1e-3
 
 
-def measurement_jacobian(problem, x, y, target, slack=()):
+class Solved(Protocol):
+    """What the covariance reads of a converged solve (a
+    :class:`cdpr_fk_ros.estimator.SolveResult`): ``solution``, the solver's unknowns y
+    (ndarray (n,)), and ``taut``, the active set (bool (m,))."""
+
+    @property
+    def solution(self) -> Any: ...
+
+    @property
+    def taut(self) -> Any: ...
+
+
+def measurement_jacobian(problem: CableResidual, x: FloatArray, y: FloatArray, target: FloatArray,
+                         slack: Sequence[int] = ()) -> FloatArray:
     """dr/dx, shape (rows, m + 6), the cables ``slack`` held slack: the residual is linear
     in the target, and the target in x, so all columns at once."""
     k = len(x)
@@ -83,7 +105,8 @@ def measurement_jacobian(problem, x, y, target, slack=()):
                                       np.broadcast_to(y, (k, len(y))), slack).T
 
 
-def _propagation(problem, y, x, target, slack):
+def _propagation(problem: CableResidual, y: FloatArray, x: FloatArray, target: FloatArray,
+                 slack: tuple[int, ...]) -> tuple[FloatArray, FloatArray, FloatArray]:
     """dy/dx, shape (n, m + 6), the cables ``slack`` held slack, and the residual and its
     Jacobian at y."""
     residual, jac = problem.evaluate(y, target, slack)
@@ -91,7 +114,8 @@ def _propagation(problem, y, x, target, slack):
             residual, jac)
 
 
-def solution_covariance(problem, result, x, measurement_covariance, boundary=True):
+def solution_covariance(problem: CableResidual, result: Solved, x: FloatArray,
+                        measurement_covariance: FloatArray, boundary: bool = True) -> FloatArray:
     """Covariance of [pose; tensions] of a converged solution (see the module docstring).
 
     Parameters
@@ -130,7 +154,8 @@ def solution_covariance(problem, result, x, measurement_covariance, boundary=Tru
     return 0.5 * (covariance + covariance.T)
 
 
-def taut_tensions(problem, result, x, target=None):
+def taut_tensions(problem: CableResidual, result: Solved, x: FloatArray,
+                  target: FloatArray | None = None) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Each cable's tension if it were taut, N, shape (m,), and its derivatives.
 
     The tension of a taut cable; for a slack one, the (negative) tension its length row
@@ -166,7 +191,8 @@ def taut_tensions(problem, result, x, target=None):
     return tau, -jac[:m, :6] / slope[:, None], -dr_dx[:m] / slope[:, None]
 
 
-def _truncated_moment(problem, result, x, target, dy_dx, measurement_covariance):
+def _truncated_moment(problem: CableResidual, result: Solved, x: FloatArray, target: FloatArray,
+                      dy_dx: FloatArray, measurement_covariance: FloatArray) -> FloatArray | None:
     """Second moment about the estimate of the truncated model (module docstring), of
     the solver's unknowns; None when no cable is near the slack boundary."""
     y = result.solution
@@ -194,7 +220,8 @@ def _truncated_moment(problem, result, x, target, dy_dx, measurement_covariance)
     return covariance + np.outer(offset, offset)
 
 
-def _truncated_gaussian(mean, covariance, components):
+def _truncated_gaussian(mean: FloatArray, covariance: FloatArray,
+                        components: npt.NDArray[np.intp]) -> tuple[FloatArray, FloatArray]:
     """Moment-matched Gaussian of N(mean, covariance) truncated to the ``components`` >= 0.
 
     Expectation propagation: each truncation is a site, a Gaussian factor on its component
@@ -235,12 +262,13 @@ def _truncated_gaussian(mean, covariance, components):
     return mean, covariance
 
 
-def standard_deviations(covariance):
+def standard_deviations(covariance: FloatArray) -> FloatArray:
     """One standard deviation of each value, ndarray shape (n,), from a covariance (n, n)."""
     return np.sqrt(np.maximum(np.diag(covariance), 0.0))
 
 
-def undetermined_tensions(robot, tensions, stddevs, ratio=UNDETERMINED_RATIO):
+def undetermined_tensions(robot: Robot, tensions: ArrayLike, stddevs: ArrayLike,
+                          ratio: float = UNDETERMINED_RATIO) -> BoolArray:
     """Cables whose tension the measurements do not determine.
 
     A tension is undetermined when its standard deviation exceeds ``ratio`` times the

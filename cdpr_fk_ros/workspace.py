@@ -33,16 +33,24 @@ model's answer for the measurement, and the trainer learns it. The share kept is
 (``WorkspaceSamples.audited``): only those say whether several equilibria were met.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 import math
 import time
+from typing import Any, TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import root
 
 from .kinematics import homogenized_wrench, wrench_matrix
-from .residual import GeometricoStaticResidual
+from .residual import CableResidual, GeometricoStaticResidual
 from .trajectory import _FREED, WORKSPACE_HEIGHTS, WORKSPACE_MARGIN, WORKSPACE_YAW
+from .typing_ import ArrayLike, BoolArray, FloatArray
+
+if TYPE_CHECKING:
+    from .estimator import Estimator
+    from .robot import Robot
 
 #: The first kept sample and every AUDIT_EVERY-th one after it are solved by the seed
 #: search (the lowest-energy equilibrium, and whether there were several); the others from
@@ -74,25 +82,25 @@ class WorkspaceSamples:
     seconds : float
     """
 
-    inputs: np.ndarray
-    solutions: np.ndarray
-    poses: np.ndarray
-    tensions: np.ndarray
-    multiple: np.ndarray
-    audited: np.ndarray
+    inputs: FloatArray
+    solutions: FloatArray
+    poses: FloatArray
+    tensions: FloatArray
+    multiple: BoolArray
+    audited: BoolArray
     tried: int
     seconds: float
 
-    def __len__(self):
+    def __len__(self) -> int:
         return len(self.inputs)
 
     @property
-    def kept_share(self):
+    def kept_share(self) -> float:
         """Kept / tried (0 when nothing was tried)."""
         return len(self.inputs) / self.tried if self.tried else 0.0
 
 
-def gravity_completion(robot, pose):
+def gravity_completion(robot: Robot, pose: ArrayLike) -> tuple[FloatArray, FloatArray, bool]:
     """:func:`cdpr_fk_ros.trajectory.gravity_equilibrium` with every cable taut (m <= 6), its
     statics those of the straight-cable residual (:class:`cdpr_fk_ros.residual.
     GeometricoStaticResidual`, cable by cable in Python floats, pulleys and the centre of
@@ -118,7 +126,7 @@ def gravity_completion(robot, pose):
     scale = -1.0 / math.sqrt(problem.mu)
     y = np.concatenate([pose, np.zeros(m)])
 
-    def unbalanced(z):
+    def unbalanced(z: FloatArray) -> FloatArray:
         y[free] = z[:k]
         y[6:] = z[k:]
         return problem.residual(y, target)[m:] * scale
@@ -130,7 +138,9 @@ def gravity_completion(robot, pose):
     return pose, solution.x[k:].copy(), success
 
 
-def candidate_measurement(robot, problem, pose, rng, fallback=True):
+def candidate_measurement(robot: Robot, problem: CableResidual, pose: FloatArray,
+                          rng: np.random.Generator,
+                          fallback: bool = True) -> tuple[FloatArray, FloatArray] | None:
     """Lengths (m, shape (m,)) that hold a pose near equilibrium under gravity, and that
     pose with its tensions, [pose; tensions] (m and rad, N; shape (6 + m,)); see the module
     docstring (steps 2-3). None when the pose cannot be reached (or, without ``fallback``,
@@ -138,7 +148,7 @@ def candidate_measurement(robot, problem, pose, rng, fallback=True):
     m = robot.m
     straight = robot.straight()
     share = robot.weight / m
-    tensions = None
+    tensions: FloatArray | None = None
     if m <= 6:
         # The straight cables' exact equilibrium, freeing roll and pitch (and yaw for 3).
         solved, t, success = gravity_completion(straight, pose)
@@ -169,9 +179,11 @@ def candidate_measurement(robot, problem, pose, rng, fallback=True):
     return lengths, np.concatenate([pose, tensions])
 
 
-def sample_workspace(estimator, count, rng=None, margin=WORKSPACE_MARGIN,
-                     heights=WORKSPACE_HEIGHTS, yaw=WORKSPACE_YAW, max_seconds=None,
-                     taut_only=False):
+def sample_workspace(estimator: Estimator, count: int, rng: np.random.Generator | None = None,
+                     margin: float = WORKSPACE_MARGIN,
+                     heights: tuple[float, float] = WORKSPACE_HEIGHTS,
+                     yaw: float = WORKSPACE_YAW, max_seconds: float | None = None,
+                     taut_only: bool = False) -> WorkspaceSamples:
     """Measurements over the workspace and their equilibria (module docstring).
 
     Parameters
@@ -208,34 +220,65 @@ def sample_workspace(estimator, count, rng=None, margin=WORKSPACE_MARGIN,
     width = high - low
     top = float(low[2])
     start = time.monotonic()
-    kept = []
+    kept: list[tuple[Any, ...]] = []
     tried = 0
     while len(kept) < count and tried < 200 * count:
         if max_seconds is not None and time.monotonic() - start > max_seconds:
             break
         tried += 1
-        pose = np.zeros(6)
-        pose[:2] = rng.uniform(low[:2] + margin * width[:2], high[:2] - margin * width[:2])
-        pose[2] = rng.uniform(*(np.array(heights) * top))
-        pose[5] = rng.uniform(-yaw, yaw)
-        candidate = candidate_measurement(robot, problem, pose, rng, fallback=not taut_only)
-        if candidate is None:
-            continue
-        lengths, start_y = candidate
-        estimator.reset()
-        if len(kept) % AUDIT_EVERY:
-            estimator.seed(start_y)
-        result = estimator.solve(lengths, gravity)
-        if not result.converged or (taut_only and not result.taut.all()) or \
-                not 0.0 < result.pose[2] < top or np.abs(result.pose[3:5]).max() > 1.0:
-            continue
-        kept.append((np.concatenate([lengths, gravity]), result.solution.copy(),
-                     result.pose.copy(), result.tensions.copy(), result.solutions > 1,
-                     result.recovered))
+        pose = _draw_pose(rng, low, high, width, top, margin, heights, yaw)
+        sample = _try(estimator, robot, problem, pose, rng, gravity, top, taut_only,
+                      bool(len(kept) % AUDIT_EVERY))
+        if sample is not None:
+            kept.append(sample)
     estimator.reset()
     if not kept:
         raise ValueError(f'found 0 of {count} stable, plausible equilibria in the workspace '
                          f'in {tried} tries')
+    return _samples(kept, tried, start)
+
+
+def _draw_pose(rng: np.random.Generator, low: FloatArray, high: FloatArray, width: FloatArray,
+               top: float, margin: float, heights: tuple[float, float],
+               yaw: float) -> FloatArray:
+    """A try's pose (module docstring, step 1), shape (6,): x, y in the exit points' box
+    [low, high] (``width`` = high - low) less ``margin`` of its width on each side, z
+    within ``heights`` of ``top`` (the lowest exit point's height), yaw within +/- ``yaw``,
+    level."""
+    pose = np.zeros(6)
+    pose[:2] = rng.uniform(low[:2] + margin * width[:2], high[:2] - margin * width[:2])
+    pose[2] = rng.uniform(*(np.array(heights) * top))
+    pose[5] = rng.uniform(-yaw, yaw)
+    return pose
+
+
+def _try(estimator: Estimator, robot: Robot, problem: CableResidual, pose: FloatArray,
+         rng: np.random.Generator, gravity: FloatArray, top: float, taut_only: bool,
+         seeded: bool) -> tuple[Any, ...] | None:
+    """One try from a drawn pose (module docstring, steps 2-4): the sample (its input,
+    solution, pose, tensions, whether several equilibria were met and whether it was
+    audited), or None when it is not kept. ``seeded``: solved from the pose and tensions
+    it was drawn at, else by a cold start."""
+    candidate = candidate_measurement(robot, problem, pose, rng, fallback=not taut_only)
+    if candidate is None:
+        return None
+    lengths, start_y = candidate
+    estimator.reset()
+    if seeded:
+        estimator.seed(start_y)
+    result = estimator.solve(lengths, gravity)
+    # Kept: converged, every cable taut if taut_only, 0 < z < top, |roll|, |pitch| <= 1.
+    if not result.converged or (taut_only and not result.taut.all()) or \
+            not 0.0 < result.pose[2] < top or np.abs(result.pose[3:5]).max() > 1.0:
+        return None
+    return (np.concatenate([lengths, gravity]), result.solution.copy(), result.pose.copy(),
+            result.tensions.copy(), result.solutions > 1, result.recovered)
+
+
+def _samples(kept: list[tuple[Any, ...]], tried: int, start: float) -> WorkspaceSamples:
+    """The kept samples (per sample its input, solution, pose, tensions, whether several
+    equilibria were met and whether it was audited) as :class:`WorkspaceSamples`, after
+    ``tried`` tries that began at ``start`` (``time.monotonic()``, s)."""
     inputs, solutions, poses, tensions, multiple, audited = (np.array(c) for c in zip(*kept))
     return WorkspaceSamples(inputs, solutions, poses, tensions, multiple.astype(bool),
                             audited.astype(bool), tried, time.monotonic() - start)

@@ -41,7 +41,6 @@ PENDING_FILES = {'catenary', 'catenary_pulley', 'dynamics', 'equilibrium', 'esti
 LONG_PENDING = {
     'catenary_pulley.pulley_catenary_span',
     'dynamics.inertial_wrench',
-    'equilibrium.relax',
     'estimator.Estimator.solve',
     'estimator.Estimator._solve_active',
     'robot.robot_from_parameters',
@@ -53,7 +52,6 @@ LONG_PENDING = {
     'train.main',
     'ufknn.UFKNNEstimator.__init__',
     'ufknn.UFKNNEstimator._newton',
-    'workspace.sample_workspace',
 }
 
 

@@ -10,8 +10,10 @@ from conftest import ROOT
 
 PACKAGE = ROOT / 'cdpr_fk_ros'
 #: The core's modules annotated throughout (public and private functions, class attributes).
-STRICT_CORE = ('columns', 'csvio', 'dynamics', 'learned', 'motion', 'pathfile', 'robot',
-               'sensors', 'trajectory', 'typing_')
+STRICT_CORE = ('admissibility', 'branches', 'cable_models', 'catenary', 'columns', 'csvio',
+               'dynamics', 'equilibrium', 'fusion', 'kinematics', 'learned', 'motion',
+               'pathfile', 'pulley', 'residual', 'robot', 'rotation', 'sensors', 'trajectory',
+               'typing_', 'uncertainty', 'workspace')
 
 
 def strict_modules():
