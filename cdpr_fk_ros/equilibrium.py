@@ -172,9 +172,7 @@ def straight_stiffness(cables: Sequence[tuple[float, ...]],
     """
     rows: list[float] = []
     weights: list[float] = []
-    turn = [0.0] * 9
-    if load is not None:
-        _add_pull(turn, *load)
+    pulls: list[tuple[float, ...]] = []
     for cable in cables:
         ax, ay, az, ux, uy, uz, length = cable[:7]
         k, t = cable[-2:]
@@ -190,8 +188,8 @@ def straight_stiffness(cables: Sequence[tuple[float, ...]],
             c = t / length
             rows += _d_rows(ax, ay, az)
             weights += ((k if t > 0.0 else 0.0) - c, c, c, c)
-        _add_pull(turn, t * ux, t * uy, t * uz, ax, ay, az)
-    return _hessian(rows, weights, turn)
+        pulls.append((t * ux, t * uy, t * uz, ax, ay, az))
+    return _hessian(rows, weights, pulls, load)
 
 
 def _d_rows(ax: float, ay: float, az: float) -> tuple[float, ...]:
@@ -201,27 +199,25 @@ def _d_rows(ax: float, ay: float, az: float) -> tuple[float, ...]:
             0.0, 0.0, 1.0, ay, -ax, 0.0)
 
 
-def _add_pull(turn: list[float], cx: float, cy: float, cz: float, ax: float, ay: float,
-              az: float) -> None:
-    """turn += c (R b)^T, row by row (a list of 9 floats)."""
-    turn[0] += cx * ax
-    turn[1] += cx * ay
-    turn[2] += cx * az
-    turn[3] += cy * ax
-    turn[4] += cy * ay
-    turn[5] += cy * az
-    turn[6] += cz * ax
-    turn[7] += cz * ay
-    turn[8] += cz * az
-
-
-def _hessian(rows: list[float], weights: list[float], turn: list[float]) -> FloatArray:
+def _hessian(rows: list[float], weights: list[float], pulls: list[tuple[float, ...]],
+             load: tuple[float, ...] | None) -> FloatArray:
     """sum_k weights_k g_k g_k^T over the rows g_k (a flat list of 6 floats each), plus the
-    arms' own turn (p + p^T) / 2 - tr(p) I in the rotation block, p = ``turn`` (9 floats,
-    row by row)."""
+    arms' own turn (p + p^T) / 2 - tr(p) I in the rotation block, p = sum c (R b)^T over the
+    ``pulls`` (c, R b) (six floats each) and the ``load`` (one more, or None): what every
+    cable model's stiffness form shares."""
     matrix = np.array(rows).reshape(-1, 6)
     hess = (matrix.T * np.array(weights)) @ matrix
-    p00, p01, p02, p10, p11, p12, p20, p21, p22 = turn
+    p00 = p01 = p02 = p10 = p11 = p12 = p20 = p21 = p22 = 0.0
+    for cx, cy, cz, ax, ay, az in pulls if load is None else [load] + pulls:
+        p00 += cx * ax
+        p01 += cx * ay
+        p02 += cx * az
+        p10 += cy * ax
+        p11 += cy * ay
+        p12 += cy * az
+        p20 += cz * ax
+        p21 += cz * ay
+        p22 += cz * az
     trace = p00 + p11 + p22
     hess[3:, 3:] += np.array((
         p00 - trace, 0.5 * (p01 + p10), 0.5 * (p02 + p20),
@@ -560,9 +556,7 @@ def catenary_stiffness(cables: Sequence[tuple[float, ...]],
     """
     rows: list[float] = []
     weights: list[float] = []
-    turn = [0.0] * 9
-    if load is not None:
-        _add_pull(turn, *load)
+    pulls: list[tuple[float, ...]] = []
     for ax, ay, az, ex, ey, rho, h, v, f00, f01, f11 in cables:
         det = f00 * f11 - f01 * f01
         a, b, c, t = f11 / det, f01 / det, f00 / det, h / rho
@@ -571,5 +565,5 @@ def catenary_stiffness(cables: Sequence[tuple[float, ...]],
                  ex, ey, 1.0, ay - az * ey, az * ex - ax, moment)
         rows += _d_rows(ax, ay, az)
         weights += (a - t - b, b, t, t, c - b)
-        _add_pull(turn, h * ex, h * ey, -v, ax, ay, az)
-    return _hessian(rows, weights, turn)
+        pulls.append((h * ex, h * ey, -v, ax, ay, az))
+    return _hessian(rows, weights, pulls, load)

@@ -60,7 +60,8 @@ def _statics(sums: Sequence[float], scale: Sequence[float], target: FloatArray) 
 def slack_cables(taut: ArrayLike) -> tuple[int, ...]:
     """The active set as the residuals take it: the indices of the cables held slack
     (tuple of int) where ``taut`` (bool, shape (m,)) is False."""
-    flags = taut.tolist() if isinstance(taut, np.ndarray) else taut
+    flags: Sequence[bool] = taut.tolist() if isinstance(taut, np.ndarray) else \
+        list(taut)  # type: ignore[arg-type]
     return tuple(i for i, held in enumerate(flags) if not held)
 
 
@@ -74,20 +75,17 @@ class CableStates(NamedTuple):
     y : ndarray
         The unknowns it was computed at (not copied: do not change it in place).
     key : bytes
-        The straight model's pose bytes, the catenary's y and L0 bytes; b'' where the
-        residual has no value.
+        y's bytes and the target's lengths' bytes; b'' where the residual has no value.
     residual : ndarray
         r(y).
     cables : list of tuple, or None
-        Per cable its state (see the residual class); None where the residual has no value.
+        Per cable its state (the cable model's :meth:`spans`: it begins with the arm R b;
+        the catenary's holds its tensions at both ends); None where the residual has no
+        value.
     load : tuple, or None
         The weight's (pull, arm) for the stiffness forms; None with the centre of mass at P.
     slack : tuple of int
         The cables held slack.
-    platform_end, exit_end : list of float, or None
-        The catenary's tensions at its two ends, N.
-    crossed : dict, or None
-        Over pulleys, {cable: F_zH} (catenary).
     """
     y: FloatArray
     key: bytes
@@ -95,9 +93,6 @@ class CableStates(NamedTuple):
     cables: list[SpanState] | None
     load: tuple[float, ...] | None
     slack: tuple[int, ...] = ()
-    platform_end: list[float] | None = None
-    exit_end: list[float] | None = None
-    crossed: dict[int, float] | None = None
 
 
 class CableResidual:
