@@ -111,6 +111,35 @@ class Status(enum.Enum):
     FUSION_FAILED = 'fused solve failed'
 
 
+class Start(enum.Enum):
+    """Where the solve of a reported solution started (:attr:`SolveResult.start`)."""
+
+    #: Nothing was solved: the measurement was refused.
+    NONE = 'none'
+    #: The previous message's solution (the warm start).
+    WARM = 'warm start'
+    #: The energy descent from the previous pose, after the warm start failed.
+    RELAX = 'descent from the last pose'
+    #: The cold start's seed search (:meth:`Estimator._cold_start`).
+    SEEDS = 'seeds'
+    #: UFKNN: the learned map's predicted pose with the statics' tensions there.
+    LEARNED = 'learned prediction'
+    #: UFKNN: the energy descent from the learned map's predicted pose.
+    LEARNED_DESCENT = 'descent from the learned prediction'
+    #: UFKNN: a learned start checked by the seed search (where the trainer met several
+    #: equilibria), which found none lower: the learned start's solution stands.
+    LEARNED_CHECKED = 'learned prediction, checked by the seeds'
+    #: UFKNN: the seed search that checked a learned start reached its equilibrium: the
+    #: seeds' solve is reported.
+    LEARNED_SAME_SEED = 'seeds, the learned prediction\'s equilibrium'
+    #: UFKNN: the seed search that checked a learned start found a lower equilibrium.
+    LEARNED_LOWER_SEED = 'seeds, lower than the learned prediction'
+    #: UFKNN: Levenberg-Marquardt's solution, after the seeds failed.
+    LM = 'Levenberg-Marquardt re-seed'
+    #: With fusion: the last message's fused estimate, the square solve refused.
+    LAST_FUSED = 'last fused estimate'
+
+
 class MeasurementError(ValueError):
     """A measurement that cannot be solved; the message names the field and the value."""
 
@@ -198,6 +227,9 @@ class SolveResult:
         NO_EQUILIBRIUM: why the last seed's solution was refused.
     recovered_from : Status, or None
         A cold start after the warm start failed: the warm start's status.
+    start : Start
+        Where the solve of the reported solution started: the warm start, a descent, the
+        seeds, the learned map, ... (NONE: nothing was solved).
     cable_states : CableStates, or None
         The residual's cable states at ``solution`` when the solver computed them there
         (:meth:`cdpr_fk_ros.residual.GeometricoStaticResidual.states`), which the check and
@@ -232,6 +264,7 @@ class SolveResult:
     cause: object = None
     recovered_from: object = None
     cable_states: object = None
+    start: Start = Start.NONE
 
     def __post_init__(self):
         if self.exit_tensions is None:
@@ -463,7 +496,6 @@ class Estimator:
         self._swivel_references = swivel_references(robot.pulley_axes).tolist()
         self.last = None
         self.taut = np.ones(robot.m, dtype=bool)
-        self.stamp = None
         #: The branch watch (:mod:`cdpr_fk_ros.branches`); None: no watch.
         self.watch = BranchWatch(robot, mu)
         #: The equilibria the last cold start's search found, [(solution, taut)], lowest
@@ -525,6 +557,11 @@ class Estimator:
     def solve(self, lengths, wrench, stamp=None, readings=None):
         """Solve one measurement, warm-started from the previous good solution.
 
+        The phases, in order: validate (:meth:`_validate`), warm start (:meth:`_warm_start`,
+        which relaxes, :meth:`_relax`, when it fails), cold start (:meth:`_recover`), each
+        solve changing its active set (:meth:`_solve_active`), commit (:meth:`_commit`) and,
+        with optional sensors, the fusion step (:meth:`_fusion_step`).
+
         Parameters
         ----------
         lengths : array_like, shape (m,)
@@ -550,53 +587,108 @@ class Estimator:
             With NaN outputs and converged False for an invalid measurement.
         """
         start = time.perf_counter()
-        self.stamp = None if stamp is None else float(stamp)
+        stamp = None if stamp is None else float(stamp)
+        try:
+            x, covariance = self._validate(lengths, wrench, readings)
+        except MeasurementError as error:
+            return SolveResult.failed(self.robot.m, str(error))
+        target = self.problem.target(x)
+        result = None
+        if self.last is not None:
+            result = self._warm_start(target, x, stamp)
+        if result is None or not result.converged:
+            result = self._recover(result, target, x, stamp)
+        self._commit(result)
+        # The branch watch budgets its time as a share of the solves' (the fused solve's
+        # time is added below).
+        result.solve_time = time.perf_counter() - start
+        if result.converged and self.watch is not None:
+            self.watch.after(result, x, stamp, self.found_equilibria)
+        if readings is not None and self.fusion is not None and \
+                (covariance is not None or not readings.empty()):
+            result = self._fusion_step(result, x, wrench, readings, covariance)
+        result.solve_time = time.perf_counter() - start
+        return result
+
+    def _validate(self, lengths, wrench, readings):
+        """Phase 1, validate: the measurement (and the sensors' readings, with fusion) before
+        any work.
+
+        Returns
+        -------
+        x : ndarray, shape (m + 6,)
+            [lengths; wrench], the inertial wrench added with ``imu.use_acceleration``
+            (:meth:`_inertial`).
+        covariance : ndarray, shape (m + 6, m + 6), or None
+            This message's input covariance when the inertial wrench was added.
+
+        Raises
+        ------
+        MeasurementError
+            The message says which field, and its value.
+        """
         covariance = None
         try:
-            base_wrench = wrench
             if readings is not None and self.fusion is not None:
                 self.fusion.model.validate(readings)
                 wrench, covariance = self._inertial(wrench, readings)
             x = check_measurement(self.robot, lengths, wrench, self.max_length,
                                   self.max_wrench)
-        except (MeasurementError, ValueError) as error:
-            return SolveResult.failed(self.robot.m, str(error))
+        except ValueError as error:                 # MeasurementError is one too
+            raise MeasurementError(str(error)) from error
         lengths = x[:self.robot.m]
         # Cables all at least half the widest span long reach across every pair of exit
         # points: the pairs need checking only when one is shorter.
         if 2.0 * min(lengths.tolist()) < self._widest and \
                 (gap := self._span - (lengths[:, None] + lengths[None])).max() > 0.0:
             i, j = np.unravel_index(np.argmax(gap), gap.shape)
-            return SolveResult.failed(self.robot.m, (
+            raise MeasurementError(
                 f'lengths cannot both hold: {self.robot.cable_names[i]} ({lengths[i]:.6g} m) '
                 f'and {self.robot.cable_names[j]} ({lengths[j]:.6g} m) are too short to '
-                f'span their exit points'))
-        target = self.problem.target(x)
-        result = None
-        if self.last is not None:
-            result = self._solve_active(self.last, self.taut, target, x, warm=True)
-            if not result.converged:
-                # Before a cold start, descend the energy from the last pose: it bridges a
-                # change of taut cables or a long step that the solver's own steps did not.
-                m = self.robot.m
-                pose, tensions, steps = relax(self.robot, x[:m], x[m:], self.last[:6])
-                retry = self._solve_active(self.problem.unknowns(pose, tensions),
-                                           tensions > 0.0, target, x, warm=False)
-                if retry.converged:
-                    retry.iterations += result.iterations + steps
-                    result = retry
-                else:
-                    result.iterations += retry.iterations + steps
-            result.solutions = int(result.converged)
-        if result is None or not result.converged:
-            iterations = result.iterations if result is not None else 0
-            warm_failure = result.message if result is not None else ''
-            warm_status = result.status if result is not None else None
-            self.found_equilibria = []
-            result = self._cold_start(target, x, iterations)
-            if warm_failure and result.converged:
-                result.message = f'cold start after the warm start failed: {warm_failure}'
-                result.recovered_from = warm_status
+                f'span their exit points')
+        return x, covariance
+
+    def _warm_start(self, target, x, stamp):
+        """Phase 2, warm start: solve from the last solution with its active set; when that
+        fails, from the energy descent from the last pose (:meth:`_relax`)."""
+        result = self._solve_active(self.last, self.taut, target, x, warm=True, stamp=stamp)
+        result.start = Start.WARM
+        if not result.converged:
+            result = self._relax(result, target, x, stamp)
+        result.solutions = int(result.converged)
+        return result
+
+    def _relax(self, failed, target, x, stamp):
+        """Phase 3, relax: before a cold start, descend the energy from the last pose and
+        solve from there with the active set found there; it bridges a change of taut
+        cables or a long step that the solver's own steps did not. Returns that solve when
+        it converged, else the ``failed`` warm start, its iterations counting both."""
+        m = self.robot.m
+        pose, tensions, steps = relax(self.robot, x[:m], x[m:], self.last[:6])
+        retry = self._solve_active(self.problem.unknowns(pose, tensions), tensions > 0.0,
+                                   target, x, warm=False, stamp=stamp)
+        if retry.converged:
+            retry.iterations += failed.iterations + steps
+            retry.start = Start.RELAX
+            return retry
+        failed.iterations += retry.iterations + steps
+        return failed
+
+    def _recover(self, warm, target, x, stamp):
+        """Phase 4, cold start (:meth:`_cold_start`), with no warm start or after it failed
+        (``warm``, None: none was tried; its iterations count, and its message and status
+        say what the cold start recovered from)."""
+        iterations = warm.iterations if warm is not None else 0
+        self.found_equilibria = []
+        result = self._cold_start(target, x, iterations, stamp)
+        if warm is not None and warm.message and result.converged:
+            result.message = f'cold start after the warm start failed: {warm.message}'
+            result.recovered_from = warm.status
+        return result
+
+    def _commit(self, result):
+        """Phase 5, commit: the angles reported in their ranges; a converged solution becomes
+        the warm start of the next message (with a robot's pulleys, its swivel angles)."""
         roll, pitch, yaw = result.pose[3:].tolist()
         if (abs(roll) > math.pi or abs(yaw) > math.pi or abs(pitch) > math.pi / 2) and \
                 np.isfinite(result.pose).all():
@@ -611,14 +703,12 @@ class Estimator:
             if self.robot.has_pulleys:
                 result.swivel_angles = swivel_angles(self.robot, attachment_positions(
                     self.robot, result.pose), self._swivel_references)
-        # The branch watch budgets its time as a share of the solves' (the fused solve's
-        # time is added below).
-        result.solve_time = time.perf_counter() - start
-        if result.converged and self.watch is not None:
-            self.watch.after(result, x, self.stamp, self.found_equilibria)
-        fused = readings is not None and self.fusion is not None and \
-            (covariance is not None or not readings.empty())
-        if fused and not result.converged and self.fusion.last_estimate() is not None:
+
+    def _fusion_step(self, result, x, wrench, readings, covariance):
+        """Phase 6, with optional sensors: the fused estimate from the square solve's
+        ``result`` (:meth:`_fuse`); ``wrench`` is the message's, before any inertial wrench,
+        ``covariance`` the message's input covariance (None: the fusion's own)."""
+        if not result.converged and self.fusion.last_estimate() is not None:
             # The square solve of faulty inputs may be refused (a slipped encoder makes a
             # tension implausible) where the readings still fix the pose: fuse from the last
             # message's fused estimate.
@@ -627,16 +717,16 @@ class Estimator:
             result = SolveResult(y[:6].copy(), y[6:6 + self.robot.m].copy(), refused.loss,
                                  refused.iterations, True, solution=y.copy(), taut=taut.copy(),
                                  message=f'fused from the last estimate: the square solve '
-                                         f'was refused: {refused.message}')
-        if result.converged and fused:
+                                         f'was refused: {refused.message}',
+                                 start=Start.LAST_FUSED)
+        if result.converged:
             inertial = covariance is not None
             self._fuse(result, x, readings, covariance, track=not inertial)
             if inertial and result.converged:
                 # Once more with the inertial wrench at the fused orientation.
-                wrench, covariance = self._inertial(base_wrench, readings, result.pose)
+                wrench, covariance = self._inertial(wrench, readings, result.pose)
                 x = np.concatenate([x[:self.robot.m], wrench])
                 self._fuse(result, x, readings, covariance)
-        result.solve_time = time.perf_counter() - start
         return result
 
     def _inertial(self, wrench, readings, pose=None):
@@ -693,60 +783,30 @@ class Estimator:
         # overflowed 1e308 would be refused too: no robot's unknowns come near that).
         return bool(loss <= self.loss_threshold) and math.isfinite(np.add.reduce(y))
 
-    def _solve_active(self, y0, taut, target, x, warm):
+    def _solve_active(self, y0, taut, target, x, warm, stamp=None):
         """Solve from y0 with the active set ``taut``, changing it until it is consistent.
 
         A taut cable found pulling with a negative tension is dropped (the most negative
         first) and a slack cable whose ends are found farther apart than its length is taken
-        back; the system is re-solved from the last solution each time. A solve that fails
-        with a taut cable pushing (a negative tension, often the sign of a cable gone slack
-        far from y0) drops that cable too, and starts again from y0; a slack cable whose
-        ends are already too far apart at y0 is taken back before the first solve. The
-        solution of a consistent set then goes through :meth:`_check`.
+        back (:meth:`_flip`); the system is re-solved from the last solution each time. A
+        solve that fails with a taut cable pushing (a negative tension, often the sign of a
+        cable gone slack far from y0) drops that cable too, and starts again from y0; a
+        slack cable whose ends are already too far apart at y0 is taken back before the
+        first solve (:meth:`_take_back`). The solution of a consistent set then goes through
+        :meth:`_check`. ``stamp`` is the measurement's (s, or None), for the solver.
         """
-        m = self.robot.m
-        # A cable model without slack cables (the catenary) keeps every cable taut.
-        taut = np.array(taut, dtype=bool) | (not self.problem.models_slack)
-        if not taut.all():
-            y0 = np.array(y0, dtype=float)
-            back = ~taut & (elongated_lengths(self.robot, y0[:6]) - x[:m] > SLACK_TOLERANCE)
-            if back.any():
-                taut = taut | back
-                y0[6:][back] = 0.05 * self.robot.weight / m
-                warm = False
+        taut, y0, warm = self._take_back(y0, taut, x, warm)
         seen = [taut]
         iterations = 0
         while True:
-            result = self._solve_from(y0, target, x, warm, slack_cables(taut))
+            result = self._solve_from(y0, target, x, warm, slack_cables(taut), stamp=stamp)
             iterations += result.iterations
             result.taut = taut
             result.solution = result.solution.copy()
             result.tensions, result.exit_tensions = self.problem.tensions(
                 result.solution, x, result.cable_states)
-            pulls = self.problem.pulls(result.solution)
-            all_taut = bool(taut.all())
-            pushing = bool((pulls if all_taut else pulls[taut]).min(initial=0.0) < 0.0)
-            if not result.converged and not (pushing and self.problem.models_slack
-                                             and np.isfinite(result.y).all()):
-                break
-            flip = None
-            if pushing:
-                flip = int(np.argmin(np.where(taut, pulls, np.inf)))
-            elif not all_taut:
-                excess = np.where(taut, -np.inf,
-                                  elongated_lengths(self.robot, result.pose) - x[:m])
-                if excess.max() > SLACK_TOLERANCE:
-                    flip = int(np.argmax(excess))
-            if flip is not None and not self.problem.models_slack:
-                result.refuse(Status.ACTIVE_SET,
-                              f'{self.robot.cable_names[flip]} would be slack: slack cables '
-                              'are not modelled with robot.cable_model catenary')
-                break
+            flip = self._flip(result, x)
             if flip is None:
-                if not all_taut:
-                    result.tensions = np.where(taut, result.tensions, 0.0)
-                    result.exit_tensions = np.where(taut, result.exit_tensions, 0.0)
-                self._check(result, x)
                 break
             taut = taut.copy()
             taut[flip] = not taut[flip]
@@ -757,10 +817,58 @@ class Estimator:
             seen.append(taut)
             y0 = result.solution if result.converged else np.array(y0, dtype=float)
             # A dropped cable restarts at 0 N, a cable taken back at 5 % of its share.
-            y0[6 + flip] = 0.0 if not taut[flip] else 0.05 * self.robot.weight / m
+            y0[6 + flip] = 0.0 if not taut[flip] else 0.05 * self.robot.weight / self.robot.m
             warm = False
         result.iterations = iterations
         return result
+
+    def _take_back(self, y0, taut, x, warm):
+        """The active set a solve from y0 starts with: every cable taut for a model without
+        slack cables (the catenary), and a slack cable whose ends are farther apart at y0
+        than its length taken back, at 5 % of its share of the weight (y0 is then copied,
+        and no longer the warm start). Returns (taut, y0, warm)."""
+        m = self.robot.m
+        taut = np.array(taut, dtype=bool) | (not self.problem.models_slack)
+        if not taut.all():
+            y0 = np.array(y0, dtype=float)
+            back = ~taut & (elongated_lengths(self.robot, y0[:6]) - x[:m] > SLACK_TOLERANCE)
+            if back.any():
+                taut = taut | back
+                y0[6:][back] = 0.05 * self.robot.weight / m
+                warm = False
+        return taut, y0, warm
+
+    def _flip(self, result, x):
+        """The cable whose state the active set changes after the solve ``result`` (its
+        ``taut`` the set solved), or None when the set is settled: the solve failed with no
+        cable pushing, a catenary cable would be slack (refused), or the set is consistent:
+        the solution then goes through :meth:`_check`, a slack cable's tensions set to 0."""
+        taut = result.taut
+        pulls = self.problem.pulls(result.solution)
+        all_taut = bool(taut.all())
+        pushing = bool((pulls if all_taut else pulls[taut]).min(initial=0.0) < 0.0)
+        if not result.converged and not (pushing and self.problem.models_slack
+                                         and np.isfinite(result.y).all()):
+            return None
+        flip = None
+        if pushing:
+            flip = int(np.argmin(np.where(taut, pulls, np.inf)))
+        elif not all_taut:
+            excess = np.where(taut, -np.inf,
+                              elongated_lengths(self.robot, result.pose) - x[:self.robot.m])
+            if excess.max() > SLACK_TOLERANCE:
+                flip = int(np.argmax(excess))
+        if flip is not None and not self.problem.models_slack:
+            result.refuse(Status.ACTIVE_SET,
+                          f'{self.robot.cable_names[flip]} would be slack: slack cables '
+                          'are not modelled with robot.cable_model catenary')
+            return None
+        if flip is None:
+            if not all_taut:
+                result.tensions = np.where(taut, result.tensions, 0.0)
+                result.exit_tensions = np.where(taut, result.exit_tensions, 0.0)
+            self._check(result, x)
+        return flip
 
     def _names(self, mask):
         names = [self.robot.cable_names[i] for i in np.flatnonzero(mask)]
@@ -811,7 +919,7 @@ class Estimator:
         if result.inadmissible is not None:
             result.refuse(Status.INADMISSIBLE, result.inadmissible.message)
 
-    def _cold_start(self, target, x, iterations):
+    def _cold_start(self, target, x, iterations, stamp=None):
         """Find the stable equilibria from the seeds; report the lowest in energy.
 
         Each seed of :func:`seed_guesses` (SEED_ORIENTATIONS, then WIDE_ORIENTATIONS) is
@@ -832,7 +940,7 @@ class Estimator:
         """
         robot = self.robot
         m = robot.m
-        search = drain(self._equilibria(target, x))
+        search = drain(self._equilibria(target, x, stamp=stamp))
         iterations += search.iterations
         found = search.found
         if not found:
@@ -847,7 +955,8 @@ class Estimator:
             best = found[0][0]
             if best is not search.last:
                 # The estimator's state (UFKNN's network) holds the last solve: redo this one.
-                best = self._solve_active(best.solution, best.taut, target, x, warm=False)
+                best = self._solve_active(best.solution, best.taut, target, x, warm=False,
+                                          stamp=stamp)
             best.solutions = len(found)
             self.found_equilibria = [(entry[0].solution.copy(), entry[0].taut.copy())
                                      for entry in found]
@@ -855,9 +964,10 @@ class Estimator:
             best.energy_gap = search.energy_gap
         best.iterations = iterations
         best.recovered = True
+        best.start = Start.SEEDS
         return best
 
-    def _equilibria(self, target, x, orientations=None):
+    def _equilibria(self, target, x, orientations=None, stamp=None):
         """The cold start's search, one piece of work per step (a generator).
 
         Yields None after each relax chunk and each solve, so that a caller can spread the
@@ -881,7 +991,8 @@ class Estimator:
                     break
             if known is None:
                 result = self._solve_active(self.problem.unknowns(pose, tensions),
-                                            tensions > 0.0, target, x, warm=False)
+                                            tensions > 0.0, target, x, warm=False,
+                                            stamp=stamp)
                 search.iterations += result.iterations
                 search.last = result
                 yield
@@ -921,10 +1032,11 @@ class Estimator:
                 return entry
         return None
 
-    def _solve_from(self, y0, target, x, warm, slack=()):
+    def _solve_from(self, y0, target, x, warm, slack=(), stamp=None):
         """Solve from y0 for input x = [lengths; wrench]; return a SolveResult.
 
         ``warm`` says whether y0 is the previous solution; ``slack`` the cables held slack
-        (:func:`cdpr_fk_ros.residual.slack_cables`); solve_time is set by solve.
+        (:func:`cdpr_fk_ros.residual.slack_cables`); ``stamp`` the measurement's time (s, or
+        None); solve_time is set by solve.
         """
         raise NotImplementedError

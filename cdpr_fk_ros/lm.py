@@ -44,7 +44,7 @@ class LMEstimator(Estimator):
         self.tolerance = float(tolerance)
         self.max_evaluations = int(max_evaluations)
 
-    def _solve_from(self, y0, target, x, warm, slack=()):
+    def _solve_from(self, y0, target, x, warm, slack=(), stamp=None):
         problem = self.problem
         if not np.all(np.isfinite(y0)):
             return SolveResult(y0[:6], y0[6:], np.inf, 0, False, message='seed not finite',

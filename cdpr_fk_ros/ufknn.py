@@ -26,6 +26,7 @@ The network's own output for a new input, before any update there, is returned a
 ``SolveResult.prediction``: the report compares it with reusing the previous solution.
 """
 
+from dataclasses import dataclass
 import math
 
 import numpy as np
@@ -34,7 +35,7 @@ from scipy.linalg.lapack import dgesv, dgetrf, dgetrs, dpotrf, dpotrs
 from scipy.special import expit
 
 from .equilibrium import potential_energy, relax
-from .estimator import Estimator, SAME_EQUILIBRIUM, SolveResult
+from .estimator import Estimator, SAME_EQUILIBRIUM, SolveResult, Start
 from .kinematics import statics_tensions
 from .learned import LEARNED_ITERATIONS, LearnedSites
 from .lm import LMEstimator
@@ -55,6 +56,38 @@ SATURATION = 0.02
 SATURATED_SHARE = 0.25
 #: ... and, within a solve, when the corrector has taken this many updates.
 ANCHOR_ITERATIONS = 10
+#: The predictor's candidates (each extrapolation order, and the learned map's) are scored
+#: on every SCORE_EVERY-th predicted solve only (see UFKNNEstimator._score_candidates):
+#: scoring solves one more linear system per order, as much work as the rest of a
+#: converged warm solve's bookkeeping, and the scores change slowly.
+SCORE_EVERY = 4
+#: A score is an exponential mean of the log error: each new error weighs this much (the
+#: last few scorings, about 1 / SCORE_SMOOTHING, make it).
+SCORE_SMOOTHING = 0.3
+#: Added to an error before its log, so that an exact prediction scores finitely.
+SCORE_FLOOR = 1e-30
+#: A learned map that just served a cold start starts this far (log error) below the best
+#: order's score: the warm solves take its candidate first, until the scores say otherwise.
+LEARNED_HEAD_START = 1.0
+#: The corrector keeps its Jacobian (chord steps) while each update lowers the loss by at
+#: least this factor (a hundredfold, as Newton's steps do near a root); otherwise the
+#: Jacobian is evaluated afresh at the next update.
+CHORD_DECREASE = 1e-2
+#: The corrector's Levenberg-Marquardt damping, once even a fresh Newton step failed to
+#: lower the loss: it starts at FIRST_DAMPING, grows DAMPING_INCREASE-fold at each failed
+#: update (beyond MAX_DAMPING the solve gives up), and shrinks DAMPING_DECREASE-fold at
+#: each successful one, until at or below MIN_DAMPING it is dropped (Newton steps again);
+#: a damped step uses at least MIN_DAMPING.
+FIRST_DAMPING = 1e-3
+DAMPING_INCREASE = 10.0
+DAMPING_DECREASE = 0.1
+MIN_DAMPING = 1e-6
+MAX_DAMPING = 1e12
+#: From a seed (not a warm start), a full step may leap to another root of the equations
+#: (an unstable equilibrium): an update moves the platform at most COLD_STEP_POSITION (m)
+#: along each axis and turns it at most COLD_STEP_ANGLE (rad) per Euler angle.
+COLD_STEP_POSITION = 0.05
+COLD_STEP_ANGLE = 0.1
 #: Solves over which the diagnostics' iteration averages are taken (exponential means).
 RECENT_SOLVES, BASELINE_SOLVES = 50, 1000
 # Polynomial extrapolation one step ahead from the last n equally spaced samples, newest
@@ -230,6 +263,58 @@ class Network:
         return kernel
 
 
+def _check_settings(hidden, alpha, max_iterations, tolerances):
+    """Refuse UFKNNEstimator settings out of range (ValueError, naming the setting)."""
+    if int(hidden) < 1:
+        raise ValueError(f'hidden must be >= 1, got {hidden!r}')
+    if not (alpha > 0 and math.isfinite(alpha)):
+        raise ValueError(f'alpha must be finite and > 0, got {alpha!r}')
+    if int(max_iterations) < 1:
+        raise ValueError(f'max_iterations must be >= 1, got {max_iterations!r}')
+    if not all(t > 0 and math.isfinite(t) for t in tolerances):
+        raise ValueError(f'tolerances must be finite and > 0, got {tolerances!r}')
+
+
+def _damped_step(jac, residual, damping):
+    """The Levenberg-Marquardt step (J^T J + damping diag(J^T J)) dy = J^T r."""
+    lhs = jac.T @ jac
+    lhs.flat[::len(lhs) + 1] *= 1.0 + damping
+    return dgesv(lhs, jac.T @ residual)[2]
+
+
+def _bounded_step(step):
+    """``step`` scaled down to move at most COLD_STEP_POSITION (m) and COLD_STEP_ANGLE
+    (rad) per component."""
+    return step / max(1.0, np.abs(step[:3]).max() / COLD_STEP_POSITION,
+                      np.abs(step[3:6]).max() / COLD_STEP_ANGLE)
+
+
+@dataclass(slots=True)
+class _Iterate:
+    """The point of a UFKNN solve: the network's normalized input ``xn`` (shape
+    (n_in + 1,)) and hidden activations there, its output ``y`` (6 + m), the cable states
+    at y with their ``residual`` and ``loss`` (``known``: evaluated at this y and not used
+    for a Jacobian yet), the weight updates so far, and the Cholesky factor of the tangent
+    kernel at xn once computed (None: not yet)."""
+
+    xn: np.ndarray
+    hidden: np.ndarray
+    y: np.ndarray
+    states: object = None
+    residual: object = None
+    loss: float = math.nan
+    known: bool = False
+    iterations: int = 0
+    kernel: object = None
+
+    def evaluate(self, problem, target, slack):
+        """The cable states, residual and loss at y."""
+        self.states = problem.states(self.y, target, slack)
+        self.residual = self.states.residual
+        self.loss = self.residual @ self.residual
+        self.known = True
+
+
 class UFKNNEstimator(Estimator):
     """Warm-started UFKNN forward geometrico-static estimator.
 
@@ -271,17 +356,10 @@ class UFKNNEstimator(Estimator):
         if loss_threshold is None:
             loss_threshold = PAPER_THRESHOLD if paper else 1e-12
         super().__init__(robot, mu, loss_threshold)
-        if int(hidden) < 1:
-            raise ValueError(f'hidden must be >= 1, got {hidden!r}')
-        if not (alpha > 0 and math.isfinite(alpha)):
-            raise ValueError(f'alpha must be finite and > 0, got {alpha!r}')
         if max_iterations is None:
             max_iterations = 100000 if paper else 30
-        if int(max_iterations) < 1:
-            raise ValueError(f'max_iterations must be >= 1, got {max_iterations!r}')
         tolerances = (position_tolerance, orientation_tolerance, tension_tolerance)
-        if not all(t > 0 and math.isfinite(t) for t in tolerances):
-            raise ValueError(f'tolerances must be finite and > 0, got {tolerances!r}')
+        _check_settings(hidden, alpha, max_iterations, tolerances)
         n_out = self.problem.n_unknowns
         self.tolerances = np.repeat(tolerances, [3, 3, n_out - 6]).astype(float)
         self.method = mode
@@ -290,35 +368,41 @@ class UFKNNEstimator(Estimator):
         self.alpha = float(alpha)
         self.max_iterations = int(max_iterations)
         self.seed_value = int(seed)
-        n_in = robot.m + 6
-        self.net = Network(n_in, n_out, self.hidden, np.random.default_rng(self.seed_value))
-        if not paper:
-            self.net.x_scale[:] = np.concatenate([
-                np.full(robot.m, robot.characteristic_length),
-                np.full(3, robot.weight), np.full(3, robot.weight * robot.characteristic_length)])
-            self.net.set_scale(np.concatenate([
-                np.full(3, robot.characteristic_length), np.ones(3),
-                np.full(n_out - 6, robot.weight / robot.m)]))
-        else:
-            # The paper's input w_e is homogenized: [f; tau / r] (Eq. 4), so the torques
-            # enter divided by r. Its unscaled inputs (lengths of metres, |f_z| = m_E g of
-            # tens of newtons) put W ~ N(0, 1/n) sigmoids deep in saturation (40-60 % of
-            # them on the paper's robot): each input's column starts divided by its typical
-            # size instead (the frame's half-width for lengths, m_E g for the wrench), so
-            # that the units start where they can learn. The rule itself is the paper's.
-            self.net.x_scale[robot.m + 3:] = robot.characteristic_length
-            spread = np.linalg.norm(robot.exit_points - robot.exit_points.mean(axis=0),
-                                    axis=1).mean()
-            self.net.weights /= np.concatenate([np.full(robot.m, max(1.0, spread)),
-                                                np.full(6, max(1.0, robot.weight))])
+        self.predictor = bool(predictor)
+        self.net = self._initial_network()
         # The state a fresh start has: what reset() and re-anchoring return to.
         self._fresh = {key: value.copy() for key, value in self.net.state().items()}
-        self._stash = None
-        self._saturated = 0.0
-        self._last_x = None
-        self.counters = dict.fromkeys(('solves', 'segments', 'anchors'), 0)
-        self._iterations = [math.nan, math.nan]          # recent and baseline means
-        self.trained = False
+        self._init_learned()
+        self._init_warm_state()
+
+    def _initial_network(self):
+        """The network before any solve: random W, zero B and V, and the input and output
+        scaling of the mode."""
+        robot, n_out = self.robot, self.problem.n_unknowns
+        net = Network(robot.m + 6, n_out, self.hidden, np.random.default_rng(self.seed_value))
+        if not self.paper:
+            net.x_scale[:] = np.concatenate([
+                np.full(robot.m, robot.characteristic_length),
+                np.full(3, robot.weight), np.full(3, robot.weight * robot.characteristic_length)])
+            net.set_scale(np.concatenate([
+                np.full(3, robot.characteristic_length), np.ones(3),
+                np.full(n_out - 6, robot.weight / robot.m)]))
+            return net
+        # The paper's input w_e is homogenized: [f; tau / r] (Eq. 4), so the torques
+        # enter divided by r. Its unscaled inputs (lengths of metres, |f_z| = m_E g of
+        # tens of newtons) put W ~ N(0, 1/n) sigmoids deep in saturation (40-60 % of
+        # them on the paper's robot): each input's column starts divided by its typical
+        # size instead (the frame's half-width for lengths, m_E g for the wrench), so
+        # that the units start where they can learn. The rule itself is the paper's.
+        net.x_scale[robot.m + 3:] = robot.characteristic_length
+        spread = np.linalg.norm(robot.exit_points - robot.exit_points.mean(axis=0),
+                                axis=1).mean()
+        net.weights /= np.concatenate([np.full(robot.m, max(1.0, spread)),
+                                       np.full(6, max(1.0, robot.weight))])
+        return net
+
+    def _init_learned(self):
+        """No learned map yet, and the learned cold starts' counters at 0."""
         # The map a trainer learned (cdpr_fk_ros.train): a Network of its own, apart from
         # the weights the warm solves move. A cold solve starts from its prediction.
         self.learned = None
@@ -334,6 +418,16 @@ class UFKNNEstimator(Estimator):
         self.learned_descents = 0
         self._learned_candidate = None
         self._learned_score = 0.0                # log error of late, like _scores
+
+    def _init_warm_state(self):
+        """What the warm solves carry: the predictor's history, its scores, the counters."""
+        n_out, n_in = self.problem.n_unknowns, self.robot.m + 6
+        self._stash = None
+        self._saturated = 0.0
+        self._last_x = None
+        self.counters = dict.fromkeys(('solves', 'segments', 'anchors'), 0)
+        self._iterations = [math.nan, math.nan]          # recent and baseline means
+        self.trained = False
         self._pending_seed = None
         self._factors = None
         self._solves = 0
@@ -348,9 +442,7 @@ class UFKNNEstimator(Estimator):
         self._order = 1
         self._scores = np.zeros(len(_EXTRAPOLATION))
         self._candidates = None
-        self.predictor = bool(predictor)
         self._lm = None
-        self._prediction = None
 
     # -- warm start -------------------------------------------------------------------
 
@@ -480,15 +572,14 @@ class UFKNNEstimator(Estimator):
 
     # -- solving ----------------------------------------------------------------------
 
-    def _solve_from(self, y0, target, x, warm, slack=()):
+    def _solve_from(self, y0, target, x, warm, slack=(), stamp=None):
         pending = self._pending_seed
         if not warm or not self.trained or pending is not None:
             self._fit_output(x, y0 if pending is None else pending)
             self._pending_seed = None
         saved = self.net.copy_weights()
         self._stash = None
-        result = self._train(x, target, warm, slack)
-        result.prediction = self._prediction
+        result, result.prediction = self._train(x, target, warm, slack, stamp)
         if not result.converged:
             # Never carry weights that failed into the next message.
             if self._stash is not None:
@@ -553,35 +644,27 @@ class UFKNNEstimator(Estimator):
                            iterations=iterations, converged=self._solved(y, loss),
                            message=message, solution=y, cable_states=states)
 
-    def _newton(self, x, target, warm, slack):
+    def _newton(self, x, target, warm, slack, stamp):
         """Second-order weight updates: Newton steps on y realized in weight space.
 
         Each corrector update chooses a step dy of the output, then changes the weights by
         the smallest amount whose first-order effect on y is dy: dtheta = dy/dtheta^T K^-1
         dy with the tangent kernel K (factorized once per measurement, when first needed).
-
-        Predictor: on a warm start the first update goes to the point that continues the
-        last solutions along the path: the polynomial extrapolation Y_c of up to six past
-        solutions (of the order that has predicted best of late), corrected to first order
-        for the measurement's departure from the extrapolated input T_c, i.e.
-        y_goal = Y_c - J^-1 (T - T_c), with the previous measurement's Jacobian. It moves
-        the output layer alone, which realizes the step exactly (y is linear in V). On a
-        densely sampled path the prediction may already be within tolerance: that is
-        checked with the previous Jacobian (its residual is the corrector's first otherwise).
-        Corrector: the Jacobian J = dr/dy is evaluated at the predicted point and Newton
-        steps dy = -J^-1 r are taken with it while the loss falls a hundredfold per step;
-        otherwise it is evaluated afresh, and if even a fresh step fails the steps are
-        damped (Levenberg-Marquardt) until one lowers the loss.
+        A warm solve starts with the predictor (:meth:`_predict`, with the learned map's
+        candidate, :meth:`_learned_goal`), which may already be within tolerance; the
+        corrector (:meth:`_correct`) goes on from there.
         Stop: when the loss is below threshold and the Newton step J^-1 r, the estimate
         of the remaining error, is within the tolerances in m, rad and N.
+
+        Returns
+        -------
+        (SolveResult, ndarray shape (6 + m,))
+            The result, and the network's own output at x before any update (its
+            prediction).
         """
-        net, problem = self.net, self.problem
-        xn = net.normalize(x)
-        hidden, y = net.forward(xn)
-        self._prediction = y
-        kernel = None
-        iterations = 0
-        known = False                   # the residual at y is known: only the Jacobian
+        xn = self.net.normalize(x)
+        hidden, y = self.net.forward(xn)
+        point = _Iterate(xn, hidden, y)
         self._candidates = self._learned_candidate = self._change = None
         # A jump (a re-home, a loop's return, a stream resumed elsewhere): the history
         # belongs to another segment, and extrapolating across the jump would predict
@@ -589,127 +672,166 @@ class UFKNNEstimator(Estimator):
         # the history restarts at this solution (see _converged). With a learned map its
         # candidate is the predictor's answer to a jump (when it has scored better).
         self._new_segment = warm and self._count > 1 and self.learned is None and \
-            self._jumped(target)
+            self._jumped(target, stamp)
         if self._new_segment:
             self._count = 1
             self.counters['segments'] += 1
         if warm and self._factors is not None and self.predictor and self._count:
-            # Extrapolations of every order the history allows; the one that has predicted
-            # best of late is used (high orders for smooth dense paths, low ones for noise).
-            count = self._count
-            times = None if self.stamp is None else self._times[:count].tolist()
-            if times is None or not all(map(math.isfinite, times)):
-                weights = _EXTRAPOLATION[:count, :count]      # no stamps: evenly spaced
-            else:
-                weights = extrapolation_weights(times, self.stamp)
-            count = len(weights)
-            self._candidates = weights @ self._history[:count]
-            past = self._candidates[min(self._order, count) - 1]
-            if self.learned is not None:
-                # The learned map is a candidate too, taken when it has predicted better
-                # of late than the best extrapolation (a sparse or jumpy path); it is
-                # evaluated then, and on the solves that score the candidates.
-                better = self._learned_score < self._scores[min(self._order, count) - 1]
-                if better or (self._solves + 1) % 4 == 0:
-                    learned = self.learned
-                    self._learned_candidate = np.concatenate([
-                        learned.forward(learned.normalize(x))[1], target])
-                    if better:
-                        past = self._learned_candidate
-            n = len(y)
-            # y_goal - y = (Y_c - y) - J^-1 (T - T_c); the output layer alone moves y there
-            # exactly (y is linear in V), so no tangent kernel is needed for this step.
-            step = (past[:n] - y) - dgetrs(*self._factors, problem.measurement_change(
-                target, past[n:], past[:n], slack))[0]
-            net.shift_output(hidden, step)
-            y = y + step
-            iterations = 1
-            self._solves += 1
-            # Checked with the previous Jacobian; when it falls short, its residual is the
-            # corrector's first (only the Jacobian is added there).
-            states = problem.states(y, target, slack)
-            residual = states.residual
-            loss = residual @ residual
-            if loss <= self.loss_threshold:
-                step = dgetrs(*self._factors, residual)[0]
-                if self._within_tolerances(step):
-                    # The predictor extrapolates the history: give it the step-refined point.
-                    return self._converged(states, target, iterations, warm, y - step, loss,
-                                           slack)
-            known = True
+            result = self._predict(point, x, target, slack, stamp)
+            if result is not None:
+                return result, y
+        return self._correct(point, x, target, warm, slack, stamp), y
+
+    def _predict(self, point, x, target, slack, stamp):
+        """The predictor: move ``point`` (an :class:`_Iterate`) to the point that continues
+        the last solutions along the path.
+
+        That is the polynomial extrapolation Y_c of up to six past solutions (of the order
+        that has predicted best of late, or the learned map's candidate), corrected to
+        first order for the measurement's departure from the extrapolated input T_c, i.e.
+        y_goal = Y_c - J^-1 (T - T_c), with the previous measurement's Jacobian. It moves
+        the output layer alone, which realizes the step exactly (y is linear in V). On a
+        densely sampled path the prediction may already be within tolerance: that is
+        checked with the previous Jacobian, and then the converged result is returned;
+        else None, and the residual there is the corrector's first.
+        """
+        # Extrapolations of every order the history allows; the one that has predicted
+        # best of late is used (high orders for smooth dense paths, low ones for noise).
+        count = self._count
+        times = None if stamp is None else self._times[:count].tolist()
+        if times is None or not all(map(math.isfinite, times)):
+            weights = _EXTRAPOLATION[:count, :count]      # no stamps: evenly spaced
+        else:
+            weights = extrapolation_weights(times, stamp)
+        count = len(weights)
+        self._candidates = weights @ self._history[:count]
+        past = self._candidates[min(self._order, count) - 1]
+        if self.learned is not None:
+            past = self._learned_goal(x, target, count, past)
+        y = point.y
+        n = len(y)
+        # y_goal - y = (Y_c - y) - J^-1 (T - T_c); the output layer alone moves y there
+        # exactly (y is linear in V), so no tangent kernel is needed for this step.
+        step = (past[:n] - y) - dgetrs(*self._factors, self.problem.measurement_change(
+            target, past[n:], past[:n], slack))[0]
+        self.net.shift_output(point.hidden, step)
+        point.y = y + step
+        point.iterations = 1
+        self._solves += 1
+        point.evaluate(self.problem, target, slack)
+        if point.loss <= self.loss_threshold:
+            step = dgetrs(*self._factors, point.residual)[0]
+            if self._within_tolerances(step):
+                # The predictor extrapolates the history: give it the step-refined point.
+                return self._converged(point.states, target, point.iterations, True,
+                                       point.y - step, point.loss, slack, stamp)
+        return None
+
+    def _learned_goal(self, x, target, count, past):
+        """The learned candidate: the learned map's output at x, with the target, is the
+        predictor's goal instead of the extrapolation ``past`` (that of the best of the
+        ``count`` orders) when it has predicted better of late (a sparse or jumpy path).
+        It is evaluated then, and on the solves that score the candidates (every
+        SCORE_EVERY-th, :meth:`_score_candidates`). Returns the goal, [y; target]."""
+        better = self._learned_score < self._scores[min(self._order, count) - 1]
+        if better or (self._solves + 1) % SCORE_EVERY == 0:
+            learned = self.learned
+            self._learned_candidate = np.concatenate([
+                learned.forward(learned.normalize(x))[1], target])
+            if better:
+                return self._learned_candidate
+        return past
+
+    def _correct(self, point, x, target, warm, slack, stamp):
+        """The corrector, from ``point`` (an :class:`_Iterate`; its residual known when the
+        predictor moved it).
+
+        The Jacobian J = dr/dy is evaluated at the point and Newton steps dy = -J^-1 r are
+        taken with it (chord steps) while the loss falls by CHORD_DECREASE per step;
+        otherwise it is evaluated afresh, and if even a fresh step fails the steps are
+        damped (Levenberg-Marquardt, :func:`_damped_step`) until one lowers the loss. From a
+        seed (not ``warm``) each step is bounded (:func:`_bounded_step`). Each step is
+        realized in weight space by :meth:`_update`. Returns the SolveResult.
+        """
+        problem = self.problem
         chord = fresh = False
         damping = 0.0
         while True:
             if not chord:
-                if not known:
-                    states = problem.states(y, target, slack)
-                    residual = states.residual
-                    loss = residual @ residual
-                jac, known = problem.jacobian(states), False
+                if not point.known:
+                    point.evaluate(problem, target, slack)
+                jac, point.known = problem.jacobian(point.states), False
                 lu, piv, info = dgetrf(jac)
                 self._factors = (lu, piv) if info == 0 else None
                 chord = fresh = True
             if damping == 0.0 and self._factors is not None:
-                step = dgetrs(*self._factors, residual)[0]          # y - y* to first order
-                if loss <= self.loss_threshold and self._within_tolerances(step):
+                step = dgetrs(*self._factors, point.residual)[0]    # y - y* to first order
+                if point.loss <= self.loss_threshold and self._within_tolerances(step):
                     break
             else:
-                damping = max(damping, 1e-6)
-                lhs = jac.T @ jac
-                lhs.flat[::len(lhs) + 1] *= 1.0 + damping
-                step = dgesv(lhs, jac.T @ residual)[2]
-            if iterations >= self.max_iterations:
-                return self._finish(states, iterations, 'iteration budget exhausted')
-            if iterations == ANCHOR_ITERATIONS and warm and \
-                    self._saturation(hidden) > SATURATED_SHARE:
+                damping = max(damping, MIN_DAMPING)
+                step = _damped_step(jac, point.residual, damping)
+            if point.iterations >= self.max_iterations:
+                return self._finish(point.states, point.iterations, 'iteration budget exhausted')
+            if point.iterations == ANCHOR_ITERATIONS and warm and \
+                    self._saturation(point.hidden) > SATURATED_SHARE:
                 # Slow, and saturated units: the updates no longer realize the steps. Go on
                 # from the learned map or a fresh fit, at the same output.
-                xn, hidden = self._anchor(x, y, learned=True)
-                kernel = None
-            iterations += 1
+                point.xn, point.hidden = self._anchor(x, point.y, learned=True)
+                point.kernel = None
+            point.iterations += 1
             if not warm:
-                # From a seed, a full step may leap to another root of the equations (an
-                # unstable equilibrium): move at most 5 cm and 0.1 rad per update.
-                step = step / max(1.0, np.abs(step[:3]).max() / 0.05,
-                                  np.abs(step[3:6]).max() / 0.1)
-            if kernel is None:
-                kernel = dpotrf(net.tangent_kernel(xn, hidden))[0]
-            saved = net.copy_weights()
-            net.backpropagate(xn, hidden, dpotrs(kernel, step)[0], 1.0)
-            new_hidden, new_y = net.forward(xn)
-            new_states = problem.states(new_y, target, slack)
-            new_residual = new_states.residual
-            new_loss = new_residual @ new_residual
-            if new_loss < loss:
-                chord = new_loss < 1e-2 * loss
+                step = _bounded_step(step)
+            loss = point.loss
+            if self._update(point, step, target, slack):
+                chord = point.loss < CHORD_DECREASE * loss
                 fresh = False
-                damping = 0.0 if damping <= 1e-6 else damping * 0.1
-                hidden, y, residual, loss = new_hidden, new_y, new_residual, new_loss
-                states = new_states
+                damping = 0.0 if damping <= MIN_DAMPING else damping * DAMPING_DECREASE
                 continue
-            net.restore_weights(saved)
             if fresh:
-                damping = 1e-3 if damping == 0.0 else damping * 10.0
-                if damping > 1e12:
-                    return self._finish(states, iterations, 'damping exhausted')
+                damping = FIRST_DAMPING if damping == 0.0 else damping * DAMPING_INCREASE
+                if damping > MAX_DAMPING:
+                    return self._finish(point.states, point.iterations, 'damping exhausted')
             else:
                 chord = False
-        if kernel is not None:
+        if point.kernel is not None:
             # The weights moved (not only the output layer): are the hidden units healthy?
-            self._saturated = self._saturation(hidden)
+            self._saturated = self._saturation(point.hidden)
             if self._saturated > SATURATED_SHARE and warm:
-                self._anchor(x, y)
-        return self._converged(states, target, iterations, warm, y - step, loss, slack)
+                self._anchor(x, point.y)
+        return self._converged(point.states, target, point.iterations, warm,
+                               point.y - step, point.loss, slack, stamp)
 
-    def _jumped(self, target):
+    def _update(self, point, step, target, slack):
+        """Change the weights by the smallest amount whose first-order effect on the output
+        at ``point`` is ``step`` (dtheta = dy/dtheta^T K^-1 step, the tangent kernel K
+        factorized at the point's input once); keep it, moving the point, when it lowers
+        the loss (returns True), else undo it (False)."""
+        net = self.net
+        if point.kernel is None:
+            point.kernel = dpotrf(net.tangent_kernel(point.xn, point.hidden))[0]
+        saved = net.copy_weights()
+        net.backpropagate(point.xn, point.hidden, dpotrs(point.kernel, step)[0], 1.0)
+        hidden, y = net.forward(point.xn)
+        states = self.problem.states(y, target, slack)
+        residual = states.residual
+        loss = residual @ residual
+        if loss < point.loss:
+            point.hidden, point.y, point.residual, point.loss = hidden, y, residual, loss
+            point.states = states
+            return True
+        net.restore_weights(saved)
+        return False
+
+    def _jumped(self, target, stamp):
         """Whether the target moved from the newest sample by more than JUMP_FACTOR times
         the largest step between the samples of the history (homogenized, so comparable
         across components; with stamps, per second, so that a gap is not a jump)."""
         change = target - self._history[0, self.problem.n_unknowns:]
         change = self._change = math.sqrt(change @ change)
-        if self.stamp is not None and self.stamp > self._times[0]:    # NaN: no stamp
+        if stamp is not None and stamp > self._times[0]:    # NaN: no stamp
             # A message stamped early (jitter) is allowed the last step's change.
-            change /= max(self.stamp - self._times[0], self._times[0] - self._times[1])
+            change /= max(stamp - self._times[0], self._times[0] - self._times[1])
         return change > JUMP_FACTOR * max(self._rates[:self._count - 1])
 
     @staticmethod
@@ -721,31 +843,18 @@ class UFKNNEstimator(Estimator):
         """|step| within the tolerances in m, rad and N, component by component."""
         return bool(np.maximum.reduce(np.abs(step) / self.tolerances) <= 1.0)
 
-    def _converged(self, states, target, iterations, warm, refined, loss, slack):
+    def _converged(self, states, target, iterations, warm, refined, loss, slack, stamp):
         """Report the y of ``states`` (its ``loss``); remember ``refined`` (y less its last
-        Newton step) for the predictor."""
+        Newton step) for the predictor, at ``stamp`` (s, or None)."""
         y = states.y
         if self._candidates is not None and self._factors is not None and \
-                self._solves % 4 == 0:
-            # Now and then, score every order by what it would have predicted here.
-            n = len(y)
-            change = self.problem.measurement_change(target, self._candidates[:, n:],
-                                                     self._candidates[:, :n], slack)
-            goals = self._candidates[:, :n] - dgetrs(*self._factors, change.T)[0].T
-            errors = (np.abs(goals - refined) / self.tolerances).max(axis=1)
-            scores = self._scores[:len(errors)]
-            scores += 0.3 * (np.log(errors + 1e-30) - scores)
-            self._order = int(np.argmin(scores)) + 1
-            if self._learned_candidate is not None:
-                # Same input: its goal is the candidate itself (no measurement change).
-                error = (np.abs(self._learned_candidate[:n] - refined)
-                         / self.tolerances).max()
-                self._learned_score += 0.3 * (math.log(error + 1e-30) - self._learned_score)
+                self._solves % SCORE_EVERY == 0:
+            self._score_candidates(target, refined, slack)
         if not warm or self._new_segment:
             self._count = 0
         self._history[1:] = self._history[:-1]
         self._times[1:] = self._times[:-1]
-        self._times[0] = math.nan if self.stamp is None else self.stamp
+        self._times[0] = math.nan if stamp is None else stamp
         if self._count:
             # The step from the newest sample, for _jumped (per second when both stamped);
             # _jumped has measured it when it ran in this solve.
@@ -762,16 +871,36 @@ class UFKNNEstimator(Estimator):
         self._count = min(self._count + 1, len(self._history))
         return self._finish(states, iterations, 'converged', loss)
 
-    def _train(self, x, target, warm, slack):
+    def _score_candidates(self, target, refined, slack):
+        """Score every order, and the learned candidate, by what it would have predicted
+        here: the log of its largest error against ``refined`` in tolerances, smoothed
+        (SCORE_SMOOTHING); the best order is the predictor's next."""
+        n = len(refined)
+        change = self.problem.measurement_change(target, self._candidates[:, n:],
+                                                 self._candidates[:, :n], slack)
+        goals = self._candidates[:, :n] - dgetrs(*self._factors, change.T)[0].T
+        errors = (np.abs(goals - refined) / self.tolerances).max(axis=1)
+        scores = self._scores[:len(errors)]
+        scores += SCORE_SMOOTHING * (np.log(errors + SCORE_FLOOR) - scores)
+        self._order = int(np.argmin(scores)) + 1
+        if self._learned_candidate is not None:
+            # Same input: its goal is the candidate itself (no measurement change).
+            error = (np.abs(self._learned_candidate[:n] - refined) / self.tolerances).max()
+            self._learned_score += SCORE_SMOOTHING * (math.log(error + SCORE_FLOOR)
+                                                      - self._learned_score)
+
+    def _train(self, x, target, warm, slack, stamp):
+        """The solve of one rule: (SolveResult, the network's prediction at x)."""
         return self._descend(x, target, slack) if self.paper else \
-            self._newton(x, target, warm, slack)
+            self._newton(x, target, warm, slack, stamp)
 
     def _descend(self, x, target, slack):
-        """The paper's rule: gradient descent on L_hat with learning rate alpha."""
+        """The paper's rule: gradient descent on L_hat with learning rate alpha; returns
+        (SolveResult, the network's prediction at x)."""
         net, problem = self.net, self.problem
         xn = net.normalize(x)
         hidden, y = net.forward(xn)
-        self._prediction = y
+        prediction = y
         iterations = 0
         while True:
             states = problem.states(y, target, slack)
@@ -780,13 +909,13 @@ class UFKNNEstimator(Estimator):
             if loss < self.loss_threshold or iterations >= self.max_iterations:
                 break
             if not math.isfinite(loss):
-                return self._finish(states, iterations, 'diverged')
+                return self._finish(states, iterations, 'diverged'), prediction
             jac = problem.jacobian(states)
             net.backpropagate(xn, hidden, 2.0 * (jac.T @ residual), self.alpha)
             hidden, y = net.forward(xn)
             iterations += 1
         message = 'converged' if loss < self.loss_threshold else 'iteration budget exhausted'
-        return self._finish(states, iterations, message)
+        return self._finish(states, iterations, message), prediction
 
     def _platform_changed(self, previous):
         """The recovery's LM estimator was built for the previous platform. A learned map
@@ -796,7 +925,7 @@ class UFKNNEstimator(Estimator):
         if self.learned is not None and self._learned_for is None:
             self._learned_for = robot_fingerprint(previous)
 
-    def _learned_start(self, target, x, iterations):
+    def _learned_start(self, target, x, iterations, stamp):
         """A cold start from the learned map (:mod:`cdpr_fk_ros.learned`).
 
         The prediction's pose with the statics' tensions there, then the corrector; if that
@@ -815,9 +944,11 @@ class UFKNNEstimator(Estimator):
         self.max_iterations = min(budget, LEARNED_ITERATIONS)
         try:
             result = self._solve_active(self.problem.unknowns(prediction[:6], tensions),
-                                        np.ones(m, dtype=bool), target, x, warm=False)
+                                        np.ones(m, dtype=bool), target, x, warm=False,
+                                        stamp=stamp)
         finally:
             self.max_iterations = budget
+        result.start = Start.LEARNED
         steps = 0
         if not result.converged:
             # 2. The energy descent from the predicted pose, then the corrector.
@@ -825,7 +956,8 @@ class UFKNNEstimator(Estimator):
             iterations += result.iterations
             self.learned_descents += 1
             result = self._solve_active(self.problem.unknowns(pose, tensions),
-                                        tensions > 0.0, target, x, warm=False)
+                                        tensions > 0.0, target, x, warm=False, stamp=stamp)
+            result.start = Start.LEARNED_DESCENT
         result.iterations += iterations + steps
         result.prediction = prediction
         if not result.converged:
@@ -834,23 +966,35 @@ class UFKNNEstimator(Estimator):
         result.message = 'cold start from the learned prediction'
         if self.learned_sites is None or not self.learned_sites.near_multiple(x):
             return self._carry_learned(x, result)
-        # Where the trainer met several equilibria: the lowest-energy rule, by the seeds.
+        return self._check_learned(result, target, x, stamp)
+
+    def _check_learned(self, result, target, x, stamp):
+        """Where the trainer met several equilibria: the lowest-energy rule, by the seeds.
+
+        The seed search runs after the learned start's converged ``result``; its solution
+        is reported when it is the same equilibrium or a lower one, else the learned one
+        stands. Either way the learned map carries on (:meth:`_carry_learned`).
+        """
+        m = self.robot.m
         self.learned_seed_checks += 1
-        search = super()._cold_start(target, x, result.iterations)
-        search.prediction = prediction
+        search = super()._cold_start(target, x, result.iterations, stamp)
+        search.prediction = result.prediction
         if search.converged and self._known([[search]], result.pose,
                                             SAME_EQUILIBRIUM) is not None:
             search.message = result.message
+            search.start = Start.LEARNED_SAME_SEED
             return self._carry_learned(x, search)
         if search.converged:
             search.solutions += 1
             if potential_energy(self.robot, search.pose, x[:m], x[m:]) <= \
                     potential_energy(self.robot, result.pose, x[:m], x[m:]):
                 search.message = 'cold start from the seeds (lower than the learned prediction)'
+                search.start = Start.LEARNED_LOWER_SEED
                 return self._carry_learned(x, search)
             result.solutions = search.solutions
         # The learned one stands: the seeds' solves left their state, which is not its.
         result.iterations = search.iterations
+        result.start = Start.LEARNED_CHECKED
         self._factors, self._count = None, 0
         return self._carry_learned(x, result)
 
@@ -864,17 +1008,18 @@ class UFKNNEstimator(Estimator):
         self.trained = True
         # The map just served a cold start: the warm solves take its candidate first,
         # until the scores say otherwise.
-        self._learned_score = min(self._learned_score, float(self._scores.min()) - 1.0)
+        self._learned_score = min(self._learned_score,
+                                  float(self._scores.min()) - LEARNED_HEAD_START)
         return result
 
-    def _cold_start(self, target, x, iterations):
+    def _cold_start(self, target, x, iterations, stamp=None):
         if self.learned is not None:
-            result = self._learned_start(target, x, iterations)
+            result = self._learned_start(target, x, iterations, stamp)
             if result.converged:
                 return result
             self.learned_fallbacks += 1
             iterations = result.iterations
-        result = super()._cold_start(target, x, iterations)
+        result = super()._cold_start(target, x, iterations, stamp)
         if result.converged:
             return result
         # Recovery: Levenberg-Marquardt's trust region finds what the Newton updates from
@@ -885,9 +1030,10 @@ class UFKNNEstimator(Estimator):
         lm = self._lm.solve(x[:self.robot.m], x[self.robot.m:])
         if not lm.converged:
             return result
-        final = self._solve_active(lm.solution, lm.taut, target, x, warm=False)
+        final = self._solve_active(lm.solution, lm.taut, target, x, warm=False, stamp=stamp)
         final.iterations += result.iterations + lm.iterations
         final.recovered = True
+        final.start = Start.LM
         final.solutions = lm.solutions
         if final.converged:
             final.message = f're-seeded from LM after: {result.message}'

@@ -42,8 +42,6 @@ LONG_PENDING = {
     'catenary_pulley.pulley_catenary_span',
     'dynamics.inertial_wrench',
     'equilibrium.relax',
-    'estimator.Estimator.solve',
-    'estimator.Estimator._solve_active',
     'robot.robot_from_parameters',
     'ros.estimator_node.EstimatorNode._build',
     'ros.estimator_node.EstimatorNode.diagnostic_status',
@@ -51,8 +49,6 @@ LONG_PENDING = {
     'train._fit_solutions',
     'train.train',
     'train.main',
-    'ufknn.UFKNNEstimator.__init__',
-    'ufknn.UFKNNEstimator._newton',
     'workspace.sample_workspace',
 }
 
