@@ -50,7 +50,6 @@ from scipy.linalg import LinAlgError, cho_factor, cho_solve
 
 from .bench import model_rows
 from .csvio import read_path_csv
-from .learned import LearnedSites
 from .methods import make_estimator
 from .path import WORKSPACE_HEIGHTS, WORKSPACE_MARGIN, WORKSPACE_YAW
 from .robot import RobotDescriptionError, load_robot_file
@@ -188,19 +187,18 @@ def label(estimator, inputs, max_seconds=math.inf):
     stable, plausible equilibrium); return (kept inputs, their solutions, several
     equilibria met?). Unsolved measurements are left out; so are those after the time."""
     m = estimator.robot.m
-    learned, estimator.learned = estimator.learned, None
     deadline = time.monotonic() + max_seconds
     kept = []
     try:
-        for x in inputs:
-            if time.monotonic() > deadline:
-                break
-            estimator.reset()
-            result = estimator.solve(x[:m], x[m:])
-            if result.converged:
-                kept.append((x, result.solution.copy(), result.solutions > 1))
+        with estimator.learned_map_set_aside():
+            for x in inputs:
+                if time.monotonic() > deadline:
+                    break
+                estimator.reset()
+                result = estimator.solve(x[:m], x[m:])
+                if result.converged:
+                    kept.append((x, result.solution.copy(), result.solutions > 1))
     finally:
-        estimator.learned = learned
         estimator.reset()
     if not kept:
         raise ValueError(f'none of {len(inputs)} measurements could be solved')
@@ -262,9 +260,8 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None,
         multiple = np.zeros(len(inputs), dtype=bool)
     audited = np.ones(len(inputs), dtype=bool) if audited is None else \
         np.asarray(audited, dtype=bool)
-    net = estimator.net
     estimator.reset()
-    _place(estimator, inputs, solutions[0])
+    net = _place(estimator, inputs, solutions[0])
     xn = np.array([net.normalize(x) for x in inputs])
     weights = np.ones(net.offset.shape)
     weights[3:6] = ORIENTATION_WEIGHT
@@ -283,7 +280,7 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None,
     loss = float((errors * errors).sum())
     check = held if held.any() else np.ones(len(xn), dtype=bool)
     summary = prediction_errors(estimator, net, inputs[check], solutions[check])
-    _learned(estimator, inputs[audited], multiple[audited])
+    estimator.adopt_learned_map(net, inputs[audited], multiple[audited])
     summary.update({'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
                     'steps': steps, 'seconds': time.monotonic() - start,
                     'samples': len(inputs), 'multiple': int(np.sum(multiple)),
@@ -310,8 +307,9 @@ def prediction_errors(estimator, net, inputs, solutions):
 
 
 def _place(estimator, inputs, first):
-    """Input scaling over the samples, outputs at ``first``, random W, zero B and V."""
-    net = estimator.net
+    """A network to train (:meth:`~cdpr_fk_ros.ufknn.UFKNNEstimator.fresh_network`): input
+    scaling over the samples, outputs at ``first``, random W, zero B and V."""
+    net = estimator.fresh_network()
     spread = inputs.std(axis=0)
     net.x_ref[:] = inputs.mean(axis=0)
     net.x_scale[:] = np.where(spread > 1e-9 * np.abs(inputs).max(axis=0).clip(1e-300),
@@ -321,20 +319,12 @@ def _place(estimator, inputs, first):
     rng = np.random.default_rng(estimator.seed_value)
     net.weights[...] = rng.normal(0.0, 1.0 / math.sqrt(inputs.shape[1]), net.weights.shape)
     net.bias[:] = 0.0
-
-
-def _learned(estimator, inputs, multiple):
-    """The network is the learned map now, with the sites of several equilibria."""
-    estimator.trained = True
-    estimator.last = None
-    estimator.learned = estimator.net.copy()
-    estimator.learned_sites = LearnedSites(inputs, multiple, estimator.net.x_ref,
-                                           estimator.net.x_scale)
+    return net
 
 
 def _train_residual(estimator, inputs, max_seconds, max_steps, progress, start):
     """The paper's loss (Eq. 10, homogenized), by Levenberg-Marquardt on the weights."""
-    net, problem = estimator.net, estimator.problem
+    problem = estimator.problem
     m = estimator.robot.m
     # A first solution, by the model alone, places the outputs: no label is involved.
     first = None
@@ -347,7 +337,7 @@ def _train_residual(estimator, inputs, max_seconds, max_steps, progress, start):
     if first is None:
         raise ValueError('no measurement could be solved to place the outputs')
     estimator.reset()
-    _place(estimator, inputs, first)
+    net = _place(estimator, inputs, first)
     xn = np.array([net.normalize(x) for x in inputs])
     targets = np.array([problem.target(x) for x in inputs])
     hidden, outputs = net.forward(xn)
@@ -386,7 +376,7 @@ def _train_residual(estimator, inputs, max_seconds, max_steps, progress, start):
         steps += 1
         if progress is not None:
             progress(steps, time.monotonic() - start, loss / len(inputs))
-    _learned(estimator, inputs, np.zeros(len(inputs), dtype=bool))
+    estimator.adopt_learned_map(net, inputs, np.zeros(len(inputs), dtype=bool))
     return {'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
             'steps': steps, 'seconds': time.monotonic() - start, 'samples': len(inputs),
             'multiple': 0}

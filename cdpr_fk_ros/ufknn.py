@@ -26,6 +26,7 @@ The network's own output for a new input, before any update there, is returned a
 ``SolveResult.prediction``: the report compares it with reusing the previous solution.
 """
 
+import contextlib
 from dataclasses import dataclass
 import math
 
@@ -569,6 +570,46 @@ class UFKNNEstimator(Estimator):
             self.learned_workspace = workspace
             self.learned_sites = sites
             self._learned_for = None
+
+    # -- the trainer's (cdpr_fk_ros.train) ------------------------------------------------
+
+    def fresh_network(self):
+        """A network for a trainer to fit: an independent copy of the one a fresh start has
+        (what :meth:`reset` returns to); the estimator's own networks are not touched."""
+        n_out, hidden = self.net.output.shape
+        net = Network(len(self.net.x_ref), n_out, hidden, np.random.default_rng(0))
+        net.load_state(self._fresh)
+        return net
+
+    def adopt_learned_map(self, net, inputs, multiple):
+        """Make the trained network ``net`` (a :class:`Network` of this estimator's sizes)
+        the learned map, which cold solves start from (:mod:`cdpr_fk_ros.learned`); the
+        warm network starts from it too, as after loading its weights file, and the warm
+        start is forgotten.
+
+        Parameters
+        ----------
+        net : Network
+        inputs : array_like, shape (N, m + 6)
+            The measurements it was trained on, [lengths; wrench], m, N and N m.
+        multiple : array_like of bool, shape (N,)
+            True where the trainer met several stable, plausible equilibria.
+        """
+        self.net.load_state(net.state())
+        self.trained = True
+        self.last = None
+        self.learned = self.net.copy()
+        self.learned_sites = LearnedSites(inputs, multiple, self.net.x_ref, self.net.x_scale)
+
+    @contextlib.contextmanager
+    def learned_map_set_aside(self):
+        """A context in which the estimator has no learned map (cold starts from the seeds
+        alone, as a trainer's labels need); the map is back after it."""
+        learned, self.learned = self.learned, None
+        try:
+            yield self
+        finally:
+            self.learned = learned
 
     # -- solving ----------------------------------------------------------------------
 

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 from cdpr_fk_ros.equilibrium import potential_energy, relax
-from cdpr_fk_ros.estimator import Status, seed_guesses
-from cdpr_fk_ros.learned import LearnedSites
+from cdpr_fk_ros.estimator import Start, Status, seed_guesses
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import gravity_equilibrium, sample_gravity_path
 from cdpr_fk_ros.robot import load_robot_file
@@ -20,19 +19,9 @@ from conftest import PAPER_YAML, random_robot
 CONFIG_DIR = PAPER_YAML.parent
 
 
-def learned_solve(estimator, lengths, wrench):
-    """One solve, and whether its answer is the learned cold start's: the learned start
-    converged (no fallback to the seeds) and the seeds did not check it (the estimator's
-    ``health()`` counters, public API)."""
-    # needs: a SolveResult field naming where a cold start came from (the learned
-    # prediction, the seeds, the LM re-seed); until then the counters say it.
-    before = estimator.health()
-    result = estimator.solve(lengths, wrench)
-    after = estimator.health()
-    learned = after['learned_starts'] == before['learned_starts'] + 1 and \
-        after['learned_fallbacks'] == before['learned_fallbacks'] and \
-        after['learned_seed_checks'] == before['learned_seed_checks']
-    return result, learned
+#: Where a learned cold start's solve starts when the map's answer stands unchecked: its
+#: predicted pose with the statics' tensions, or the energy descent from that pose.
+FROM_THE_MAP = (Start.LEARNED, Start.LEARNED_DESCENT)
 
 
 def _trained(robot, samples=40, hidden=8, steps=30):
@@ -60,8 +49,9 @@ def test_a_learned_cold_start_does_not_need_the_predicted_tensions():
         x = np.concatenate([held_out.lengths[i], held_out.wrenches[i]])
         prediction = estimator.learned.forward(estimator.learned.normalize(x))[1]
         assert np.abs(prediction[6:] - held_out.tensions[i]).max() > 10.0
-        result, learned = learned_solve(estimator, held_out.lengths[i], held_out.wrenches[i])
-        assert _exact(result, held_out, i) and learned, (i, result.status)
+        result = estimator.solve(held_out.lengths[i], held_out.wrenches[i])
+        assert _exact(result, held_out, i) and result.start in FROM_THE_MAP, \
+            (i, result.status, result.start)
         assert result.status is Status.CONVERGED and result.recovered
         np.testing.assert_allclose(result.prediction, prediction)
     assert estimator.learned_cold_starts == len(held_out)
@@ -75,8 +65,8 @@ def test_a_learned_cold_start_that_fails_falls_back_to_the_seeds_and_is_counted(
     estimator.learned.offset[:3] += 1000.0          # a map that predicts a kilometre off
     for i in range(len(held_out)):
         estimator.reset()
-        result, learned = learned_solve(estimator, held_out.lengths[i], held_out.wrenches[i])
-        assert _exact(result, held_out, i) and not learned
+        result = estimator.solve(held_out.lengths[i], held_out.wrenches[i])
+        assert _exact(result, held_out, i) and result.start is Start.SEEDS, (i, result.start)
         assert result.status is Status.CONVERGED and result.recovered
         assert estimator.learned_fallbacks == i + 1
     assert estimator.learned_cold_starts == len(held_out)
@@ -120,19 +110,17 @@ def test_where_the_trainer_met_several_equilibria_the_lowest_in_energy_is_report
     x = np.concatenate([lengths, gravity])
     estimator = make_estimator('ufknn', robot, {'ufknn.hidden': 8})
     # A learned map that predicts the higher equilibrium here.
-    net = estimator.net
+    net = estimator.fresh_network()
     net.x_ref[:] = x
     net.offset[:] = high
     net.output[:] = 0.0
-    estimator.trained = True
-    estimator.learned = net.copy()
-    estimator.learned_sites = LearnedSites([x + 0.01, x - 0.01], [multiple, False],
-                                           net.x_ref, net.x_scale)
+    estimator.adopt_learned_map(net, [x + 0.01, x - 0.01], [multiple, False])
     estimator.reset()
     result = estimator.solve(lengths, gravity)
     assert result.converged
     expected = low if multiple else high
     np.testing.assert_allclose(result.y, expected, atol=1e-6)
+    assert result.start is (Start.LEARNED_LOWER_SEED if multiple else Start.LEARNED)
     assert estimator.learned_seed_checks == int(multiple)
     assert result.solutions >= (2 if multiple else 1)
     if multiple:

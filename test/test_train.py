@@ -13,7 +13,7 @@ from cdpr_fk_ros.train import train
 
 from conftest import PAPER_YAML, random_robot, random_robot_parameters, write_robot_yaml
 from test_bench import run
-from test_learned import learned_solve
+from test_learned import FROM_THE_MAP
 
 
 def _prediction_errors(estimator, path):
@@ -47,10 +47,10 @@ def test_training_on_measurements_alone_learns_the_map_and_starts_cold_solves(tm
     for i in range(len(held_out)):
         x = (held_out.lengths[i], held_out.wrenches[i])
         fresh.reset()
-        result, learned = learned_solve(fresh, *x)
+        result = fresh.solve(*x)
         # Right either way: from the prediction, or from the seeds where it fell short.
         assert result.converged and np.abs(result.pose - held_out.poses[i]).max() < 1e-6
-        if learned:
+        if result.start in FROM_THE_MAP:
             learned_starts += 1
             seeded.reset()
             assert result.iterations < seeded.solve(*x).iterations, i
