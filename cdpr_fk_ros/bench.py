@@ -54,9 +54,39 @@ from .sensors import sensor_model
 from .uncertainty import solution_covariance, standard_deviations
 
 
+@dataclasses.dataclass
+class BenchResult:
+    """A row's :class:`~cdpr_fk_ros.estimator.SolveResult` with what only the bench
+    computes beside it; every other attribute is the solve result's (read through).
+
+    Attributes
+    ----------
+    result : SolveResult
+    covariance : ndarray, shape (6 + m, 6 + m), or None
+        Of [pose; tensions], when asked for (:func:`cdpr_fk_ros.uncertainty.solution_covariance`,
+        or the fused solve's).
+    covariance_time : float
+        The time that took, s (0 for the fused solve's, paid in the solve).
+    predicted : ndarray, shape (6 + m,), or None
+        UFKNN: the network's ``prediction`` as [pose; tensions at the platform] (the
+        ``p_*`` columns).
+    """
+
+    result: SolveResult
+    covariance: object = None
+    covariance_time: float = 0.0
+    predicted: object = None
+
+    def __getattr__(self, name):
+        # Called only for a name that is not the record's own: the solve result's fields.
+        if name == 'result':
+            raise AttributeError(name)
+        return getattr(self.result, name)
+
+
 def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False,
              covariance=None):
-    """Solve every row in order; return one :class:`SolveResult` per row.
+    """Solve every row in order; return one :class:`BenchResult` per row.
 
     Parameters
     ----------
@@ -84,22 +114,23 @@ def run_path(estimator, rows, init_from_truth=False, warn=None, cold=False,
             result = SolveResult.failed(m, row.error)
         else:
             result = estimator.solve(row.lengths, row.wrench, readings=row.readings)
+        record = BenchResult(result)
         if result.prediction is not None and not row.error:
             x = np.concatenate([row.lengths, row.wrench])
-            result.predicted = np.concatenate([
+            record.predicted = np.concatenate([
                 result.prediction[:6],
                 estimator.problem.tensions(result.prediction, x)[0]])
         if result.fusion is not None and result.converged:
-            result.covariance = result.fusion.covariance     # paid in the solve
+            record.covariance = result.fusion.covariance     # paid in the solve
         elif covariance is not None and result.converged:
             start = time.perf_counter()
-            result.covariance = solution_covariance(
+            record.covariance = solution_covariance(
                 estimator.problem, result, np.concatenate([row.lengths, row.wrench]),
                 covariance)
-            result.covariance_time = time.perf_counter() - start
+            record.covariance_time = time.perf_counter() - start
         if not result.converged and warn is not None:
             warn(f'row {number}: not solved: {result.message}')
-        results.append(result)
+        results.append(record)
     return results
 
 

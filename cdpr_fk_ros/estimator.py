@@ -201,14 +201,6 @@ class SolveResult:
     exit_tensions : ndarray, shape (m,)
         Tensions at the exit points, N (a winch-side load cell reads them); ``tensions``
         when not given, as for straight cables.
-    covariance : ndarray, shape (6 + m, 6 + m), or None
-        Of [pose; tensions], when the caller asked for it
-        (:func:`cdpr_fk_ros.uncertainty.solution_covariance`).
-    covariance_time : float
-        The time that took, s.
-    predicted : ndarray, shape (6 + m,), or None
-        UFKNN: ``prediction`` as [pose; tensions at the platform], when the caller asked
-        (the bench's ``p_*`` columns).
     swivel_angles : ndarray, shape (m,), or None
         Each swivel pulley's angle gamma_i at the solution, rad
         (:func:`cdpr_fk_ros.pulley.swivel_angles`); None for a robot without pulleys or a
@@ -254,9 +246,6 @@ class SolveResult:
     energy_gap: float = math.nan
     branch_excess: float = math.nan
     exit_tensions: object = None
-    covariance: object = None
-    covariance_time: float = 0.0
-    predicted: object = None
     swivel_angles: object = None
     inadmissible: object = None
     fusion: object = None

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cdpr_fk_ros.estimator import SolveResult, seed_guesses, Status
+from cdpr_fk_ros.estimator import SolveResult, seed_guesses, Start, Status
 from cdpr_fk_ros.lm import LMEstimator
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
@@ -43,7 +43,26 @@ def test_cold_start_then_warm_start_reproduce_ground_truth(method, case, paper_r
         result = estimator.solve(path.lengths[i], path.wrenches[i])
         assert_matches_truth(result, path, i)
         assert result.recovered or i > 0
+        # Only the first is a cold start: then the last solution, or the descent from it.
+        assert (result.start is Start.SEEDS) if i == 0 else \
+            (result.start in (Start.WARM, Start.RELAX)), (i, result.start)
         assert result.solve_time > 0 and result.iterations >= 0
+
+
+@pytest.mark.parametrize('method', ['lm', 'ufknn'])
+def test_the_result_says_where_its_solve_started(method, paper_robot):
+    path = ground_truth_path(paper_robot, spiral(waypoints=40), default_tensions(paper_robot))
+    estimator = make_estimator(method, paper_robot)
+    assert estimator.solve(path.lengths[0], path.wrenches[0]).start is Start.SEEDS
+    for i in (1, 2):
+        assert estimator.solve(path.lengths[i], path.wrenches[i]).start is Start.WARM
+    assert estimator.solve(path.lengths[2] * 100, path.wrenches[2]).start is Start.NONE
+    # Across the whole spiral: LM's trust region bridges it from the last solution; UFKNN's
+    # updates do not, and the energy descent from the last pose does.
+    result = estimator.solve(path.lengths[39], path.wrenches[39])
+    assert_matches_truth(result, path, 39)
+    assert result.start is {'lm': Start.WARM, 'ufknn': Start.RELAX}[method]
+    assert not result.recovered
 
 
 def test_seed_guesses_fit_the_lengths_as_rigid_cables(paper_robot):
@@ -70,6 +89,7 @@ def test_invalid_measurements_are_refused_and_do_not_poison_the_warm_start(paper
         for lengths, wrench, names in bad:
             result = estimator.solve(lengths, wrench)
             assert result.status is Status.INPUT_REFUSED and not result.converged
+            assert result.start is Start.NONE
             assert all(name in result.message for name in names), (names, result.message)
             assert np.all(np.isnan(result.y))
         result = estimator.solve(path.lengths[1], path.wrenches[1])
