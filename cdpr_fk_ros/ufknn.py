@@ -292,11 +292,17 @@ def _bounded_step(step):
 
 @dataclass(slots=True)
 class _Iterate:
-    """The point of a UFKNN solve: the network's normalized input ``xn`` (shape
+    """The point of one UFKNN solve: the network's normalized input ``xn`` (shape
     (n_in + 1,)) and hidden activations there, its output ``y`` (6 + m), the cable states
     at y with their ``residual`` and ``loss`` (``known``: evaluated at this y and not used
     for a Jacobian yet), the weight updates so far, and the Cholesky factor of the tangent
-    kernel at xn once computed (None: not yet)."""
+    kernel at xn once computed (None: not yet).
+
+    And what the predictor leaves for the end of the solve (UFKNNEstimator._converged):
+    its ``candidates`` (one [y; target] row per extrapolation order, shape (k, 6 + m +
+    m + 6), or None), the ``learned_candidate`` ([y; target], or None), the target's
+    ``change`` from the newest sample (homogenized, when _jumped measured it) and whether
+    this solve starts a ``new_segment``."""
 
     xn: np.ndarray
     hidden: np.ndarray
@@ -307,6 +313,10 @@ class _Iterate:
     known: bool = False
     iterations: int = 0
     kernel: object = None
+    candidates: object = None
+    learned_candidate: object = None
+    change: object = None
+    new_segment: bool = False
 
     def evaluate(self, problem, target, slack):
         """The cable states, residual and loss at y."""
@@ -417,7 +427,6 @@ class UFKNNEstimator(Estimator):
         self.learned_fallbacks = 0
         self.learned_seed_checks = 0
         self.learned_descents = 0
-        self._learned_candidate = None
         self._learned_score = 0.0                # log error of late, like _scores
 
     def _init_warm_state(self):
@@ -436,13 +445,10 @@ class UFKNNEstimator(Estimator):
         self._history = np.zeros((len(_EXTRAPOLATION), n_out + n_in))
         self._times = np.zeros(len(_EXTRAPOLATION))       # their stamps, s (NaN: none)
         self._count = 0
-        self._new_segment = False
         self._rates = []            # per step of the history, newest first (see _jumped)
-        self._change = None         # |target - newest sample's|, when _jumped measured it
         # Predictor order (samples used) and how well each order did of late (log error).
         self._order = 1
         self._scores = np.zeros(len(_EXTRAPOLATION))
-        self._candidates = None
         self._lm = None
 
     # -- warm start -------------------------------------------------------------------
@@ -453,12 +459,11 @@ class UFKNNEstimator(Estimator):
         super().reset()
         self.net.load_state(self._fresh)
         self.trained = False
-        self._pending_seed = self._factors = self._candidates = self._last_x = None
+        self._pending_seed = self._factors = self._last_x = None
         self._count = self._solves = 0
         self._order = 1
         self._scores[:] = 0.0
         self._learned_score = 0.0
-        self._new_segment = False
         self._saturated = 0.0
 
     def solve(self, lengths, wrench, stamp=None, readings=None):
@@ -706,15 +711,14 @@ class UFKNNEstimator(Estimator):
         xn = self.net.normalize(x)
         hidden, y = self.net.forward(xn)
         point = _Iterate(xn, hidden, y)
-        self._candidates = self._learned_candidate = self._change = None
         # A jump (a re-home, a loop's return, a stream resumed elsewhere): the history
         # belongs to another segment, and extrapolating across the jump would predict
         # nonsense for the next few measurements. Only the newest sample is used now, and
         # the history restarts at this solution (see _converged). With a learned map its
         # candidate is the predictor's answer to a jump (when it has scored better).
-        self._new_segment = warm and self._count > 1 and self.learned is None and \
-            self._jumped(target, stamp)
-        if self._new_segment:
+        point.new_segment = warm and self._count > 1 and self.learned is None and \
+            self._jumped(point, target, stamp)
+        if point.new_segment:
             self._count = 1
             self.counters['segments'] += 1
         if warm and self._factors is not None and self.predictor and self._count:
@@ -745,10 +749,10 @@ class UFKNNEstimator(Estimator):
         else:
             weights = extrapolation_weights(times, stamp)
         count = len(weights)
-        self._candidates = weights @ self._history[:count]
-        past = self._candidates[min(self._order, count) - 1]
+        point.candidates = weights @ self._history[:count]
+        past = point.candidates[min(self._order, count) - 1]
         if self.learned is not None:
-            past = self._learned_goal(x, target, count, past)
+            past = self._learned_goal(point, x, target, count, past)
         y = point.y
         n = len(y)
         # y_goal - y = (Y_c - y) - J^-1 (T - T_c); the output layer alone moves y there
@@ -764,11 +768,10 @@ class UFKNNEstimator(Estimator):
             step = dgetrs(*self._factors, point.residual)[0]
             if self._within_tolerances(step):
                 # The predictor extrapolates the history: give it the step-refined point.
-                return self._converged(point.states, target, point.iterations, True,
-                                       point.y - step, point.loss, slack, stamp)
+                return self._converged(point, target, True, point.y - step, slack, stamp)
         return None
 
-    def _learned_goal(self, x, target, count, past):
+    def _learned_goal(self, point, x, target, count, past):
         """The learned candidate: the learned map's output at x, with the target, is the
         predictor's goal instead of the extrapolation ``past`` (that of the best of the
         ``count`` orders) when it has predicted better of late (a sparse or jumpy path).
@@ -777,10 +780,10 @@ class UFKNNEstimator(Estimator):
         better = self._learned_score < self._scores[min(self._order, count) - 1]
         if better or (self._solves + 1) % SCORE_EVERY == 0:
             learned = self.learned
-            self._learned_candidate = np.concatenate([
+            point.learned_candidate = np.concatenate([
                 learned.forward(learned.normalize(x))[1], target])
             if better:
-                return self._learned_candidate
+                return point.learned_candidate
         return past
 
     def _correct(self, point, x, target, warm, slack, stamp):
@@ -840,8 +843,7 @@ class UFKNNEstimator(Estimator):
             self._saturated = self._saturation(point.hidden)
             if self._saturated > SATURATED_SHARE and warm:
                 self._anchor(x, point.y)
-        return self._converged(point.states, target, point.iterations, warm,
-                               point.y - step, point.loss, slack, stamp)
+        return self._converged(point, target, warm, point.y - step, slack, stamp)
 
     def _update(self, point, step, target, slack):
         """Change the weights by the smallest amount whose first-order effect on the output
@@ -864,12 +866,12 @@ class UFKNNEstimator(Estimator):
         net.restore_weights(saved)
         return False
 
-    def _jumped(self, target, stamp):
+    def _jumped(self, point, target, stamp):
         """Whether the target moved from the newest sample by more than JUMP_FACTOR times
         the largest step between the samples of the history (homogenized, so comparable
         across components; with stamps, per second, so that a gap is not a jump)."""
         change = target - self._history[0, self.problem.n_unknowns:]
-        change = self._change = math.sqrt(change @ change)
+        change = point.change = math.sqrt(change @ change)
         if stamp is not None and stamp > self._times[0]:    # NaN: no stamp
             # A message stamped early (jitter) is allowed the last step's change.
             change /= max(stamp - self._times[0], self._times[0] - self._times[1])
@@ -884,14 +886,14 @@ class UFKNNEstimator(Estimator):
         """|step| within the tolerances in m, rad and N, component by component."""
         return bool(np.maximum.reduce(np.abs(step) / self.tolerances) <= 1.0)
 
-    def _converged(self, states, target, iterations, warm, refined, loss, slack, stamp):
-        """Report the y of ``states`` (its ``loss``); remember ``refined`` (y less its last
-        Newton step) for the predictor, at ``stamp`` (s, or None)."""
-        y = states.y
-        if self._candidates is not None and self._factors is not None and \
+    def _converged(self, point, target, warm, refined, slack, stamp):
+        """Report the y of ``point`` (an :class:`_Iterate`); remember ``refined`` (y less its
+        last Newton step) for the predictor, at ``stamp`` (s, or None)."""
+        y = point.states.y
+        if point.candidates is not None and self._factors is not None and \
                 self._solves % SCORE_EVERY == 0:
-            self._score_candidates(target, refined, slack)
-        if not warm or self._new_segment:
+            self._score_candidates(point, target, refined, slack)
+        if not warm or point.new_segment:
             self._count = 0
         self._history[1:] = self._history[:-1]
         self._times[1:] = self._times[:-1]
@@ -899,34 +901,34 @@ class UFKNNEstimator(Estimator):
         if self._count:
             # The step from the newest sample, for _jumped (per second when both stamped);
             # _jumped has measured it when it ran in this solve.
-            step = self._change
+            step = point.change
             if step is None:
                 step = target - self._history[1, len(y):]
                 step = math.sqrt(step @ step)
             spacing = self._times[0] - self._times[1]
             self._rates.insert(0, step / spacing if spacing > 0.0 else step)
             del self._rates[len(self._history):]
-        self._change = None
         self._history[0, :len(y)] = refined
         self._history[0, len(y):] = target
         self._count = min(self._count + 1, len(self._history))
-        return self._finish(states, iterations, 'converged', loss)
+        return self._finish(point.states, point.iterations, 'converged', point.loss)
 
-    def _score_candidates(self, target, refined, slack):
+    def _score_candidates(self, point, target, refined, slack):
         """Score every order, and the learned candidate, by what it would have predicted
         here: the log of its largest error against ``refined`` in tolerances, smoothed
         (SCORE_SMOOTHING); the best order is the predictor's next."""
         n = len(refined)
-        change = self.problem.measurement_change(target, self._candidates[:, n:],
-                                                 self._candidates[:, :n], slack)
-        goals = self._candidates[:, :n] - dgetrs(*self._factors, change.T)[0].T
+        candidates = point.candidates
+        change = self.problem.measurement_change(target, candidates[:, n:], candidates[:, :n],
+                                                 slack)
+        goals = candidates[:, :n] - dgetrs(*self._factors, change.T)[0].T
         errors = (np.abs(goals - refined) / self.tolerances).max(axis=1)
         scores = self._scores[:len(errors)]
         scores += SCORE_SMOOTHING * (np.log(errors + SCORE_FLOOR) - scores)
         self._order = int(np.argmin(scores)) + 1
-        if self._learned_candidate is not None:
+        if point.learned_candidate is not None:
             # Same input: its goal is the candidate itself (no measurement change).
-            error = (np.abs(self._learned_candidate[:n] - refined) / self.tolerances).max()
+            error = (np.abs(point.learned_candidate[:n] - refined) / self.tolerances).max()
             self._learned_score += SCORE_SMOOTHING * (math.log(error + SCORE_FLOOR)
                                                       - self._learned_score)
 
