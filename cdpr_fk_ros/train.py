@@ -109,22 +109,19 @@ def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start, check=N
     :data:`PATIENCE` steps, and keep the weights where it was lowest (early stopping).
 
     V enters linearly: for each [W B] it is the least squares (:func:`_output_layer`), so
-    Levenberg-Marquardt runs on [W B] alone, with the Jacobian at fixed V (Kaufman's):
-    dz_u/dW(j, i) = V(u, j) sigma'_j x_i. With M_k(j, i) = sigma'_kj x_ki and G = V^T V
-    the normal matrix is G_jj' (M^T M)(j, i; j', i'), built without the Jacobian. An input
-    that does not vary over the samples (the wrench under gravity alone) only adds to the
-    bias, which the bias input does already: its weights keep their values, and the steps
-    run on the others' (under gravity 5 of 11 columns, a normal matrix 5 times smaller).
+    Levenberg-Marquardt runs on [W B] alone (:func:`_normal_system`, :func:`_fit_step`).
+    An input that does not vary over the samples (the wrench under gravity alone) only
+    adds to the bias, which the bias input does already: its weights keep their values,
+    and the steps run on the others' (under gravity 5 of 11 columns, a normal matrix 5
+    times smaller).
     """
     varies = xn.max(axis=0) > xn.min(axis=0)
     varies[-1] = True                                   # the bias input, 1
     active = np.flatnonzero(varies)
-    xn_active = xn[:, active]
-    count, n1 = xn_active.shape
-    h = net.output.shape[1]
+    count = len(xn)
     hidden = net.forward(xn)[0]
     net.output[:], errors = _output_layer(hidden, goals)
-    loss = float((errors * errors).sum())
+    current = (hidden, errors, float((errors * errors).sum()))
     damping = 1e-3
     steps = 0
     best = (math.inf, net.copy_weights(), 0)
@@ -138,41 +135,12 @@ def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start, check=N
                 best = (held, net.copy_weights(), steps)
             elif steps - best[2] > PATIENCE:
                 break
-        slope = hidden * (1.0 - hidden)
-        rows = (slope[:, :, None] * xn_active[:, None, :]).reshape(count, h * n1)
-        gram = net.output.T @ net.output
-        normal = ((rows.T @ rows).reshape(h, n1, h, n1)
-                  * gram[:, None, :, None]).reshape(h * n1, h * n1)
-        gradient = (((errors @ net.output) * slope).T @ xn_active).ravel()
-        diagonal = np.diag(normal) + 1e-12 * np.diag(normal).max()
-        saved = net.copy_weights()
-        while damping < 1e10:
-            lhs = normal.copy()
-            lhs.flat[::len(lhs) + 1] += damping * diagonal
-            try:
-                step = -cho_solve(cho_factor(lhs), gradient)
-            except LinAlgError:
-                damping *= 4.0
-                continue
-            trial = saved[0].copy()
-            trial[:, active] += step.reshape(h, n1)
-            net.restore_weights((trial, saved[1]))
-            new_hidden = net.forward(xn)[0]
-            try:
-                output, new_errors = _output_layer(new_hidden, goals)
-            except LinAlgError:
-                new_errors = None
-            new_loss = math.inf if new_errors is None else float((new_errors ** 2).sum())
-            if new_loss < loss:
-                net.output[:] = output
-                hidden, errors, loss = new_hidden, new_errors, new_loss
-                damping = max(damping / 3.0, 1e-9)
-                break
-            net.restore_weights(saved)
-            damping *= 4.0
+        system = _normal_system(net, current[0], current[1], xn[:, active])
+        current, damping = _fit_step(net, xn, goals, active, system, current, damping)
         steps += 1
         if progress is not None:
-            progress(steps, time.monotonic() - start, loss / count)
+            progress(steps, time.monotonic() - start, current[2] / count)
+    loss = current[2]
     if check is not None and best[0] < math.inf:
         error = net.forward(check[0])[0] @ net.output.T - check[1]
         if float((error * error).sum()) > best[0]:
@@ -180,6 +148,59 @@ def _fit_solutions(net, xn, goals, deadline, max_steps, progress, start, check=N
             error = net.forward(xn)[0] @ net.output.T - goals
             loss = float((error * error).sum())
     return loss, steps
+
+
+def _normal_system(net, hidden, errors, xn_active):
+    """The Gauss-Newton normal matrix, gradient and the diagonal that damps it, of the
+    output errors over [W B]'s varying columns, with the Jacobian at fixed V (Kaufman's):
+    dz_u/dW(j, i) = V(u, j) sigma'_j x_i. With M_k(j, i) = sigma'_kj x_ki and G = V^T V
+    the normal matrix is G_jj' (M^T M)(j, i; j', i'), built without the Jacobian."""
+    count, n1 = xn_active.shape
+    h = net.output.shape[1]
+    slope = hidden * (1.0 - hidden)
+    rows = (slope[:, :, None] * xn_active[:, None, :]).reshape(count, h * n1)
+    gram = net.output.T @ net.output
+    normal = ((rows.T @ rows).reshape(h, n1, h, n1)
+              * gram[:, None, :, None]).reshape(h * n1, h * n1)
+    gradient = (((errors @ net.output) * slope).T @ xn_active).ravel()
+    diagonal = np.diag(normal) + 1e-12 * np.diag(normal).max()
+    return normal, gradient, diagonal
+
+
+def _fit_step(net, xn, goals, active, system, current, damping):
+    """One Levenberg-Marquardt step on [W B]'s ``active`` columns, V the least squares at
+    each trial, the damping raised fourfold until the loss falls (then lowered threefold).
+
+    Returns ((hidden, errors, loss) after the step, the damping); ``current`` and the
+    weights unchanged when no damping below 1e10 lowered the loss.
+    """
+    normal, gradient, diagonal = system
+    hidden, errors, loss = current
+    h, n1 = net.output.shape[1], len(active)
+    saved = net.copy_weights()
+    while damping < 1e10:
+        lhs = normal.copy()
+        lhs.flat[::len(lhs) + 1] += damping * diagonal
+        try:
+            step = -cho_solve(cho_factor(lhs), gradient)
+        except LinAlgError:
+            damping *= 4.0
+            continue
+        trial = saved[0].copy()
+        trial[:, active] += step.reshape(h, n1)
+        net.restore_weights((trial, saved[1]))
+        new_hidden = net.forward(xn)[0]
+        try:
+            output, new_errors = _output_layer(new_hidden, goals)
+        except LinAlgError:
+            new_errors = None
+        new_loss = math.inf if new_errors is None else float((new_errors ** 2).sum())
+        if new_loss < loss:
+            net.output[:] = output
+            return (new_hidden, new_errors, new_loss), max(damping / 3.0, 1e-9)
+        net.restore_weights(saved)
+        damping *= 4.0
+    return current, damping
 
 
 def label(estimator, inputs, max_seconds=math.inf):
@@ -254,12 +275,36 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None,
     inputs = np.asarray(inputs, dtype=float)
     if objective == 'residual':
         return _train_residual(estimator, inputs, max_seconds, max_steps, progress, start)
+    inputs, solutions, multiple, audited = _labels(estimator, inputs, solutions, multiple,
+                                                   audited, max_seconds)
+    net, summary, fit = _train_solutions(estimator, inputs, solutions, start + max_seconds,
+                                         max_steps, progress, start)
+    estimator.adopt_learned_map(net, inputs[audited], multiple[audited])
+    summary.update({'loss': fit['loss'], 'loss_start': fit['loss_start'],
+                    'steps': fit['steps'], 'seconds': time.monotonic() - start,
+                    'samples': len(inputs), 'multiple': int(np.sum(multiple)),
+                    'audited': int(np.sum(audited)), 'held_out': fit['held_out']})
+    return summary
+
+
+def _labels(estimator, inputs, solutions, multiple, audited, max_seconds):
+    """:func:`train`'s inputs, solutions, multiple and audited: labelled here
+    (:func:`label`, in 0.8 of ``max_seconds``) without solutions; none multiple and all
+    audited when not given."""
     if solutions is None:
         inputs, solutions, multiple = label(estimator, inputs, 0.8 * max_seconds)
     elif multiple is None:
         multiple = np.zeros(len(inputs), dtype=bool)
     audited = np.ones(len(inputs), dtype=bool) if audited is None else \
         np.asarray(audited, dtype=bool)
+    return inputs, solutions, multiple, audited
+
+
+def _train_solutions(estimator, inputs, solutions, deadline, max_steps, progress, start):
+    """The ``solutions`` objective of :func:`train`: a network fitted to the solutions,
+    every output in its scale, with early stopping on every HOLD_OUT-th measurement.
+    Returns (the network, its :func:`prediction_errors`, the fit's ``loss``,
+    ``loss_start``, ``steps`` and ``held_out``)."""
     estimator.reset()
     net = _place(estimator, inputs, solutions[0])
     xn = np.array([net.normalize(x) for x in inputs])
@@ -272,21 +317,15 @@ def train(estimator, inputs, max_seconds=300.0, max_steps=100000, progress=None,
     held = np.arange(len(xn)) % HOLD_OUT == HOLD_OUT - 1
     if held.sum() < 10:
         held[:] = False
-    loss, steps = _fit_solutions(net, xn[~held], goals[~held],
-                                 start + max_seconds, max_steps, progress,
+    loss, steps = _fit_solutions(net, xn[~held], goals[~held], deadline, max_steps, progress,
                                  start, (xn[held], goals[held]) if held.any() else None)
     net.output /= weights[:, None]              # the weighted outputs back to y's scale
     errors = (net.forward(xn)[1] - solutions) * weights / net.scale
     loss = float((errors * errors).sum())
     check = held if held.any() else np.ones(len(xn), dtype=bool)
-    summary = prediction_errors(estimator, net, inputs[check], solutions[check])
-    estimator.adopt_learned_map(net, inputs[audited], multiple[audited])
-    summary.update({'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
-                    'steps': steps, 'seconds': time.monotonic() - start,
-                    'samples': len(inputs), 'multiple': int(np.sum(multiple)),
-                    'audited': int(np.sum(audited)),
-                    'held_out': int(held.sum())})
-    return summary
+    fit = {'loss': loss / len(inputs), 'loss_start': loss_start / len(inputs),
+           'steps': steps, 'held_out': int(held.sum())}
+    return net, prediction_errors(estimator, net, inputs[check], solutions[check]), fit
 
 
 def prediction_errors(estimator, net, inputs, solutions):
@@ -391,8 +430,8 @@ def _progress_bar(budget):
     return show
 
 
-def main(argv=None):
-    """Command line; see the module docstring."""
+def _parser():
+    """The command line's arguments."""
     parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.train',
                                      description=__doc__.split('\n\n')[0])
     parser.add_argument('--params', required=True, help='robot parameters YAML file')
@@ -420,7 +459,12 @@ def main(argv=None):
     parser.add_argument('--objective', choices=('solutions', 'residual'), default='solutions',
                         help="regress the model's solutions (default) or the paper's loss")
     parser.add_argument('--summary', help='also write the summary as JSON to this file')
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None):
+    """Command line; see the module docstring."""
+    args = _parser().parse_args(argv)
     try:
         robot, params = load_robot_file(args.params)
     except RobotDescriptionError as error:
@@ -431,50 +475,11 @@ def main(argv=None):
         settings['ufknn.hidden'] = args.hidden
     estimator = make_estimator('ufknn', robot, settings)
     began = time.monotonic()
-    solutions = multiple = audited = None
-    sampling = {}
-    if args.from_log:
-        try:
-            rows = model_rows(robot, read_path_csv(args.from_log, robot.m), args.gravity,
-                              not args.wrench_excludes_weight)
-        except ValueError as error:
-            print(f'error: {error}', file=sys.stderr)
-            return 2
-        inputs = np.array([np.concatenate([r.lengths, r.wrench]) for r in rows
-                           if not r.error])
-        workspace = {'log': args.from_log, 'rows': len(inputs)}
-    else:
-        # Sampling takes at most SAMPLING_SHARE of the budget; the rest trains. A 4-cable
-        # robot is worked with every cable taut.
-        try:
-            found = sample_workspace(estimator, args.samples,
-                                     rng=np.random.default_rng(args.rng_seed),
-                                     margin=args.margin, heights=tuple(args.heights),
-                                     yaw=args.yaw, max_seconds=SAMPLING_SHARE * args.max_seconds,
-                                     taut_only=args.taut_only or robot.m == 4)
-        except ValueError as error:
-            print(f'error: {error}', file=sys.stderr)
-            return 2
-        sampling = {'tried': found.tried, 'kept': len(found),
-                    'audited': int(found.audited.sum()),
-                    'kept_share': found.kept_share, 'sampling_seconds': found.seconds}
-        print(f'sampled {len(found)} equilibria from {found.tried} tries '
-              f'({100 * found.kept_share:.0f} % kept; {found.audited.sum()} audited by the '
-              f'seed search) in {found.seconds:.1f} s', file=sys.stderr)
-        if len(found) < args.samples:
-            print(f'warning: found {len(found)} of {args.samples} stable equilibria in the '
-                  f'workspace in {found.seconds:.0f} s: training on those', file=sys.stderr)
-        inputs = found.inputs
-        if args.objective == 'solutions':
-            solutions, multiple, audited = found.solutions, found.multiple, found.audited
-        workspace = {'margin': args.margin, 'heights': list(args.heights), 'yaw': args.yaw,
-                     'samples': args.samples, 'rng_seed': args.rng_seed,
-                     'taut_only': args.taut_only or robot.m == 4}
-    budget = args.max_seconds - (time.monotonic() - began)
     try:
+        inputs, labels, sampling, workspace = _measurements(args, robot, estimator)
+        budget = args.max_seconds - (time.monotonic() - began)
         summary = train(estimator, inputs, budget, progress=_progress_bar(budget),
-                        solutions=solutions, multiple=multiple, objective=args.objective,
-                        audited=audited)
+                        objective=args.objective, **labels)
     except ValueError as error:
         print(f'error: {error}', file=sys.stderr)
         return 2
@@ -485,17 +490,70 @@ def main(argv=None):
     if args.summary:
         with open(args.summary, 'w', encoding='utf-8') as stream:
             json.dump(summary, stream, indent=1)
+    _print_summary(summary, args.out)
+    return 0
+
+
+def _measurements(args, robot, estimator):
+    """The measurements to train on: the log's (``--from-log``), else sampled in the
+    workspace (:func:`cdpr_fk_ros.workspace.sample_workspace`), with their solutions.
+
+    Returns
+    -------
+    (inputs, labels, sampling, workspace)
+        ``labels``: the sampler's ``solutions``, ``multiple`` and ``audited`` for
+        :func:`train` (None each: not known); ``sampling``: the sampler's counts for the
+        summary; ``workspace``: the description saved with the weights.
+
+    Raises
+    ------
+    ValueError
+        A log that cannot be read, or a workspace without equilibria.
+    """
+    labels = dict.fromkeys(('solutions', 'multiple', 'audited'))
+    if args.from_log:
+        rows = model_rows(robot, read_path_csv(args.from_log, robot.m), args.gravity,
+                          not args.wrench_excludes_weight)
+        inputs = np.array([np.concatenate([r.lengths, r.wrench]) for r in rows
+                           if not r.error])
+        return inputs, labels, {}, {'log': args.from_log, 'rows': len(inputs)}
+    # Sampling takes at most SAMPLING_SHARE of the budget; the rest trains. A 4-cable
+    # robot is worked with every cable taut.
+    found = sample_workspace(estimator, args.samples,
+                             rng=np.random.default_rng(args.rng_seed),
+                             margin=args.margin, heights=tuple(args.heights),
+                             yaw=args.yaw, max_seconds=SAMPLING_SHARE * args.max_seconds,
+                             taut_only=args.taut_only or robot.m == 4)
+    sampling = {'tried': found.tried, 'kept': len(found),
+                'audited': int(found.audited.sum()),
+                'kept_share': found.kept_share, 'sampling_seconds': found.seconds}
+    print(f'sampled {len(found)} equilibria from {found.tried} tries '
+          f'({100 * found.kept_share:.0f} % kept; {found.audited.sum()} audited by the '
+          f'seed search) in {found.seconds:.1f} s', file=sys.stderr)
+    if len(found) < args.samples:
+        print(f'warning: found {len(found)} of {args.samples} stable equilibria in the '
+              f'workspace in {found.seconds:.0f} s: training on those', file=sys.stderr)
+    if args.objective == 'solutions':
+        labels = {'solutions': found.solutions, 'multiple': found.multiple,
+                  'audited': found.audited}
+    workspace = {'margin': args.margin, 'heights': list(args.heights), 'yaw': args.yaw,
+                 'samples': args.samples, 'rng_seed': args.rng_seed,
+                 'taut_only': args.taut_only or robot.m == 4}
+    return found.inputs, labels, sampling, workspace
+
+
+def _print_summary(summary, out):
+    """The summary in words, on stdout."""
     print(f'trained on {summary["samples"]} measurements, {summary["steps"]} steps in '
           f'{summary["seconds"]:.0f} s: mean loss {summary["loss_start"]:.3e} -> '
           f'{summary["loss"]:.3e}; several equilibria met at {summary["multiple"]}; '
-          f'weights written to {args.out}')
+          f'weights written to {out}')
     if 'position_median' in summary:
         print(f'prediction errors on {summary["held_out"] or summary["samples"]} held-out '
               f'measurements (median / p95): position {1e3 * summary["position_median"]:.2f}'
               f' / {1e3 * summary["position_p95"]:.2f} mm, orientation '
               f'{summary["orientation_median"]:.4f} / {summary["orientation_p95"]:.4f} rad, '
               f'tension {summary["tension_median"]:.3f} / {summary["tension_p95"]:.3f} N')
-    return 0
 
 
 if __name__ == '__main__':

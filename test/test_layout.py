@@ -46,9 +46,6 @@ LONG_PENDING = {
     'ros.estimator_node.EstimatorNode._build',
     'ros.estimator_node.EstimatorNode.diagnostic_status',
     'ros.load_bench.run_target',
-    'train._fit_solutions',
-    'train.train',
-    'train.main',
     'workspace.sample_workspace',
 }
 
