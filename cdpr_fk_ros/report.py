@@ -72,7 +72,7 @@ def run_methods(robot, path, methods, params=None, init_from_truth=False, covari
     Returns
     -------
     dict
-        method -> list of SolveResult, one per waypoint.
+        method -> list of BenchResult (:mod:`cdpr_fk_ros.bench`), one per waypoint.
     """
     estimators = {method: make_estimator(method, robot, params) for method in methods}
     rows = [PathRow(path.lengths[i], path.wrenches[i],
@@ -206,7 +206,10 @@ def write_report(out_dir, robot, path, results, note='', learned=None):
               'UFKNN initial tuning about 1.5 min).']
     if robot.cable_model == 'catenary':
         lines += ['', *sag_cost(out_dir, robot, path)]
-    if all(r.covariance is not None for r in next(iter(results.values())) if r.converged):
+    # The bench's records carry covariances (cdpr_fk_ros.bench.BenchResult); solve results
+    # alone (the comparison node's) have none.
+    if all(getattr(r, 'covariance', None) is not None
+           for r in next(iter(results.values())) if r.converged):
         lines += ['', *calibration(out_dir, robot, path, results)]
     if learned:
         lines += ['', *learned_map(out_dir, robot, path, **learned)]
