@@ -41,17 +41,10 @@ PENDING_FILES = {'catenary', 'catenary_pulley', 'dynamics', 'equilibrium', 'esti
 LONG_PENDING = {
     'catenary_pulley.pulley_catenary_span',
     'dynamics.inertial_wrench',
-    'estimator.Estimator.solve',
-    'estimator.Estimator._solve_active',
     'robot.robot_from_parameters',
     'ros.estimator_node.EstimatorNode._build',
     'ros.estimator_node.EstimatorNode.diagnostic_status',
     'ros.load_bench.run_target',
-    'train._fit_solutions',
-    'train.train',
-    'train.main',
-    'ufknn.UFKNNEstimator.__init__',
-    'ufknn.UFKNNEstimator._newton',
 }
 
 
