@@ -175,38 +175,51 @@ def inertial_wrench(robot: Robot, sensors: Sensors, pose: ArrayLike, specific_fo
         'angular_acceleration', angular_acceleration)
     rotation = rotation_matrix(*np.asarray(pose, dtype=float)[3:6])
     to_base = rotation @ sensors.imu_rotation
-    mass = robot.platform_mass
-    arm = rotation @ robot.center_of_mass
     r = rotation @ (sensors.imu_position - robot.center_of_mass)
     omega = np.zeros(3) if omega_imu is None else to_base @ omega_imu
     alpha = to_base @ alpha_imu
     a_imu = to_base @ f + gravity_vector(robot)
     a_g = point_acceleration(a_imu, -r, omega, alpha)
     wrench = motion_wrench(robot, pose, a_g, omega, alpha, sensors.platform_inertia)
+    covariance = _inertial_covariance(robot, sensors, rotation, to_base, r, omega,
+                                      omega_imu is not None, float(angular_acceleration_stddev))
+    return InertialWrench(wrench, covariance)
 
+
+def _inertial_covariance(robot: Robot, sensors: Sensors, rotation: FloatArray,
+                         to_base: FloatArray, r: FloatArray, omega: FloatArray,
+                         with_omega: bool, alpha_stddev: float) -> FloatArray:
+    """The covariance of :func:`inertial_wrench`'s wrench, shape (6, 6), to first order.
+
+    ``rotation``: R; ``to_base``: R M (IMU frame to base); ``r``: R (p_imu - c), m;
+    ``omega``: the angular velocity in the base frame, rad/s; ``with_omega``: whether the
+    gyro was read; ``alpha_stddev``: alpha's noise per axis, rad/s^2.
+    """
+    mass = robot.platform_mass
+    arm = rotation @ robot.center_of_mass
     # d wrench / d (f, omega_imu, alpha_imu): the force's rows, then (R c) x, then the
     # rotational moment's own.
     arm_cross = _cross_matrix(arm)
     d_force = {'f': -mass * to_base,
                'alpha': -mass * _cross_matrix(r) @ to_base}
     d_moment: dict[str, Any] = {}
-    if omega_imu is not None:
+    if with_omega:
         # d/d omega of omega x (omega x r) = (omega . r) I + omega r^T - 2 r omega^T.
         d_force['omega'] = mass * ((omega @ r) * np.eye(3) + np.outer(omega, r)
                                    - 2.0 * np.outer(r, omega)) @ to_base
     if sensors.platform_inertia is not None:
         inertia_b = body_inertia(rotation, sensors.platform_inertia)
         d_moment['alpha'] = -inertia_b @ to_base
-        if omega_imu is not None:
+        if with_omega:
             d_moment['omega'] = -(_cross_matrix(omega) @ inertia_b
                                   - _cross_matrix(inertia_b @ omega)) @ to_base
     sds = {'f': sensors.acceleration_stddev, 'omega': sensors.angular_velocity_stddev,
-           'alpha': float(angular_acceleration_stddev)}
+           'alpha': alpha_stddev}
     covariance = np.zeros((6, 6))
     for name, d in d_force.items():
         jacobian = np.vstack([d, arm_cross @ d + d_moment.get(name, 0.0)])
         covariance += sds[name] ** 2 * jacobian @ jacobian.T
-    return InertialWrench(wrench, covariance)
+    return covariance
 
 
 def imu_readings(robot: Robot, sensors: Sensors, pose: ArrayLike, acceleration: ArrayLike,

@@ -378,6 +378,39 @@ def robot_from_parameters(params: Parameters) -> Robot:
     if unknown:
         raise RobotDescriptionError(
             f'unknown key {unknown[0]} (known robot keys: {", ".join(ROBOT_KEYS)})')
+    names = _cable_names(params)
+    m = len(names)
+    exit_points = _points(params, 'robot.exit_points', m)
+    attachment_points = _points(params, 'robot.attachment_points', m)
+    center_of_mass = center_of_mass_value(params)
+    mass = platform_mass_value(params)
+    gravity = _positive(params, 'robot.gravity', DEFAULT_GRAVITY)
+    robot = Robot(
+        cable_names=tuple(names),
+        exit_points=exit_points,
+        attachment_points=attachment_points,
+        center_of_mass=center_of_mass,
+        platform_mass=mass,
+        gravity=gravity,
+        characteristic_length=_characteristic_length(params, attachment_points),
+        cable_young_modulus=_cable_values(params, 'robot.cable_young_modulus', m),
+        cable_diameter=_cable_values(params, 'robot.cable_diameter', m),
+        pulley_radius=_cable_values(params, 'robot.pulley_radius', m, 0.0, strict=False),
+        pulley_axes=_axes(params, 'robot.pulley_axes', m),
+        length_offsets=_offsets(params, 'robot.length_offsets', m),
+    )
+    _check_derived(robot)
+    min_tension, max_tension = _tension_limits(params, robot)
+    model, mass_per_length = _cable_model(params, robot)
+    low, high = _workspace(params)
+    robot = dataclasses.replace(robot, min_tension=min_tension, max_tension=max_tension,
+                                cable_model=model, cable_mass_per_length=mass_per_length,
+                                workspace_min=low, workspace_max=high)
+    return robot
+
+
+def _cable_names(params: Parameters) -> list[str]:
+    """robot.cable_names: m >= 3 distinct non-empty strings."""
     names = params.get('robot.cable_names')
     if names is None:
         raise RobotDescriptionError('robot.cable_names is required')
@@ -390,11 +423,12 @@ def robot_from_parameters(params: Parameters) -> Robot:
         raise RobotDescriptionError(f'robot.cable_names must name m >= 3 cables, got {m}')
     if len(set(names)) != m:
         raise RobotDescriptionError(f'robot.cable_names has duplicates: {names!r}')
-    exit_points = _points(params, 'robot.exit_points', m)
-    attachment_points = _points(params, 'robot.attachment_points', m)
-    center_of_mass = center_of_mass_value(params)
-    mass = platform_mass_value(params)
-    gravity = _positive(params, 'robot.gravity', DEFAULT_GRAVITY)
+    return list(names)
+
+
+def _characteristic_length(params: Parameters, attachment_points: FloatArray) -> float:
+    """robot.characteristic_length, m; 0 or absent: the RMS distance of the attachment
+    points from P."""
     r = params.get('robot.characteristic_length', 0.0)
     if r is None or (isinstance(r, (int, float)) and not isinstance(r, bool) and r == 0):
         r = math.sqrt(float(np.mean(np.sum(attachment_points ** 2, axis=1))))
@@ -402,23 +436,13 @@ def robot_from_parameters(params: Parameters) -> Robot:
             raise RobotDescriptionError(
                 'robot.characteristic_length is 0 and all attachment points are at the '
                 'platform origin: set it explicitly (m, > 0)')
-    else:
-        r = _positive(params, 'robot.characteristic_length')
-    robot = Robot(
-        cable_names=tuple(names),
-        exit_points=exit_points,
-        attachment_points=attachment_points,
-        center_of_mass=center_of_mass,
-        platform_mass=mass,
-        gravity=gravity,
-        characteristic_length=r,
-        cable_young_modulus=_cable_values(params, 'robot.cable_young_modulus', m),
-        cable_diameter=_cable_values(params, 'robot.cable_diameter', m),
-        pulley_radius=_cable_values(params, 'robot.pulley_radius', m, 0.0, strict=False),
-        pulley_axes=_axes(params, 'robot.pulley_axes', m),
-        length_offsets=_offsets(params, 'robot.length_offsets', m),
-    )
-    # The solvers divide by these: they must be usable floating-point numbers.
+        return r
+    return _positive(params, 'robot.characteristic_length')
+
+
+def _check_derived(robot: Robot) -> None:
+    """Refuse a robot whose E0 A0, m_E g or 1 / r is not a usable floating-point number:
+    the solvers divide by them."""
     derived = {
         'robot.cable_young_modulus and robot.cable_diameter give E0 A0 = ':
             lambda: robot.axial_stiffness,
@@ -434,6 +458,12 @@ def robot_from_parameters(params: Parameters) -> Robot:
         for number in numbers:
             if not (math.isfinite(number) and 1e-100 < number < 1e100):
                 raise RobotDescriptionError(f'{what}{number!r}, out of range (1e-100, 1e100)')
+
+
+def _tension_limits(params: Parameters, robot: Robot) -> tuple[CableValue, CableValue]:
+    """robot.min_tension (default 0) and robot.max_tension (default MAX_STRAIN E0 A0), N,
+    the maximum above the minimum."""
+    m = robot.m
     min_tension = _cable_values(params, 'robot.min_tension', m, 0.0, strict=False)
     default_max: object = MAX_STRAIN * robot.axial_stiffness
     if isinstance(default_max, np.ndarray):
@@ -443,13 +473,20 @@ def robot_from_parameters(params: Parameters) -> Robot:
         raise RobotDescriptionError(
             f'robot.max_tension must be > robot.min_tension = {_listed(min_tension)} N, got '
             f'{_listed(max_tension)}')
+    return min_tension, max_tension
+
+
+def _cable_model(params: Parameters, robot: Robot) -> tuple[str, CableValue]:
+    """robot.cable_model and its robot.cable_mass_per_length (kg/m; 0 for the elastic
+    model), a catenary over a pulley on a vertical swivel axis only."""
     model = params.get('robot.cable_model', 'elastic')
     if model not in CABLE_MODELS:
         raise RobotDescriptionError(
             f'robot.cable_model must be one of {", ".join(CABLE_MODELS)}, got {model!r}')
     mass_per_length: CableValue = 0.0
+    gravity = robot.gravity
     if model == 'catenary':
-        mass_per_length = _cable_values(params, 'robot.cable_mass_per_length', m)
+        mass_per_length = _cable_values(params, 'robot.cable_mass_per_length', robot.m)
         if not np.all((1e-100 < np.multiply(mass_per_length, gravity))
                       & (np.multiply(mass_per_length, gravity) < 1e100)):
             raise RobotDescriptionError(
@@ -469,6 +506,11 @@ def robot_from_parameters(params: Parameters) -> Robot:
     elif 'robot.cable_mass_per_length' in params:
         raise RobotDescriptionError('robot.cable_mass_per_length is only for robot.cable_model '
                                     "catenary; the elastic model's cables are massless")
+    return model, mass_per_length
+
+
+def _workspace(params: Parameters) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """robot.workspace_min and robot.workspace_max, m: the box's corners, min < max."""
     low, high = _corner(params, 'robot.workspace_min', -math.inf), \
         _corner(params, 'robot.workspace_max', math.inf)
     for axis, lo, hi in zip('xyz', low, high):
@@ -476,10 +518,7 @@ def robot_from_parameters(params: Parameters) -> Robot:
             raise RobotDescriptionError(
                 f'robot.workspace_max {axis} must be > robot.workspace_min {axis} = {lo!r} m, '
                 f'got {hi!r}')
-    robot = dataclasses.replace(robot, min_tension=min_tension, max_tension=max_tension,
-                                cable_model=model, cable_mass_per_length=mass_per_length,
-                                workspace_min=low, workspace_max=high)
-    return robot
+    return low, high
 
 
 def _corner(params: Parameters, key: str, default: float) -> tuple[float, ...]:

@@ -199,7 +199,8 @@ def test_the_node_warns_and_says_in_solve_info_that_the_branch_is_above(
                                   1000)
         for node in (fk, probe):
             executor.add_node(node)
-        assert spin_until(executor, lambda: fk.info_pub.get_subscription_count(), timeout=20)
+        # The node's callbacks are called here: wait until it knows of the subscription.
+        assert spin_until(executor, lambda: fk.subscriber_count('solve_info'), timeout=20)
         fk.estimator.seed(high)
         msg = JointState(name=list(robot.cable_names),
                          position=[float(v) for v in TOP_HEAVY_LENGTHS])

@@ -39,15 +39,9 @@ PENDING_FILES = {'catenary', 'catenary_pulley', 'dynamics', 'equilibrium', 'esti
 #: is split or says why it is long; test_the_pending_list_holds_only_long_functions says
 #: which.
 LONG_PENDING = {
-    'catenary_pulley.pulley_catenary_span',
-    'dynamics.inertial_wrench',
     'equilibrium.relax',
     'estimator.Estimator.solve',
     'estimator.Estimator._solve_active',
-    'robot.robot_from_parameters',
-    'ros.estimator_node.EstimatorNode._build',
-    'ros.estimator_node.EstimatorNode.diagnostic_status',
-    'ros.load_bench.run_target',
     'train._fit_solutions',
     'train.train',
     'train.main',

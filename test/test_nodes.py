@@ -409,8 +409,10 @@ def test_behind_the_node_answers_the_freshest_and_counts_the_stale(domain_id, ma
                                        100)
         for node in (fk, probe_node):
             executor.add_node(node)
-        assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
-                          fk.info_pub.get_subscription_count(), timeout=20)
+        # The node's callbacks are called here, not by the executor: wait until the node
+        # knows of the subscriptions (its matched events handled).
+        assert spin_until(executor, lambda: fk.subscriber_count('pose') and
+                          fk.subscriber_count('solve_info'), timeout=20)
 
         def arrive(i):
             """What the executor does with one waypoint's messages: take them."""
@@ -454,8 +456,10 @@ def test_stamps_a_microsecond_apart_go_stale_by_wait_or_arrival_clock_and_are_co
                                        100)
         for node in (fk, probe_node):
             executor.add_node(node)
-        assert spin_until(executor, lambda: fk.pose_pub.get_subscription_count() and
-                          fk.info_pub.get_subscription_count(), timeout=20)
+        # The node's callbacks are called here, not by the executor: wait until the node
+        # knows of the subscriptions (its matched events handled).
+        assert spin_until(executor, lambda: fk.subscriber_count('pose') and
+                          fk.subscriber_count('solve_info'), timeout=20)
 
         def arrive(i):
             stamp = Time(sec=50, nanosec=i * 1000)

@@ -48,9 +48,9 @@ class Comparison(Node):
     """
 
     def __init__(self, report: Callable[..., Any] | None = None, **kwargs: Any) -> None:
-        super().__init__('comparison', **kwargs)
+        super().__init__('comparison', **contract.node_options(kwargs))
         self.report = report
-        self.robot, _ = contract.declare_robot(self)
+        self.robot, _ = contract.declare_robot(self, contract.take_overrides(self))
         params = contract.declare(self, contract.COMPARISON_PARAMETERS)
         self.report_dir = params['report_dir']
         self.max_records = params['report_max_waypoints']

@@ -53,6 +53,7 @@ import textwrap
 from typing import Any, cast
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.srv import ListParameters
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -351,9 +352,51 @@ def declare(node: Node, table: Mapping[str, Param]) -> dict[str, Any]:
 LIVE_ROBOT_KEYS = ('robot.platform_mass', 'robot.center_of_mass')
 
 
-def declare_robot(node: Node) -> tuple[Robot, dict[str, Any]]:
+#: Parameters rclpy declares on every node itself: an override of one is rclpy's, not ours.
+RCLPY_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+
+
+def node_options(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """Keyword arguments for rclpy's Node: ``kwargs`` with every parameter override declared
+    by the Node's constructor (``automatically_declare_parameters_from_overrides``), which
+    :func:`take_overrides` then reads."""
+    return {**kwargs, 'automatically_declare_parameters_from_overrides': True}
+
+
+def take_overrides(node: Node) -> dict[str, Any]:
+    """The parameter overrides ``node`` was given (parameter files, ``-p``,
+    ``parameter_overrides``), read through rclpy's public API, and undeclared again.
+
+    Call it right after the construction of a Node made with :func:`node_options`: its
+    constructor declared every override, undescribed (rclpy's own parameters,
+    :data:`RCLPY_PARAMETERS`, aside). Undeclared here, each is declared again with its
+    descriptor by :func:`declare` and the others, which take the override's value as
+    before; an override that nobody declares again is dropped, as rclpy drops it.
+
+    Returns
+    -------
+    dict
+        Name -> value of every override, for :func:`declare_robot` (which refuses a robot
+        key it does not know).
+    """
+    names = [name for name in node.list_parameters(
+        [], ListParameters.Request.DEPTH_RECURSIVE).names if name not in RCLPY_PARAMETERS]
+    values = {name: node.get_parameter_or(name).value for name in names}
+    for name in names:
+        node.undeclare_parameter(name)
+    return values
+
+
+def declare_robot(node: Node, overrides: Mapping[str, Any]) -> tuple[Robot, dict[str, Any]]:
     """Declare the robot file's parameters (``robot.*``, ``noise.*`` and the sensors' keys,
     :data:`~cdpr_fk_ros.sensors.SENSOR_KEYS`), read-only but for :data:`LIVE_ROBOT_KEYS`.
+
+    Parameters
+    ----------
+    node : Node
+    overrides : mapping
+        The node's parameter overrides by name (:func:`take_overrides`): a ``robot.*`` one
+        that is not a robot key is refused.
 
     Returns
     -------
@@ -371,7 +414,7 @@ def declare_robot(node: Node) -> tuple[Robot, dict[str, Any]]:
     # rclpy ignores an override nobody declares: a misspelt robot key would fall back to
     # its default unseen. Hand every robot.* override to the loader, which refuses it.
     values: dict[str, Any] = {
-        key: None for key in getattr(node, '_parameter_overrides', {})
+        key: None for key in overrides
         if key.startswith('robot.') and key not in ROBOT_KEYS and key not in SENSOR_KEYS}
     for key, (_, description) in list(ROBOT_KEYS.items()) + list(NOISE_KEYS.items()) + [
             (key, (None, description)) for key, (_, description) in SENSOR_KEYS.items()

@@ -57,6 +57,7 @@ from geometry_msgs.msg import (Point, PoseStamped, PoseWithCovarianceStamped,
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks, QoSPublisherMatchedInfo
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
@@ -83,12 +84,87 @@ from .recording import CalibrationLog
 from .scheduler import Measurement, Scheduler
 
 _NUMBERS = re.compile(r'[-+]?[0-9][0-9.e+-]*|nan|inf')
-#: Parameters read on every message, kept as attributes and updated when they are set:
-#: the scheduler's, and the node's own.
-_SCHEDULING = ('wrench_source', 'stamp_tolerance', 'wrench_timeout', 'max_age')
-_LIVE = ('diagnostics.max_position_stddev', 'diagnostics.max_orientation_stddev')
 #: How often the calibration log is handed to the operating system, s (steady clock).
 LOG_FLUSH_PERIOD = 1.0
+#: :class:`NodeSettings` field of each parameter of ``contract.ESTIMATOR_PARAMETERS`` (the
+#: sensors' ``<kind>.*`` aside, kept by kind).
+_FIELDS = {'estimator.method': 'method', 'base_frame': 'base_frame',
+           'wrench_source': 'wrench_source', 'wrench_includes_weight': 'wrench_includes_weight',
+           'stamp_tolerance': 'stamp_tolerance', 'wrench_timeout': 'wrench_timeout',
+           'max_age': 'max_age', 'input_depth': 'input_depth',
+           'marker_period': 'marker_period', 'weights_file': 'weights_file',
+           'diagnostics.max_position_stddev': 'max_position_stddev',
+           'diagnostics.max_orientation_stddev': 'max_orientation_stddev',
+           'log_file': 'log_file', 'log_every': 'log_every'}
+
+
+@dataclasses.dataclass(frozen=True)
+class NodeSettings:
+    """The estimator node's own parameter values (``contract.ESTIMATOR_PARAMETERS``), as
+    last applied: read at build, replaced by the post-set callback when a live one changes.
+    Units as in the contract (s, m, rad).
+    """
+
+    method: str
+    base_frame: str
+    wrench_source: str
+    wrench_includes_weight: bool
+    stamp_tolerance: float
+    wrench_timeout: float
+    max_age: float
+    input_depth: int
+    marker_period: float
+    weights_file: str
+    max_position_stddev: float
+    max_orientation_stddev: float
+    log_file: str
+    log_every: int
+    #: Each optional sensor's ``<kind>.pairing`` and ``<kind>.stamp_tolerance`` (s), by kind.
+    pairing: Mapping[str, str]
+    sensor_tolerance: Mapping[str, float]
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any]) -> NodeSettings:
+        """The settings of ``values``: parameter name -> value, every one of the table."""
+        return cls(**{field: values[name] for name, field in _FIELDS.items()},
+                   pairing={kind: values[f'{kind}.pairing'] for kind in contract.SENSOR_TOPICS},
+                   sensor_tolerance={kind: values[f'{kind}.stamp_tolerance']
+                                     for kind in contract.SENSOR_TOPICS})
+
+    def updated(self, new: Mapping[str, Any]) -> NodeSettings:
+        """These settings with the values of ``new`` (parameter name -> value; names that
+        are not the node's own, the robot's for one, are left out)."""
+        tolerance = dict(self.sensor_tolerance)
+        for name, value in new.items():
+            kind, _, key = name.partition('.')
+            if key == 'stamp_tolerance' and kind in tolerance:
+                tolerance[kind] = value
+        return dataclasses.replace(self, sensor_tolerance=tolerance, **{
+            _FIELDS[name]: value for name, value in new.items() if name in _FIELDS})
+
+
+class SubscriberCounts:
+    """How many subscriptions each output has, kept up to date by its publisher's matched
+    events, by topic (without the node's prefix).
+
+    Asked of every output on every solve: a dict read, where the publisher's
+    ``get_subscription_count()`` costs over a microsecond (its handle guard and the
+    middleware's call). rclpy calls a publisher's ``matched`` event callback
+    (:class:`rclpy.event_handler.PublisherEventCallbacks`) from the executor whenever a
+    subscription matches or leaves, with the current count: a subscription is seen once the
+    executor has run that callback, an executor turn after the middleware matched it.
+    """
+
+    def __init__(self) -> None:
+        self.counts: dict[str, int] = {}
+
+    def callbacks(self, topic: str) -> PublisherEventCallbacks:
+        """The event callbacks of ``topic``'s publisher (rclpy's default ones besides)."""
+        self.counts[topic] = 0
+
+        def matched(info: QoSPublisherMatchedInfo) -> None:
+            self.counts[topic] = info.current_count
+        return PublisherEventCallbacks(matched=matched)
 
 
 class EstimatorNode(Node):
@@ -106,63 +182,73 @@ class EstimatorNode(Node):
         Passed to rclpy's Node (``context``, ``parameter_overrides``, ...).
     """
 
-    #: The live parameters of ``_LIVE``, set by :meth:`_build` and on a parameter change.
-    diagnostics_max_position_stddev: float
-    diagnostics_max_orientation_stddev: float
-
     def __init__(self, name: str, default_method: str, prefix: str = '',
                  **kwargs: Any) -> None:
-        super().__init__(name, **kwargs)
+        super().__init__(name, **contract.node_options(kwargs))
+        #: The parameter overrides given, by name (read once: a later build reads them too).
+        self.overrides = contract.take_overrides(self)
         self.active = True      # answering (the lifecycle variant starts inactive)
         self._build(default_method, prefix)
 
     def _build(self, default_method: str, prefix: str) -> None:
         """Load and validate the robot and settings; make the estimator, scheduler,
         publishers, subscriptions, timers and services (:mod:`.managed` undoes it)."""
-        self.robot, robot_values = contract.declare_robot(self)
-        self.noise = noise_from_parameters(robot_values, self.robot)
-        self.sensor_model = sensor_model(robot_values, self.robot)
-        table = dict(contract.ESTIMATOR_PARAMETERS)
-        table['estimator.method'] = dataclasses.replace(table['estimator.method'],
-                                                        default=default_method)
-        params = contract.declare(self, table)
-        self.estimator = make_estimator(params['estimator.method'], self.robot,
-                                        contract.declare_settings(self))
-        self.prefix = prefix
-        self.base_frame = params['base_frame']
-        self.weights_file = params['weights_file']
-        self.marker_period = params['marker_period']
-        for key in _LIVE:
-            setattr(self, key.replace('.', '_'), params[key])
-        depth = params['input_depth']
+        self._declare(default_method)
+        settings = self.settings
         # Swivel encoders exist on swivel pulleys only: without, no subscription, and the
         # swivel entries of joint_states are read but not used.
         self.sensor_kinds = tuple(
-            kind for kind in contract.SENSOR_TOPICS if params[f'{kind}.pairing'] != 'off'
+            kind for kind in contract.SENSOR_TOPICS if settings.pairing[kind] != 'off'
             and (kind != 'swivels' or self.robot.has_pulleys))
-        self.scheduler = Scheduler(depth, self.robot.gravity_wrench(),
+        self.scheduler = Scheduler(settings.input_depth, self.robot.gravity_wrench(),
                                    warn=self._warn,
-                                   sensors={kind: (params[f'{kind}.pairing'],
-                                                   params[f'{kind}.stamp_tolerance'])
+                                   sensors={kind: (settings.pairing[kind],
+                                                   settings.sensor_tolerance[kind])
                                             for kind in self.sensor_kinds},
-                                   **{key: params[key] for key in _SCHEDULING})
+                                   max_age=settings.max_age,
+                                   wrench_source=settings.wrench_source,
+                                   stamp_tolerance=settings.stamp_tolerance,
+                                   wrench_timeout=settings.wrench_timeout)
         self.counts = self.scheduler.counts      # the node counts its own kinds there too
-        self.wrench_includes_weight = params['wrench_includes_weight']
-        if self.scheduler.wrench_source != 'gravity':
-            check_weight_convention(self.robot, self.wrench_includes_weight)
+        if settings.wrench_source != 'gravity':
+            check_weight_convention(self.robot, settings.wrench_includes_weight)
         # Validate in the on-set callback, apply in the post-set one.
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._after_set_parameters)
         self._load_weights()
         self._set_fusion()
+        self._state()
+        self._make_publishers(prefix)
+        self._messages()
+        self._inputs()
+        self.get_logger().info(
+            f'{self.estimator.method} estimator for {self.robot.m} cables '
+            f'{list(self.robot.cable_names)}; wrench source {settings.wrench_source}; '
+            f'sensors {", ".join(contract.SENSOR_TOPICS[k] for k in self.sensor_kinds) or "none"}'
+            + (f'; logging to {self.log.path}' if self.log is not None else ''))
 
+    def _declare(self, default_method: str) -> None:
+        """Declare the parameters: the robot, its noise and sensors, the node's settings and
+        the solver's; make the estimator."""
+        self.robot, robot_values = contract.declare_robot(self, self.overrides)
+        self.noise = noise_from_parameters(robot_values, self.robot)
+        self.sensor_model = sensor_model(robot_values, self.robot)
+        table = dict(contract.ESTIMATOR_PARAMETERS)
+        table['estimator.method'] = dataclasses.replace(table['estimator.method'],
+                                                        default=default_method)
+        self.settings = NodeSettings.from_parameters(contract.declare(self, table))
+        self.estimator = make_estimator(self.settings.method, self.robot,
+                                        contract.declare_settings(self))
+
+    def _state(self) -> None:
+        """The readers of the inputs, the calibration log, and what the node keeps between
+        messages for its diagnostics."""
         swivel_names = self.sensor_model.sensors.swivel_names
         self.reader = JointStateReader(self.robot.cable_names, swivel_names)
         self.load_reader = NamedReader(self.robot.cable_names, contract.CABLE_LOADS, 'effort')
         self.swivel_reader = NamedReader(swivel_names, contract.SWIVEL_ENCODERS, 'position')
-        self.log = CalibrationLog(params['log_file'], self.robot.m) \
-            if params['log_file'] else None
-        self.log_every = params['log_every']
+        self.log = CalibrationLog(self.settings.log_file, self.robot.m) \
+            if self.settings.log_file else None
         self.logged = 0                 # measurements that could be logged, so far
         # The last three solved positions (the scheduler's clock, ns: the stamps while they
         # are trusted; m): how far from quasi-static.
@@ -182,9 +268,23 @@ class EstimatorNode(Node):
         self.answered_times: collections.deque[float] = collections.deque(maxlen=1000)
         self._last_marker = 0.0
         self._last_warning: dict[str, float] = {}
+        # The swivel angles last defined (an attachment point on its axis has none).
+        self.swivel_angles = np.zeros(self.robot.m)
 
-        def publisher(kind: Any, topic: str) -> Publisher:
-            return self.create_publisher(kind, prefix + topic, contract.OUTPUT_QOS)
+    def _make_publishers(self, prefix: str) -> None:
+        """The outputs, each with its subscription count kept by :class:`SubscriberCounts`
+        (an output nobody subscribes to is not built)."""
+        self.prefix = prefix
+        subscribers = SubscriberCounts()
+        # Is an output subscribed? A dict read, asked of each output on every solve.
+        self._subscribed = subscribers.counts
+
+        def publisher(kind: Any, topic: str, full_name: str | None = None) -> Publisher:
+            pub = self.create_publisher(kind, prefix + topic if full_name is None
+                                        else full_name, contract.OUTPUT_QOS,
+                                        event_callbacks=subscribers.callbacks(topic))
+            subscribers.counts[topic] = pub.get_subscription_count()
+            return pub
         self.pose_pub = publisher(PoseStamped, contract.POSE)
         self.pose_cov_pub = publisher(PoseWithCovarianceStamped,
                                       contract.POSE_WITH_COVARIANCE)
@@ -196,22 +296,22 @@ class EstimatorNode(Node):
         self.info_pub = publisher(Float64MultiArray, contract.SOLVE_INFO)
         self.swivel_pub = publisher(JointState, contract.SWIVEL_ANGLES) \
             if self.robot.has_pulleys else None
-        # The swivel angles last defined (an attachment point on its axis has none), and
-        # how often one was not.
-        self.swivel_angles = np.zeros(self.robot.m)
-        self.marker_pub = self.create_publisher(MarkerArray, contract.MARKERS,
-                                                contract.OUTPUT_QOS) \
-            if self.marker_period > 0 else None
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, contract.DIAGNOSTICS,
-                                                     contract.OUTPUT_QOS)
-        # Is an output subscribed? Asked of each output on every solve, so the C call
-        # itself: rclpy's get_subscription_count wraps it in a handle guard that costs
-        # three times as much, and this node destroys no publisher while it spins.
-        self._subscribed = {pub: pub.handle.get_subscription_count for pub in (
-            self.pose_pub, self.pose_cov_pub, self.cable_tensions_pub, self.cable_exit_pub,
-            self.stddev_pub, self.tensions_pub, self.exit_tensions_pub, self.info_pub,
-            self.marker_pub, self.swivel_pub) if pub is not None}
-        self._messages()
+        self.marker_pub = publisher(MarkerArray, contract.MARKERS, contract.MARKERS) \
+            if self.settings.marker_period > 0 else None
+        self.diagnostics_pub = publisher(DiagnosticArray, contract.DIAGNOSTICS,
+                                         contract.DIAGNOSTICS)
+
+    def subscriber_count(self, topic: str) -> int:
+        """The subscriptions output ``topic`` (its name without the node's prefix) has, as
+        the node knows them: the count of its publisher's last matched event, which the
+        executor hands the node after the middleware has matched the subscription. What the
+        node publishes follows this count: a test that calls the node's callbacks itself
+        waits for it, not for the publisher's ``get_subscription_count()``."""
+        return self._subscribed[topic]
+
+    def _inputs(self) -> None:
+        """The subscriptions, the reset service and the timers."""
+        depth = self.settings.input_depth
         # Inputs serialized: read by conversions without a Python message each.
         self.create_subscription(JointState, contract.JOINT_STATES, self._on_joint_state,
                                  contract.input_qos(depth), raw=True)
@@ -235,17 +335,11 @@ class EstimatorNode(Node):
         if self.log is not None:
             self.create_timer(LOG_FLUSH_PERIOD, self.log.flush, clock=steady)
 
-        self.get_logger().info(
-            f'{self.estimator.method} estimator for {self.robot.m} cables '
-            f'{list(self.robot.cable_names)}; wrench source {self.scheduler.wrench_source}; '
-            f'sensors {", ".join(contract.SENSOR_TOPICS[k] for k in self.sensor_kinds) or "none"}'
-            + (f'; logging to {self.log.path}' if self.log is not None else ''))
-
     def _set_fusion(self) -> None:
         """Give the estimator the sensor model and the noise of the measurement x (the
         wrench exact with ``wrench_source`` gravity)."""
         self.estimator.set_fusion(self.sensor_model, self.noise.covariance(
-            wrench_known=self.scheduler.wrench_source == 'gravity'))
+            wrench_known=self.settings.wrench_source == 'gravity'))
 
     def close_log(self) -> None:
         """Flush and close the calibration log, if any."""
@@ -264,7 +358,7 @@ class EstimatorNode(Node):
         publish, so a message can be reused)."""
         names = list(self.robot.cable_names)
         self._label = ','.join(names)
-        self._pose_writer = PoseStampedWriter(self.base_frame)     # written as bytes
+        self._pose_writer = PoseStampedWriter(self.settings.base_frame)     # written as bytes
         self._pose_cov_msg = PoseWithCovarianceStamped()
         self._joint_msgs: dict[Publisher, JointState] = {}
         for pub in (self.cable_tensions_pub, self.cable_exit_pub, self.stddev_pub,
@@ -272,7 +366,7 @@ class EstimatorNode(Node):
             if pub is not None:
                 self._joint_msgs[pub] = JointState(name=names)
         for msg in (self._pose_cov_msg, *self._joint_msgs.values()):
-            msg.header.frame_id = self.base_frame
+            msg.header.frame_id = self.settings.base_frame
 
     # -- parameters -------------------------------------------------------------------
 
@@ -284,29 +378,30 @@ class EstimatorNode(Node):
                 if name in contract.ESTIMATOR_PARAMETERS:
                     contract.ESTIMATOR_PARAMETERS[name].check(name, value)
             robot = self._platform(new)
-            if new.get('wrench_source', self.scheduler.wrench_source) != 'gravity':
-                check_weight_convention(robot, self.wrench_includes_weight)
+            if new.get('wrench_source', self.settings.wrench_source) != 'gravity':
+                check_weight_convention(robot, self.settings.wrench_includes_weight)
         except ValueError as error:
             return SetParametersResult(successful=False, reason=str(error))
         return SetParametersResult(successful=True)
 
     def _after_set_parameters(self, parameters: list[Parameter]) -> None:
-        """Apply values the on-set callback accepted."""
+        """Apply values the on-set callback accepted: the settings, the scheduler's, the
+        platform's."""
         new = {parameter.name: parameter.value for parameter in parameters}
-        for name, value in new.items():
-            if name in _SCHEDULING:
-                setattr(self.scheduler, name, value)
-            elif name in _LIVE:
-                setattr(self, name.replace('.', '_'), value)
-            elif name.endswith('.stamp_tolerance') and \
-                    name.split('.')[0] in self.scheduler.sensors:
-                self.scheduler.sensors[name.split('.')[0]].tolerance = value
+        self.settings = settings = self.settings.updated(new)
+        scheduler = self.scheduler
+        scheduler.wrench_source = settings.wrench_source
+        scheduler.stamp_tolerance = settings.stamp_tolerance
+        scheduler.wrench_timeout = settings.wrench_timeout
+        scheduler.max_age = settings.max_age
+        for kind, sensor in scheduler.sensors.items():
+            sensor.tolerance = settings.sensor_tolerance[kind]
         platform = any(name in contract.LIVE_ROBOT_KEYS for name in new)
         if platform:
             robot = self._platform(new)
             self.estimator.set_platform(robot.platform_mass, robot.center_of_mass)
             self.robot = self.estimator.robot
-            self.scheduler.gravity_wrench = self.robot.gravity_wrench()
+            scheduler.gravity_wrench = self.robot.gravity_wrench()
             # set_platform gave the fused solve a sensor model of the new robot.
             self.sensor_model = self.estimator.fusion.model
         if 'wrench_source' in new:
@@ -329,20 +424,20 @@ class EstimatorNode(Node):
                                    center_of_mass=center_of_mass_value(params))
 
     def _load_weights(self) -> None:
-        if not self.weights_file or not hasattr(self.estimator, 'load'):
+        if not self.settings.weights_file or not hasattr(self.estimator, 'load'):
             return
-        if os.path.exists(self.weights_file):
+        if os.path.exists(self.settings.weights_file):
             try:
-                self.estimator.load(self.weights_file)
-                self.get_logger().info(f'loaded learned weights from {self.weights_file}')
+                self.estimator.load(self.settings.weights_file)
+                self.get_logger().info(f'loaded learned weights from {self.settings.weights_file}')
             except (OSError, KeyError, ValueError) as error:
                 self.get_logger().warning(f'ignoring weights file: {error}')
 
     def save_weights(self) -> None:
         """Save the learned weights to ``weights_file`` (ufknn, when set and trained)."""
-        if self.weights_file and getattr(self.estimator, 'trained', False):
-            self.estimator.save(self.weights_file)
-            self.get_logger().info(f'saved learned weights to {self.weights_file}')
+        if self.settings.weights_file and getattr(self.estimator, 'trained', False):
+            self.estimator.save(self.settings.weights_file)
+            self.get_logger().info(f'saved learned weights to {self.settings.weights_file}')
 
     # -- inputs -----------------------------------------------------------------------
 
@@ -364,7 +459,7 @@ class EstimatorNode(Node):
         if not self.active:
             return
         stamp, wrench = read_serialized_wrench(data)
-        if not self.wrench_includes_weight:
+        if not self.settings.wrench_includes_weight:
             # The external wrench: the model's input has the weight's force at P too.
             wrench = wrench + self.scheduler.gravity_wrench
         if self.scheduler.wrench(stamp, wrench):
@@ -440,13 +535,13 @@ class EstimatorNode(Node):
 
     def _on_initial_pose(self, msg: PoseWithCovarianceStamped) -> None:
         """Start the next solve from this pose, tensions from the statics there."""
-        if msg.header.frame_id not in ('', self.base_frame):
+        if msg.header.frame_id not in ('', self.settings.base_frame):
             self._warn(f'initial_pose ignored: frame_id {msg.header.frame_id!r} is not '
-                       f'base_frame {self.base_frame!r}')
+                       f'base_frame {self.settings.base_frame!r}')
             return
         pose = msg_to_pose(msg.pose)
         latest = self.scheduler.latest_wrench()
-        gravity = self.scheduler.wrench_source == 'gravity'
+        gravity = self.settings.wrench_source == 'gravity'
         wrench = latest[1] if not gravity and latest is not None \
             else self.robot.gravity_wrench()
         if not np.isfinite(pose).all():
@@ -503,7 +598,7 @@ class EstimatorNode(Node):
             self.scheduler.reject('measurement', f'joint_states rejected: {result.message}')
             return
         if self.log is not None:
-            if self.logged % self.log_every == 0:
+            if self.logged % self.settings.log_every == 0:
                 stamp = measurement.header_stamp
                 # The log holds what the encoders read (robot.length_offsets taken off).
                 self.log.write(readings_from_actuated(self.robot, lengths), wrench,
@@ -521,7 +616,7 @@ class EstimatorNode(Node):
             self.cold_start_gap = result.energy_gap
         self.solve_times.append(result.solve_time)
         stamp = measurement.header_stamp
-        if self._subscribed[self.info_pub]():
+        if self._subscribed[contract.SOLVE_INFO]:
             self.info_pub.publish(contract.encode(contract.SOLVE_INFO_FIELDS, (
                 stamp.sec, stamp.nanosec, result.solve_time, result.iterations, result.loss,
                 float(result.converged), result.stability_margin, float(result.solutions),
@@ -547,28 +642,30 @@ class EstimatorNode(Node):
     def _publish(self, result: Any, stamp: Any) -> None:
         """Fill and publish each output somebody subscribes to."""
         pose = result.pose
-        if self._subscribed[self.pose_pub]():
+        subscribed = self._subscribed
+        if subscribed[contract.POSE]:
             self.pose_pub.publish(self._pose_writer.serialize(stamp, pose))
         covariance = None
-        if self._subscribed[self.pose_cov_pub]():
+        if subscribed[contract.POSE_WITH_COVARIANCE]:
             covariance = self.covariance(result)
             msg = self._pose_cov_msg
             msg.header.stamp = stamp
             fill_pose(msg.pose.pose, pose)
             msg.pose.covariance = ros_pose_covariance(pose, covariance[:6, :6]).ravel()
             self.pose_cov_pub.publish(msg)
-        if self._subscribed[self.stddev_pub]():
+        if subscribed[contract.CABLE_TENSION_STDDEV]:
             if covariance is None:
                 covariance = self.covariance(result)
             self._publish_joints(self.stddev_pub, stamp,
                                  standard_deviations(covariance)[6:])
-        for pub, values in ((self.cable_tensions_pub, result.tensions),
-                            (self.cable_exit_pub, result.exit_tensions)):
-            if self._subscribed[pub]():
+        for topic, pub, values in (
+                (contract.CABLE_TENSIONS, self.cable_tensions_pub, result.tensions),
+                (contract.CABLE_EXIT_TENSIONS, self.cable_exit_pub, result.exit_tensions)):
+            if subscribed[topic]:
                 self._publish_joints(pub, stamp, values)
-        if self._subscribed[self.tensions_pub]():
+        if subscribed[contract.TENSIONS]:
             self.tensions_pub.publish(contract.array_msg(result.tensions, self._label))
-        if self._subscribed[self.exit_tensions_pub]():
+        if subscribed[contract.EXIT_TENSIONS]:
             self.exit_tensions_pub.publish(contract.array_msg(result.exit_tensions,
                                                               self._label))
         if self.swivel_pub is not None and result.swivel_angles is not None:
@@ -576,14 +673,14 @@ class EstimatorNode(Node):
             if not defined.all():
                 self.counts['swivel undefined'] += int((~defined).sum())
             self.swivel_angles = np.where(defined, result.swivel_angles, self.swivel_angles)
-            if self._subscribed[self.swivel_pub]():
+            if subscribed[contract.SWIVEL_ANGLES]:
                 msg = self._joint_msgs[self.swivel_pub]
                 msg.header.stamp = stamp
                 msg.position = self.swivel_angles.tolist()
                 self.swivel_pub.publish(msg)
-        if self.marker_pub is not None and self._subscribed[self.marker_pub]():
+        if self.marker_pub is not None and subscribed[contract.MARKERS]:
             now = time.monotonic()
-            if now - self._last_marker >= self.marker_period:
+            if now - self._last_marker >= self.settings.marker_period:
                 self._last_marker = now
                 self.marker_pub.publish(self._markers(result, stamp))
 
@@ -607,7 +704,7 @@ class EstimatorNode(Node):
         lengths, wrench = cast('tuple[FloatArray, FloatArray]', self.last_x)
         return solution_covariance(
             self.estimator.problem, result, np.concatenate([lengths, wrench]),
-            self.noise.covariance(wrench_known=self.scheduler.wrench_source == 'gravity'))
+            self.noise.covariance(wrench_known=self.settings.wrench_source == 'gravity'))
 
     def on_solved(self, stamp: int, lengths: FloatArray, wrench: FloatArray,
                   result: Any) -> None:
@@ -620,7 +717,7 @@ class EstimatorNode(Node):
             self.robot.exit_points
         cables = Marker(ns=self.prefix + 'cables', id=0, type=Marker.LINE_LIST,
                         action=Marker.ADD)
-        cables.header.frame_id = self.base_frame
+        cables.header.frame_id = self.settings.base_frame
         cables.header.stamp = header_stamp
         cables.scale.x = 0.01
         cables.color.r, cables.color.g, cables.color.b, cables.color.a = 0.9, 0.6, 0.1, 1.0
@@ -645,7 +742,7 @@ class EstimatorNode(Node):
     def _publish_diagnostics(self) -> None:
         # Like every output, built only when somebody subscribes: it costs 1-2 ms (the
         # covariance), which would hold up the messages arriving meanwhile.
-        if not self.diagnostics_pub.handle.get_subscription_count():
+        if not self._subscribed[contract.DIAGNOSTICS]:
             return
         msg = DiagnosticArray(status=[self.diagnostic_status()])
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -719,108 +816,16 @@ class EstimatorNode(Node):
         status = DiagnosticStatus(name=f'{self.get_name()}: forward kinematics',
                                   hardware_id=','.join(self.robot.cable_names))
         result = self.last_result
-        last_rejection = self.scheduler.last_rejection
         sd: Any = None
         undetermined = ''
         if result is not None and result.converged:
             sd = standard_deviations(self.covariance(result))
             undetermined = ', '.join(self.robot.cable_names[i] for i in np.flatnonzero(
                 undetermined_tensions(self.robot, result.tensions, sd[6:])))
-        if result is None:
-            status.level, status.message = DiagnosticStatus.WARN, 'no measurement solved yet'
-        elif not result.converged:
-            status.level, status.message = DiagnosticStatus.ERROR, last_rejection
-        elif result.fusion is not None and result.fusion.alarm:
-            fusion = result.fusion
-            status.level = DiagnosticStatus.WARN
-            status.message = (f'measurements inconsistent: chi2 {fusion.chi2:.4g} on '
-                              f'{fusion.dof} dof, p = {fusion.p:.3g} < 0.001; suspect: '
-                              f'{fusion.suspect.replace(";", ", ") or "not identified"}')
-        elif self.counts['rejected']:
-            status.level = DiagnosticStatus.WARN
-            status.message = f'rejected {self.counts["rejected"]}: {last_rejection}'
-        elif self.counts['sensor rejected']:
-            status.level = DiagnosticStatus.WARN
-            status.message = (f'{self.counts["sensor rejected"]} sensor messages rejected '
-                              f'(left out of the solves): {self.last_sensor_rejection}')
-        elif result.branch_excess > 0.0:
-            status.level = DiagnosticStatus.WARN
-            status.message = (f'the followed equilibrium was {result.branch_excess:.4g} J '
-                              'above another stable one at the last branch watch: keeping '
-                              'the warm pose')
-        elif self.counts['stamp suspect']:
-            status.level = DiagnosticStatus.WARN
-            status.message = (f'{self.counts["stamp suspect"]} joint_states stamps advanced by '
-                              'less than a tenth of the arrival interval: freshness and the '
-                              'predictor use arrival time for them')
-        elif self.cold_start_solutions > 1:
-            status.level = DiagnosticStatus.WARN
-            status.message = (f'{"" if self.cold_start_complete else "at least "}'
-                              f'{self.cold_start_solutions} stable equilibria fit the last '
-                              'cold start (the next '
-                              f'{self.cold_start_gap:.4g} J higher): following the lowest in '
-                              'potential energy')
-        elif sd[:3].max() > self.diagnostics_max_position_stddev:
-            status.level = DiagnosticStatus.WARN
-            status.message = (f'position standard deviation {sd[:3].max():.3g} m exceeds '
-                              'diagnostics.max_position_stddev = '
-                              f'{self.diagnostics_max_position_stddev:g} m')
-        elif sd[3:6].max() > self.diagnostics_max_orientation_stddev:
-            status.level = DiagnosticStatus.WARN
-            status.message = (f'orientation standard deviation {sd[3:6].max():.3g} rad '
-                              'exceeds diagnostics.max_orientation_stddev = '
-                              f'{self.diagnostics_max_orientation_stddev:g} rad')
-        elif undetermined:
-            status.level = DiagnosticStatus.WARN
-            status.message = (f'tensions not determined by the measurements: {undetermined} '
-                              '(sd more than half the tension; stiff cables on a redundant '
-                              'robot)')
-        else:
-            status.level, status.message = DiagnosticStatus.OK, 'solving'
-        now = time.monotonic()
-        rate = sum(1 for t in self.answered_times if now - t <= 1.0)
-        values: dict[str, object] = {
-            'method': self.estimator.method,
-            'received': self.counts['received'],
-            'answered': self.counts['answered'],
-            'skipped stale': self.counts['skipped stale'],
-            'skipped stale: waited over max_age': self.counts['skipped stale.waited'],
-            'rejected': self.counts['rejected'],
-            'failed solves': self.counts['failed'],
-            'rejected bad stamps': self.counts['rejected.stamp'],
-            'stamps repeated (rejected)': self.counts['stamp repeated'],
-            'stamps going backwards (rejected)': self.counts['stamp backwards'],
-            'stamps advancing under a tenth of the arrival interval (arrival time used)':
-                self.counts['stamp suspect'],
-            'rejected bad names': self.counts['rejected.names'],
-            'rejected no wrench in time': self.counts['rejected.wrench'],
-            'wrench messages rejected': self.counts['wrench rejected'],
-            'rejected bad lengths or wrench values': self.counts['rejected.measurement'],
-            'resets': self.counts['resets'],
-            'initial poses': self.counts['initial poses'],
-            'last rejection': last_rejection,
-            'output rate (Hz)': rate,
-        }
+        status.level, status.message = self._level(result, sd, undetermined)
+        values = self._count_values()
         if result is not None:
-            times = np.array(self.solve_times)
-            values.update({
-                'solve time last (ms)': f'{result.solve_time * 1e3:.3f}',
-                'solve time median (ms)': f'{np.median(times) * 1e3:.3f}',
-                'solve time max (ms)': f'{times.max() * 1e3:.3f}',
-                'iterations': result.iterations,
-                'loss': f'{result.loss:.3g}',
-                'converged': result.converged,
-                'slack cables': ', '.join(self.robot.cable_names[i] for i in result.slack)
-                or 'none',
-                'stability margin (N/m)': f'{result.stability_margin:.6g}',
-                'equilibria found (last cold start)': self.cold_start_solutions,
-                'equilibrium count complete (last cold start)': self.cold_start_complete,
-                'energy gap to the next equilibrium (J, last cold start)':
-                    f'{self.cold_start_gap:.6g}',
-                'branch watch: followed equilibrium above the lowest (J)':
-                    f'{result.branch_excess:.6g}',
-            })
-        if result is not None:
+            values.update(self._result_values(result))
             values.update(self._consistency_values(result))
         values.update(self._sensor_values())
         if self.robot.has_pulleys:
@@ -839,3 +844,102 @@ class EstimatorNode(Node):
             })
         status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
         return status
+
+    def _level(self, result: Any, sd: Any, undetermined: str) -> tuple[bytes, str]:
+        """The diagnostics' level and message: the first problem, in order of gravity.
+        ``sd``: the standard deviations of a converged result; ``undetermined``: the names
+        of its tensions the measurements do not determine."""
+        last_rejection = self.scheduler.last_rejection
+        if result is None:
+            return DiagnosticStatus.WARN, 'no measurement solved yet'
+        if not result.converged:
+            return DiagnosticStatus.ERROR, last_rejection
+        if result.fusion is not None and result.fusion.alarm:
+            fusion = result.fusion
+            return DiagnosticStatus.WARN, (
+                f'measurements inconsistent: chi2 {fusion.chi2:.4g} on {fusion.dof} dof, '
+                f'p = {fusion.p:.3g} < 0.001; suspect: '
+                f'{fusion.suspect.replace(";", ", ") or "not identified"}')
+        if self.counts['rejected']:
+            return DiagnosticStatus.WARN, f'rejected {self.counts["rejected"]}: {last_rejection}'
+        if self.counts['sensor rejected']:
+            return DiagnosticStatus.WARN, (
+                f'{self.counts["sensor rejected"]} sensor messages rejected (left out of the '
+                f'solves): {self.last_sensor_rejection}')
+        if result.branch_excess > 0.0:
+            return DiagnosticStatus.WARN, (
+                f'the followed equilibrium was {result.branch_excess:.4g} J above another '
+                'stable one at the last branch watch: keeping the warm pose')
+        if self.counts['stamp suspect']:
+            return DiagnosticStatus.WARN, (
+                f'{self.counts["stamp suspect"]} joint_states stamps advanced by less than a '
+                'tenth of the arrival interval: freshness and the predictor use arrival time '
+                'for them')
+        if self.cold_start_solutions > 1:
+            return DiagnosticStatus.WARN, (
+                f'{"" if self.cold_start_complete else "at least "}'
+                f'{self.cold_start_solutions} stable equilibria fit the last cold start (the '
+                f'next {self.cold_start_gap:.4g} J higher): following the lowest in potential '
+                'energy')
+        settings = self.settings
+        if sd[:3].max() > settings.max_position_stddev:
+            return DiagnosticStatus.WARN, (
+                f'position standard deviation {sd[:3].max():.3g} m exceeds '
+                f'diagnostics.max_position_stddev = {settings.max_position_stddev:g} m')
+        if sd[3:6].max() > settings.max_orientation_stddev:
+            return DiagnosticStatus.WARN, (
+                f'orientation standard deviation {sd[3:6].max():.3g} rad exceeds '
+                f'diagnostics.max_orientation_stddev = {settings.max_orientation_stddev:g} rad')
+        if undetermined:
+            return DiagnosticStatus.WARN, (
+                f'tensions not determined by the measurements: {undetermined} (sd more than '
+                'half the tension; stiff cables on a redundant robot)')
+        return DiagnosticStatus.OK, 'solving'
+
+    def _count_values(self) -> dict[str, object]:
+        """Diagnostics of the inputs: what was received, answered, skipped and rejected."""
+        now = time.monotonic()
+        rate = sum(1 for t in self.answered_times if now - t <= 1.0)
+        return {
+            'method': self.estimator.method,
+            'received': self.counts['received'],
+            'answered': self.counts['answered'],
+            'skipped stale': self.counts['skipped stale'],
+            'skipped stale: waited over max_age': self.counts['skipped stale.waited'],
+            'rejected': self.counts['rejected'],
+            'failed solves': self.counts['failed'],
+            'rejected bad stamps': self.counts['rejected.stamp'],
+            'stamps repeated (rejected)': self.counts['stamp repeated'],
+            'stamps going backwards (rejected)': self.counts['stamp backwards'],
+            'stamps advancing under a tenth of the arrival interval (arrival time used)':
+                self.counts['stamp suspect'],
+            'rejected bad names': self.counts['rejected.names'],
+            'rejected no wrench in time': self.counts['rejected.wrench'],
+            'wrench messages rejected': self.counts['wrench rejected'],
+            'rejected bad lengths or wrench values': self.counts['rejected.measurement'],
+            'resets': self.counts['resets'],
+            'initial poses': self.counts['initial poses'],
+            'last rejection': self.scheduler.last_rejection,
+            'output rate (Hz)': rate,
+        }
+
+    def _result_values(self, result: Any) -> dict[str, object]:
+        """Diagnostics of the last solve: its times, iterations, slack cables, equilibria."""
+        times = np.array(self.solve_times)
+        return {
+            'solve time last (ms)': f'{result.solve_time * 1e3:.3f}',
+            'solve time median (ms)': f'{np.median(times) * 1e3:.3f}',
+            'solve time max (ms)': f'{times.max() * 1e3:.3f}',
+            'iterations': result.iterations,
+            'loss': f'{result.loss:.3g}',
+            'converged': result.converged,
+            'slack cables': ', '.join(self.robot.cable_names[i] for i in result.slack)
+            or 'none',
+            'stability margin (N/m)': f'{result.stability_margin:.6g}',
+            'equilibria found (last cold start)': self.cold_start_solutions,
+            'equilibrium count complete (last cold start)': self.cold_start_complete,
+            'energy gap to the next equilibrium (J, last cold start)':
+                f'{self.cold_start_gap:.6g}',
+            'branch watch: followed equilibrium above the lowest (J)':
+                f'{result.branch_excess:.6g}',
+        }

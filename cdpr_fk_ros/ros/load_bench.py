@@ -29,7 +29,7 @@ or the source tree's.
 from __future__ import annotations
 
 import argparse
-from collections.abc import Collection
+from collections.abc import Callable, Collection, Mapping
 import os
 import signal
 import subprocess
@@ -49,8 +49,8 @@ from rclpy.time import Time
 from sensor_msgs.msg import Imu, JointState
 
 from ..kinematics import rotation_matrix
-from ..trajectory import default_tensions, ground_truth_path, spiral
-from ..robot import load_robot_file
+from ..trajectory import default_tensions, GroundTruthPath, ground_truth_path, spiral
+from ..robot import load_robot_file, Robot
 from ..sensors import matrix_quaternion
 from .conversions import stamp_ns, wrench_to_msg
 from .runner import config_file
@@ -85,36 +85,12 @@ def resident_memory(pid: int) -> int:
 SENSORS = ('imu', 'loads')
 
 
-def run_target(name: str, rate: float, duration: float, domain_id: int, params_file: str,
-               stamp_step: float | None = None, sensors: Collection[str] = ()
-               ) -> dict[str, Any]:
-    """Feed one target for ``duration`` s at ``rate`` Hz; return a dict of results.
-
-    Stamps are the sample times, or ``stamp_step`` s apart when given. ``sensors``: the
-    optional sensors (:data:`SENSORS`) published with every JointState, at its stamp.
-    """
-    module, topic = TARGETS[name]
-    robot, _ = load_robot_file(params_file)
-    count = int(rate * duration)
-    path = ground_truth_path(robot, spiral(waypoints=count + 1), default_tensions(robot))
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
-    process = subprocess.Popen(
-        [sys.executable, '-m', module, '--ros-args', '--params-file', params_file],
-        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    context = Context()
-    rclpy.init(context=context, domain_id=domain_id)
-    node = Node('load_driver', context=context)
-    received: dict[int, float] = {}
-
-    def on_pose(msg: PoseStamped) -> None:
-        received.__setitem__(stamp_ns(msg.header.stamp), time.perf_counter())
-    node.create_subscription(PoseStamped, topic, on_pose, 1000)
+def _publisher(node: Node, robot: Robot, path: GroundTruthPath, sensors: Collection[str]
+               ) -> Callable[[int, Any], None]:
+    """``publish(i, stamp)``: waypoint i's wrench, optional sensors and JointState (last),
+    all stamped ``stamp``, from ``node``."""
     joints_pub = node.create_publisher(JointState, 'joint_states', qos_profile_sensor_data)
     wrench_pub = node.create_publisher(WrenchStamped, 'wrench', qos_profile_sensor_data)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
     names = list(robot.cable_names)
     imu_pub = node.create_publisher(Imu, 'imu', qos_profile_sensor_data) \
         if 'imu' in sensors else None
@@ -139,36 +115,82 @@ def run_target(name: str, rate: float, duration: float, domain_id: int, params_f
         msg = JointState(name=names, position=[float(v) for v in path.lengths[i]])
         msg.header.stamp = stamp
         joints_pub.publish(msg)
+    return publish
 
+
+def _feed(publish: Callable[[int, Any], None], origin: int, rate: float, count: int,
+          stamp_step: float | None) -> dict[int, float]:
+    """Publish waypoints 0..count-1 at ``rate`` Hz from now; return stamp ns -> the
+    perf_counter time each was sent."""
+    sent: dict[int, float] = {}
+    period = 1.0 / rate
+    start = time.perf_counter()
+    for i in range(count):
+        target_time = start + i * period
+        while True:
+            left = target_time - time.perf_counter()
+            if left <= 0:
+                break
+            time.sleep(left if left > 2e-4 else 0)
+        # Stamped with its sample time, as winch_sim does: the waypoints are evenly
+        # spaced, and a stamp that said when this process got round to publishing
+        # would tell the estimator's predictor of gaps the data do not have.
+        step = 1e9 / rate if stamp_step is None else stamp_step * 1e9
+        stamp = Time(nanoseconds=origin + round(i * step)).to_msg()
+        sent[stamp_ns(stamp)] = time.perf_counter()
+        publish(i, stamp)
+    return sent
+
+
+def _wait_for_answer(name: str, publish: Callable[[int, Any], None], node: Node,
+                     received: Mapping[int, float]) -> None:
+    """Publish waypoint 0 every 50 ms, stamped now, until the target answers (60 s at most);
+    then half a second more."""
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not received:
+        publish(0, node.get_clock().now().to_msg())
+        time.sleep(0.05)
+    if not received:
+        raise RuntimeError(f'{name} never answered')
+    time.sleep(0.5)
+
+
+def run_target(name: str, rate: float, duration: float, domain_id: int, params_file: str,
+               stamp_step: float | None = None, sensors: Collection[str] = ()
+               ) -> dict[str, Any]:
+    """Feed one target for ``duration`` s at ``rate`` Hz; return a dict of results.
+
+    Stamps are the sample times, or ``stamp_step`` s apart when given. ``sensors``: the
+    optional sensors (:data:`SENSORS`) published with every JointState, at its stamp.
+    """
+    module, topic = TARGETS[name]
+    robot, _ = load_robot_file(params_file)
+    count = int(rate * duration)
+    path = ground_truth_path(robot, spiral(waypoints=count + 1), default_tensions(robot))
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
+    process = subprocess.Popen(
+        [sys.executable, '-m', module, '--ros-args', '--params-file', params_file],
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    node = Node('load_driver', context=context)
+    received: dict[int, float] = {}
+
+    def on_pose(msg: PoseStamped) -> None:
+        received.__setitem__(stamp_ns(msg.header.stamp), time.perf_counter())
+    node.create_subscription(PoseStamped, topic, on_pose, 1000)
+    publish = _publisher(node, robot, path, sensors)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    spinner = threading.Thread(target=executor.spin, daemon=True)
+    spinner.start()
     try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not received:
-            publish(0, node.get_clock().now().to_msg())
-            time.sleep(0.05)
-        if not received:
-            raise RuntimeError(f'{name} never answered')
-        time.sleep(0.5)
+        _wait_for_answer(name, publish, node, received)
         memory_start = resident_memory(process.pid)
         cpu_start = cpu_time(process.pid)
         received.clear()
-        sent: dict[int, float] = {}
-        period = 1.0 / rate
-        origin = node.get_clock().now().nanoseconds
         start = time.perf_counter()
-        for i in range(count):
-            target_time = start + i * period
-            while True:
-                left = target_time - time.perf_counter()
-                if left <= 0:
-                    break
-                time.sleep(left if left > 2e-4 else 0)
-            # Stamped with its sample time, as winch_sim does: the waypoints are evenly
-            # spaced, and a stamp that said when this process got round to publishing
-            # would tell the estimator's predictor of gaps the data do not have.
-            step = 1e9 / rate if stamp_step is None else stamp_step * 1e9
-            stamp = Time(nanoseconds=origin + round(i * step)).to_msg()
-            sent[stamp_ns(stamp)] = time.perf_counter()
-            publish(i, stamp)
+        sent = _feed(publish, node.get_clock().now().nanoseconds, rate, count, stamp_step)
         time.sleep(1.0)
         memory_end = resident_memory(process.pid)
         cpu = cpu_time(process.pid) - cpu_start
@@ -177,12 +199,7 @@ def run_target(name: str, rate: float, duration: float, domain_id: int, params_f
         executor.shutdown(timeout_sec=5.0)
         node.destroy_node()
         context.try_shutdown()
-        process.send_signal(signal.SIGINT)
-        try:
-            process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
+        _stop(process)
     latencies = np.array([received[s] - t for s, t in sent.items() if s in received])
     return {
         'target': name, 'sent': len(sent), 'answered': len(latencies),
@@ -193,6 +210,16 @@ def run_target(name: str, rate: float, duration: float, domain_id: int, params_f
         'memory_start': memory_start, 'memory_end': memory_end,
         'cpu_per_message': cpu / len(sent),
     }
+
+
+def _stop(process: subprocess.Popen[bytes]) -> None:
+    """Stop the target as Ctrl-C would; kill it if it has not exited 10 s later."""
+    process.send_signal(signal.SIGINT)
+    try:
+        process.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -27,6 +27,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from ..robot import RobotDescriptionError
+from . import contract
 from .estimator_node import EstimatorNode
 from .runner import run_node
 
@@ -48,7 +49,9 @@ class ManagedEstimatorNode(LifecycleNodeMixin, EstimatorNode):
 
     def __init__(self, name: str, default_method: str, prefix: str = '',
                  **kwargs: Any) -> None:
-        Node.__init__(self, name, **kwargs)
+        Node.__init__(self, name, **contract.node_options(kwargs))
+        #: The parameter overrides given, by name: each configure reads them.
+        self.overrides = contract.take_overrides(self)
         LifecycleNodeMixin.__init__(self)
         self.active = False
         self._setup = (default_method, prefix)
@@ -114,7 +117,7 @@ class ManagedEstimatorNode(LifecycleNodeMixin, EstimatorNode):
                 pass                    # configure failed before adding it
         self._built = None
         for attribute in ('robot', 'noise', 'estimator', 'scheduler', 'counts', 'last_result',
-                          'last_x', 'sensor_model'):
+                          'last_x', 'sensor_model', 'settings'):
             self.__dict__.pop(attribute, None)
 
     @property

@@ -61,8 +61,8 @@ class WinchSim(Node):
     """Simulated winches and wrench sensor along the reference spiral (trajectory.PAPER_SPIRAL)."""
 
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__('winch_sim', **kwargs)
-        self.robot, _ = contract.declare_robot(self)
+        super().__init__('winch_sim', **contract.node_options(kwargs))
+        self.robot, _ = contract.declare_robot(self, contract.take_overrides(self))
         p = contract.declare(self, contract.SIMULATOR_PARAMETERS)
         self.rate, self.loop, self.noise = p['rate'], p['loop'], p['length_noise']
         self.wait_for, self.base_frame = p['wait_for_subscribers'], p['base_frame']
