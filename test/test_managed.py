@@ -72,9 +72,11 @@ def test_lifecycle_fk_node_configures_answers_only_when_active_and_forgets(domai
         assert manager.transition(Transition.TRANSITION_CONFIGURE)
         assert manager.state() == State.PRIMARY_STATE_INACTIVE
         assert fk.robot.m == 4
+        # The node publishes once it knows of the subscription (its matched event).
         assert spin_until(executor, lambda: manager.joints.get_subscription_count()
                           and manager.wrench.get_subscription_count()
-                          and manager.node.count_publishers('pose'), timeout=20)
+                          and manager.node.count_publishers('pose')
+                          and fk.subscriber_count('pose'), timeout=20)
 
         def answered_or_ignored(i, answered):
             """Send waypoint i until fk_node has taken a JointState (answered or not)."""
@@ -117,7 +119,8 @@ def test_lifecycle_fk_node_configures_answers_only_when_active_and_forgets(domai
         # Configured again from the same parameters, it answers again, from a cold start.
         assert manager.transition(Transition.TRANSITION_CONFIGURE)
         assert manager.transition(Transition.TRANSITION_ACTIVATE)
-        assert spin_until(executor, lambda: manager.joints.get_subscription_count(), 20)
+        assert spin_until(executor, lambda: manager.joints.get_subscription_count()
+                          and fk.subscriber_count('pose'), 20)
         stamp = answered_or_ignored(20, answered=True)
         assert np.abs(manager.poses[stamp] - path.poses[20]).max() < 1e-6
         assert fk.counts['answered'] >= 1 and fk.last_result.recovered
@@ -148,7 +151,8 @@ def test_lifecycle_cleanup_flushes_and_closes_the_calibration_log(domain_id, tmp
         assert log.read_text().count('\n') == 1                  # the header, at configure
         assert manager.transition(Transition.TRANSITION_ACTIVATE)
         assert spin_until(executor, lambda: manager.joints.get_subscription_count() and
-                          manager.wrench.get_subscription_count(), timeout=20)
+                          manager.wrench.get_subscription_count()
+                          and fk.subscriber_count('pose'), timeout=20)
         for i in range(len(path)):
             manager.send(path, i, Time(sec=50 + i))
             assert spin_until(executor, lambda: len(manager.poses) > i, timeout=20)

@@ -160,6 +160,26 @@ def test_missing_robot_description_names_the_key(domain_id):
             FKNode(context=context)
 
 
+def test_overrides_are_read_with_public_api_and_a_misspelt_robot_key_is_refused(domain_id):
+    with ros_context(domain_id) as (context, _):
+        params = overrides(PAPER_YAML) + [Parameter('not_a_parameter', value=1.5),
+                                          Parameter('use_sim_time', value=True)]
+        fk = FKNode(context=context, parameter_overrides=params)
+        # Every override seen; each parameter declared again with its descriptor, the
+        # override's value kept; one that nobody declares dropped, as rclpy drops it; and
+        # rclpy's own left to rclpy.
+        assert fk.overrides['not_a_parameter'] == 1.5 and 'use_sim_time' not in fk.overrides
+        assert not fk.has_parameter('not_a_parameter')
+        assert fk.get_parameter('use_sim_time').value is True
+        assert fk.get_parameter('robot.platform_mass').value == fk.robot.platform_mass
+        descriptor = fk.describe_parameter('robot.cable_names')
+        assert descriptor.read_only and descriptor.description
+        fk.destroy_node()
+        params.append(Parameter('robot.min_tensoin', value=1.0))
+        with pytest.raises(RobotDescriptionError, match='unknown key robot.min_tensoin'):
+            FKNode(context=context, parameter_overrides=params)
+
+
 def test_sim_to_fk_node_lm_node_and_comparison_writes_the_comparison(domain_id, tmp_path):
     waypoints = 20
     with ros_context(domain_id) as (context, executor):
