@@ -34,18 +34,11 @@ PENDING_FILES = {'catenary', 'catenary_pulley', 'dynamics', 'equilibrium', 'esti
                  'fusion', 'kinematics', 'lm', 'pulley', 'residual', 'robot', 'sensors',
                  'train', 'trajectory', 'uncertainty', 'ufknn', 'workspace', 'pathfile',
                  'columns', 'csvio', 'ros'}
-#: Pending the core rewrite (and, in ros/, the type hints): functions over MAX_LINES whose
-#: docstring gives no reason, by module-qualified name. Remove an entry once its function
-#: is split or says why it is long; test_the_pending_list_holds_only_long_functions says
-#: which.
-LONG_PENDING = {
-    'catenary_pulley.pulley_catenary_span',
-    'dynamics.inertial_wrench',
-    'robot.robot_from_parameters',
-    'ros.estimator_node.EstimatorNode._build',
-    'ros.estimator_node.EstimatorNode.diagnostic_status',
-    'ros.load_bench.run_target',
-}
+#: Functions over MAX_LINES whose docstring gives no reason, by module-qualified name,
+#: pending a change under way: none since the redesign of issue 18 (every long function
+#: is split or says why it is long). test_the_pending_list_holds_only_long_functions keeps
+#: the list honest should it be used again.
+LONG_PENDING: set[str] = set()
 
 
 def imported_modules(path, root=PACKAGE):
