@@ -4,11 +4,11 @@ import itertools
 import math
 
 from builtin_interfaces.msg import Time
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 import pytest
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
 
 from cdpr_fk_ros.estimator import SolveResult
@@ -16,7 +16,7 @@ from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import default_tensions, ground_truth_path, spiral
 from cdpr_fk_ros.robot import load_robot_file, RobotDescriptionError, robot_from_parameters
 from cdpr_fk_ros.ros.fk_node import FKNode
-from cdpr_fk_ros.ros.contract import decode, SOLVE_INFO_FIELDS
+from cdpr_fk_ros.ros.contract import decode, POSE, SOLVE_INFO, SOLVE_INFO_FIELDS
 
 from conftest import PAPER_YAML, random_robot_parameters
 from ros_helpers import overrides, ros_context
@@ -64,16 +64,18 @@ class Recorder:
         self.node = node
         self.poses = []
         self.infos = []
-        # As if somebody subscribed: the node builds only what is subscribed.
-        for pub in (node.pose_pub, node.info_pub):
-            pub.get_subscription_count = lambda: 1
+        # As if somebody subscribed: the node builds only what is subscribed (it keeps
+        # each output's count from its publisher's matched events).
+        for topic in (POSE, SOLVE_INFO):
+            node._subscribed[topic] = 1
         node.pose_pub.publish = self._pose
         node.info_pub.publish = lambda msg: self.infos.append(
             decode(msg, SOLVE_INFO_FIELDS))
 
-    def _pose(self, msg):
+    def _pose(self, data):
+        # The node publishes the pose serialized (its own writer).
         result = self.node.last_result
-        self.poses.append((msg, result))
+        self.poses.append((deserialize_message(data, PoseStamped), result))
 
 
 @pytest.fixture(scope='module')
@@ -120,6 +122,14 @@ def test_no_callback_raises_and_no_unflagged_or_nonfinite_pose_is_published(fk, 
     counts = node.counts
     assert counts['received'] == counts['answered'] + counts['rejected'] + len(
         node.scheduler.pairing) + counts['skipped stale']
+
+
+def test_the_examples_above_published_poses_and_solve_info(fk):
+    """The property above checks what was published: it must have been (a node whose
+    outputs nobody subscribes builds nothing, and every check would hold vacuously)."""
+    _, recorder = fk
+    assert len(recorder.poses) >= 10 and len(recorder.infos) >= len(recorder.poses)
+    assert any(info['converged'] == 1.0 for info in recorder.infos)
 
 
 robot_values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(),
