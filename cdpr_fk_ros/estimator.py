@@ -39,6 +39,10 @@ from .robot import center_of_mass_value, MAX_STRAIN, platform_mass_value
 #: A slack cable whose ends are farther apart than its length by more than this (m) must
 #: be taut: the active set takes it back.
 SLACK_TOLERANCE = 1e-9
+#: An equilibrium whose scaled stiffness has its smallest eigenvalue below this share of
+#: its largest diagonal entry is neutral to rounding: it is refused as not stable (its
+#: margin could come out <= 0 when it is computed).
+NEUTRAL_MARGIN = 1e-9
 #: Cold start: the orientations (roll, pitch, yaw) of the seeds, rad, in the order tried:
 #: level first, then a tilt each way and turns each way, before the larger ones, so that
 #: the first few seeds already reach the basins of the likely equilibria.
@@ -895,12 +899,15 @@ class Estimator:
                           f'implausible tension: {robot.cable_names[i]} at '
                           f'{value:.6g} N, robot.{key}_tension = {bound:.6g} N')
             return
-        # Stable when S K S is positive definite: its Cholesky factorization exists (the
-        # margin, its smallest eigenvalue, is computed when it is asked for).
-        result.scaled_stiffness = scale_stiffness(
+        # Stable when S K S is positive definite, beyond rounding: the Cholesky factorization
+        # of S K S less NEUTRAL_MARGIN times its largest diagonal entry exists (the margin,
+        # its smallest eigenvalue, is computed when it is asked for, and is then > 0).
+        scaled = result.scaled_stiffness = scale_stiffness(
             self.problem.stiffness(result.solution, x, result.cable_states),
             robot.characteristic_length)
-        if dpotrf(result.scaled_stiffness)[1] != 0:
+        shifted = scaled.copy()
+        shifted.flat[::7] -= NEUTRAL_MARGIN * float(np.abs(scaled.diagonal()).max())
+        if dpotrf(shifted)[1] != 0:
             result.refuse(Status.UNSTABLE, f'unstable equilibrium: stability margin '
                           f'{result.stability_margin:.6g} N/m')
             return
