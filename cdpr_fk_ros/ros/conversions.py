@@ -35,6 +35,7 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import Imu, JointState
 
+from ..rotation import euler_to_quaternion, quaternion_to_euler  # noqa: F401 (exported)
 from ..sensors import Readings
 from ..typing_ import ArrayLike, FloatArray, Vector
 
@@ -55,27 +56,6 @@ _IMU = struct.Struct('<37d')
 def stamp_ns(stamp: Any) -> int:
     """builtin_interfaces/Time -> int nanoseconds."""
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
-
-
-def euler_to_quaternion(roll: float, pitch: float, yaw: float
-                        ) -> tuple[float, float, float, float]:
-    """ZYX Euler angles (rad) -> unit quaternion (x, y, z, w)."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-            cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy)
-
-
-def quaternion_to_euler(x: float, y: float, z: float, w: float
-                        ) -> tuple[float, float, float]:
-    """Unit quaternion (x, y, z, w) -> ZYX Euler angles (roll, pitch, yaw), rad."""
-    norm = math.sqrt(x * x + y * y + z * z + w * w)
-    x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return roll, pitch, yaw
 
 
 def fill_pose(target: Any, pose: Vector) -> None:
