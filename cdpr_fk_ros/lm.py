@@ -49,8 +49,22 @@ class LMEstimator(Estimator):
         if not np.all(np.isfinite(y0)):
             return SolveResult(y0[:6], y0[6:], np.inf, 0, False, message='seed not finite',
                                solution=y0)
+        # The cable states of the last evaluation, handed to the check with the result (it
+        # uses them when they are the solution's: the residual compares their key).
+        last = []
+
+        def residual(y, tg, held):
+            states = problem.states(y, tg, held)
+            last[:] = [states]
+            return states.residual
+
+        def jacobian(y, tg, held):
+            states = problem.states(y, tg, held)
+            last[:] = [states]
+            return problem.jacobian(states)
+
         fit = least_squares(
-            problem.residual, y0, jac=lambda y, tg, held: problem.evaluate(y, tg, held)[1],
+            residual, y0, jac=jacobian,
             method='lm', ftol=self.tolerance, xtol=self.tolerance, gtol=self.tolerance,
             max_nfev=self.max_evaluations if warm else min(self.max_evaluations,
                                                            COLD_START_EVALUATIONS),
@@ -61,7 +75,7 @@ class LMEstimator(Estimator):
             pose=y[:6], tensions=y[6:], loss=loss,
             iterations=int(fit.njev if fit.njev is not None else fit.nfev),
             converged=bool(fit.status > 0) and self._solved(y, loss),
-            message=str(fit.message), solution=y)
+            message=str(fit.message), solution=y, cable_states=last[0] if last else None)
 
 
 def solve_lm(robot, lengths, wrench, y0=None, **settings):
