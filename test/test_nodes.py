@@ -26,7 +26,8 @@ from cdpr_fk_ros.ros.conversions import (JointStateReader, msg_to_pose, pose_to_
                                          wrench_to_msg)
 from cdpr_fk_ros.ros.fk_node import FKNode
 from cdpr_fk_ros.ros.comparison import Comparison
-from cdpr_fk_ros.ros.contract import COMPARISON_FIELDS, decode, SOLVE_INFO_FIELDS
+from cdpr_fk_ros.estimator import Start
+from cdpr_fk_ros.ros.contract import COMPARISON_FIELDS, decode, SOLVE_INFO_FIELDS, STARTS
 from cdpr_fk_ros.ros.lm_node import LMNode
 from cdpr_fk_ros.ros.winch_sim import WinchSim
 
@@ -585,11 +586,15 @@ def test_reset_makes_a_cold_start_and_a_far_initial_pose_is_recovered_from(domai
             assert np.abs(probe.poses[key][1] - path.poses[i]).max() < 1e-6, i
             return infos[key]
 
-        assert answer(0)['cold_start'] == 1.0
-        assert all(answer(i)['cold_start'] == 0.0 for i in range(1, 5))
+        seeds, warm = STARTS.index(Start.SEEDS), STARTS.index(Start.WARM)
+        first = answer(0)
+        assert first['cold_start'] == 1.0 and first['start'] == seeds
+        assert all(info['cold_start'] == 0.0 and info['start'] == warm
+                   for info in (answer(i) for i in range(1, 5)))
         future = reset.call_async(Trigger.Request())
         assert spin_until(executor, future.done, timeout=10) and future.result().success
-        assert answer(5)['cold_start'] == 1.0                 # and right (answer checks)
+        after = answer(5)                                     # and right (answer checks)
+        assert after['cold_start'] == 1.0 and after['start'] == seeds
         assert answer(6)['cold_start'] == 0.0
         # A seed 40 cm and 0.5 rad away from the truth: the next answer is still right.
         seed = PoseWithCovarianceStamped()

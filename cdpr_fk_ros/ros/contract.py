@@ -59,7 +59,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..columns import length_columns, load_columns, measured_swivel_columns, WRENCH_COLUMNS
-from ..estimator import Status
+from ..estimator import Start, Status
 from ..methods import METHODS, SETTINGS
 from ..robot import NOISE_KEYS, Robot, ROBOT_KEYS, robot_from_parameters
 from ..sensors import SENSOR_KEYS, Sensors, sensors_from_parameters
@@ -131,15 +131,18 @@ RECORDER_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
 #: (:mod:`cdpr_fk_ros.fusion`): the normalized residual chi^2, its degrees of freedom and
 #: p-value (NaN, 0, NaN for a square problem: no chi^2), and the suspect measurements as a
 #: bit mask over :func:`measurement_names` (:func:`suspect_code`; 0: no alarm); the outcome,
-#: the index of ``result.status`` in :data:`STATUSES`. See ``SolveResult`` in
+#: the index of ``result.status`` in :data:`STATUSES`; where the reported solve started,
+#: the index of ``result.start`` in :data:`STARTS`. See ``SolveResult`` in
 #: :mod:`cdpr_fk_ros.estimator`.
 SOLVE_INFO_FIELDS = ('stamp_sec', 'stamp_nanosec', 'solve_time_s', 'iterations', 'loss',
                      'converged', 'stability_margin', 'solutions',
                      'solutions_complete', 'energy_gap', 'branch_excess',
                      'cold_start', 'skipped_stale', 'chi2', 'chi2_dof', 'chi2_p', 'suspect',
-                     'status')
+                     'status', 'start')
 #: ``solve_info``'s ``status`` codes: a :class:`~cdpr_fk_ros.estimator.Status` by index.
 STATUSES = tuple(Status)
+#: ``solve_info``'s ``start`` codes: a :class:`~cdpr_fk_ros.estimator.Start` by index.
+STARTS = tuple(Start)
 #: ``comparison/errors``: for each estimator, position (m, norm), orientation (rad, largest
 #: Euler angle), tension (N, largest) error against the ground truth, and its solve time.
 COMPARISON_FIELDS = tuple(f'{method}_{what}' for method in PREFIXES for what in (

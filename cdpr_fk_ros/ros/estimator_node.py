@@ -625,7 +625,8 @@ class EstimatorNode(Node):
                 *((math.nan, 0.0, math.nan, 0.0) if fusion is None else (
                     fusion.chi2, float(fusion.dof), fusion.p,
                     contract.suspect_code(fusion.suspect, self.robot.m))),
-                float(contract.STATUSES.index(result.status)))))
+                float(contract.STATUSES.index(result.status)),
+                float(contract.STARTS.index(result.start)))))
         if not result.converged:
             self.counts['failed'] += 1
             self.counts['rejected'] += 1
