@@ -75,12 +75,16 @@ class CableModel(Protocol):
     length_scale : float
         The target's scale of a measured length (1 / r, or 1 when the length enters the
         model itself).
+    tensions_need_states : bool
+        Whether :meth:`end_tensions` needs the cable states (a tension the unknowns alone
+        do not give, as at a catenary's tangent point on a pulley).
     """
 
     unknowns: int
     rows: int
     models_slack: bool
     length_scale: float
+    tensions_need_states: bool
 
     def spans(self, arms: Sequence[Triple], vectors: Sequence[Triple], values: Sequence[float],
               lengths: Sequence[float], /) -> tuple[list[SpanState], list[float], list[Triple]]:
@@ -136,6 +140,7 @@ class StraightCable:
     unknowns = 1
     rows = 1
     models_slack = True
+    tensions_need_states = False
     _pulleys: list[tuple[list[float], float] | None]
 
     def __init__(self, robot: Robot) -> None:
@@ -283,6 +288,7 @@ class CatenaryCable:
         self._pulleys = [None if radius == 0.0 else (radius, sigma)
                          for radius, sigma in constants]
         self._pulley_cables = [i for i, pulley in enumerate(self._pulleys) if pulley]
+        self.tensions_need_states = bool(self._pulley_cables)
         self._diag = np.arange(m)
 
     def spans(self, arms: Sequence[Triple], vectors: Sequence[Triple], values: Sequence[float],

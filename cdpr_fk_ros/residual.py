@@ -363,7 +363,7 @@ class CableResidual:
         (from ``states`` when it was computed at y and these lengths)."""
         if states is not None and states.key != self._key(y, x):
             states = None
-        if states is None and getattr(self.model, '_pulley_cables', None):
+        if states is None and self.model.tensions_need_states:
             states = self.states(y, self.target(x))
         return self.model.end_tensions(y, x[:self.m],
                                        None if states is None else states.cables)
