@@ -124,12 +124,29 @@ def test_no_callback_raises_and_no_unflagged_or_nonfinite_pose_is_published(fk, 
         node.scheduler.pairing) + counts['skipped stale']
 
 
-def test_the_examples_above_published_poses_and_solve_info(fk):
-    """The property above checks what was published: it must have been (a node whose
-    outputs nobody subscribes builds nothing, and every check would hold vacuously)."""
-    _, recorder = fk
-    assert len(recorder.poses) >= 10 and len(recorder.infos) >= len(recorder.poses)
-    assert any(info['converged'] == 1.0 for info in recorder.infos)
+def test_the_recorder_sees_what_the_node_publishes(fk):
+    """The property above checks what was published: a waypoint sent as the examples send
+    them is published and recorded (were the node's outputs not subscribed, it would build
+    nothing, and the property would hold vacuously)."""
+    node, recorder = fk
+    poses, infos = len(recorder.poses), len(recorder.infos)
+    stamp = Time(sec=next(_EXAMPLE_START) + 100)
+    wrench = WrenchStamped()
+    wrench.header.stamp = stamp
+    (wrench.wrench.force.x, wrench.wrench.force.y, wrench.wrench.force.z,
+     wrench.wrench.torque.x, wrench.wrench.torque.y, wrench.wrench.torque.z) = (
+        float(v) for v in PATH.wrenches[3])
+    joints = JointState(name=NAMES, position=[float(v) for v in PATH.lengths[3]])
+    joints.header.stamp = stamp
+    node._on_wrench(serialize_message(wrench))
+    node._on_joint_state(serialize_message(joints))
+    while node.scheduler.pending:
+        node._solve_pending()
+    assert len(recorder.poses) == poses + 1 and len(recorder.infos) == infos + 1
+    msg, result = recorder.poses[-1]
+    assert recorder.infos[-1]['converged'] == 1.0 and result.converged
+    p = msg.pose.position
+    assert np.abs(np.array([p.x, p.y, p.z]) - PATH.poses[3][:3]).max() < 1e-6
 
 
 robot_values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(),
