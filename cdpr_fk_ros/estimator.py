@@ -15,7 +15,7 @@ body (:mod:`cdpr_fk_ros.admissibility`). Otherwise ``message`` says which check 
 """
 
 import dataclasses
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import enum
 import itertools
 import math
@@ -421,7 +421,7 @@ class EquilibriumSearch:
         Relax steps and solver iterations.
     """
 
-    found: list = None
+    found: list = field(default_factory=list)
     tried: int = 0
     failures: int = 0
     complete: bool = False
@@ -429,10 +429,6 @@ class EquilibriumSearch:
     failure: object = None
     last: object = None
     iterations: int = 0
-
-    def __post_init__(self):
-        if self.found is None:
-            self.found = []
 
 
 def _tilt(pose):

@@ -232,10 +232,10 @@ def moving(robot, params, rng, yaw=0.0, acceleration=1.0, waypoints=200, method=
                                      readings=_readings('both', readings))
             if not result.converged:
                 continue
-            error = result.y - np.concatenate([pose, tensions])
-            z.append(error / np.sqrt(np.diag(result.fusion.covariance)))
-            position.append(np.abs(error[:3]).max())
-            orientation.append(np.abs(error[3:6]).max())
+            deviation = result.y - np.concatenate([pose, tensions])
+            z.append(deviation / np.sqrt(np.diag(result.fusion.covariance)))
+            position.append(np.abs(deviation[:3]).max())
+            orientation.append(np.abs(deviation[3:6]).max())
         out[use] = (np.sqrt((np.array(z) ** 2).mean(axis=0)), np.median(position),
                     np.max(position), np.median(orientation), np.max(orientation), len(z),
                     len(path))
