@@ -88,7 +88,8 @@ from scipy.optimize import least_squares
 import scipy.sparse as sp
 
 from .pathfile import CsvFormatError, read_path_csv, read_rows
-from .kinematics import check_weight_convention, rotation_and_derivatives
+from .kinematics import check_weight_convention
+from .rotation import rotation_and_derivatives
 from .methods import make_estimator
 from .residual import DEFAULT_MU, make_residual
 from .robot import (load_robot_file, noise_from_parameters, read_parameters_file,

@@ -27,11 +27,11 @@ import numpy as np
 from . import calibrate
 from .bench import model_rows
 from .csvio import length_columns, read_path_csv, WRENCH_COLUMNS
-from .kinematics import rotation_matrix
+from .rotation import rotation_matrix
 from .methods import make_estimator
 from .path import GroundTruthPath, ground_truth_path, sample_gravity_path
 from .robot import load_robot_file, read_parameters_file, robot_from_parameters
-from .sensors import matrix_quaternion
+from .rotation import matrix_quaternion
 
 #: Distinct poses of the speed runs' log (repeated, with fresh noise, to the row count).
 SPEED_POSES = 300

@@ -38,7 +38,7 @@ from typing import Any, NamedTuple, TYPE_CHECKING
 
 import numpy as np
 
-from .kinematics import rotation_matrix
+from .rotation import rotation_matrix
 from .typing_ import ArrayLike, FloatArray, Vector
 
 if TYPE_CHECKING:

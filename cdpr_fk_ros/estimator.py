@@ -27,13 +27,14 @@ from scipy.linalg.lapack import dpotrf
 from .admissibility import Admissibility
 from .branches import BranchWatch
 from .dynamics import inertial_wrench
-from .equilibrium import euler_angles, potential_energy, relax, scale_stiffness
+from .equilibrium import potential_energy, relax, scale_stiffness
 from .fusion import Fusion
 from .kinematics import (applied_wrench, attachment_positions, elongated_lengths,
-                         homogenized_wrench, rotation_matrix, wrench_matrix)
+                         homogenized_wrench, wrench_matrix)
 from .pulley import swivel_angles, swivel_references
 from .residual import DEFAULT_MU, make_residual, slack_cables
-from .sensors import quaternion_matrix, SensorModel
+from .rotation import euler_angles, quaternion_matrix, rotation_matrix
+from .sensors import SensorModel
 from .robot import center_of_mass_value, MAX_STRAIN, platform_mass_value
 
 #: A slack cable whose ends are farther apart than its length by more than this (m) must

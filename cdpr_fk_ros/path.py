@@ -33,10 +33,11 @@ from .csvio import SENSOR_KINDS, sensor_columns, write_path_csv
 from .dynamics import imu_readings, motion_wrench, point_acceleration
 from .equilibrium import stability_margin
 from .kinematics import (actuated_lengths, attachment_positions, check_weight_convention,
-                         elongated_lengths, rotation_matrix)
+                         elongated_lengths)
 from .pulley import swivel_angles
 from .robot import RobotDescriptionError, load_robot_file
-from .sensors import matrix_quaternion, rotation_vector, SensorModel, sensors_from_parameters
+from .rotation import matrix_quaternion, rotation_matrix, rotation_vector
+from .sensors import SensorModel, sensors_from_parameters
 # The reference spiral, the ground truth's types and the equilibrium under gravity live in
 # the core (the simulator node and the workspace need them); imported from here too.
 from .trajectory import (default_tensions, gravity_equilibrium,  # noqa: F401

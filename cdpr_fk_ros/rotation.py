@@ -8,7 +8,8 @@
 * Quaternions are (x, y, z, w), as ROS writes them (:func:`quaternion_matrix`,
   :func:`matrix_quaternion`, :func:`euler_to_quaternion`, :func:`quaternion_to_euler`).
 * A small turn theta (rad, base frame) is the rotation vector of exp([theta]x) R
-  (:func:`rotation_vector_matrix`): the chart of the stiffness and the energy descent.
+  (:func:`rotation_vector_matrix`; the log of a rotation is :func:`rotation_vector`): the
+  chart of the stiffness and the energy descent.
 """
 
 from __future__ import annotations
@@ -147,6 +148,25 @@ def matrix_quaternion(rotation: ArrayLike) -> FloatArray:
         q[3] = (r[k, j] - r[j, k]) / s
     q = np.array(q)
     return -q if q[3] < 0 else q
+
+
+def rotation_vector(rotation: ArrayLike) -> FloatArray:
+    """log of a rotation matrix: the rotation vector (axis times angle, rad), ndarray (3,)."""
+    r = np.asarray(rotation, dtype=float)
+    cos = max(-1.0, min(1.0, 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)))
+    angle = math.acos(cos)
+    vee = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    if angle < 1e-6:
+        return 0.5 * vee
+    if angle > math.pi - 1e-6:
+        # Near a half turn: the axis from the symmetric part.
+        axis = np.sqrt(np.maximum((np.diag(r) + 1.0) / 2.0, 0.0))
+        i = int(np.argmax(axis))
+        for j in range(3):
+            if j != i:
+                axis[j] = math.copysign(axis[j], r[i, j] + r[j, i])
+        return angle * axis / np.linalg.norm(axis)
+    return angle / (2.0 * math.sin(angle)) * vee
 
 
 def euler_to_quaternion(roll: float, pitch: float,

@@ -43,7 +43,7 @@ from typing import Any, cast, Protocol, TypeGuard
 import numpy as np
 
 from .rotation import (matrix_quaternion, quaternion_matrix,  # noqa: F401 (exported)
-                       rotation_and_derivatives, rotation_elements)
+                       rotation_and_derivatives, rotation_elements, rotation_vector)
 from .pulley import swivel_references
 from .robot import Robot, RobotDescriptionError
 from .typing_ import ArrayLike, FloatArray, Parameters, Vector
@@ -84,25 +84,6 @@ SENSOR_KEYS = {
     'noise.swivel_stddev': (1e-3, 'swivel-encoder noise, rad: one value or one per cable '
                             '(default 0.001)'),
 }
-
-
-def rotation_vector(rotation: ArrayLike) -> FloatArray:
-    """log of a rotation matrix: the rotation vector (axis times angle, rad), ndarray (3,)."""
-    r = np.asarray(rotation, dtype=float)
-    cos = max(-1.0, min(1.0, 0.5 * (r[0, 0] + r[1, 1] + r[2, 2] - 1.0)))
-    angle = math.acos(cos)
-    vee = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    if angle < 1e-6:
-        return 0.5 * vee
-    if angle > math.pi - 1e-6:
-        # Near a half turn: the axis from the symmetric part.
-        axis = np.sqrt(np.maximum((np.diag(r) + 1.0) / 2.0, 0.0))
-        i = int(np.argmax(axis))
-        for j in range(3):
-            if j != i:
-                axis[j] = math.copysign(axis[j], r[i, j] + r[j, i])
-        return angle * axis / np.linalg.norm(axis)
-    return angle / (2.0 * math.sin(angle)) * vee
 
 
 def _vee(matrix: FloatArray) -> FloatArray:

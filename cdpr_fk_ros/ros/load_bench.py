@@ -48,10 +48,10 @@ from rclpy.qos import qos_profile_sensor_data
 from rclpy.time import Time
 from sensor_msgs.msg import Imu, JointState
 
-from ..kinematics import rotation_matrix
+from ..rotation import rotation_matrix
 from ..trajectory import default_tensions, GroundTruthPath, ground_truth_path, spiral
 from ..robot import load_robot_file, Robot
-from ..sensors import matrix_quaternion
+from ..rotation import matrix_quaternion
 from .conversions import stamp_ns, wrench_to_msg
 from .runner import config_file
 
