@@ -153,10 +153,20 @@ class SubscriberCounts:
     (:class:`rclpy.event_handler.PublisherEventCallbacks`) from the executor whenever a
     subscription matches or leaves, with the current count: a subscription is seen once the
     executor has run that callback, an executor turn after the middleware matched it.
+
+    A message taken before that turn (a driver that starts publishing as soon as it sees
+    the node, before the node's executor has handled the matched event) would go
+    unanswered: :meth:`refresh`, once per solve, asks the publishers whose count is 0 for
+    their public ``get_subscription_count()``, at most every REFRESH_PERIOD.
     """
+
+    #: Steady-clock seconds between two asks of an output counted 0.
+    REFRESH_PERIOD = 0.01
 
     def __init__(self) -> None:
         self.counts: dict[str, int] = {}
+        self.publishers: dict[str, Publisher] = {}
+        self._asked = time.monotonic()
 
     def callbacks(self, topic: str) -> PublisherEventCallbacks:
         """The event callbacks of ``topic``'s publisher (rclpy's default ones besides)."""
@@ -165,6 +175,22 @@ class SubscriberCounts:
         def matched(info: QoSPublisherMatchedInfo) -> None:
             self.counts[topic] = info.current_count
         return PublisherEventCallbacks(matched=matched)
+
+    def add(self, topic: str, pub: Publisher) -> None:
+        """Count ``topic``'s publisher from now on (its count as the middleware has it)."""
+        self.publishers[topic] = pub
+        self.counts[topic] = pub.get_subscription_count()
+
+    def refresh(self) -> None:
+        """Ask the publishers counted 0 for their count, at most every REFRESH_PERIOD."""
+        now = time.monotonic()
+        if now - self._asked < self.REFRESH_PERIOD:
+            return
+        self._asked = now
+        counts = self.counts
+        for topic, pub in self.publishers.items():
+            if not counts[topic]:
+                counts[topic] = pub.get_subscription_count()
 
 
 class EstimatorNode(Node):
@@ -275,7 +301,7 @@ class EstimatorNode(Node):
         """The outputs, each with its subscription count kept by :class:`SubscriberCounts`
         (an output nobody subscribes to is not built)."""
         self.prefix = prefix
-        subscribers = SubscriberCounts()
+        subscribers = self._subscribers = SubscriberCounts()
         # Is an output subscribed? A dict read, asked of each output on every solve.
         self._subscribed = subscribers.counts
 
@@ -283,7 +309,7 @@ class EstimatorNode(Node):
             pub = self.create_publisher(kind, prefix + topic if full_name is None
                                         else full_name, contract.OUTPUT_QOS,
                                         event_callbacks=subscribers.callbacks(topic))
-            subscribers.counts[topic] = pub.get_subscription_count()
+            subscribers.add(topic, pub)
             return pub
         self.pose_pub = publisher(PoseStamped, contract.POSE)
         self.pose_cov_pub = publisher(PoseWithCovarianceStamped,
@@ -594,6 +620,7 @@ class EstimatorNode(Node):
         readings = self.readings(measurement)
         result = self.estimator.solve(lengths, wrench, measurement.time * 1e-9,
                                       readings=readings)
+        self._subscribers.refresh()
         if result.input_error:
             self.scheduler.reject('measurement', f'joint_states rejected: {result.message}')
             return
