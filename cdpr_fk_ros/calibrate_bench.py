@@ -1,7 +1,8 @@
 """The calibration's acceptance bench, and the simulated calibration logs it runs on.
 
     python -m cdpr_fk_ros.calibrate_bench [--rows 300] [--held-out 100]
-        [--speed 500,1000,2000] [--cases offsets,geometry] [--out RESULTS.json]
+        [--speed 500,1000,2000] [--cases offsets,geometry] [--robots A.yaml,B.yaml]
+        [--random-robots 101,102] [--seed 7] [--out RESULTS.json]
 
 A log is made independently of the calibrator: the true robot's static equilibria under
 gravity over the workspace (:func:`cdpr_fk_ros.path.sample_gravity_path`), and from each the
@@ -9,7 +10,9 @@ encoder readings (actuated length less the true offset, plus noise), the IMU's o
 (the platform's, turned by a random rotation of the declared sd per axis), the load cells
 (tensions plus noise) and reference poses (pose plus noise), as the columns of a bench
 input CSV (:mod:`cdpr_fk_ros.calibrate`). The calibrator gets a prior robot file whose
-parameters differ from the truth.
+parameters differ from the truth. ``--random-robots`` adds robots that no file and no test
+holds: :func:`cdpr_fk_ros.fusion_bench.bench_robot_parameters` (4 cables) of each seed,
+named ``random:SEED``. The end of the output is a table of every accuracy case.
 """
 
 import argparse
@@ -27,6 +30,7 @@ import numpy as np
 from . import calibrate
 from .bench import model_rows
 from .csvio import length_columns, read_path_csv, WRENCH_COLUMNS
+from .fusion_bench import bench_robot_parameters
 from .rotation import rotation_matrix
 from .methods import make_estimator
 from .path import GroundTruthPath, ground_truth_path, sample_gravity_path
@@ -132,10 +136,26 @@ def write_parameters(path, params):
     return path
 
 
+#: A robot name of the form ``random:SEED``: 4-cable bench_robot_parameters of that seed.
+RANDOM_PREFIX = 'random:'
+
+
 def robot_parameters(name):
-    """The flat robot and noise keys of a config file, without the solver settings."""
-    return {key: value for key, value in read_parameters_file(CONFIG / name).items()
+    """The flat robot and noise keys of a config file (or of ``random:SEED``, the fusion
+    bench's random 4-cable robot of that seed), without the solver settings."""
+    if name.startswith(RANDOM_PREFIX):
+        params = bench_robot_parameters(4, int(name[len(RANDOM_PREFIX):]))
+    else:
+        params = read_parameters_file(CONFIG / name)
+    return {key: value for key, value in params.items()
             if key.startswith(('robot.', 'noise.'))}
+
+
+def robot_label(name):
+    """A robot name as it appears in the case names and file names."""
+    if name.startswith(RANDOM_PREFIX):
+        return 'random_' + name[len(RANDOM_PREFIX):]
+    return pathlib.Path(name).stem
 
 
 def held_out_errors(robot, log):
@@ -172,7 +192,8 @@ def run_case(directory, name, truth_params, prior_params, estimate, sensors, row
     if code != 0:
         return {'name': name, 'exit': code}
     data = json.loads(pathlib.Path(report).read_text())
-    case = {'name': name, 'rows': rows, 'sensors': list(sensors), 'seconds': seconds,
+    case = {'name': name, 'rows': rows, 'rows_kept': data['rows'], 'sensors': list(sensors),
+            'seconds': seconds,
             'residual_rms_before': data['residual_rms_before'],
             'residual_rms_after': data['residual_rms_after'],
             'statics_error_over_weight': data['statics_error_over_weight'],
@@ -206,7 +227,7 @@ def offsets_case(directory, robot_file, rows, held_out, rng, noise=LOG_NOISE):
     m = len(truth['robot.cable_names'])
     truth['robot.length_offsets'] = rng.uniform(-0.02, 0.02, m).tolist()
     prior = {**truth, 'robot.length_offsets': [0.0] * m}
-    return run_case(directory, f'offsets_{pathlib.Path(robot_file).stem}', truth, prior,
+    return run_case(directory, f'offsets_{robot_label(robot_file)}', truth, prior,
                     ['length_offsets'], ('imu', 'loads'), rows, held_out, rng)
 
 
@@ -221,7 +242,7 @@ def geometry_case(directory, robot_file, rows, held_out, rng, noise=LOG_NOISE):
     prior = {**truth, 'robot.center_of_mass': (com + 0.02 * direction
                                                / np.linalg.norm(direction)).tolist(),
              'robot.exit_points': (exits + rng.choice([-0.01, 0.01], 3 * m)).tolist()}
-    return run_case(directory, f'geometry_{pathlib.Path(robot_file).stem}', truth, prior,
+    return run_case(directory, f'geometry_{robot_label(robot_file)}', truth, prior,
                     ['center_of_mass', 'exit_points'], ('imu', 'loads', 'reference'), rows,
                     held_out, rng)
 
@@ -264,6 +285,26 @@ def speed_case(directory, robot_file, counts, rng, noise=LOG_NOISE):
     return out
 
 
+def summary_table(cases):
+    """The accuracy cases as a text table: per case and parameter (all in m here, shown in
+    mm) the largest |estimate - truth|, the largest |z| and the largest sd, and the held-out
+    FK position error (median / max, mm) with the prior, the calibrated and the true file."""
+    lines = [f'{"case":28s} {"parameter":26s} {"rows":>7s} {"max|err|":>9s} {"max|z|":>7s} '
+             f'{"max sd":>8s}  held-out FK mm (median/max): prior | calibrated | truth']
+    for case in cases:
+        if 'parameters' not in case:
+            lines.append(f'{case["name"]:28s} exit status {case.get("exit")}')
+            continue
+        held = ' | '.join(f'{case[key]["median"]:.3g}/{case[key]["max"]:.3g}'
+                          for key in ('held_out_prior_mm', 'held_out_calibrated_mm',
+                                      'held_out_truth_mm') if key in case)
+        for key, entry in case['parameters'].items():
+            lines.append(f'{case["name"]:28s} {key:26s} {case["rows_kept"]:>7d} '
+                         f'{1e3 * entry["max_abs_error"]:9.3f} {entry["max_abs_z"]:7.2f} '
+                         f'{1e3 * max(entry["sd"]):8.3f}  {held}')
+    return '\n'.join(lines)
+
+
 def main(argv=None):
     """Command line; see the module docstring."""
     parser = argparse.ArgumentParser(prog='python -m cdpr_fk_ros.calibrate_bench',
@@ -272,7 +313,11 @@ def main(argv=None):
     parser.add_argument('--held-out', type=int, default=100)
     parser.add_argument('--speed', default='500,1000,2000',
                         help='row counts of the speed runs (comma list; empty: none)')
-    parser.add_argument('--robots', default=','.join(ROBOTS), help='config files')
+    parser.add_argument('--robots', default=','.join(ROBOTS),
+                        help='config files, or random:SEED (comma list; empty: none)')
+    parser.add_argument('--random-robots', default='',
+                        help='seeds of random 4-cable robots (fusion_bench.'
+                             'bench_robot_parameters) to add to --robots (comma list)')
     parser.add_argument('--cases', default='offsets,geometry',
                         help='accuracy cases to run (comma list of offsets, geometry; empty: '
                              'none)')
@@ -286,17 +331,21 @@ def main(argv=None):
     os.makedirs(directory, exist_ok=True)
     results = {'noise': LOG_NOISE, 'cases': []}
     cases = {'offsets': offsets_case, 'geometry': geometry_case}
-    for robot_file in args.robots.split(','):
+    robots = [name for name in args.robots.split(',') if name.strip()] + [
+        f'{RANDOM_PREFIX}{int(seed)}' for seed in args.random_robots.split(',') if seed.strip()]
+    for robot_file in robots:
         for case in [cases[name] for name in args.cases.split(',') if name]:
             result = case(directory, robot_file, args.rows, args.held_out, rng)
             results['cases'].append(result)
             print(json.dumps(result, indent=1), flush=True)
     counts = [int(c) for c in args.speed.split(',') if c.strip()]
     if counts:
-        results['speed'] = speed_case(directory, args.robots.split(',')[0], counts, rng)
+        results['speed'] = speed_case(directory, robots[0], counts, rng)
         print(json.dumps(results['speed'], indent=1), flush=True)
     if args.out:
         pathlib.Path(args.out).write_text(json.dumps(results, indent=1))
+    if results['cases']:
+        print(summary_table(results['cases']))
     print(f'files in {directory}')
     return 0
 

@@ -13,8 +13,13 @@ import numpy as np
 import pytest
 
 from cdpr_fk_ros import calibrate
-from cdpr_fk_ros.calibrate_bench import simulate_log
+from cdpr_fk_ros.calibrate_bench import LOG_NOISE, robot_label, robot_parameters, simulate_log
+from cdpr_fk_ros.fusion_bench import bench_robot_parameters
+from cdpr_fk_ros.kinematics import actuated_lengths
+from cdpr_fk_ros.pathfile import read_path_csv
 from cdpr_fk_ros.robot import load_robot_file, robot_from_parameters
+from cdpr_fk_ros.rotation import rotation_matrix, rotation_vector
+from cdpr_fk_ros.trajectory import gravity_equilibrium
 
 from conftest import random_robot_parameters, write_robot_yaml
 
@@ -191,3 +196,65 @@ def test_jacobian_matches_finite_differences(truth):
         numeric[:, k] = (calibration.residuals(z + step) - calibration.residuals(z - step)) \
             / 2e-7
     np.testing.assert_allclose(jac, numeric, atol=1e-6 * np.abs(jac).max())
+
+
+def _pose_derivatives(robot, pose, h=1e-5):
+    """Central differences, in the x, y, z and yaw that the log's simulator draws, of the
+    actuated lengths, the platform-frame rotation vector and the tensions of the gravity
+    equilibrium (:func:`gravity_equilibrium`, the simulator's solver): (m + 3 + m, 4)."""
+    taut = np.ones(robot.m, dtype=bool)
+    base, _, ok = gravity_equilibrium(robot, pose, taut)
+    assert ok
+    turned = rotation_matrix(*base[3:6]).T
+    columns = []
+    for i in (0, 1, 2, 5):
+        values = []
+        for sign in (1.0, -1.0):
+            moved = base.copy()
+            moved[i] += sign * h
+            solved, tensions, ok = gravity_equilibrium(robot, moved, taut)
+            assert ok
+            values.append(np.concatenate([actuated_lengths(robot, solved, tensions),
+                                          rotation_vector(turned @ rotation_matrix(
+                                              *solved[3:6])), tensions]))
+        columns.append((values[0] - values[1]) / (2.0 * h))
+    return np.array(columns).T
+
+
+def test_offsets_sd_is_the_cramer_rao_bound_of_the_log(truth):
+    """The offsets' information is the log's Cramer-Rao bound, computed here without the
+    calibrator's model: per row, readings = lambda(q) - offsets + noise, IMU and loads of q,
+    q the row's x, y, z, yaw (:func:`_pose_derivatives`), eliminated per row (Schur
+    complement). At the truth they agree; the sd reported at the estimate is near it."""
+    params, robot, log = truth
+    rows, _ = calibrate.read_log(log, robot, 'gravity')
+    for row in rows:
+        row.reference = None
+    prior = robot_from_parameters({**params, 'robot.length_offsets': [0.0] * 4})
+    m = robot.m
+    whiten = 1.0 / np.concatenate([np.full(m, params['noise.length_stddev']),
+                                   np.full(3, LOG_NOISE['imu']), np.full(m, LOG_NOISE['load'])])
+    offsets = np.vstack([-np.eye(m), np.zeros((3 + m, m))]) * whiten[:, None]
+    bound, lengths = np.zeros((m, m)), []
+    for row in read_path_csv(log, m):
+        a = _pose_derivatives(robot, row.truth[:6]) * whiten[:, None]
+        bound += offsets.T @ offsets - offsets.T @ a @ np.linalg.solve(a.T @ a, a.T @ offsets)
+        lengths.append(actuated_lengths(robot, row.truth[:6], row.truth[6:]))
+    calibration = calibrate.Calibration(prior, params, rows, ['length_offsets'])
+    calibration.warm_start(params)
+    assert calibration.n == ROWS
+    at_truth, _ = calibration.information(np.concatenate([np.ravel(lengths),
+                                                          robot.length_offsets]))
+    np.testing.assert_allclose(at_truth, bound, rtol=1e-5)
+    result = calibrate.calibrate(prior, params, rows, ['length_offsets'])
+    np.testing.assert_allclose(result.sd[0], np.sqrt(np.diag(np.linalg.inv(bound))),
+                               rtol=0.05)
+
+
+def test_the_bench_names_random_robots_by_their_seed():
+    params = robot_parameters('random:3')
+    expected = bench_robot_parameters(4, 3)
+    assert params['robot.exit_points'] == expected['robot.exit_points']
+    assert all(key.startswith(('robot.', 'noise.')) for key in params)
+    assert robot_label('random:3') == 'random_3'
+    assert robot_label('large_frame_com.yaml') == 'large_frame_com'
