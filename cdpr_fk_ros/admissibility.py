@@ -56,7 +56,7 @@ from scipy.spatial import ConvexHull
 
 from .catenary import cable_span
 from .catenary_pulley import pulley_catenary_span
-from .rotation import rotate, rotation_elements
+from .rotation import rotate_each, rotation_elements
 from .pulley import pulley_cables
 from .typing_ import ArrayLike, FloatArray
 
@@ -372,8 +372,8 @@ class Admissibility:
                         f'outside the workspace: P {axis} = {value:.6g} m is {side} '
                         f'robot.workspace_{key} {axis} = {bound:.6g} m'))
         rotation = rotation_elements(*values[3:6])
-        points = [(px + arm_x, py + arm_y, pz + arm_z) for arm_x, arm_y, arm_z in (
-            rotate(rotation, bx, by, bz) for bx, by, bz in self._arms)]
+        points = [(px + arm_x, py + arm_y, pz + arm_z)
+                  for arm_x, arm_y, arm_z in rotate_each(rotation, self._arms)]
         curves = None
         ends, spans = self._exits, lengths.tolist()
         if self._pulleys:

@@ -50,18 +50,25 @@ class LMEstimator(Estimator):
             return SolveResult(y0[:6], y0[6:], np.inf, 0, False, message='seed not finite',
                                solution=y0)
         # The cable states of the last evaluation, handed to the check with the result (it
-        # uses them when they are the solution's: the residual compares their key).
+        # uses them when they are the solution's: the residual compares their key). MINPACK
+        # asks for the Jacobian at the point it last evaluated (and least_squares evaluates
+        # y0 twice): those states are used again, by their key (y's bytes when they were
+        # computed, and the target's lengths), not computed twice.
         last = []
+        m = self.robot.m
+
+        def states_at(y, tg, held):
+            if last and last[0].key == y.tobytes() + tg[:m].tobytes():
+                return last[0]
+            states = problem.states(y, tg, held)
+            last[:] = [states]
+            return states
 
         def residual(y, tg, held):
-            states = problem.states(y, tg, held)
-            last[:] = [states]
-            return states.residual
+            return states_at(y, tg, held).residual
 
         def jacobian(y, tg, held):
-            states = problem.states(y, tg, held)
-            last[:] = [states]
-            return problem.jacobian(states)
+            return problem.jacobian(states_at(y, tg, held))
 
         fit = least_squares(
             residual, y0, jac=jacobian,

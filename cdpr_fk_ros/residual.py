@@ -52,11 +52,6 @@ def _turns(attachment_points: FloatArray, y: FloatArray) -> list[list[list[float
             .transpose(0, 2, 1)).transpose(1, 0, 2).tolist()
 
 
-def _statics(sums: Sequence[float], scale: Sequence[float], target: FloatArray) -> list[float]:
-    """The wrench rows, scale * [sum of forces; sum of moments] + target (6 floats)."""
-    return [value * k + goal for value, k, goal in zip(sums, scale, target.tolist())]
-
-
 def slack_cables(taut: ArrayLike) -> tuple[int, ...]:
     """The active set as the residuals take it: the indices of the cables held slack
     (tuple of int) where ``taut`` (bool, shape (m,)) is False."""
@@ -200,9 +195,11 @@ class CableResidual:
             sums, load = self._weight.add_moment(sums, arm), self._weight.load(arm)
         for i in slack:
             rows[i] = values[6 + i] * self._sw
-        return CableStates(y, y.tobytes() + target[:m].tobytes(),
-                           np.array(rows + _statics(sums, self._statics_scale, target[m:])),
-                           cables, load, slack)
+        # The wrench rows, scale * [sum of forces; sum of moments] + target.
+        rows += [value * k + goal for value, k, goal in
+                 zip(sums, self._statics_scale, target[m:].tolist())]
+        return CableStates(y, y.tobytes() + target[:m].tobytes(), np.array(rows), cables,
+                           load, slack)
 
     def residual(self, y: FloatArray, target: FloatArray,
                  slack: tuple[int, ...] = ()) -> FloatArray:
@@ -361,12 +358,11 @@ class CableResidual:
                  states: CableStates | None = None) -> tuple[FloatArray, FloatArray]:
         """Platform-end and exit-end tensions of a solution y for the measurement x, N
         (from ``states`` when it was computed at y and these lengths)."""
-        if states is not None and states.key != self._key(y, x):
-            states = None
-        if states is None and self.model.tensions_need_states:
+        if not self.model.tensions_need_states:
+            return self.model.end_tensions(y, x[:self.m], None)
+        if states is None or states.key != self._key(y, x):
             states = self.states(y, self.target(x))
-        return self.model.end_tensions(y, x[:self.m],
-                                       None if states is None else states.cables)
+        return self.model.end_tensions(y, x[:self.m], states.cables)
 
     def unknowns(self, pose: ArrayLike, tensions: ArrayLike) -> FloatArray:
         """The unknowns y for a pose and platform-end tensions (the model's)."""
