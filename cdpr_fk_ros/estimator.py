@@ -771,7 +771,7 @@ class Estimator:
         """The solver's own test: loss at most the threshold, every unknown finite."""
         # Their sum is finite when each is, and NaN or infinite when one is not (a sum that
         # overflowed 1e308 would be refused too: no robot's unknowns come near that).
-        return bool(loss <= self.loss_threshold) and math.isfinite(np.add.reduce(y))
+        return bool(loss <= self.loss_threshold) and math.isfinite(sum(y.tolist()))
 
     def _solve_active(self, y0, taut, target, x, warm, stamp=None):
         """Solve from y0 with the active set ``taut``, changing it until it is consistent.
@@ -818,7 +818,9 @@ class Estimator:
         than its length taken back, at 5 % of its share of the weight (y0 is then copied,
         and no longer the warm start). Returns (taut, y0, warm)."""
         m = self.robot.m
-        taut = np.array(taut, dtype=bool) | (not self.problem.models_slack)
+        if not self.problem.models_slack:
+            return np.ones(m, dtype=bool), y0, warm
+        taut = np.array(taut, dtype=bool)
         if not taut.all():
             y0 = np.array(y0, dtype=float)
             back = ~taut & (elongated_lengths(self.robot, y0[:6]) - x[:m] > SLACK_TOLERANCE)
