@@ -148,10 +148,9 @@ def straight_stiffness(cables: Sequence[tuple[float, ...]],
     sum_i D_i^T K_i D_i plus the arms' own turn (as :func:`catenary_stiffness`), with each
     taut cable's pull t u and stiffness K = a u u^T + c I, a = E0 A0 / l_hat - c, c = t / l
     (its stretch and its turn; a slack cable, t = 0, has neither): a weighted sum of g g^T
-    over the rows g = [u; R b x u] (weight a), plus c D^T D, D = [I, -[R b]x], and
-    (p + p^T) / 2 - tr(p) I in the rotation block, p = sum_i t_i u_i (R b_i)^T
-    (:func:`_hessian`). The rows are built cable by cable in Python floats (a per-message
-    path).
+    over the rows g = [u; R b x u] (weight a) and the three rows of D = [I, -[R b]x]
+    (weight c), plus (p + p^T) / 2 - tr(p) I in the rotation block, p = sum_i t_i u_i
+    (R b_i)^T. The rows are built cable by cable in Python floats (a per-message path).
 
     Parameters
     ----------
@@ -173,7 +172,6 @@ def straight_stiffness(cables: Sequence[tuple[float, ...]],
     """
     rows: list[float] = []
     weights: list[float] = []
-    isotropic: list[tuple[float, ...]] = []
     pulls: list[tuple[float, ...]] = []
     for cable in cables:
         ax, ay, az, ux, uy, uz, length = cable[:7]
@@ -188,40 +186,27 @@ def straight_stiffness(cables: Sequence[tuple[float, ...]],
             weights += (k if t > 0.0 else 0.0, t / span, t * rate)
         else:
             c = t / length
-            weights.append((k if t > 0.0 else 0.0) - c)
-            isotropic.append((c, ax, ay, az))
+            rows += _d_rows(ax, ay, az)
+            weights += ((k if t > 0.0 else 0.0) - c, c, c, c)
         pulls.append((t * ux, t * uy, t * uz, ax, ay, az))
-    return _hessian(rows, weights, isotropic, pulls, load)
+    return _hessian(rows, weights, pulls, load)
 
 
-def _hessian(rows: list[float], weights: list[float], isotropic: list[tuple[float, ...]],
-             pulls: list[tuple[float, ...]], load: tuple[float, ...] | None) -> FloatArray:
-    """What every cable model's stiffness form shares: sum_i D_i^T K_i D_i with
-    D_i = [I, -[R b_i]x], each cable's K_i given as sum_k w_k u_k u_k^T + c_i I, plus the
-    arms' own turn.
+def _d_rows(ax: float, ay: float, az: float) -> tuple[float, ...]:
+    """The three rows of D = [I, -[R b]x] for the arm R b = (ax, ay, az), flat."""
+    return (1.0, 0.0, 0.0, 0.0, az, -ay,
+            0.0, 1.0, 0.0, -az, 0.0, ax,
+            0.0, 0.0, 1.0, ay, -ax, 0.0)
 
-    The ``rows`` g_k = D_i^T u_k = [u_k; R b_i x u_k] (a flat list of 6 floats each) add
-    w_k g_k g_k^T (``weights``); each cable's isotropic part (c_i, R b_i) of ``isotropic``
-    adds c_i D_i^T D_i = c_i [[I, -[R b]x], [[R b]x, |R b|^2 I - R b (R b)^T]], summed in
-    floats; the turn is (p + p^T) / 2 - tr(p) I in the rotation block, p = sum c (R b)^T
-    over the ``pulls`` (c, R b) (six floats each) and the ``load`` (one more, or None)."""
+
+def _hessian(rows: list[float], weights: list[float], pulls: list[tuple[float, ...]],
+             load: tuple[float, ...] | None) -> FloatArray:
+    """sum_k weights_k g_k g_k^T over the rows g_k (a flat list of 6 floats each), plus the
+    arms' own turn (p + p^T) / 2 - tr(p) I in the rotation block, p = sum c (R b)^T over the
+    ``pulls`` (c, R b) (six floats each) and the ``load`` (one more, or None): what every
+    cable model's stiffness form shares."""
     matrix = np.array(rows).reshape(-1, 6)
     hess = (matrix.T * np.array(weights)) @ matrix
-    # The isotropic parts: sum c, s = sum c R b, and sum c (|R b|^2 I - R b (R b)^T).
-    c0 = sx = sy = sz = q00 = q01 = q02 = q11 = q12 = q22 = 0.0
-    for c, ax, ay, az in isotropic:
-        c0 += c
-        cx, cy, cz = c * ax, c * ay, c * az
-        sx += cx
-        sy += cy
-        sz += cz
-        q00 -= cx * ax
-        q01 -= cx * ay
-        q02 -= cx * az
-        q11 -= cy * ay
-        q12 -= cy * az
-        q22 -= cz * az
-    square = -(q00 + q11 + q22)
     p00 = p01 = p02 = p10 = p11 = p12 = p20 = p21 = p22 = 0.0
     for cx, cy, cz, ax, ay, az in pulls if load is None else [load] + pulls:
         p00 += cx * ax
@@ -234,15 +219,10 @@ def _hessian(rows: list[float], weights: list[float], isotropic: list[tuple[floa
         p21 += cz * ay
         p22 += cz * az
     trace = p00 + p11 + p22
-    r00, r11, r22 = q00 + square + p00 - trace, q11 + square + p11 - trace, \
-        q22 + square + p22 - trace
-    r01, r02, r12 = q01 + 0.5 * (p01 + p10), q02 + 0.5 * (p02 + p20), q12 + 0.5 * (p12 + p21)
-    hess += np.array((c0, 0.0, 0.0, 0.0, sz, -sy,
-                      0.0, c0, 0.0, -sz, 0.0, sx,
-                      0.0, 0.0, c0, sy, -sx, 0.0,
-                      0.0, -sz, sy, r00, r01, r02,
-                      sz, 0.0, -sx, r01, r11, r12,
-                      -sy, sx, 0.0, r02, r12, r22)).reshape(6, 6)
+    hess[3:, 3:] += np.array((
+        p00 - trace, 0.5 * (p01 + p10), 0.5 * (p02 + p20),
+        0.5 * (p01 + p10), p11 - trace, 0.5 * (p12 + p21),
+        0.5 * (p02 + p20), 0.5 * (p12 + p21), p22 - trace)).reshape(3, 3)
     return hess
 
 
@@ -552,10 +532,10 @@ def catenary_stiffness(cables: Sequence[tuple[float, ...]],
         K = (a - t - b) E E^T + (c - t - b) Z Z^T + b (E + Z)(E + Z)^T + t I,
 
     E = [e; 0], Z = z_hat. With D = [I, -[R b]x] and g_w = D^T w = [w; R b x w], the
-    Hessian is sum_i D^T K D, a weighted sum of g g^T over the rows g_E, g_E + g_Z and g_Z
-    (weights a - t - b, b and c - t - b), plus t D^T D and, in the rotation block, the
-    arms' own turn (p + p^T) / 2 - tr(p) I, p = sum_i c_i (R b_i)^T (:func:`_hessian`).
-    The rows are built cable by cable in Python floats (a per-message path).
+    Hessian is sum_i D^T K D, a weighted sum of g g^T over the rows g_E, g_E + g_Z and the
+    three rows of D (weights a - t - b, b, t, t and c - b), plus, in the rotation block,
+    the arms' own turn (p + p^T) / 2 - tr(p) I, p = sum_i c_i (R b_i)^T. The rows are
+    built cable by cable in Python floats (a per-message path).
 
     Parameters
     ----------
@@ -576,16 +556,14 @@ def catenary_stiffness(cables: Sequence[tuple[float, ...]],
     """
     rows: list[float] = []
     weights: list[float] = []
-    isotropic: list[tuple[float, ...]] = []
     pulls: list[tuple[float, ...]] = []
     for ax, ay, az, ex, ey, rho, h, v, f00, f01, f11 in cables:
         det = f00 * f11 - f01 * f01
         a, b, c, t = f11 / det, f01 / det, f00 / det, h / rho
         moment = ax * ey - ay * ex
         rows += (ex, ey, 0.0, -az * ey, az * ex, moment,
-                 ex, ey, 1.0, ay - az * ey, az * ex - ax, moment,
-                 0.0, 0.0, 1.0, ay, -ax, 0.0)
-        weights += (a - t - b, b, c - b - t)
-        isotropic.append((t, ax, ay, az))
+                 ex, ey, 1.0, ay - az * ey, az * ex - ax, moment)
+        rows += _d_rows(ax, ay, az)
+        weights += (a - t - b, b, t, t, c - b)
         pulls.append((h * ex, h * ey, -v, ax, ay, az))
-    return _hessian(rows, weights, isotropic, pulls, load)
+    return _hessian(rows, weights, pulls, load)
