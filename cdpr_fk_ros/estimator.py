@@ -44,6 +44,8 @@ SLACK_TOLERANCE = 1e-9
 #: its largest diagonal entry is neutral to rounding: it is refused as not stable (its
 #: margin could come out <= 0 when it is computed).
 NEUTRAL_MARGIN = 1e-9
+#: The identity that the margin's shift scales.
+_EYE6 = np.eye(6)
 #: Cold start: the orientations (roll, pitch, yaw) of the seeds, rad, in the order tried:
 #: level first, then a tilt each way and turns each way, before the larger ones, so that
 #: the first few seeds already reach the basins of the likely equilibria.
@@ -904,9 +906,8 @@ class Estimator:
         scaled = result.scaled_stiffness = scale_stiffness(
             self.problem.stiffness(result.solution, x, result.cable_states),
             robot.characteristic_length)
-        shifted = scaled.copy()
-        shifted.flat[::7] -= NEUTRAL_MARGIN * float(np.abs(scaled.diagonal()).max())
-        if dpotrf(shifted)[1] != 0:
+        shift = NEUTRAL_MARGIN * max(map(abs, scaled.diagonal().tolist()))
+        if dpotrf(scaled - shift * _EYE6, overwrite_a=True)[1] != 0:
             result.refuse(Status.UNSTABLE, f'unstable equilibrium: stability margin '
                           f'{result.stability_margin:.6g} N/m')
             return
