@@ -44,6 +44,8 @@ SLACK_TOLERANCE = 1e-9
 #: its largest diagonal entry is neutral to rounding: it is refused as not stable (its
 #: margin could come out <= 0 when it is computed).
 NEUTRAL_MARGIN = 1e-9
+#: The identity that the margin's shift scales.
+_EYE6 = np.eye(6)
 #: Cold start: the orientations (roll, pitch, yaw) of the seeds, rad, in the order tried:
 #: level first, then a tilt each way and turns each way, before the larger ones, so that
 #: the first few seeds already reach the basins of the likely equilibria.
@@ -771,7 +773,7 @@ class Estimator:
         """The solver's own test: loss at most the threshold, every unknown finite."""
         # Their sum is finite when each is, and NaN or infinite when one is not (a sum that
         # overflowed 1e308 would be refused too: no robot's unknowns come near that).
-        return bool(loss <= self.loss_threshold) and math.isfinite(np.add.reduce(y))
+        return bool(loss <= self.loss_threshold) and math.isfinite(sum(y.tolist()))
 
     def _solve_active(self, y0, taut, target, x, warm, stamp=None):
         """Solve from y0 with the active set ``taut``, changing it until it is consistent.
@@ -818,7 +820,9 @@ class Estimator:
         than its length taken back, at 5 % of its share of the weight (y0 is then copied,
         and no longer the warm start). Returns (taut, y0, warm)."""
         m = self.robot.m
-        taut = np.array(taut, dtype=bool) | (not self.problem.models_slack)
+        if not self.problem.models_slack:
+            return np.ones(m, dtype=bool), y0, warm
+        taut = np.array(taut, dtype=bool)
         if not taut.all():
             y0 = np.array(y0, dtype=float)
             back = ~taut & (elongated_lengths(self.robot, y0[:6]) - x[:m] > SLACK_TOLERANCE)
@@ -902,9 +906,8 @@ class Estimator:
         scaled = result.scaled_stiffness = scale_stiffness(
             self.problem.stiffness(result.solution, x, result.cable_states),
             robot.characteristic_length)
-        shifted = scaled.copy()
-        shifted.flat[::7] -= NEUTRAL_MARGIN * float(np.abs(scaled.diagonal()).max())
-        if dpotrf(shifted)[1] != 0:
+        shift = NEUTRAL_MARGIN * max(map(abs, scaled.diagonal().tolist()))
+        if dpotrf(scaled - shift * _EYE6, overwrite_a=True)[1] != 0:
             result.refuse(Status.UNSTABLE, f'unstable equilibrium: stability margin '
                           f'{result.stability_margin:.6g} N/m')
             return
