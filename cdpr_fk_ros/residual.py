@@ -358,11 +358,12 @@ class CableResidual:
                  states: CableStates | None = None) -> tuple[FloatArray, FloatArray]:
         """Platform-end and exit-end tensions of a solution y for the measurement x, N
         (from ``states`` when it was computed at y and these lengths)."""
-        if not self.model.tensions_need_states:
-            return self.model.end_tensions(y, x[:self.m], None)
-        if states is None or states.key != self._key(y, x):
+        if states is not None and states.key != self._key(y, x):
+            states = None
+        if states is None and self.model.tensions_need_states:
             states = self.states(y, self.target(x))
-        return self.model.end_tensions(y, x[:self.m], states.cables)
+        return self.model.end_tensions(y, x[:self.m],
+                                       None if states is None else states.cables)
 
     def unknowns(self, pose: ArrayLike, tensions: ArrayLike) -> FloatArray:
         """The unknowns y for a pose and platform-end tensions (the model's)."""
