@@ -259,3 +259,78 @@ def _vector(name: str, value: ArrayLike) -> FloatArray:
     if value.shape != (3,) or not np.isfinite(value).all():
         raise ValueError(f'{name} must be 3 finite numbers, got {value.tolist()!r}')
     return value
+
+
+class ForcePrediction(NamedTuple):
+    """The specific force that an inertial force implies at an orientation, with its
+    derivatives and the covariance of the IMU's reading about it.
+
+    Attributes
+    ----------
+    force : ndarray, shape (3,)
+        f, m/s^2, IMU frame.
+    d_angles : ndarray, shape (3, 3)
+        df / d(roll, pitch, yaw), columns, m/s^2 per rad.
+    d_force : ndarray, shape (3, 3)
+        df / dF, F the inertial force (base frame), m/s^2 per N.
+    covariance : ndarray, shape (3, 3)
+        Of the reading minus ``force``, (m/s^2)^2: ``noise.acceleration_stddev`` and, through
+        the lever arm's centripetal term, ``noise.angular_velocity_stddev``.
+    """
+
+    force: FloatArray
+    d_angles: FloatArray
+    d_force: FloatArray
+    covariance: FloatArray
+
+
+def specific_force_prediction(robot: Robot, sensors: Sensors, turns: FloatArray,
+                              inertial_force: Vector,
+                              angular_velocity: Vector | None = None) -> ForcePrediction:
+    """What the IMU's accelerometer reads when the inertial force is F = -m a_G.
+
+    Newton's law read backwards (the module docstring): a_G = -F / m, a_IMU = a_G +
+    omega x (omega x r), f = (R M)^T (a_IMU - g_vec). In the platform frame the lever arm's
+    term, omega_b x (omega_b x (p_imu - c)) with omega_b = M omega_imu, does not depend on
+    R, so
+
+        f = M^T omega_b x (omega_b x (p_imu - c)) - (R M)^T (F / m + g_vec),
+
+    a function of the unknown orientation R and the inertial force that the fused solve
+    weighs against the reading (:meth:`cdpr_fk_ros.sensors.SensorModel.rows`): the
+    orientation's own error turns the reading where the solve turns R, not as a fixed
+    inertial wrench would. The angular acceleration is left out, as
+    :meth:`cdpr_fk_ros.estimator.Estimator._inertial` leaves it out.
+
+    Parameters
+    ----------
+    robot : Robot
+    sensors : Sensors
+    turns : ndarray, shape (4, 3, 3)
+        R and its derivatives by roll, pitch and yaw
+        (:func:`cdpr_fk_ros.rotation.rotation_and_derivatives`).
+    inertial_force : array_like, shape (3,)
+        F, N, base frame.
+    angular_velocity : array_like, shape (3,), optional
+        omega_imu, rad/s, IMU frame; None: no lever-arm term.
+
+    Returns
+    -------
+    ForcePrediction
+    """
+    rotation = turns[0]
+    m_t = sensors.imu_rotation.T
+    v = np.asarray(inertial_force, dtype=float) / robot.platform_mass + gravity_vector(robot)
+    force = -m_t @ (rotation.T @ v)
+    covariance = sensors.acceleration_stddev ** 2 * np.eye(3)
+    if angular_velocity is not None:
+        omega = sensors.imu_rotation @ np.asarray(angular_velocity, dtype=float)
+        r = sensors.imu_position - robot.center_of_mass
+        force = force + m_t @ _cross(omega, _cross(omega, r))
+        # d/d omega of omega x (omega x r) = (omega . r) I + omega r^T - 2 r omega^T.
+        d_omega = m_t @ ((omega @ r) * np.eye(3) + np.outer(omega, r)
+                         - 2.0 * np.outer(r, omega)) @ sensors.imu_rotation
+        covariance = covariance + sensors.angular_velocity_stddev ** 2 * d_omega @ d_omega.T
+    d_angles = np.column_stack([-m_t @ (turn.T @ v) for turn in turns[1:]])
+    return ForcePrediction(force, d_angles, -m_t @ rotation.T / robot.platform_mass,
+                           covariance)

@@ -28,7 +28,7 @@ from .admissibility import Admissibility
 from .branches import BranchWatch
 from .dynamics import inertial_wrench
 from .equilibrium import potential_energy, relax, scale_stiffness
-from .fusion import Fusion
+from .fusion import FaultTracker, Fusion
 from .kinematics import (applied_wrench, attachment_positions, elongated_lengths,
                          homogenized_wrench, wrench_matrix)
 from .pulley import swivel_angles, swivel_references
@@ -46,6 +46,13 @@ SLACK_TOLERANCE = 1e-9
 NEUTRAL_MARGIN = 1e-9
 #: The identity that the margin's shift scales.
 _EYE6 = np.eye(6)
+#: With the accelerometer's rows (:meth:`Estimator._inertial`) the wrench's force is a soft
+#: input whose prior is the inertial force at a reference orientation with this many times
+#: its standard deviation m noise.acceleration_stddev: the rows, not the prior, weigh it
+#: (the prior's information is 1e-6 of theirs).
+VAGUE_FORCE = 1e3
+#: The accelerometer's rows' names (:meth:`cdpr_fk_ros.sensors.SensorModel.rows`).
+ACCEL_CHANNELS = ('accel.x', 'accel.y', 'accel.z')
 #: Cold start: the orientations (roll, pitch, yaw) of the seeds, rad, in the order tried:
 #: level first, then a tilt each way and turns each way, before the larger ones, so that
 #: the first few seeds already reach the basins of the likely equilibria.
@@ -502,6 +509,13 @@ class Estimator:
         ``sensor_model``: no fusion."""
         self.fusion = None if sensor_model is None else Fusion(sensor_model,
                                                                measurement_covariance)
+        if sensor_model is not None and sensor_model.sensors.use_acceleration:
+            # The accelerometer's rows are a measurement of their own to the fault tracker.
+            tracker = self.fusion.tracker
+            channels = list(tracker.channels) + list(ACCEL_CHANNELS)
+            candidates = dict(tracker.candidates)
+            candidates['accel'] = [channels.index(c) for c in ACCEL_CHANNELS]
+            self.fusion.tracker = FaultTracker(channels, candidates, tracker.window)
 
     def set_platform(self, mass=None, center_of_mass=None):
         """Change the platform's mass (kg) and centre of mass (platform frame, m, shape
@@ -581,7 +595,7 @@ class Estimator:
         start = time.perf_counter()
         stamp = None if stamp is None else float(stamp)
         try:
-            x, covariance = self._validate(lengths, wrench, readings)
+            x, covariance, readings = self._validate(lengths, wrench, readings)
         except MeasurementError as error:
             return SolveResult.failed(self.robot.m, str(error))
         target = self.problem.target(x)
@@ -613,6 +627,8 @@ class Estimator:
             (:meth:`_inertial`).
         covariance : ndarray, shape (m + 6, m + 6), or None
             This message's input covariance when the inertial wrench was added.
+        readings : Readings or None
+            ``readings``, with the message's wrench when the accelerometer gives rows.
 
         Raises
         ------
@@ -623,7 +639,7 @@ class Estimator:
         try:
             if readings is not None and self.fusion is not None:
                 self.fusion.model.validate(readings)
-                wrench, covariance = self._inertial(wrench, readings)
+                wrench, covariance, readings = self._inertial(wrench, readings)
             x = check_measurement(self.robot, lengths, wrench, self.max_length,
                                   self.max_wrench)
         except ValueError as error:                 # MeasurementError is one too
@@ -638,7 +654,7 @@ class Estimator:
                 f'lengths cannot both hold: {self.robot.cable_names[i]} ({lengths[i]:.6g} m) '
                 f'and {self.robot.cable_names[j]} ({lengths[j]:.6g} m) are too short to '
                 f'span their exit points')
-        return x, covariance
+        return x, covariance, readings
 
     def _warm_start(self, target, x, stamp):
         """Phase 2, warm start: solve from the last solution with its active set; when that
@@ -712,26 +728,36 @@ class Estimator:
                                          f'was refused: {refused.message}',
                                  start=Start.LAST_FUSED)
         if result.converged:
-            inertial = covariance is not None
-            self._fuse(result, x, readings, covariance, track=not inertial)
-            if inertial and result.converged:
-                # Once more with the inertial wrench at the fused orientation.
-                wrench, covariance = self._inertial(wrench, readings, result.pose)
+            # Twice when the inertial wrench is a fixed input: the second at the fused
+            # orientation; once when the accelerometer's rows weigh it (readings.wrench).
+            again = covariance is not None and readings.wrench is None
+            self._fuse(result, x, readings, covariance, track=not again)
+            if again and result.converged:
+                wrench, covariance, readings = self._inertial(wrench, readings, result.pose)
                 x = np.concatenate([x[:self.robot.m], wrench])
                 self._fuse(result, x, readings, covariance)
         return result
 
     def _inertial(self, wrench, readings, pose=None):
         """With ``imu.use_acceleration`` and a specific force in ``readings``: the wrench
-        input plus the platform's inertial wrench (:func:`cdpr_fk_ros.dynamics.inertial_wrench`)
-        and this message's input covariance, which adds the inertial wrench's; else (wrench,
-        None). It is taken at ``pose``'s orientation, by default the last solution's (the
-        IMU's own for a first message); without either it is left out. :meth:`solve` then
-        fuses again at the fused estimate's orientation (the inertial force turns with the
-        IMU: m g |dR| is 0.5 N for 0.5 degrees, beyond what the covariance holds)."""
+        input plus the platform's inertial wrench (:func:`cdpr_fk_ros.dynamics.inertial_wrench`),
+        this message's input covariance and the readings; else (wrench, None, readings).
+        The inertial wrench is taken at ``pose``'s orientation, by default the last
+        solution's (the IMU's own for a first message); without either it is left out.
+
+        The inertial force turns with the orientation that it is taken at (m g |dR|, 0.5 N
+        for 0.5 degrees), and that orientation's error is the estimate's own. With the
+        centre of mass at P, no ``robot.platform_inertia`` and noise.acceleration_stddev > 0
+        (the inertial moment is then zero) the accelerometer enters as rows instead
+        (:meth:`cdpr_fk_ros.sensors.SensorModel.rows`: the specific force predicted at the
+        unknown orientation from the fused wrench's force), which the readings returned
+        carry the message's wrench for; the wrench's force is soft, with a prior
+        VAGUE_FORCE times wider than the rows. Otherwise the inertial wrench is a fixed
+        input with its covariance (the orientation's error left out) and :meth:`solve`
+        fuses again at the fused estimate's orientation."""
         sensors = self.fusion.model.sensors
         if not sensors.use_acceleration or readings.specific_force is None:
-            return wrench, None
+            return wrench, None, readings
         if pose is None and self.last is not None:
             pose = self.last[:6]
         elif pose is None and readings.imu_quaternion is not None:
@@ -739,13 +765,20 @@ class Estimator:
                 sensors.imu_rotation.T
             pose = np.concatenate([np.zeros(3), euler_angles(rotation)])
         elif pose is None:
-            return wrench, None
-        inertial = inertial_wrench(self.robot, sensors, pose, readings.specific_force,
-                                   readings.angular_velocity)
+            return wrench, None, readings
         m = self.robot.m
         covariance = self.fusion.covariance.copy()
-        covariance[m:, m:] += inertial.covariance
-        return np.asarray(wrench, dtype=float) + inertial.wrench, covariance
+        rows = sensors.acceleration_stddev > 0.0 and sensors.platform_inertia is None and \
+            not self.robot.center_of_mass.any()
+        inertial = inertial_wrench(self.robot, sensors, pose, readings.specific_force,
+                                   readings.angular_velocity)
+        if rows:
+            sd = VAGUE_FORCE * self.robot.platform_mass * sensors.acceleration_stddev
+            covariance[m:m + 3, m:m + 3] += sd ** 2 * np.eye(3)
+            readings = dataclasses.replace(readings, wrench=np.asarray(wrench, dtype=float))
+        else:
+            covariance[m:, m:] += inertial.covariance
+        return np.asarray(wrench, dtype=float) + inertial.wrench, covariance, readings
 
     def _fuse(self, result, x, readings, covariance=None, track=True):
         """Replace a converged result by the fused estimate from it, checked again (with

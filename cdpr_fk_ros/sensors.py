@@ -25,7 +25,12 @@ over all of them is weighted least squares (:mod:`cdpr_fk_ros.fusion`):
   to the world's vertical (the tilt) enter. Its derivative is taken to first order in rho
   (the right Jacobian of SO(3) is the identity to within |rho| / 2, 0.4 % at 0.5 degrees);
 * load cell i: (T_i - load_i) / sd, T_i the model's tension at that end;
-* swivel encoder i: wrap(gamma_i - meas_i) / sd, wrapped to [-pi, pi).
+* swivel encoder i: wrap(gamma_i - meas_i) / sd, wrapped to [-pi, pi);
+* accelerometer, with ``imu.use_acceleration`` (and the message's wrench in the readings):
+  f(R, F) - f_meas, whitened by its covariance, f(R, F) the specific force that the
+  inertial force F (the fused wrench's force less the message's) implies at the pose's R
+  (:func:`cdpr_fk_ros.dynamics.specific_force_prediction`): three rows, ``accel.x``,
+  ``accel.y``, ``accel.z``.
 
 Every row comes with its derivatives with respect to the solver's unknowns y and the
 measurement x = [lengths; f; tau] (a sagging cable's exit-end tension depends on its
@@ -44,6 +49,7 @@ import numpy as np
 
 from .rotation import (matrix_quaternion, quaternion_matrix,  # noqa: F401 (exported)
                        rotation_and_derivatives, rotation_elements, rotation_vector)
+from .dynamics import specific_force_prediction
 from .pulley import swivel_references
 from .robot import Robot, RobotDescriptionError
 from .typing_ import ArrayLike, FloatArray, Parameters, Vector
@@ -239,6 +245,10 @@ class Readings:
         Load cells, N, in cable order; NaN: no reading for that cable.
     swivels : array_like, shape (m,), or None
         Swivel encoders, rad, in cable order; NaN: no reading.
+    wrench : array_like, shape (6,), or None
+        The message's wrench input without the inertial wrench, N and N m (base frame, at
+        P): set by the estimator with ``imu.use_acceleration`` so that the specific force
+        gives rows (:meth:`SensorModel.rows`); None: it gives none.
     """
 
     imu_quaternion: Vector | None = None
@@ -247,6 +257,7 @@ class Readings:
     angular_velocity: Vector | None = None
     loads: Vector | None = None
     swivels: Vector | None = None
+    wrench: Vector | None = None
 
     def empty(self) -> bool:
         """True when no row-giving sensor (IMU orientation, load, swivel) is present."""
@@ -416,6 +427,10 @@ class SensorModel:
                 sd = self.sensors.load_stddev[i]
                 dy, dx = self._load_derivatives(problem, y, x, i)
                 add(f'load_{i + 1}', [(model[i] - loads[i]) / sd], [dy / sd], [dx / sd])
+        if readings.wrench is not None and readings.specific_force is not None and \
+                self.sensors.use_acceleration:
+            for name, value, dy, dx in self._force_rows(y, x, readings):
+                add(name, [value], [dy], [dx])
         if _present(readings.swivels):
             for i, value, dy in self._swivel_rows(y, readings.swivels):
                 sd = self.sensors.swivel_stddev[i]
@@ -448,6 +463,25 @@ class SensorModel:
         dy = np.zeros((len(rows), n))
         dy[:, 3:6] = whitener @ dangle
         return rows.tolist(), dy, np.zeros((len(rows), self.m + 6))
+
+    def _force_rows(self, y: FloatArray, x: FloatArray, readings: Readings
+                    ) -> list[tuple[str, float, FloatArray, FloatArray]]:
+        """(name, whitened row, d/dy, d/dx) of the accelerometer's three rows."""
+        m = self.m
+        # Not None: rows() asks only then.
+        wrench = np.asarray(cast('ArrayLike', readings.wrench), dtype=float)
+        measured = np.asarray(cast('ArrayLike', readings.specific_force), dtype=float)
+        prediction = specific_force_prediction(
+            self.robot, self.sensors, rotation_and_derivatives(*y[3:6]),
+            x[m:m + 3] - wrench[:3], readings.angular_velocity)
+        whitener = _whitener(prediction.covariance)
+        dy = np.zeros((3, len(y)))
+        dy[:, 3:6] = whitener @ prediction.d_angles
+        dx = np.zeros((3, m + 6))
+        dx[:, m:m + 3] = whitener @ prediction.d_force
+        values = whitener @ (prediction.force - measured)
+        return [(f'accel.{axis}', float(values[k]), dy[k], dx[k])
+                for k, axis in enumerate('xyz')]
 
     def _load_derivatives(self, problem: TensionModel, y: FloatArray, x: FloatArray,
                           i: int) -> tuple[FloatArray, FloatArray]:
