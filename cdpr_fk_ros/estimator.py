@@ -728,9 +728,9 @@ class Estimator:
                                          f'was refused: {refused.message}',
                                  start=Start.LAST_FUSED)
         if result.converged:
-            # Twice when the inertial wrench is a fixed input: the second at the fused
-            # orientation; once when the accelerometer's rows weigh it (readings.wrench).
-            again = covariance is not None and readings.wrench is None
+            # Twice with the inertial wrench: the second from the fused orientation (with the
+            # accelerometer's rows, a start nearer the estimate than the last row's).
+            again = covariance is not None
             self._fuse(result, x, readings, covariance, track=not again)
             if again and result.converged:
                 wrench, covariance, readings = self._inertial(wrench, readings, result.pose)
@@ -753,8 +753,8 @@ class Estimator:
         unknown orientation from the fused wrench's force), which the readings returned
         carry the message's wrench for; the wrench's force is soft, with a prior
         VAGUE_FORCE times wider than the rows. Otherwise the inertial wrench is a fixed
-        input with its covariance (the orientation's error left out) and :meth:`solve`
-        fuses again at the fused estimate's orientation."""
+        input with its covariance (the orientation's error left out). Either way
+        :meth:`solve` fuses again from the fused estimate's orientation."""
         sensors = self.fusion.model.sensors
         if not sensors.use_acceleration or readings.specific_force is None:
             return wrench, None, readings

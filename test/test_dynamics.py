@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 
 from cdpr_fk_ros.dynamics import (gravity_vector, imu_readings, inertial_wrench,
-                                  motion_wrench, point_acceleration)
+                                  motion_wrench, point_acceleration,
+                                  specific_force_prediction)
 from cdpr_fk_ros.kinematics import rotation_matrix
+from cdpr_fk_ros.rotation import rotation_and_derivatives
 from cdpr_fk_ros.robot import robot_from_parameters
 from cdpr_fk_ros.sensors import sensors_from_parameters
 
@@ -115,3 +117,36 @@ def test_bad_readings_are_refused_by_name():
         inertial_wrench(robot, sensors, POSE, [0.0, np.nan, 9.81])
     with pytest.raises(ValueError, match='angular_velocity'):
         inertial_wrench(robot, sensors, POSE, [0.0, 0.0, 9.81], [0.0, 1.0])
+
+
+def test_the_specific_force_predicted_from_the_inertial_force_is_the_imus_reading():
+    # The accelerometer's rows: the prediction inverts inertial_wrench's force (same pose,
+    # same rate), and its derivatives are those of central differences.
+    robot, sensors = offset_robot()
+    rng = np.random.default_rng(4)
+    for _ in range(3):
+        pose = POSE + rng.normal(0.0, 0.3, 6)
+        f, gyro = rng.normal(0.0, 3.0, 3) + [0.0, 0.0, 9.0], rng.normal(0.0, 1.0, 3)
+        force = inertial_wrench(robot, sensors, pose, f, gyro).wrench[:3]
+        prediction = specific_force_prediction(robot, sensors, rotation_and_derivatives(
+            *pose[3:6]), force, gyro)
+        assert np.allclose(prediction.force, f, atol=1e-12)
+        step = 1e-6
+        for j in range(3):
+            turned = [pose + sign * step * np.eye(6)[3 + j] for sign in (1.0, -1.0)]
+            ends = [specific_force_prediction(robot, sensors, rotation_and_derivatives(
+                *p[3:6]), force, gyro).force for p in turned]
+            assert np.allclose((ends[0] - ends[1]) / (2 * step), prediction.d_angles[:, j],
+                               atol=1e-7)
+            pushed = [specific_force_prediction(robot, sensors, rotation_and_derivatives(
+                *pose[3:6]), force + sign * step * np.eye(3)[j], gyro).force
+                      for sign in (1.0, -1.0)]
+            assert np.allclose((pushed[0] - pushed[1]) / (2 * step),
+                               prediction.d_force[:, j], atol=1e-7)
+        # The reading's covariance: the accelerometer's noise, and the gyro's through the
+        # lever arm (exactly the accelerometer's without a rate).
+        assert np.linalg.eigvalsh(prediction.covariance - sensors.acceleration_stddev ** 2
+                                  * np.eye(3))[0] > -1e-15
+        bare = specific_force_prediction(robot, sensors, rotation_and_derivatives(
+            *pose[3:6]), force)
+        assert np.array_equal(bare.covariance, sensors.acceleration_stddev ** 2 * np.eye(3))

@@ -3,8 +3,11 @@ the quasi-static estimate is off by many of its standard deviations (issue 22)."
 
 import numpy as np
 
-from cdpr_fk_ros.fusion_bench import moving
-from cdpr_fk_ros.robot import load_robot_file
+from cdpr_fk_ros.fusion_bench import _readings, moving, noisy_rows
+from cdpr_fk_ros.methods import make_estimator
+from cdpr_fk_ros.path import moving_path
+from cdpr_fk_ros.robot import load_robot_file, noise_from_parameters
+from cdpr_fk_ros.sensors import sensor_model, sensors_from_parameters
 
 from conftest import PAPER_YAML
 
@@ -21,3 +24,33 @@ def test_the_inertial_wrench_keeps_the_moving_estimate_calibrated():
     # Quasi-dynamic: calibrated (120 rows: the RMS of a true z has a spread of about 7 %).
     assert 0.75 < dynamic[0].min() and dynamic[0].max() < 1.3, dynamic[0]
     assert dynamic[1] < static[1] and dynamic[3] < static[3]    # median errors shrink
+
+
+def test_with_exact_imu_readings_the_moving_estimate_is_the_truth():
+    # The accelerometer enters the fused solve as rows at the unknown orientation: with
+    # every optional sensor exact (the lengths too), the truth explains every row (chi2 0),
+    # whatever orientation the inertial wrench was first taken at (the last row's).
+    robot, params = load_robot_file(PAPER_YAML)
+    params = dict(params, **{'noise.length_stddev': 2e-4, 'noise.load_stddev': 0.5,
+                             'noise.orientation_stddev': np.radians(0.5),
+                             'imu.use_acceleration': True})
+    sensors = sensors_from_parameters(params, robot)
+    path = moving_path(robot, sensors, 1.0, waypoints=30)
+    exact = dict(params, **{'noise.acceleration_stddev': 0.0,
+                            'noise.angular_velocity_stddev': 0.0,
+                            'noise.orientation_stddev': 0.0, 'noise.load_stddev': 0.0})
+    rows = noisy_rows(robot, exact, path, np.random.default_rng(3))
+    estimator = make_estimator('ufknn', robot, params)
+    estimator.set_fusion(sensor_model(params, robot),
+                         noise_from_parameters(params, robot).covariance(True))
+    for k, ((_, readings), pose) in enumerate(zip(rows, path.poses)):
+        result = estimator.solve(path.lengths[k], robot.gravity_wrench(),
+                                 readings=_readings('both', readings))
+        assert result.converged
+        fusion = result.fusion
+        # IMU 3, loads 4, accelerometer 3.
+        assert fusion.dof == 10 and 'accel.x' in fusion.residuals
+        # To the fused solve's convergence (its last step is taken to first order): far
+        # below the sd (about 3e-4 rad and 1e-4 m here).
+        assert fusion.chi2 < 1e-5, (k, fusion.chi2)
+        assert np.abs(result.pose - pose).max() < 1e-6, (k, result.pose - pose)
