@@ -48,9 +48,29 @@ def test_with_exact_imu_readings_the_moving_estimate_is_the_truth():
                                  readings=_readings('both', readings))
         assert result.converged
         fusion = result.fusion
-        # IMU 3, loads 4, accelerometer 3.
-        assert fusion.dof == 10 and 'accel.x' in fusion.residuals
+        # IMU 3, loads 4, accelerometer 3, less the wrench's 3 forces that it fixes.
+        assert fusion.dof == 7 and 'accel.x' in fusion.residuals
         # To the fused solve's convergence (its last step is taken to first order): far
         # below the sd (about 3e-4 rad and 1e-4 m here).
         assert fusion.chi2 < 1e-5, (k, fusion.chi2)
         assert np.abs(result.pose - pose).max() < 1e-6, (k, result.pose - pose)
+
+
+def test_the_moving_chi2_has_its_degrees_of_freedom():
+    # With the noise of the acceptance, chi2 / dof averages 1 (60 rows of 7 dof: its mean
+    # has an sd of about 0.07); counting the accelerometer's rows alone would give 0.7.
+    robot, params = load_robot_file(PAPER_YAML)
+    params = dict(params, **{'noise.length_stddev': 2e-4, 'noise.load_stddev': 0.5,
+                             'noise.orientation_stddev': np.radians(0.5),
+                             'imu.use_acceleration': True})
+    path = moving_path(robot, sensors_from_parameters(params, robot), 1.0, waypoints=60)
+    rows = noisy_rows(robot, params, path, np.random.default_rng(5))
+    estimator = make_estimator('ufknn', robot, params)
+    estimator.set_fusion(sensor_model(params, robot),
+                         noise_from_parameters(params, robot).covariance(True))
+    ratios = []
+    for lengths, readings in rows:
+        fusion = estimator.solve(lengths, robot.gravity_wrench(),
+                                 readings=_readings('both', readings)).fusion
+        ratios.append(fusion.chi2 / fusion.dof)
+    assert 0.8 < np.mean(ratios) < 1.25, np.mean(ratios)
