@@ -24,7 +24,14 @@ of taut cables is the square solve's. When that estimate raises the alarm, a sec
 is tried: the last message's fused estimate, its active set and its inputs' correction
 (a persistent fault, such as a slipped encoder, can move the square solve of the faulty
 inputs to another branch, or make slack a cable that a load cell sees pull); the one with
-the lower chi^2 is kept.
+the lower chi^2 is kept. When the estimate kept still raises the alarm and holds cables
+slack, a third is tried with every cable taut, from that estimate: an encoder that reads
+a lightly loaded cable long makes it slack in the square solve, and in every estimate
+carried from there, while the truth's stays taut (a slack cable's length explains nothing,
+so the slack estimate absorbs the fault and never returns to the taut branch, and its
+rows hold evidence of no common bias). It is kept when its chi^2 is lower and every
+tension it finds is plausible (positive, within robot.min_tension and
+robot.max_tension).
 
 **What it reports** (:class:`FusionResult`): the weighted cost chi^2 = |rho|^2 at the
 estimate with its degrees of freedom (the sensor rows: each soft input adds a row and an
@@ -355,22 +362,54 @@ class Fusion:
                               loss_threshold, weights)
         carry, self._carry = self._carry, None
         if (found is None or found[9] < ALARM_P) and carry is not None:
-            # A persistent fault: from the last message's fused estimate, with its active
-            # set and its inputs' correction carried over (the square solve of faulty
-            # inputs may have left the branch that the true inputs' solution follows, or
-            # made a cable slack that a load cell sees pull).
-            start = np.array(x, dtype=float)
-            start[weights[0]] += carry[1][weights[0]]
-            other = self._descend(problem, slack_cables(carry[2]), carry[0], start, x,
-                                  readings, loss_threshold, weights)
-            if other is not None and (found is None or other[8] < found[8]):
-                found, taut = other, carry[2]
+            found, taut = self._from_carry(problem, found, taut, carry, x, readings,
+                                           loss_threshold, weights)
+        if (found is None or found[9] < ALARM_P) and not taut.all():
+            found, taut = self._every_cable_taut(problem, found, taut, solution, x, readings,
+                                                 loss_threshold, weights)
         if found is None:
             return None, np.array(x, dtype=float), None, math.nan, taut
         y, inputs, loss, dy_dx, a, rho, rows, steps = found[:8]
         self._carry = (y, inputs - x, np.array(taut))
         info = self._result(problem, y, taut, inputs, a, rho, rows, steps, weights, track)
         return y, inputs, info, loss, np.array(taut)
+
+    def _from_carry(self, problem: CableResidual, found: Descent | None, taut: BoolArray,
+                    carry: tuple[FloatArray, FloatArray, BoolArray], x: FloatArray,
+                    readings: Readings, loss_threshold: float, weights: Weights
+                    ) -> tuple[Descent | None, BoolArray]:
+        """(estimate, active set): the estimate from the last message's (``carry``) when
+        its chi^2 is lower than ``found``'s; else ``found`` and ``taut`` as they were."""
+        # A persistent fault: from the last message's fused estimate, with its active set
+        # and its inputs' correction carried over (the square solve of faulty inputs may
+        # have left the branch that the true inputs' solution follows, or made a cable
+        # slack that a load cell sees pull).
+        start = np.array(x, dtype=float)
+        start[weights[0]] += carry[1][weights[0]]
+        other = self._descend(problem, slack_cables(carry[2]), carry[0], start, x, readings,
+                              loss_threshold, weights)
+        if other is not None and (found is None or other[8] < found[8]):
+            return other, carry[2]
+        return found, taut
+
+    def _every_cable_taut(self, problem: CableResidual, found: Descent | None, taut: BoolArray,
+                          solution: FloatArray, x: FloatArray, readings: Readings,
+                          loss_threshold: float, weights: Weights
+                          ) -> tuple[Descent | None, BoolArray]:
+        """(estimate, active set): the estimate with every cable taut, from ``found`` (or
+        the square ``solution`` at ``x``), when its chi^2 is lower than ``found``'s and its
+        tensions are plausible; else ``found`` and ``taut`` as they were."""
+        y, start = (solution, np.array(x, dtype=float)) if found is None else found[:2]
+        other = self._descend(problem, (), y, start, x, readings, loss_threshold, weights)
+        if other is None or (found is not None and other[8] >= found[8]):
+            return found, taut
+        robot, m = problem.robot, len(taut)
+        ends = np.concatenate(problem.tensions(other[0], other[1]))
+        low = np.tile(np.broadcast_to(robot.min_tension, m), 2)
+        high = np.tile(np.broadcast_to(robot.max_tension, m), 2)
+        if not ((ends > 0.0) & (ends >= low) & (ends <= high)).all():
+            return found, taut
+        return other, np.ones(m, dtype=bool)
 
     def _descend(self, problem: CableResidual, slack: tuple[int, ...], solution: FloatArray,
                  start: FloatArray, x: FloatArray, readings: Readings, loss_threshold: float,
