@@ -400,6 +400,18 @@ class Fusion:
         the square ``solution`` at ``x``), when its chi^2 is lower than ``found``'s and its
         tensions are plausible; else ``found`` and ``taut`` as they were."""
         y, start = (solution, np.array(x, dtype=float)) if found is None else found[:2]
+        # The inputs at which y solves every cable's equation taut: each slack cable's
+        # length (when it has noise) moved to what its taut row asks at y, where it pulls
+        # 0 N (the row is linear in the length: one step). The taut solution may be far
+        # from y at the inputs themselves (a tension of 20 N from 0 N, near a
+        # neutral equilibrium), not in input space.
+        held = [i for i in slack_cables(taut) if i in set(weights[0].tolist())]
+        if held:
+            start = np.array(start, dtype=float)
+            target = problem.target(start)
+            residual = problem.residual(y, target, ())
+            change = measurement_jacobian(problem, start, y, target, ())
+            start[held] -= residual[held] / change[held, held]
         other = self._descend(problem, (), y, start, x, readings, loss_threshold, weights)
         if other is None or (found is not None and other[8] >= found[8]):
             return found, taut
