@@ -51,7 +51,11 @@ changes along a path only the right candidate explains every row. The candidates
 ranked by T_g less their number of rows (their expected T without a fault); the best is
 named alone when it leads the next by NAMING_MARGIN (a likelihood ratio of 1000), else
 every candidate within that margin is listed (joined by ``;``). A row names a suspect only
-when it raises the alarm, p < ALARM_P.
+when it raises the alarm, p < ALARM_P. When the estimate kept holds cables slack and the
+every-cable-taut one (above) was plausible but had the higher chi^2, the tracker is given
+the taut one's evidence: the slack estimate makes the slack cable's length explain
+nothing, so it hides the one fault, that length read long, that made the cable slack
+(a lightly loaded cable), and its rows would be evidence of no common bias.
 """
 
 from __future__ import annotations
@@ -364,13 +368,17 @@ class Fusion:
         if (found is None or found[9] < ALARM_P) and carry is not None:
             found, taut = self._from_carry(problem, found, taut, carry, x, readings,
                                            loss_threshold, weights)
+        evidence = None
         if (found is None or found[9] < ALARM_P) and not taut.all():
-            found, taut = self._every_cable_taut(problem, found, taut, solution, x, readings,
-                                                 loss_threshold, weights)
+            found, taut, evidence = self._every_cable_taut(problem, found, taut, solution, x,
+                                                           readings, loss_threshold, weights)
         if found is None:
             return None, np.array(x, dtype=float), None, math.nan, taut
         y, inputs, loss, dy_dx, a, rho, rows, steps = found[:8]
         self._carry = (y, inputs - x, np.array(taut))
+        if track and evidence is not None:
+            self._track(evidence[4], evidence[5], evidence[6], weights[2])
+            track = False
         info = self._result(problem, y, taut, inputs, a, rho, rows, steps, weights, track)
         return y, inputs, info, loss, np.array(taut)
 
@@ -395,7 +403,7 @@ class Fusion:
     def _every_cable_taut(self, problem: CableResidual, found: Descent | None, taut: BoolArray,
                           solution: FloatArray, x: FloatArray, readings: Readings,
                           loss_threshold: float, weights: Weights
-                          ) -> tuple[Descent | None, BoolArray]:
+                          ) -> tuple[Descent | None, BoolArray, Descent | None]:
         """(estimate, active set): the estimate with every cable taut, from ``found`` (or
         the square ``solution`` at ``x``), when its chi^2 is lower than ``found``'s and its
         tensions are plausible; else ``found`` and ``taut`` as they were."""
@@ -413,15 +421,17 @@ class Fusion:
             change = measurement_jacobian(problem, start, y, target, ())
             start[held] -= residual[held] / change[held, held]
         other = self._descend(problem, (), y, start, x, readings, loss_threshold, weights)
-        if other is None or (found is not None and other[8] >= found[8]):
-            return found, taut
+        if other is None:
+            return found, taut, None
         robot, m = problem.robot, len(taut)
         ends = np.concatenate(problem.tensions(other[0], other[1]))
         low = np.tile(np.broadcast_to(robot.min_tension, m), 2)
         high = np.tile(np.broadcast_to(robot.max_tension, m), 2)
         if not ((ends > 0.0) & (ends >= low) & (ends <= high)).all():
-            return found, taut
-        return other, np.ones(m, dtype=bool)
+            return found, taut, None
+        if found is not None and other[8] >= found[8]:
+            return found, taut, other
+        return other, np.ones(m, dtype=bool), None
 
     def _descend(self, problem: CableResidual, slack: tuple[int, ...], solution: FloatArray,
                  start: FloatArray, x: FloatArray, readings: Readings, loss_threshold: float,
@@ -484,6 +494,17 @@ class Fusion:
             y = y - step
         return None
 
+    def _track(self, a: FloatArray, rho: FloatArray, rows: SensorRows, names: list[str],
+               projection: FloatArray | None = None) -> None:
+        """Add one estimate's evidence (P rho, P) to the fault tracker."""
+        if projection is None:
+            projection = np.eye(len(rho)) - a @ np.linalg.solve(a.T @ a, a.T)
+        # The rows by channel: an IMU's are its axes (its tilt's two, the first two).
+        channels = list(names)
+        for name, index in rows.groups:
+            channels += ['imu.x', 'imu.y', 'imu.z'][:len(index)] if name == 'imu' else [name]
+        self.tracker.add(channels, projection @ rho, projection)
+
     def _result(self, problem: CableResidual, y: FloatArray, taut: BoolArray, inputs: FloatArray,
                 a: FloatArray, rho: FloatArray, rows: SensorRows, steps: int, weights: Weights,
                 track: bool = True) -> FusionResult:
@@ -507,12 +528,7 @@ class Fusion:
         projection = np.eye(len(rho)) - a @ inverse @ a.T
         alarm = dof > 0 and p < ALARM_P
         if dof > 0 and track:
-            # The rows by channel: an IMU's are its axes (its tilt's two, the first two).
-            channels = list(names)
-            for name, index in rows.groups:
-                channels += ['imu.x', 'imu.y', 'imu.z'][:len(index)] if name == 'imu' \
-                    else [name]
-            self.tracker.add(channels, projection @ rho, projection)
+            self._track(a, rho, rows, names, projection)
         suspect = self.tracker.suspect() if alarm else ''
         residuals = {name: tuple(rho[index].tolist()) for name, index in groups}
         return FusionResult(chi2, dof, p, alarm, suspect, inputs.copy(), input_covariance,

@@ -430,12 +430,12 @@ def test_slip_detected_and_named(paper_spiral, cable):
 
 
 # Seen (fusion_bench's fourth robot, 200 waypoints, l_4 +5 mm from row 50, these draws): the
-# alarm at the first faulty row; from row 100 on l_4 named alone on 87 of 100 rows, no other
+# alarm at the first faulty row; from row 100 on l_4 named alone on 92 of 100 rows, no other
 # measurement alone; 4 rows with a cable slack (cable 4 at 1.6-3.1 N, where that estimate
-# has the lower chi2). Before the every-cable-taut start: 41 of 100, l_3 alone on 16, l_1
-# and l_2 on 6 each; 16 rows with cable 4 held slack where it pulls 1.6-6.5 N (chi2 up to
-# 627): the square solve of the long reading made it slack, and every estimate carried
-# from there kept it so.
+# has the lower chi2; the tracker takes the taut one's evidence: 87 of 100 without). Before
+# the every-cable-taut start: 41 of 100, l_3 alone on 16, l_1 and l_2 on 6 each; 16 rows
+# with cable 4 held slack where it pulls 1.6-6.5 N (chi2 up to 627): the square solve of
+# the long reading made it slack, and every estimate carried from there kept it so.
 def test_slip_named_on_a_bench_robot():
     """fusion_bench's fourth robot (a random ring, built here from its generator)."""
     params = bench_robot_parameters(4, 2029)
