@@ -24,7 +24,14 @@ of taut cables is the square solve's. When that estimate raises the alarm, a sec
 is tried: the last message's fused estimate, its active set and its inputs' correction
 (a persistent fault, such as a slipped encoder, can move the square solve of the faulty
 inputs to another branch, or make slack a cable that a load cell sees pull); the one with
-the lower chi^2 is kept.
+the lower chi^2 is kept. When the estimate kept still raises the alarm and holds cables
+slack, a third is tried with every cable taut, from that estimate: an encoder that reads
+a lightly loaded cable long makes it slack in the square solve, and in every estimate
+carried from there, while the truth's stays taut (a slack cable's length explains nothing,
+so the slack estimate absorbs the fault and never returns to the taut branch, and its
+rows hold evidence of no common bias). It is kept when its chi^2 is lower and every
+tension it finds is plausible (positive, within robot.min_tension and
+robot.max_tension).
 
 **What it reports** (:class:`FusionResult`): the weighted cost chi^2 = |rho|^2 at the
 estimate with its degrees of freedom (the sensor rows: each soft input adds a row and an
@@ -44,7 +51,11 @@ changes along a path only the right candidate explains every row. The candidates
 ranked by T_g less their number of rows (their expected T without a fault); the best is
 named alone when it leads the next by NAMING_MARGIN (a likelihood ratio of 1000), else
 every candidate within that margin is listed (joined by ``;``). A row names a suspect only
-when it raises the alarm, p < ALARM_P.
+when it raises the alarm, p < ALARM_P. When the estimate kept holds cables slack and the
+every-cable-taut one (above) was plausible but had the higher chi^2, the tracker is given
+the taut one's evidence: the slack estimate makes the slack cable's length explain
+nothing, so it hides the one fault, that length read long, that made the cable slack
+(a lightly loaded cable), and its rows would be evidence of no common bias.
 """
 
 from __future__ import annotations
@@ -355,22 +366,72 @@ class Fusion:
                               loss_threshold, weights)
         carry, self._carry = self._carry, None
         if (found is None or found[9] < ALARM_P) and carry is not None:
-            # A persistent fault: from the last message's fused estimate, with its active
-            # set and its inputs' correction carried over (the square solve of faulty
-            # inputs may have left the branch that the true inputs' solution follows, or
-            # made a cable slack that a load cell sees pull).
-            start = np.array(x, dtype=float)
-            start[weights[0]] += carry[1][weights[0]]
-            other = self._descend(problem, slack_cables(carry[2]), carry[0], start, x,
-                                  readings, loss_threshold, weights)
-            if other is not None and (found is None or other[8] < found[8]):
-                found, taut = other, carry[2]
+            found, taut = self._from_carry(problem, found, taut, carry, x, readings,
+                                           loss_threshold, weights)
+        evidence = None
+        if (found is None or found[9] < ALARM_P) and not taut.all():
+            found, taut, evidence = self._every_cable_taut(problem, found, taut, solution, x,
+                                                           readings, loss_threshold, weights)
         if found is None:
             return None, np.array(x, dtype=float), None, math.nan, taut
         y, inputs, loss, dy_dx, a, rho, rows, steps = found[:8]
         self._carry = (y, inputs - x, np.array(taut))
+        if track and evidence is not None:
+            self._track(evidence[4], evidence[5], evidence[6], weights[2])
+            track = False
         info = self._result(problem, y, taut, inputs, a, rho, rows, steps, weights, track)
         return y, inputs, info, loss, np.array(taut)
+
+    def _from_carry(self, problem: CableResidual, found: Descent | None, taut: BoolArray,
+                    carry: tuple[FloatArray, FloatArray, BoolArray], x: FloatArray,
+                    readings: Readings, loss_threshold: float, weights: Weights
+                    ) -> tuple[Descent | None, BoolArray]:
+        """(estimate, active set): the estimate from the last message's (``carry``) when
+        its chi^2 is lower than ``found``'s; else ``found`` and ``taut`` as they were."""
+        # A persistent fault: from the last message's fused estimate, with its active set
+        # and its inputs' correction carried over (the square solve of faulty inputs may
+        # have left the branch that the true inputs' solution follows, or made a cable
+        # slack that a load cell sees pull).
+        start = np.array(x, dtype=float)
+        start[weights[0]] += carry[1][weights[0]]
+        other = self._descend(problem, slack_cables(carry[2]), carry[0], start, x, readings,
+                              loss_threshold, weights)
+        if other is not None and (found is None or other[8] < found[8]):
+            return other, carry[2]
+        return found, taut
+
+    def _every_cable_taut(self, problem: CableResidual, found: Descent | None, taut: BoolArray,
+                          solution: FloatArray, x: FloatArray, readings: Readings,
+                          loss_threshold: float, weights: Weights
+                          ) -> tuple[Descent | None, BoolArray, Descent | None]:
+        """(estimate, active set): the estimate with every cable taut, from ``found`` (or
+        the square ``solution`` at ``x``), when its chi^2 is lower than ``found``'s and its
+        tensions are plausible; else ``found`` and ``taut`` as they were."""
+        y, start = (solution, np.array(x, dtype=float)) if found is None else found[:2]
+        # The inputs at which y solves every cable's equation taut: each slack cable's
+        # length (when it has noise) moved to what its taut row asks at y, where it pulls
+        # 0 N (the row is linear in the length: one step). The taut solution may be far
+        # from y at the inputs themselves (a tension of 20 N from 0 N, near a
+        # neutral equilibrium), not in input space.
+        held = [i for i in slack_cables(taut) if i in set(weights[0].tolist())]
+        if held:
+            start = np.array(start, dtype=float)
+            target = problem.target(start)
+            residual = problem.residual(y, target, ())
+            change = measurement_jacobian(problem, start, y, target, ())
+            start[held] -= residual[held] / change[held, held]
+        other = self._descend(problem, (), y, start, x, readings, loss_threshold, weights)
+        if other is None:
+            return found, taut, None
+        robot, m = problem.robot, len(taut)
+        ends = np.concatenate(problem.tensions(other[0], other[1]))
+        low = np.tile(np.broadcast_to(robot.min_tension, m), 2)
+        high = np.tile(np.broadcast_to(robot.max_tension, m), 2)
+        if not ((ends > 0.0) & (ends >= low) & (ends <= high)).all():
+            return found, taut, None
+        if found is not None and other[8] >= found[8]:
+            return found, taut, other
+        return other, np.ones(m, dtype=bool), None
 
     def _descend(self, problem: CableResidual, slack: tuple[int, ...], solution: FloatArray,
                  start: FloatArray, x: FloatArray, readings: Readings, loss_threshold: float,
@@ -433,6 +494,17 @@ class Fusion:
             y = y - step
         return None
 
+    def _track(self, a: FloatArray, rho: FloatArray, rows: SensorRows, names: list[str],
+               projection: FloatArray | None = None) -> None:
+        """Add one estimate's evidence (P rho, P) to the fault tracker."""
+        if projection is None:
+            projection = np.eye(len(rho)) - a @ np.linalg.solve(a.T @ a, a.T)
+        # The rows by channel: an IMU's are its axes (its tilt's two, the first two).
+        channels = list(names)
+        for name, index in rows.groups:
+            channels += ['imu.x', 'imu.y', 'imu.z'][:len(index)] if name == 'imu' else [name]
+        self.tracker.add(channels, projection @ rho, projection)
+
     def _result(self, problem: CableResidual, y: FloatArray, taut: BoolArray, inputs: FloatArray,
                 a: FloatArray, rho: FloatArray, rows: SensorRows, steps: int, weights: Weights,
                 track: bool = True) -> FusionResult:
@@ -456,12 +528,7 @@ class Fusion:
         projection = np.eye(len(rho)) - a @ inverse @ a.T
         alarm = dof > 0 and p < ALARM_P
         if dof > 0 and track:
-            # The rows by channel: an IMU's are its axes (its tilt's two, the first two).
-            channels = list(names)
-            for name, index in rows.groups:
-                channels += ['imu.x', 'imu.y', 'imu.z'][:len(index)] if name == 'imu' \
-                    else [name]
-            self.tracker.add(channels, projection @ rho, projection)
+            self._track(a, rho, rows, names, projection)
         suspect = self.tracker.suspect() if alarm else ''
         residuals = {name: tuple(rho[index].tolist()) for name, index in groups}
         return FusionResult(chi2, dof, p, alarm, suspect, inputs.copy(), input_covariance,
