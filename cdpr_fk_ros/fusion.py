@@ -95,10 +95,12 @@ MAX_STEPS = 6
 STEP_TOLERANCE = 1e-6
 #: Newton steps at most to re-solve the cable equations at new inputs.
 MAX_NEWTON = 6
-#: A step that moved no input by more than this many standard deviations is the last:
-#: the problem is linear enough over it that a further step would move them by a small
-#: fraction of that; the rows and the covariance are those of its start, the residual's
-#: change along it is taken to first order.
+#: A step that moved no whitened row (an input's prior or a sensor's) by more than this
+#: many standard deviations, to first order, is the last: the problem is linear enough
+#: over it that a further step would move them by a small fraction of that; the rows and
+#: the covariance are those of its start, the residual's change along it is taken to first
+#: order. (A step's size in the inputs alone is not enough: a small change of the lengths
+#: can move a sensor's row by several standard deviations.)
 LINEAR_STEP = 1.0
 
 
@@ -400,7 +402,7 @@ class Fusion:
             inputs[soft] += step
             y = y + dy_dx[:, soft] @ step
             steps += 1
-            if last <= LINEAR_STEP:
+            if np.abs(a @ step).max(initial=0.0) <= LINEAR_STEP:
                 # The last step: y solved at its end; the rows, A and dy/dx those of its
                 # start, rho moved along it to first order (LINEAR_STEP).
                 solved = self._resolve(problem, slack, y, inputs, loss_threshold)
