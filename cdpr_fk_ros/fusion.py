@@ -406,9 +406,11 @@ class Fusion:
                           solution: FloatArray, x: FloatArray, readings: Readings,
                           loss_threshold: float, weights: Weights
                           ) -> tuple[Descent | None, BoolArray, Descent | None]:
-        """(estimate, active set): the estimate with every cable taut, from ``found`` (or
-        the square ``solution`` at ``x``), when its chi^2 is lower than ``found``'s and its
-        tensions are plausible; else ``found`` and ``taut`` as they were."""
+        """(estimate, active set, evidence): the estimate with every cable taut, from
+        ``found`` (or the square ``solution`` at ``x``), when its chi^2 is lower than
+        ``found``'s and its tensions are plausible, with no evidence; else ``found`` and
+        ``taut`` as they were, with the taut estimate as the evidence for the fault tracker
+        when it was plausible (None when it was not)."""
         y, start = (solution, np.array(x, dtype=float)) if found is None else found[:2]
         # The inputs at which y solves every cable's equation taut: each slack cable's
         # length (when it has noise) moved to what its taut row asks at y, where it pulls
