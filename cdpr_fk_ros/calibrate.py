@@ -503,8 +503,10 @@ class Calibration:
 
     def _solve_row(self, problem, y, target):
         """Newton on the model's square residual from y, with a backtracking line search
-        on |r|: (y, J_y) at the solution."""
-        residual, jac = problem.evaluate(y, target)
+        on |r|: (y, J_y) at the solution. A trial point is judged on its residual alone;
+        the Jacobian is computed on the cable states of the point accepted."""
+        states = problem.states(y, target)
+        residual, jac = states.residual, problem.jacobian(states)
         for _ in range(40):
             if not np.isfinite(residual).all() or not np.isfinite(jac).all():
                 break
@@ -518,13 +520,15 @@ class Calibration:
             fraction = 1.0
             while fraction > 1e-4:
                 trial = y - fraction * step
-                residual, jac = problem.evaluate(trial, target)
+                states = problem.states(trial, target)
+                residual = states.residual
                 if np.isfinite(residual).all() and float(residual @ residual) < norm:
                     break
                 fraction *= 0.5
             else:
                 break
             y = trial
+            jac = problem.jacobian(states)
         raise ArithmeticError('no equilibrium')
 
     def _state(self, z):
