@@ -277,7 +277,7 @@ def speed_case(directory, robot_file, counts, rng, noise=LOG_NOISE):
         run = {'rows': count, 'exit': code, 'seconds': seconds}
         if code == 0:
             data = json.loads(pathlib.Path(report).read_text())
-            run.update(evaluations=data['evaluations'],
+            run.update(evaluations=data['evaluations'], iterations=data['iterations'],
                        max_abs_error_mm=1e3 * float(np.abs(
                            np.array(data['parameters']['robot.length_offsets']['estimate'])
                            - truth['robot.length_offsets']).max()))

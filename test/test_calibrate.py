@@ -198,6 +198,41 @@ def test_jacobian_matches_finite_differences(truth):
     np.testing.assert_allclose(jac, numeric, atol=1e-6 * np.abs(jac).max())
 
 
+def test_schur_step_is_the_dense_damped_step(truth):
+    """The solver's step (each row's lengths eliminated) solves the reweighted, damped
+    normal equations of the whole sparse Jacobian, and predicts the decrease of their
+    quadratic model; at the solve's end the robust gradient is below the noise."""
+    params, robot, log = truth
+    rows, _ = calibrate.read_log(log, robot, 'gravity')
+    calibration = calibrate.Calibration(robot, {**params, 'robot.length_offsets': [0.0] * 4},
+                                        rows[:12], ['length_offsets', 'center_of_mass'])
+    z = calibration.warm_start(params)
+    weight_of, cost_of = calibrate._robust('soft_l1', 3.0)
+    values = calibration.residuals(z)
+    jac = calibration.jacobian(z).toarray()
+    w = weight_of(values)
+    hessian = jac.T @ (w[:, None] * jac)
+    gradient = jac.T @ (w * values)
+    system = calibration._normal_equations(calibration.row_blocks(z), weight_of)
+    for damping in (0.0, 1e-3, 10.0):
+        step, predicted = calibration._damped_step(system, damping)
+        damped = hessian + damping * np.diag(np.diag(hessian))
+        dense = -np.linalg.solve(damped, gradient)
+        np.testing.assert_allclose(step, dense, rtol=1e-7, atol=1e-9 * np.abs(dense).max())
+        model = -(gradient @ dense + 0.5 * dense @ hessian @ dense)
+        assert predicted == pytest.approx(model, rel=1e-7)
+    assert cost_of(values) > 100.0                  # offsets 6-20 mm off: far from the optimum
+    end, stopped = calibration.solve(z)
+    assert not stopped and calibration.iterations < 20
+    values = calibration.residuals(end)
+    jac = calibration.jacobian(end).toarray()
+    w = weight_of(values)
+    step = np.linalg.solve(jac.T @ (w[:, None] * jac), jac.T @ (w * values))
+    # The Gauss-Newton step left is far below the estimate's sd (0.001 of it, by the rule).
+    cov = np.linalg.inv(jac.T @ jac)
+    assert (np.abs(step) / np.sqrt(np.diag(cov))).max() < 0.01
+
+
 def _pose_derivatives(robot, pose, h=1e-5):
     """Central differences, in the x, y, z and yaw that the log's simulator draws, of the
     actuated lengths, the platform-frame rotation vector and the tensions of the gravity
