@@ -4,7 +4,7 @@
         [--load-duration 20] [--load-robots config/paper_robot.yaml
         config/large_frame_catenary.yaml config/paper_robot_pulleys.yaml
         config/paper_robot_catenary_pulleys.yaml] [--overload 3] [--overload-duration 10]
-        [--bad-stamps 1e-6]
+        [--bad-stamps 1e-6] [--load-sensors imu loads]
         [--speed-waypoints 1000] [--sag-waypoints 1000] [--paper-waypoints 50]
         [--sag-params config/paper_robot_catenary.yaml] [--fusion-robots 3] [--note TEXT]
         [--out docs/benchmarks.md]
@@ -18,7 +18,10 @@ repetition, so that a ratio is never taken across runs:
   on each robot of ``--load-robots``; then both at ``--overload`` times the rate. Each run
   is checked against :data:`LOAD_THRESHOLDS`. On the first robot, ``fk_node`` is also fed
   at the overload rate with stamps ``--bad-stamps`` s apart, checked against
-  :data:`BAD_STAMPS_P99` and :data:`BAD_STAMPS_SHARE`.
+  :data:`BAD_STAMPS_P99` and :data:`BAD_STAMPS_SHARE`. With ``--load-sensors``, each
+  nominal repetition also feeds ``fk_node`` those optional sensors (an IMU's orientation,
+  load cells) with every JointState, checked with CPU at most
+  :data:`SENSOR_CPU_FACTOR` x the echo node's.
 - ``speed``: ``ufknn`` against ``lm`` (the baseline), interleaved waypoint by waypoint on
   the paper's robot along a dense reference spiral, warm-started.
 - ``sag``: the catenary model against its straight twin (the baseline), interleaved, for
@@ -71,12 +74,16 @@ HEADER = ('# Benchmarks\n\n'
 #: the same repetition: name -> (text, test(fk_node row, echo row)). Shares in [0, 1],
 #: times in s.
 LOAD_THRESHOLDS = {
-    'share': ('>= echo - 0.1 point', lambda f, e: f['share'] >= e['share'] - 0.001),
-    'p50': ('<= 2 x echo', lambda f, e: f['p50'] <= 2.0 * e['p50']),
-    'p99': ('<= max(5 ms, 3 x echo)', lambda f, e: f['p99'] <= max(5e-3, 3.0 * e['p99'])),
-    'cpu_per_message': ('<= 2.5 x echo',
-                        lambda f, e: f['cpu_per_message'] <= 2.5 * e['cpu_per_message']),
+    'share': ('>= echo - 0.1 point', lambda f, e, c=2.5: f['share'] >= e['share'] - 0.001),
+    'p50': ('<= 2 x echo', lambda f, e, c=2.5: f['p50'] <= 2.0 * e['p50']),
+    'p99': ('<= max(5 ms, 3 x echo)',
+            lambda f, e, c=2.5: f['p99'] <= max(5e-3, 3.0 * e['p99'])),
+    'cpu_per_message': ('<= {c:g} x echo',
+                        lambda f, e, c=2.5: f['cpu_per_message'] <= c * e['cpu_per_message']),
 }
+#: The CPU threshold of fk_node fed the optional sensors too (``--load-sensors``): a third
+#: subscription, so 3 x the echo node's (the sensor-fusion issue's).
+SENSOR_CPU_FACTOR = 3.0
 #: The bad-stamps run (stamps that advance by ``--bad-stamps`` s, at the overload rate):
 #: its p99 latency at most this (s), with at least this share answered.
 BAD_STAMPS_P99 = 0.05
@@ -119,12 +126,22 @@ def provenance(argv, note=''):
     return lines
 
 
-def _load_pair(load_bench, params_file, rate, duration, domain):
+def _load_pair(load_bench, params_file, rate, duration, domain, sensors=()):
+    """One repetition: the echo node, fk_node, and with ``sensors`` fk_node fed them too
+    (key ``fk_node+imu`` and so on), each on its own domain id from ``domain``."""
+    runs = [('echo', 'echo', ()), ('fk_node', 'fk_node', ())]
+    if sensors:
+        runs.append((_sensor_label(sensors), 'fk_node', tuple(sensors)))
     rows = {}
-    for k, target in enumerate(('echo', 'fk_node')):
-        print(f'  {target} at {rate:g} Hz for {duration:g} s ({params_file})', flush=True)
-        rows[target] = load_bench.run_target(target, rate, duration, domain + k, params_file)
+    for k, (label, target, used) in enumerate(runs):
+        print(f'  {label} at {rate:g} Hz for {duration:g} s ({params_file})', flush=True)
+        rows[label] = load_bench.run_target(target, rate, duration, domain + k, params_file,
+                                            sensors=used)
     return rows
+
+
+def _sensor_label(sensors):
+    return 'fk_node' + ''.join('+' + sensor for sensor in sensors)
 
 
 def load_section(args):
@@ -141,7 +158,12 @@ def load_section(args):
              'sent; driver sent: the rate the driver achieved (below the nominal one, the '
              'machine was too busy for the run to mean much). "Within" counts the '
              'repetitions that meet the threshold, fk_node against the echo of the same '
-             'repetition.', '',
+             'repetition.' + (
+                 f' With the sensors, `fk_node` runs a third time, fed '
+                 f'{" and ".join(args.load_sensors)} messages at each JointState\'s stamp '
+                 '(`load_bench --sensors`; the echo node does not subscribe to them), '
+                 f'checked with CPU at most {SENSOR_CPU_FACTOR:g} x the echo\'s.'
+                 if args.load_sensors else ''), '',
              '| robot, rate | measure | echo (baseline) | fk_node | fk_node / echo '
              '| threshold | within |', '|---|---|---|---|---|---|---|']
     verdicts = []
@@ -150,8 +172,8 @@ def load_section(args):
         for repeat in range(args.repeats):
             print(f'load, {params_file}, repetition {repeat + 1}', flush=True)
             nominal.append(_load_pair(load_bench, params_file, args.rate, args.load_duration,
-                                      domain))
-            domain = 1 + (domain + 1) % 58
+                                      domain, args.load_sensors))
+            domain = 1 + (domain + 2) % 56
             if args.overload > 0:
                 overload.append(_load_pair(load_bench, params_file, args.overload * args.rate,
                                            args.overload_duration, domain))
@@ -165,6 +187,18 @@ def load_section(args):
             lines += _load_rows(f'{robot}, {args.overload * args.rate:g} Hz', overload, False)
         verdicts.append(f'- {robot}: the four thresholds hold together in {sum(held)} of '
                         f'{len(held)} repetitions.')
+        if args.load_sensors:
+            label = _sensor_label(args.load_sensors)
+            held_sensors = [all(test(r[label], r['echo'], SENSOR_CPU_FACTOR) for _, test in
+                                LOAD_THRESHOLDS.values()) for r in nominal]
+            lines += _load_rows(f'{robot}, {args.rate:g} Hz, {label}', nominal, True, label,
+                                SENSOR_CPU_FACTOR)
+            lines.append(f'| | all four thresholds (CPU <= {SENSOR_CPU_FACTOR:g} x) | | | | | '
+                         f'{sum(held_sensors)}/{len(held_sensors)} |')
+            verdicts.append(f'- {robot}, {label} (its sensors at the JointState\'s rate, CPU '
+                            f'<= {SENSOR_CPU_FACTOR:g} x echo): the four thresholds hold '
+                            f'together in {sum(held_sensors)} of {len(held_sensors)} '
+                            'repetitions.')
         if args.bad_stamps > 0 and args.overload > 0 and params_file == args.load_robots[0]:
             line, verdict, domain = _bad_stamps(load_bench, args, params_file, domain)
             lines.append(line)
@@ -201,11 +235,13 @@ def _bad_stamps(load_bench, args, params_file, domain):
     return line, verdict, domain
 
 
-def _load_rows(title, runs, thresholds):
+def _load_rows(title, runs, thresholds, target='fk_node', cpu_factor=2.5):
+    """Table rows of the runs' ``target`` against the echo node; with ``thresholds``, each
+    measure's test (CPU at most ``cpu_factor`` x the echo's)."""
     rows = []
     for key, (label, scale) in LOAD_MEASURES.items():
         echo = [r['echo'][key] * scale for r in runs]
-        fk = [r['fk_node'][key] * scale for r in runs]
+        fk = [r[target][key] * scale for r in runs]
         if key == 'share':
             relative = spread(np.subtract(fk, echo), '+.2f') + ' points'
         elif key == 'rate':
@@ -215,7 +251,8 @@ def _load_rows(title, runs, thresholds):
         text, within = '', ''
         if thresholds and key in LOAD_THRESHOLDS:
             text, test = LOAD_THRESHOLDS[key]
-            within = f'{sum(test(r["fk_node"], r["echo"]) for r in runs)}/{len(runs)}'
+            text = text.format(c=cpu_factor)
+            within = f'{sum(test(r[target], r["echo"], cpu_factor) for r in runs)}/{len(runs)}'
         form = {'share': '.2f', 'rate': '.0f'}.get(key, '.3g')
         rows.append(f'| {title if key == "share" else ""} | {label} | {spread(echo, form)} '
                     f'| {spread(fk, form)} | {relative} | {text} | {within} |')
@@ -396,6 +433,10 @@ def main(argv=None):
     group.add_argument('--overload', type=float, default=3.0,
                        help='rate factor of the overload runs (0: none)')
     group.add_argument('--overload-duration', type=float, default=10.0, help='s per target')
+    group.add_argument('--load-sensors', nargs='+', choices=('imu', 'loads'), default=[],
+                       help='also run fk_node fed these optional sensors with every '
+                            'JointState, against the thresholds with CPU at most '
+                            f'{SENSOR_CPU_FACTOR:g} x the echo node\'s')
     group.add_argument('--bad-stamps', type=float, default=1e-6, metavar='STEP',
                        help='also feed fk_node at the overload rate with stamps STEP s apart '
                             '(a driver stamping with a counter), on the first robot; 0: not')
