@@ -924,15 +924,16 @@ class Calibration:
         Returns
         -------
         z : ndarray (n m + p,)
-            The estimate, or with ``max_seconds`` reached the best point evaluated.
+            The estimate, or with ``max_seconds`` reached the last point kept (the lowest
+            cost so far).
         stopped : bool
             ``max_seconds`` ended the solve.
         """
         self.deadline = None if max_seconds is None else time.monotonic() + max_seconds
         self.best = (math.inf, None)
         weight_of, cost_of = _robust(loss, f_scale)
+        z = z0.copy()               # the last point kept: the lowest robust cost so far
         try:
-            z = z0.copy()
             cost = cost_of(self.residuals(z))
             damping, growth = INITIAL_DAMPING, 2.0
             for _ in range(max_iterations):
@@ -956,7 +957,7 @@ class Calibration:
                         return z, False
         except _Timeout:
             self.deadline = None
-            return (self.best[1] if self.best[1] is not None else z0), True
+            return z, True
         self.deadline = None
         return z, False
 
