@@ -27,16 +27,16 @@ The estimate is a sparse bundle adjustment over every row at once:
   offset) / noise.length_stddev; the IMU, load cells and swivel encoders of the row
   (:meth:`cdpr_fk_ros.sensors.SensorModel.rows`, the package's one measurement model); the
   reference pose, (y_r[:6] - ref_r) / sd.
-* **Solver.** Levenberg-Marquardt with a Schur complement over the rows
+* **Solver.** Gauss-Newton with a Schur complement over the rows
   (:meth:`Calibration.solve`), bundle-adjustment style: each row's block of the Jacobian
   touches its own lambda_r and theta, so each iteration eliminates every row's m x m block
   and solves for theta alone, then back-substitutes each row's step. The robust loss
   (``--loss``, scipy's soft_l1, huber or cauchy, f_scale ``--f-scale`` 3 by default)
-  enters as per-residual weights rho' (iteratively reweighted); a step is kept when it
-  lowers the robust cost with every row's equilibrium found, and the solve ends when the
-  undamped step would move the estimate by about 0.001 of its sd
-  (:data:`STOP_DECREASE`). It takes 6-12 Jacobians where scipy's ``least_squares(trf,
-  lsmr)`` took 45-90 evaluations on the same logs, to the same estimates. The
+  enters as per-residual weights rho' (iteratively reweighted); the step is halved until
+  it lowers the robust cost with every row's equilibrium found, and the solve ends when
+  the step would move the estimate by about 0.001 of its sd (:data:`STOP_DECREASE`). It
+  takes 6-11 iterations where scipy's ``least_squares(trf, lsmr)`` took 15-88
+  evaluations on the same logs, to the same estimates. The
   parameter columns are analytic for straight cables without pulleys (length offsets,
   exit and attachment points, centre of mass, platform mass); the cable Young modulus and
   the pulley radii, and every parameter of a catenary or pulley robot, take central
@@ -145,10 +145,8 @@ ROW_TOLERANCE = 1e-12
 #: The solve ends when a step predicts a cost decrease below this (the cost is half the
 #: whitened chi^2: such a step moves the estimate by about 0.0014 of its sd).
 STOP_DECREASE = 1e-6
-#: Levenberg-Marquardt's first damping (relative to the normal equations' diagonal), and
-#: the damping at which it gives up (no step lowers the cost).
-INITIAL_DAMPING = 1e-3
-MAX_DAMPING = 1e12
+#: A step is halved at most this many times to find a lower cost (then the solve ends).
+MAX_HALVINGS = 30
 #: At most this many iterations (each: one Jacobian, one or more residual evaluations).
 MAX_ITERATIONS = 100
 #: The warm start keeps Newton's taut equilibrium of a row while no cable pushes by more
@@ -907,19 +905,23 @@ class Calibration:
 
     def solve(self, z0, loss='soft_l1', f_scale=3.0, max_seconds=None,
               max_iterations=MAX_ITERATIONS):
-        """Levenberg-Marquardt on the robust cost from z0, each row's lengths eliminated.
+        """Gauss-Newton with a line search on the robust cost from z0, each row's lengths
+        eliminated.
 
         The cost is 0.5 f^2 sum rho(e^2 / f^2) over the whitened residuals e (``loss``,
-        f = ``f_scale``). Each iteration weighs the rows by rho'(e^2 / f^2) (iteratively
-        reweighted least squares), builds the normal equations from :meth:`row_blocks`,
-        eliminates each row's lambda_r (its m x m block: the Schur complement, so the
-        solve is over theta alone) and takes the Marquardt-damped step. A trial point is
-        kept when its cost is lower and every row found its equilibrium; the damping
-        follows the ratio of the actual to the predicted decrease (Nielsen's rule). The
-        solve ends when the Gauss-Newton step (no damping) predicts a decrease below
+        f = ``f_scale``). Each iteration weighs the residuals by rho'(e^2 / f^2)
+        (iteratively reweighted least squares), builds the normal equations from
+        :meth:`row_blocks`, eliminates each row's lambda_r (its m x m block: the Schur
+        complement, so the solve is over theta alone) and back-substitutes each row's step
+        (:meth:`_step`). The step is halved until its point has a lower cost with every
+        row's equilibrium found. The solve ends when the step predicts a decrease below
         :data:`STOP_DECREASE` (it would move the estimate by about 0.001 of its sd), when
-        the damping exceeds :data:`MAX_DAMPING` (no step lowers the cost), or after
-        ``max_iterations``.
+        :data:`MAX_HALVINGS` halvings find no lower cost, or after ``max_iterations``.
+
+        The identifiability check has made sure that theta's Schur complement is well
+        conditioned, so the undamped step exists; a Marquardt damping of the whole
+        diagonal would damp theta through the lambdas (an offset and a row's lengths move
+        the same encoder residual) by orders of magnitude more than its information.
 
         Returns
         -------
@@ -930,31 +932,24 @@ class Calibration:
             ``max_seconds`` ended the solve.
         """
         self.deadline = None if max_seconds is None else time.monotonic() + max_seconds
-        self.best = (math.inf, None)
         weight_of, cost_of = _robust(loss, f_scale)
         z = z0.copy()               # the last point kept: the lowest robust cost so far
         try:
             cost = cost_of(self.residuals(z))
-            damping, growth = INITIAL_DAMPING, 2.0
             for _ in range(max_iterations):
                 self.iterations += 1
-                system = self._normal_equations(self.row_blocks(z), weight_of)
-                if not self._damped_step(system, 0.0)[1] > STOP_DECREASE:
+                step, predicted = self._step(self._normal_equations(self.row_blocks(z),
+                                                                    weight_of))
+                if not predicted > STOP_DECREASE:
                     break
-                while True:
-                    step, predicted = self._damped_step(system, damping)
-                    trial = z + step
-                    trial_cost = cost_of(self.residuals(trial))
-                    ratio = (cost - trial_cost) / predicted
-                    if self._cache[1]['failed'] == 0 and ratio > 0.0:
-                        damping *= max(1.0 / 3.0, 1.0 - (2.0 * ratio - 1.0) ** 3)
-                        growth = 2.0
-                        z, cost = trial, trial_cost
+                for _ in range(MAX_HALVINGS):
+                    trial_cost = cost_of(self.residuals(z + step))
+                    if self._cache[1]['failed'] == 0 and trial_cost < cost:
+                        z, cost = z + step, trial_cost
                         break
-                    damping, growth = damping * growth, growth * 2.0
-                    if damping > MAX_DAMPING:
-                        self.deadline = None
-                        return z, False
+                    step = 0.5 * step
+                else:
+                    break
         except _Timeout:
             self.deadline = None
             return z, True
@@ -982,21 +977,15 @@ class Calibration:
             gb += wb.T @ values
         return {'aa': aa, 'ab': ab, 'ga': ga, 'bb': bb, 'gb': gb}
 
-    def _damped_step(self, system, damping):
-        """The step for damping mu, (H + mu diag H) dz = -g solved by the Schur complement
-        over the rows' lambda blocks; and the decrease it predicts, -(g dz + dz H dz / 2).
+    def _step(self, system):
+        """The Gauss-Newton step, H dz = -g solved by the Schur complement over the rows'
+        lambda blocks, and the decrease it predicts, -(g dz + dz H dz / 2).
         """
         aa, ab, ga = system['aa'], system['ab'], system['ga']
         bb, gb = system['bb'], system['gb']
-        n, m = ga.shape
-        rows = np.arange(m)
-        aa_d = aa.copy()
-        aa_d[:, rows, rows] *= 1.0 + damping
-        bb_d = bb.copy()
-        bb_d[np.diag_indices_from(bb_d)] *= 1.0 + damping
-        both = np.linalg.solve(aa_d, np.concatenate([ab, ga[:, :, None]], axis=2))
+        both = np.linalg.solve(aa, np.concatenate([ab, ga[:, :, None]], axis=2))
         x_ab, x_g = both[:, :, :-1], both[:, :, -1]
-        schur = bb_d - np.einsum('rmp,rmq->pq', ab, x_ab)
+        schur = bb - np.einsum('rmp,rmq->pq', ab, x_ab)
         rhs = gb - np.einsum('rmp,rm->p', ab, x_g)
         d_theta = -np.linalg.solve(schur, rhs)
         d_lambda = -(x_g + x_ab @ d_theta)

@@ -198,10 +198,10 @@ def test_jacobian_matches_finite_differences(truth):
     np.testing.assert_allclose(jac, numeric, atol=1e-6 * np.abs(jac).max())
 
 
-def test_schur_step_is_the_dense_damped_step(truth):
-    """The solver's step (each row's lengths eliminated) solves the reweighted, damped
-    normal equations of the whole sparse Jacobian, and predicts the decrease of their
-    quadratic model; at the solve's end the robust gradient is below the noise."""
+def test_schur_step_is_the_dense_gauss_newton_step(truth):
+    """The solver's step (each row's lengths eliminated) solves the reweighted normal
+    equations of the whole sparse Jacobian and predicts the decrease of their quadratic
+    model; at the solve's end the Gauss-Newton step left is far below the sd."""
     params, robot, log = truth
     rows, _ = calibrate.read_log(log, robot, 'gravity')
     calibration = calibrate.Calibration(robot, {**params, 'robot.length_offsets': [0.0] * 4},
@@ -214,13 +214,11 @@ def test_schur_step_is_the_dense_damped_step(truth):
     hessian = jac.T @ (w[:, None] * jac)
     gradient = jac.T @ (w * values)
     system = calibration._normal_equations(calibration.row_blocks(z), weight_of)
-    for damping in (0.0, 1e-3, 10.0):
-        step, predicted = calibration._damped_step(system, damping)
-        damped = hessian + damping * np.diag(np.diag(hessian))
-        dense = -np.linalg.solve(damped, gradient)
-        np.testing.assert_allclose(step, dense, rtol=1e-7, atol=1e-9 * np.abs(dense).max())
-        model = -(gradient @ dense + 0.5 * dense @ hessian @ dense)
-        assert predicted == pytest.approx(model, rel=1e-7)
+    step, predicted = calibration._step(system)
+    dense = -np.linalg.solve(hessian, gradient)
+    np.testing.assert_allclose(step, dense, rtol=1e-7, atol=1e-9 * np.abs(dense).max())
+    model = -(gradient @ dense + 0.5 * dense @ hessian @ dense)
+    assert predicted == pytest.approx(model, rel=1e-7)
     assert cost_of(values) > 100.0                  # offsets 6-20 mm off: far from the optimum
     end, stopped = calibration.solve(z)
     assert not stopped and calibration.iterations < 20
