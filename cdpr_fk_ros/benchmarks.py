@@ -1,12 +1,14 @@
 """The benchmarks, run and written to ``docs/benchmarks.md`` (never edited by hand).
 
-    python -m cdpr_fk_ros.benchmarks [--only load speed sag paper fusion] [--repeats 3]
+    python -m cdpr_fk_ros.benchmarks [--only load speed sag paper fusion calibrate]
+        [--repeats 3]
         [--load-duration 20] [--load-robots config/paper_robot.yaml
         config/large_frame_catenary.yaml config/paper_robot_pulleys.yaml
         config/paper_robot_catenary_pulleys.yaml] [--overload 3] [--overload-duration 10]
         [--bad-stamps 1e-6] [--load-sensors imu loads]
         [--speed-waypoints 1000] [--sag-waypoints 1000] [--paper-waypoints 50]
-        [--sag-params config/paper_robot_catenary.yaml] [--fusion-robots 3] [--note TEXT]
+        [--sag-params config/paper_robot_catenary.yaml] [--fusion-robots 3]
+        [--calibrate-rows 500,1000,2000] [--note TEXT]
         [--out docs/benchmarks.md]
 
 Run from the project root (the robot files are taken relative to it). Each benchmark is
@@ -32,6 +34,9 @@ repetition, so that a ratio is never taken across runs:
   ``--fusion-robots`` robots that no test contains, its printed lines as they are (its
   figures are statistics over its rows, not timings: it is run once, whatever
   ``--repeats`` says).
+- ``calibrate``: the calibration command's time on the first ``--calibrate-rows`` rows of
+  one simulated log of the paper's robot (:func:`cdpr_fk_ros.calibrate_bench.speed_case`),
+  each count ``--repeats`` times, against its target :data:`CALIBRATE_TARGET`.
 
 Each section of the file records the date, the commit (and whether the tree had
 uncommitted changes), the machine and its load, and the command that wrote it; a cell
@@ -377,6 +382,51 @@ def fusion_section(args):
             '', '```', *printed.getvalue().rstrip('\n').split('\n'), '```']
 
 
+def calibrate_section(args):
+    """The calibration's speed: markdown lines of its section."""
+    import tempfile
+    from . import calibrate_bench
+    counts = [int(count) for count in args.calibrate_rows.split(',')]
+    print(f'calibrate, {counts} rows, {args.repeats} repetitions', flush=True)
+    with tempfile.TemporaryDirectory(prefix='calibrate_speed_') as directory, \
+            contextlib.redirect_stdout(io.StringIO()), \
+            contextlib.redirect_stderr(io.StringIO()):
+        result = calibrate_bench.speed_case(directory, 'paper_robot.yaml', counts,
+                                            np.random.default_rng(7), repeats=args.repeats)
+    lines = ['`python -m cdpr_fk_ros.calibrate` estimating the length offsets of '
+             '`config/paper_robot.yaml` (offsets +-20 mm, IMU and load cells; lengths 0.1 '
+             'mm, IMU 0.5 degrees, loads 0.5 N) from the first rows of one simulated log '
+             f'(`calibrate_bench.speed_case`, seed 7: {calibrate_bench.SPEED_POSES} static '
+             'poses repeated with fresh noise), each row count run '
+             f'{args.repeats} times on the same rows. Time: the whole command, reading the '
+             'log and the warm start (each row\'s FK with the file) included. The target '
+             f'is {CALIBRATE_TARGET[1]:g} s for {CALIBRATE_TARGET[0]} rows.', '',
+             '| rows | time, s | per row, ms | iterations | evaluations | max offset error, '
+             'mm | exit |', '|---|---|---|---|---|---|---|']
+    verdicts = []
+    for count in counts:
+        runs = [run for run in result['runs'] if run['rows'] == count]
+        good = [run for run in runs if run['exit'] == 0]
+        seconds = [run['seconds'] for run in runs]
+        lines.append(
+            f'| {count} | {spread(seconds)} | {spread(np.divide(seconds, count) * 1e3)} | '
+            + (f'{spread([run["iterations"] for run in good], "g")} | '
+               f'{spread([run["evaluations"] for run in good], "g")} | '
+               f'{spread([run["max_abs_error_mm"] for run in good])} | ' if good else
+               '| | | ') + f'{", ".join(str(run["exit"]) for run in runs)} |')
+        if count == CALIBRATE_TARGET[0]:
+            met = sum(run['exit'] == 0 and run['seconds'] <= CALIBRATE_TARGET[1]
+                      for run in runs)
+            verdicts.append(f'- {count} rows within {CALIBRATE_TARGET[1]:g} s in {met} of '
+                            f'{len(runs)} runs.')
+    return lines + [''] + verdicts + [f'- Log generation (sampling the poses, once): '
+                                      f'{result["generation_seconds"]:.1f} s.']
+
+
+#: The calibration's speed target: (rows, s) (the calibration issue's).
+CALIBRATE_TARGET = (2000, 120.0)
+
+
 #: The benchmarks in the file's order: name -> (title, function(args) -> markdown lines).
 BENCHMARKS = {
     'load': ('Load: fk_node at 1 kHz beside the echo node', load_section),
@@ -385,6 +435,7 @@ BENCHMARKS = {
     'paper': ("The paper's comparison: accuracy and time", paper_section),
     'fusion': ('Sensor fusion: calibration, false alarms and a slipping encoder',
                fusion_section),
+    'calibrate': ('Calibration: its time by the log\'s rows', calibrate_section),
 }
 
 
@@ -446,6 +497,9 @@ def main(argv=None):
     group.add_argument('--paper-waypoints', type=int, default=50)
     group.add_argument('--sag-params', default='config/paper_robot_catenary.yaml',
                        help='a catenary robot file')
+    group = parser.add_argument_group('calibrate')
+    group.add_argument('--calibrate-rows', default='500,1000,2000',
+                       help='row counts of the calibration runs (comma list)')
     group = parser.add_argument_group('fusion')
     group.add_argument('--fusion-robots', type=int, default=3,
                        help='robots of the sensor-fusion bench')

@@ -247,9 +247,10 @@ def geometry_case(directory, robot_file, rows, held_out, rng, noise=LOG_NOISE):
                     held_out, rng)
 
 
-def speed_case(directory, robot_file, counts, rng, noise=LOG_NOISE):
+def speed_case(directory, robot_file, counts, rng, noise=LOG_NOISE, repeats=1):
     """Calibration time of length offsets (IMU and loads) for each row count, on the first
-    rows of one log (:data:`SPEED_POSES` poses repeated, each time with fresh noise)."""
+    rows of one log (:data:`SPEED_POSES` poses repeated, each time with fresh noise); each
+    count ``repeats`` times on the same rows."""
     truth = {**robot_parameters(robot_file), **_noise_parameters(noise)}
     m = len(truth['robot.cable_names'])
     truth['robot.length_offsets'] = rng.uniform(-0.02, 0.02, m).tolist()
@@ -265,7 +266,7 @@ def speed_case(directory, robot_file, counts, rng, noise=LOG_NOISE):
                              {**truth, 'robot.length_offsets': [0.0] * m})
     lines = pathlib.Path(log).read_text().splitlines()
     out = {'generation_seconds': generation, 'runs': []}
-    for count in counts:
+    for count in [count for count in counts for _ in range(repeats)]:
         subset = os.path.join(directory, f'speed_{count}.csv')
         pathlib.Path(subset).write_text('\n'.join(lines[:count + 1]) + '\n')
         report = os.path.join(directory, f'speed_{count}.json')
