@@ -503,6 +503,9 @@ class Estimator:
         self.found_equilibria = []
         #: The fused solve of optional sensors (:meth:`set_fusion`); None: none.
         self.fusion = None
+        #: The last message's fused pose, shape (6,), where the next message's inertial
+        #: wrench is taken (:meth:`_inertial`); None: none since the last reset or seed.
+        self.fused_pose = None
 
     def set_fusion(self, sensor_model, measurement_covariance):
         """Fuse optional sensors (:mod:`cdpr_fk_ros.sensors`) with the measurement, whose
@@ -551,6 +554,7 @@ class Estimator:
         """Forget the warm start: the next solve is a cold start (and the fused solve's
         evidence of past rows)."""
         self.last = None
+        self.fused_pose = None
         self.taut = np.ones(self.robot.m, dtype=bool)
         if self.fusion is not None:
             self.fusion.reset()
@@ -560,6 +564,8 @@ class Estimator:
         y = np.array(y, dtype=float)
         self.last = self.problem.unknowns(y[:6], y[6:])
         self.taut = y[6:] > 0.0
+        # The seed's orientation, not an older fused one, for the next inertial wrench.
+        self.fused_pose = None
 
     def solve(self, lengths, wrench, stamp=None, readings=None):
         """Solve one measurement, warm-started from the previous good solution.
@@ -614,6 +620,8 @@ class Estimator:
         if readings is not None and self.fusion is not None and \
                 (covariance is not None or not readings.empty()):
             result = self._fusion_step(result, x, wrench, readings, covariance)
+        else:
+            self.fused_pose = None
         result.solve_time = time.perf_counter() - start
         return result
 
@@ -737,6 +745,7 @@ class Estimator:
                 wrench, covariance, readings = self._inertial(wrench, readings, result.pose)
                 x = np.concatenate([x[:self.robot.m], wrench])
                 self._fuse(result, x, readings, covariance)
+        self.fused_pose = result.pose.copy() if result.converged else None
         return result
 
     def _inertial(self, wrench, readings, pose=None):
@@ -744,7 +753,15 @@ class Estimator:
         input plus the platform's inertial wrench (:func:`cdpr_fk_ros.dynamics.inertial_wrench`),
         this message's input covariance and the readings; else (wrench, None, readings).
         The inertial wrench is taken at ``pose``'s orientation, by default the last
-        solution's (the IMU's own for a first message); without either it is left out.
+        message's fused estimate's (:attr:`fused_pose`), else the last solution's (the
+        IMU's own for a first message); without any it is left out. Not the last square
+        solution's when there is a fused one: an orientation error dR there is a force
+        error m g |dR| in the next square solve, which turns that solve's orientation by
+        the robot's compliance, on a compliant robot by more than dR; so the error grew
+        from message to message (robot 11 of ``python -m cdpr_fk_ros.fusion_bench``,
+        stability margin 20 N/m: the square solve's roll off by 0.1, then 0.45, ..., 25
+        degrees in 18 rows, alternating in sign, until the fused solve found no solution
+        near the truth). The fused orientation is held by the IMU's.
 
         The inertial force turns with the orientation that it is taken at (m g |dR|, 0.5 N
         for 0.5 degrees), and that orientation's error is the estimate's own. With the
@@ -759,7 +776,9 @@ class Estimator:
         sensors = self.fusion.model.sensors
         if not sensors.use_acceleration or readings.specific_force is None:
             return wrench, None, readings
-        if pose is None and self.last is not None:
+        if pose is None and self.fused_pose is not None:
+            pose = self.fused_pose
+        elif pose is None and self.last is not None:
             pose = self.last[:6]
         elif pose is None and readings.imu_quaternion is not None:
             rotation = sensors.world_rotation @ quaternion_matrix(readings.imu_quaternion) @ \

@@ -3,10 +3,10 @@ the quasi-static estimate is off by many of its standard deviations (issue 22)."
 
 import numpy as np
 
-from cdpr_fk_ros.fusion_bench import _readings, moving, noisy_rows
+from cdpr_fk_ros.fusion_bench import _readings, bench_robot_parameters, moving, noisy_rows
 from cdpr_fk_ros.methods import make_estimator
 from cdpr_fk_ros.path import moving_path
-from cdpr_fk_ros.robot import load_robot_file, noise_from_parameters
+from cdpr_fk_ros.robot import load_robot_file, noise_from_parameters, robot_from_parameters
 from cdpr_fk_ros.sensors import sensor_model, sensors_from_parameters
 
 from conftest import PAPER_YAML
@@ -74,3 +74,39 @@ def test_the_moving_chi2_has_its_degrees_of_freedom():
                                  readings=_readings('both', readings)).fusion
         ratios.append(fusion.chi2 / fusion.dof)
     assert 0.8 < np.mean(ratios) < 1.25, np.mean(ratios)
+
+
+def test_a_compliant_robot_keeps_track_when_moving():
+    # fusion_bench's robot 11 (seed 2036: 2.33 kg, stability margin 20-28 N/m along the
+    # spiral, a quarter of the other bench robots'). Its square solve turns by more than
+    # the orientation error of the inertial wrench it is given: taken at the last square
+    # solution's orientation, that error grew by about -1.3 a row (0.1, 0.45, ..., 25
+    # degrees over 18 rows) until the fused solve had no solution near the truth (30 of
+    # the first 40 rows converged, 1.6 m off). Taken at the last fused orientation, which
+    # the IMU holds, every row converges and the estimate stays calibrated.
+    params = dict(bench_robot_parameters(4, 2036), **{'imu.use_acceleration': True})
+    robot = robot_from_parameters(params)
+    centre = robot.exit_points[:, :2].mean(axis=0)
+    reach = np.linalg.norm(robot.exit_points[:, :2] - centre, axis=1).min()
+    low = robot.exit_points[:, 2].min()
+    # fusion_bench.moving's first spiral, at the yaw its slip spiral has for this robot.
+    path = moving_path(robot, sensors_from_parameters(params, robot), 1.0,
+                       center=tuple(centre), radius=0.15 * reach, z_start=0.3 * low,
+                       z_end=0.45 * low, turns=2.0, waypoints=200,
+                       orientation=(0.0, 0.0, 0.04))
+    rows = noisy_rows(robot, params, path, np.random.default_rng(0))
+    estimator = make_estimator('ufknn', robot, params)
+    estimator.set_fusion(sensor_model(params, robot),
+                         noise_from_parameters(params, robot).covariance(True))
+    z = []
+    for k, ((lengths, readings), pose, tensions) in enumerate(
+            zip(rows, path.poses, path.tensions)):
+        result = estimator.solve(lengths, robot.gravity_wrench(),
+                                 readings=_readings('both', readings))
+        assert result.converged, (k, result.message)
+        deviation = result.y - np.concatenate([pose, tensions])
+        assert np.abs(deviation[:3]).max() < 0.01, (k, deviation[:3])
+        z.append(deviation / np.sqrt(np.diag(result.fusion.covariance)))
+    # 200 rows: the RMS of a true z has a spread of about 5 %.
+    rms = np.sqrt((np.array(z) ** 2).mean(axis=0))
+    assert 0.8 < rms.min() and rms.max() < 1.25, rms
