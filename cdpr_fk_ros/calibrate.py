@@ -442,6 +442,8 @@ class Calibration:
         self._cache = None
         self.evaluations = 0
         self.iterations = 0
+        #: How the last solve ended: 'converged', or why not.
+        self.ending = ''
         self.best = (math.inf, None)
         self.deadline = None
         self._last_progress = time.monotonic()
@@ -916,7 +918,8 @@ class Calibration:
         (:meth:`_step`). The step is halved until its point has a lower cost with every
         row's equilibrium found. The solve ends when the step predicts a decrease below
         :data:`STOP_DECREASE` (it would move the estimate by about 0.001 of its sd), when
-        :data:`MAX_HALVINGS` halvings find no lower cost, or after ``max_iterations``.
+        :data:`MAX_HALVINGS` halvings find no lower cost, or after ``max_iterations``;
+        :attr:`ending` says which.
 
         The identifiability check has made sure that theta's Schur complement is well
         conditioned, so the undamped step exists; a Marquardt damping of the whole
@@ -934,6 +937,7 @@ class Calibration:
         self.deadline = None if max_seconds is None else time.monotonic() + max_seconds
         weight_of, cost_of = _robust(loss, f_scale)
         z = z0.copy()               # the last point kept: the lowest robust cost so far
+        self.ending = f'{max_iterations} iterations without converging'
         try:
             cost = cost_of(self.residuals(z))
             for _ in range(max_iterations):
@@ -941,6 +945,7 @@ class Calibration:
                 step, predicted = self._step(self._normal_equations(self.row_blocks(z),
                                                                     weight_of))
                 if not predicted > STOP_DECREASE:
+                    self.ending = 'converged'
                     break
                 for _ in range(MAX_HALVINGS):
                     trial_cost = cost_of(self.residuals(z + step))
@@ -949,9 +954,12 @@ class Calibration:
                         break
                     step = 0.5 * step
                 else:
+                    self.ending = (f'no lower cost along the step after {MAX_HALVINGS} '
+                                   'halvings, without converging')
                     break
         except _Timeout:
             self.deadline = None
+            self.ending = 'stopped by max_seconds'
             return z, True
         self.deadline = None
         return z, False
@@ -1038,6 +1046,8 @@ class CalibrationResult:
         Residual evaluations (each solves every row's equilibrium).
     iterations : int
         The solver's iterations (each differentiates every row).
+    ending : str
+        How the solve ended: ``converged``, or why not.
     """
 
     robot: object
@@ -1057,6 +1067,7 @@ class CalibrationResult:
     seconds: float
     evaluations: int
     iterations: int
+    ending: str
 
 
 def calibrate(robot, params, rows, names, loss='soft_l1', f_scale=3.0, max_seconds=None,
@@ -1112,7 +1123,7 @@ def calibrate(robot, params, rows, names, loss='soft_l1', f_scale=3.0, max_secon
         row_rms_after=rms_rows_after, stopped=stopped, gauge=calibration.gauge,
         statics_error=calibration.statics_error(z), rows=calibration.n,
         seconds=time.monotonic() - began, evaluations=calibration.evaluations,
-        iterations=calibration.iterations)
+        iterations=calibration.iterations, ending=calibration.ending)
 
 
 # -- the robot file ---------------------------------------------------------------------
@@ -1178,8 +1189,10 @@ def write_robot_file(source, out, result, log):
         lines[last + 1:last + 1] = [f'{indent}# Added by the calibration.'] + _key_lines(
             indent, block, values)
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M:%S UTC')
+    ended = '; stopped by --max-seconds' if result.stopped else '' \
+        if result.ending == 'converged' else f'; not converged ({result.ending})'
     header = [f'# Calibrated by python -m cdpr_fk_ros.calibrate on {stamp} from {log} '
-              f'({result.rows} rows){"; stopped by --max-seconds" if result.stopped else ""}.',
+              f'({result.rows} rows){ended}.',
               f'# Whitened residual RMS {result.rms_before:.4g} before, '
               f'{result.rms_after:.4g} after. Standard deviations:']
     for block, sd in zip(result.blocks, result.sd):
@@ -1225,6 +1238,7 @@ def report_dict(result, log):
     return {
         'log': str(log), 'rows': result.rows, 'seconds': result.seconds,
         'evaluations': result.evaluations, 'iterations': result.iterations,
+        'ending': result.ending,
         'stopped_by_max_seconds': result.stopped,
         'gauge': result.gauge, 'statics_error_over_weight': result.statics_error,
         'residual_rms_before': result.rms_before, 'residual_rms_after': result.rms_after,
@@ -1359,6 +1373,10 @@ def main(argv=None):
     if result.stopped:
         print(f'--max-seconds {args.max_seconds:g} reached: the best estimate so far '
               f'(after {result.evaluations} evaluations) is written', file=sys.stderr)
+    elif result.ending != 'converged':
+        print(f'warning: the solve ended with {result.ending} ({result.iterations} '
+              'iterations): the estimate written is the lowest cost found, not a minimum',
+              file=sys.stderr)
     try:
         write_robot_file(args.params, args.out, result, args.log)
     except (CalibrationError, RobotDescriptionError, OSError) as error:

@@ -220,8 +220,10 @@ def test_schur_step_is_the_dense_gauss_newton_step(truth):
     model = -(gradient @ dense + 0.5 * dense @ hessian @ dense)
     assert predicted == pytest.approx(model, rel=1e-7)
     assert cost_of(values) > 100.0                  # offsets 6-20 mm off: far from the optimum
+    calibration.solve(z, max_iterations=1)
+    assert calibration.ending == '1 iterations without converging'
     end, stopped = calibration.solve(z)
-    assert not stopped and calibration.iterations < 20
+    assert not stopped and calibration.ending == 'converged' and calibration.iterations < 20
     values = calibration.residuals(end)
     jac = calibration.jacobian(end).toarray()
     w = weight_of(values)
