@@ -23,13 +23,12 @@ import time
 
 import numpy as np
 from scipy.linalg.lapack import dpotrf
-from scipy.special import chdtrc
 
 from .admissibility import Admissibility
 from .branches import BranchWatch
 from .dynamics import inertial_wrench
 from .equilibrium import potential_energy, relax, scale_stiffness
-from .fusion import ALARM_P, FaultTracker, Fusion
+from .fusion import FaultTracker, Fusion
 from .kinematics import (applied_wrench, attachment_positions, elongated_lengths,
                          homogenized_wrench, wrench_matrix)
 from .pulley import swivel_angles, swivel_references
@@ -803,9 +802,12 @@ class Estimator:
     def _fuse(self, result, x, readings, covariance=None, track=True):
         """Replace a converged result by the fused estimate from it, checked again (with
         ``track``, its evidence goes to the fault tracker)."""
+        # The accelerometer's rows fix the wrench's force (a soft input with a vague
+        # prior, :meth:`_inertial`): three inputs free, chi^2 3 degrees of freedom fewer.
+        free = len(ACCEL_CHANNELS) if readings.wrench is not None else 0
         y, inputs, info, result.loss, taut = self.fusion.fuse(
             self.problem, result.solution, result.taut, x, readings, self.loss_threshold,
-            covariance, track)
+            covariance, track, free)
         if info is None:
             result.refuse(Status.FUSION_FAILED, 'the fused solve failed: the cable '
                           'equations could not be solved at the fused inputs')
@@ -815,27 +817,12 @@ class Estimator:
         result.taut = taut
         result.cable_states = None
         result.tensions, result.exit_tensions = self.problem.tensions(y, inputs)
-        if readings.wrench is not None:
-            self._free_force(info)
         result.fusion = info
         result.scaled_stiffness = result.inadmissible = None
         self._check(result, inputs)
         if result.converged and self.robot.has_pulleys:
             result.swivel_angles = swivel_angles(self.robot, attachment_positions(
                 self.robot, result.pose), self._swivel_references)
-
-    def _free_force(self, info):
-        """The chi^2 test of a fused solve with the accelerometer's rows: the wrench's
-        force is three soft inputs whose prior (VAGUE_FORCE) holds no information, so those
-        rows fix them and leave 3 degrees of freedom fewer than their count."""
-        info.dof -= len(ACCEL_CHANNELS)
-        info.p = float(chdtrc(info.dof, info.chi2)) if info.dof > 0 else math.nan
-        if info.dof <= 0:
-            info.chi2 = math.nan
-        alarm = info.dof > 0 and info.p < ALARM_P
-        if alarm and not info.alarm:
-            info.suspect = self.fusion.tracker.suspect()
-        info.alarm = alarm
 
     def _solved(self, y, loss):
         """The solver's own test: loss at most the threshold, every unknown finite."""

@@ -84,7 +84,7 @@ if TYPE_CHECKING:
 #: Indices into an array.
 IndexArray: TypeAlias = npt.NDArray[np.intp]
 #: (soft, L^-1, their names) of an input covariance (:meth:`Fusion._weights`).
-Weights: TypeAlias = tuple[IndexArray, FloatArray, list[str]]
+Weights: TypeAlias = tuple[IndexArray, FloatArray, list[str], int]
 #: What :meth:`Fusion._descend` finds: (y, inputs, loss, dy/dx, A, rho, rows, steps, chi2,
 #: p).
 Descent: TypeAlias = tuple[FloatArray, FloatArray, float, FloatArray, FloatArray, FloatArray,
@@ -304,9 +304,11 @@ class Fusion:
         # The last fused estimate: (y, its soft inputs' correction, active set), or None.
         self._carry: tuple[FloatArray, FloatArray, BoolArray] | None = None
 
-    def _weights(self, covariance: FloatArray) -> Weights:
-        """(soft, L^-1, their names) of an input covariance: the inputs with noise, the
-        whitener of their block, and their bench column names."""
+    def _weights(self, covariance: FloatArray, free_inputs: int = 0) -> Weights:
+        """(soft, L^-1, their names, free inputs) of an input covariance: the inputs with
+        noise, the whitener of their block, their bench column names, and how many of them
+        have a prior that holds no information (``free_inputs``: chi^2 has that many
+        degrees of freedom fewer than the sensor rows)."""
         soft = np.flatnonzero(np.diag(covariance) > 0.0)
         block = covariance[np.ix_(soft, soft)]
         try:
@@ -314,7 +316,7 @@ class Fusion:
         except np.linalg.LinAlgError:
             raise ValueError('the measurement covariance must be positive definite on the '
                              'inputs with noise') from None
-        return soft, whitener, [self._inputs[i] for i in soft]
+        return soft, whitener, [self._inputs[i] for i in soft], free_inputs
 
     def last_estimate(self) -> tuple[FloatArray, BoolArray] | None:
         """(y, active set) of the last message's fused estimate, or None."""
@@ -327,7 +329,7 @@ class Fusion:
 
     def fuse(self, problem: CableResidual, solution: FloatArray, taut: BoolArray, x: FloatArray,
              readings: Readings, loss_threshold: float = 1e-14,
-             covariance: ArrayLike | None = None, track: bool = True
+             covariance: ArrayLike | None = None, track: bool = True, free_inputs: int = 0
              ) -> tuple[FloatArray | None, FloatArray, FusionResult | None, float, BoolArray]:
         """The fused estimate for one message, from the square solution.
 
@@ -349,6 +351,10 @@ class Fusion:
         track : bool
             Add this message's evidence to the fault tracker (False for a solve that is
             done again).
+        free_inputs : int
+            How many soft inputs have a prior that holds no information (the wrench's
+            force when the accelerometer's rows fix it): the sensor rows fix them, and
+            chi^2 has that many degrees of freedom fewer than the sensor rows.
 
         Returns
         -------
@@ -362,8 +368,9 @@ class Fusion:
             The active set of the estimate: the square solve's, or the last message's when
             its estimate explains the readings better.
         """
-        weights = self.weights if covariance is None else self._weights(
-            np.asarray(covariance, dtype=float))
+        weights = self.weights if covariance is None and not free_inputs else self._weights(
+            np.asarray(self.covariance if covariance is None else covariance, dtype=float),
+            free_inputs)
         found = self._descend(problem, slack_cables(taut), solution, x, x, readings,
                               loss_threshold, weights)
         carry, self._carry = self._carry, None
@@ -475,9 +482,9 @@ class Fusion:
                 rho = rho + a @ step
                 break
         chi2 = float(rho @ rho)
-        dof = len(rows.values)
+        dof = len(rows.values) - weights[3]
         return (y, inputs, loss, dy_dx, a, rho, rows, steps, chi2,
-                float(chdtrc(dof, chi2)) if dof else math.nan)
+                float(chdtrc(dof, chi2)) if dof > 0 else math.nan)
 
     def _resolve(self, problem: CableResidual, slack: tuple[int, ...], y: FloatArray,
                  inputs: FloatArray,
@@ -512,7 +519,7 @@ class Fusion:
     def _result(self, problem: CableResidual, y: FloatArray, taut: BoolArray, inputs: FloatArray,
                 a: FloatArray, rho: FloatArray, rows: SensorRows, steps: int, weights: Weights,
                 track: bool = True) -> FusionResult:
-        soft, _, names = weights
+        soft, _, names, free = weights
         k = len(rows.values)
         information = a.T @ a
         inverse = np.linalg.inv(information)
@@ -522,7 +529,7 @@ class Fusion:
         input_covariance = np.zeros((len(inputs), len(inputs)))
         input_covariance[np.ix_(soft, soft)] = 0.5 * (inverse + inverse.T)
         chi2 = float(rho @ rho)
-        dof = k
+        dof = max(k - free, 0)
         p = float(chdtrc(dof, chi2)) if dof > 0 else math.nan
         if dof == 0:
             chi2 = math.nan
