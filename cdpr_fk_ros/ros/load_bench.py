@@ -208,7 +208,7 @@ def run_target(name: str, rate: float, duration: float, domain_id: int, params_f
         'p99': np.percentile(latencies, 99) if len(latencies) else np.nan,
         'max': latencies.max() if len(latencies) else np.nan,
         'memory_start': memory_start, 'memory_end': memory_end,
-        'cpu_per_message': cpu / len(sent),
+        'cpu_per_message': cpu / len(sent), 'latencies': latencies,
     }
 
 
