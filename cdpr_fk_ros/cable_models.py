@@ -36,7 +36,7 @@ import numpy as np
 from .catenary import cable_span, inverse_kinematics, length_rate
 from .catenary_pulley import (pulley_catenary_span, pulley_constants,
                               pulley_inverse_kinematics)
-from .equilibrium import catenary_stiffness, straight_stiffness
+from .equilibrium import catenary_stiffness, elastic_stiffness, straight_stiffness
 from .kinematics import actuated_lengths, balanced_wrench, cable_vectors, weight_moment
 from .pulley import pulley_span
 from .rotation import rotate_points, rotation_matrix
@@ -78,6 +78,9 @@ class CableModel(Protocol):
     tensions_need_states : bool
         Whether :meth:`end_tensions` needs the cable states (a tension the unknowns alone
         do not give, as at a catenary's tangent point on a pulley).
+    tensions_from_unknowns : bool
+        Whether :meth:`end_tensions` reads the unknowns alone, whatever the states (then
+        the residual does not check the states it is handed).
     """
 
     unknowns: int
@@ -85,6 +88,7 @@ class CableModel(Protocol):
     models_slack: bool
     length_scale: float
     tensions_need_states: bool
+    tensions_from_unknowns: bool
 
     def spans(self, arms: Sequence[Triple], vectors: Sequence[Triple], values: Sequence[float],
               lengths: Sequence[float], /) -> tuple[list[SpanState], list[float], list[Triple]]:
@@ -141,6 +145,7 @@ class StraightCable:
     rows = 1
     models_slack = True
     tensions_need_states = False
+    tensions_from_unknowns = True
     _pulleys: list[tuple[list[float], float] | None]
 
     def __init__(self, robot: Robot) -> None:
@@ -154,6 +159,7 @@ class StraightCable:
         # Per cable, (swivel axis, pulley radius), or None for a fixed exit point.
         self._pulleys = list(zip(robot.pulley_axes.tolist(), robot.per_cable(
             robot.pulley_radius))) if robot.has_pulleys else [None] * robot.m
+        self._fixed_exits = not robot.has_pulleys
 
     def spans(self, arms: Sequence[Triple], vectors: Sequence[Triple], values: Sequence[float],
               goals: Sequence[float]) -> tuple[list[SpanState], list[float], list[Triple]]:
@@ -206,7 +212,10 @@ class StraightCable:
     def stiffness(self, states: Sequence[SpanState], lengths: FloatArray,
                   load: tuple[float, ...] | None) -> FloatArray:
         """:func:`cdpr_fk_ros.equilibrium.straight_stiffness`, tensions from the elastic law
-        at the measured lengths."""
+        at the measured lengths (:func:`~cdpr_fk_ros.equilibrium.elastic_stiffness` from
+        fixed exit points)."""
+        if self._fixed_exits:
+            return elastic_stiffness(states, lengths.tolist(), self._eas, load)
         cables = []
         for state, actuated, ea in zip(states, lengths.tolist(), self._eas):
             k = ea / actuated
@@ -268,6 +277,8 @@ class CatenaryCable:
     #: A slack catenary cable (one that piles up or hangs free) is not modelled.
     models_slack = False
     length_scale = 1.0
+    #: The states' tensions when given (their T_B and T_A), else from (H, V).
+    tensions_from_unknowns = False
     _pulleys: list[tuple[float, float] | None]
 
     def __init__(self, robot: Robot) -> None:

@@ -35,6 +35,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 import functools
 import math
+import struct
 from typing import Protocol, TYPE_CHECKING
 
 import numpy as np
@@ -51,6 +52,8 @@ from .typing_ import ArrayLike, FloatArray
 if TYPE_CHECKING:
     from .robot import Robot
 
+# Nine floats as C doubles, for np.frombuffer (:func:`_hessian`).
+_PACK9 = struct.Struct('9d').pack
 # (a[:, :, None] * b[:, None, :]).reshape(n, 9) @ _CROSS is the row-wise cross product a x b.
 _CROSS = np.zeros((9, 3))
 _CROSS[5, 0] = _CROSS[6, 1] = _CROSS[1, 2] = 1.0
@@ -192,6 +195,52 @@ def straight_stiffness(cables: Sequence[tuple[float, ...]],
     return _hessian(rows, weights, pulls, load)
 
 
+def elastic_stiffness(states: Sequence[tuple[float, ...]], lengths: Sequence[float],
+                      axial_stiffnesses: Sequence[float],
+                      load: tuple[float, ...] | None = None) -> FloatArray:
+    """:func:`straight_stiffness` of straight cables from fixed exit points, each with the
+    elastic law's tension at its measured length, t = max(k (l - l_hat), 0), k = E0 A0 /
+    l_hat: the same values, made in one loop from the residual's cable states (a
+    per-message path: no per-cable tuples in between).
+
+    Parameters
+    ----------
+    states : sequence of tuple
+        Per cable (R b_x, R b_y, R b_z, u_x, u_y, u_z, l), floats (m; the unit vector; m).
+    lengths : sequence of float
+        The measured lengths l_hat, m.
+    axial_stiffnesses : sequence of float
+        E0 A0 per cable, N.
+    load : tuple of 6 floats, optional
+        As :func:`straight_stiffness`'s.
+
+    Returns
+    -------
+    ndarray, shape (6, 6)
+        NaN where it has no value (a cable of no length).
+    """
+    rows: list[float] = []
+    weights: list[float] = []
+    pulls: list[tuple[float, ...]] = []
+    cables = zip(states, lengths, axial_stiffnesses)
+    for (ax, ay, az, ux, uy, uz, length), actuated, ea in cables:
+        k = ea / actuated
+        t = max(k * (length - actuated), 0.0)
+        try:
+            c = t / length
+        except ZeroDivisionError:
+            return np.full((6, 6), math.nan)
+        # The rows g = [u; R b x u] (weight a) and D = [I, -[R b]x] (weight c), as
+        # straight_stiffness and _d_rows make them.
+        rows += (ux, uy, uz, ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux,
+                 1.0, 0.0, 0.0, 0.0, az, -ay,
+                 0.0, 1.0, 0.0, -az, 0.0, ax,
+                 0.0, 0.0, 1.0, ay, -ax, 0.0)
+        weights += ((k if t > 0.0 else 0.0) - c, c, c, c)
+        pulls.append((t * ux, t * uy, t * uz, ax, ay, az))
+    return _hessian(rows, weights, pulls, load)
+
+
 def _d_rows(ax: float, ay: float, az: float) -> tuple[float, ...]:
     """The three rows of D = [I, -[R b]x] for the arm R b = (ax, ay, az), flat."""
     return (1.0, 0.0, 0.0, 0.0, az, -ay,
@@ -205,8 +254,12 @@ def _hessian(rows: list[float], weights: list[float], pulls: list[tuple[float, .
     arms' own turn (p + p^T) / 2 - tr(p) I in the rotation block, p = sum c (R b)^T over the
     ``pulls`` (c, R b) (six floats each) and the ``load`` (one more, or None): what every
     cable model's stiffness form shares."""
-    matrix = np.array(rows).reshape(-1, 6)
-    hess = (matrix.T * np.array(weights)) @ matrix
+    # The floats packed as C doubles and read as one array: the same values as np.array of
+    # the lists, at a fraction of its per-element cost (a per-message path).
+    count = len(rows)
+    values = np.frombuffer(struct.pack(f'{count + len(weights)}d', *rows, *weights))
+    matrix = values[:count].reshape(-1, 6)
+    hess = (matrix.T * values[count:]) @ matrix
     p00 = p01 = p02 = p10 = p11 = p12 = p20 = p21 = p22 = 0.0
     for cx, cy, cz, ax, ay, az in pulls if load is None else [load] + pulls:
         p00 += cx * ax
@@ -219,7 +272,7 @@ def _hessian(rows: list[float], weights: list[float], pulls: list[tuple[float, .
         p21 += cz * ay
         p22 += cz * az
     trace = p00 + p11 + p22
-    hess[3:, 3:] += np.array((
+    hess[3:, 3:] += np.frombuffer(_PACK9(
         p00 - trace, 0.5 * (p01 + p10), 0.5 * (p02 + p20),
         0.5 * (p01 + p10), p11 - trace, 0.5 * (p12 + p21),
         0.5 * (p02 + p20), 0.5 * (p12 + p21), p22 - trace)).reshape(3, 3)

@@ -956,7 +956,8 @@ class Estimator:
             self.problem.stiffness(result.solution, x, result.cable_states),
             robot.characteristic_length)
         shift = NEUTRAL_MARGIN * max(map(abs, scaled.diagonal().tolist()))
-        if dpotrf(scaled - shift * _EYE6, overwrite_a=True)[1] != 0:
+        # dpotrf(a, lower, clean, overwrite_a) by position: f2py's keywords cost more.
+        if dpotrf(scaled - shift * _EYE6, 0, 1, 1)[1] != 0:
             result.refuse(Status.UNSTABLE, f'unstable equilibrium: stability margin '
                           f'{result.stability_margin:.6g} N/m')
             return

@@ -358,6 +358,9 @@ class CableResidual:
                  states: CableStates | None = None) -> tuple[FloatArray, FloatArray]:
         """Platform-end and exit-end tensions of a solution y for the measurement x, N
         (from ``states`` when it was computed at y and these lengths)."""
+        if self.model.tensions_from_unknowns:
+            # The unknowns alone give them (straight cables): no states to check.
+            return self.model.end_tensions(y, x[:self.m], None)
         if states is not None and states.key != self._key(y, x):
             states = None
         if states is None and self.model.tensions_need_states:

@@ -28,7 +28,9 @@ The network's own output for a new input, before any update there, is returned a
 
 import contextlib
 from dataclasses import dataclass
+import itertools
 import math
+import operator
 
 import numpy as np
 from scipy.linalg.blas import dger
@@ -212,9 +214,10 @@ class Network:
         ``xn`` is one input, shape (n_in + 1,), or a batch, shape (N, n_in + 1).
         """
         if xn.ndim == 1:
-            # One input (per message): matrix-vector products, the output made in place.
-            hidden = expit(self._weights_and_bias @ xn)
-            y = self.output @ hidden
+            # One input (per message): matrix-vector products (ndarray.dot: the same BLAS
+            # product as @, with less of its dispatch), the output made in place.
+            hidden = expit(self._weights_and_bias.dot(xn))
+            y = self.output.dot(hidden)
             y *= self.scale
             y += self.offset
             return hidden, y
@@ -244,8 +247,10 @@ class Network:
         V += (dy / scale) sigma^T / |sigma|^2, one BLAS rank-1 update (in place on V^T,
         which is Fortran-ordered; per message).
         """
-        updated = dger(1.0 / (hidden @ hidden), hidden, dy / self.scale, a=self._output_t,
-                       overwrite_a=True)
+        # dger(alpha, x, y, incx, incy, a, overwrite_x, overwrite_y, overwrite_a), by position
+        # (f2py parses keywords at several times the cost of the update itself).
+        updated = dger(1.0 / hidden.dot(hidden), hidden, dy / self.scale, 1, 1, self._output_t,
+                       1, 1, 1)
         if updated is not self._output_t:           # not in place after all: copy it back
             self._output_t[...] = updated
 
@@ -322,7 +327,7 @@ class _Iterate:
         """The cable states, residual and loss at y."""
         self.states = problem.states(self.y, target, slack)
         self.residual = self.states.residual
-        self.loss = self.residual @ self.residual
+        self.loss = self.residual.dot(self.residual)
         self.known = True
 
 
@@ -443,7 +448,8 @@ class UFKNNEstimator(Estimator):
         self._solves = 0
         # The last solutions and targets, newest first, for the predictor.
         self._history = np.zeros((len(_EXTRAPOLATION), n_out + n_in))
-        self._times = np.zeros(len(_EXTRAPOLATION))       # their stamps, s (NaN: none)
+        # Their stamps, s (NaN: none), as floats (a list: per message it moves by one).
+        self._times = [0.0] * len(_EXTRAPOLATION)
         self._count = 0
         self._rates = []            # per step of the history, newest first (see _jumped)
         # Predictor order (samples used) and how well each order did of late (log error).
@@ -685,9 +691,9 @@ class UFKNNEstimator(Estimator):
         """The SolveResult of the y of ``states`` (its cable states, for the check and the
         tensions); ``loss``, when given, is its residual @ residual."""
         y, residual = states.y, states.residual
-        loss = float(residual @ residual if loss is None else loss)
-        return SolveResult(pose=y[:6], tensions=y[6:], loss=loss,
-                           iterations=iterations, converged=self._solved(y, loss),
+        loss = float(residual.dot(residual) if loss is None else loss)
+        # pose, tensions, loss, iterations and converged by position (cheaper).
+        return SolveResult(y[:6], y[6:], loss, iterations, self._solved(y, loss),
                            message=message, solution=y, cable_states=states)
 
     def _newton(self, x, target, warm, slack, stamp):
@@ -743,13 +749,13 @@ class UFKNNEstimator(Estimator):
         # Extrapolations of every order the history allows; the one that has predicted
         # best of late is used (high orders for smooth dense paths, low ones for noise).
         count = self._count
-        times = None if stamp is None else self._times[:count].tolist()
+        times = None if stamp is None else self._times[:count]
         if times is None or not all(map(math.isfinite, times)):
             weights = _EXTRAPOLATION[:count, :count]      # no stamps: evenly spaced
         else:
             weights = extrapolation_weights(times, stamp)
         count = len(weights)
-        point.candidates = weights @ self._history[:count]
+        point.candidates = weights.dot(self._history[:count])
         past = point.candidates[min(self._order, count) - 1]
         if self.learned is not None:
             past = self._learned_goal(point, x, target, count, past)
@@ -858,7 +864,7 @@ class UFKNNEstimator(Estimator):
         hidden, y = net.forward(point.xn)
         states = self.problem.states(y, target, slack)
         residual = states.residual
-        loss = residual @ residual
+        loss = residual.dot(residual)
         if loss < point.loss:
             point.hidden, point.y, point.residual, point.loss = hidden, y, residual, loss
             point.states = states
@@ -871,7 +877,7 @@ class UFKNNEstimator(Estimator):
         the largest step between the samples of the history (homogenized, so comparable
         across components; with stamps, per second, so that a gap is not a jump)."""
         change = target - self._history[0, self.problem.n_unknowns:]
-        change = point.change = math.sqrt(change @ change)
+        change = point.change = math.sqrt(change.dot(change))
         if stamp is not None and stamp > self._times[0]:    # NaN: no stamp
             # A message stamped early (jitter) is allowed the last step's change.
             change /= max(stamp - self._times[0], self._times[0] - self._times[1])
@@ -883,8 +889,11 @@ class UFKNNEstimator(Estimator):
         return np.count_nonzero(np.abs(hidden - 0.5) >= 0.5 - SATURATION) / len(hidden)
 
     def _within_tolerances(self, step):
-        """|step| within the tolerances in m, rad and N, component by component."""
-        return bool(np.maximum.reduce(np.abs(step) / self.tolerances) <= 1.0)
+        """|step| within the tolerances in m, rad and N, component by component (|step_k| /
+        tolerance_k <= 1 for every k; False for a NaN), in Python floats: a per-message
+        check of a few values."""
+        return all(map(operator.le, map(operator.truediv, map(abs, step.tolist()),
+                                        self.tolerances.tolist()), itertools.repeat(1.0)))
 
     def _converged(self, point, target, warm, refined, slack, stamp):
         """Report the y of ``point`` (an :class:`_Iterate`); remember ``refined`` (y less its
@@ -896,15 +905,15 @@ class UFKNNEstimator(Estimator):
         if not warm or point.new_segment:
             self._count = 0
         self._history[1:] = self._history[:-1]
-        self._times[1:] = self._times[:-1]
-        self._times[0] = math.nan if stamp is None else stamp
+        self._times.pop()
+        self._times.insert(0, math.nan if stamp is None else stamp)
         if self._count:
             # The step from the newest sample, for _jumped (per second when both stamped);
             # _jumped has measured it when it ran in this solve.
             step = point.change
             if step is None:
                 step = target - self._history[1, len(y):]
-                step = math.sqrt(step @ step)
+                step = math.sqrt(step.dot(step))
             spacing = self._times[0] - self._times[1]
             self._rates.insert(0, step / spacing if spacing > 0.0 else step)
             del self._rates[len(self._history):]
