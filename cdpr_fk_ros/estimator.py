@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 import enum
 import itertools
 import math
+import operator
 import time
 
 import numpy as np
@@ -872,7 +873,7 @@ class Estimator:
         if not self.problem.models_slack:
             return np.ones(m, dtype=bool), y0, warm
         taut = np.array(taut, dtype=bool)
-        if not taut.all():
+        if not all(taut.tolist()):
             y0 = np.array(y0, dtype=float)
             back = ~taut & (elongated_lengths(self.robot, y0[:6]) - x[:m] > SLACK_TOLERANCE)
             if back.any():
@@ -888,8 +889,11 @@ class Estimator:
         the solution then goes through :meth:`_check`, a slack cable's tensions set to 0."""
         taut = result.taut
         pulls = self.problem.pulls(result.solution)
-        all_taut = bool(taut.all())
-        pushing = bool((pulls if all_taut else pulls[taut]).min(initial=0.0) < 0.0)
+        # As bool(taut.all()) and bool(pulls[taut].min(initial=0.0) < 0.0) (a NaN: not
+        # pushing), in Python floats: numpy's reductions cost more on a few values.
+        all_taut = all(taut.tolist())
+        held = (pulls if all_taut else pulls[taut]).tolist()
+        pushing = min(held, default=0.0) < 0.0 and not any(map(math.isnan, held))
         if not result.converged and not (pushing and self.problem.models_slack
                                          and np.isfinite(result.y).all()):
             return None
@@ -934,9 +938,15 @@ class Estimator:
         ends = result.tensions.tolist()
         if result.exit_tensions is not result.tensions:
             ends += result.exit_tensions.tolist()
-        taut = result.taut.tolist() * 2
-        if any(t > top or t < bottom for t, top, bottom, held in zip(
-                ends, *self._tension_limits, taut) if held):
+        taut = result.taut.tolist()
+        top, bottom = self._tension_limits
+        if all(taut):
+            # Every cable taut (the usual case): the comparisons as C loops over the ends.
+            beyond = any(map(operator.gt, ends, top)) or any(map(operator.lt, ends, bottom))
+        else:
+            beyond = any(t > high or t < low for t, high, low, held in zip(
+                ends, top, bottom, taut * 2) if held)
+        if beyond:
             top, bottom = (np.broadcast_to(robot.max_tension, robot.m),
                            np.broadcast_to(robot.min_tension, robot.m))
             high = result.taut & (np.maximum(result.tensions, result.exit_tensions) > top)

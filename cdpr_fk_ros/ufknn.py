@@ -98,6 +98,8 @@ RECENT_SOLVES, BASELINE_SOLVES = 50, 1000
 # Row n - 1 holds the coefficients for n samples.
 _EXTRAPOLATION = np.array([[(-1.0) ** (k + 1) * math.comb(n, k) if k <= n else 0.0
                             for k in range(1, 7)] for n in range(1, 7)])
+# Its leading k x k blocks (views), by k: the weights of up to k samples.
+_LEADING = [_EXTRAPOLATION[:k, :k] for k in range(len(_EXTRAPOLATION) + 1)]
 
 
 def extrapolation_weights(times, t):
@@ -751,7 +753,7 @@ class UFKNNEstimator(Estimator):
         count = self._count
         times = None if stamp is None else self._times[:count]
         if times is None or not all(map(math.isfinite, times)):
-            weights = _EXTRAPOLATION[:count, :count]      # no stamps: evenly spaced
+            weights = _LEADING[count]                     # no stamps: evenly spaced
         else:
             weights = extrapolation_weights(times, stamp)
         count = len(weights)
