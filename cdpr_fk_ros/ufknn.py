@@ -205,8 +205,8 @@ class Network:
         """x_n = [(x - x_ref) / x_scale; 1], ndarray shape (n_in + 1,) (a new array)."""
         xn = np.empty(len(self.x_ref) + 1)
         inputs = xn[:-1]
-        np.subtract(x, self.x_ref, out=inputs)
-        np.divide(inputs, self.x_scale, out=inputs)
+        np.subtract(x, self.x_ref, inputs)          # out by position: cheaper
+        np.divide(inputs, self.x_scale, inputs)
         xn[-1] = 1.0
         return xn
 
@@ -450,6 +450,10 @@ class UFKNNEstimator(Estimator):
         self._solves = 0
         # The last solutions and targets, newest first, for the predictor.
         self._history = np.zeros((len(_EXTRAPOLATION), n_out + n_in))
+        # Views of it (the history moves in place): the newest sample's y and target, and
+        # the one before's target.
+        self._newest = self._history[0, :n_out], self._history[0, n_out:]
+        self._previous_target = self._history[1, n_out:]
         # Their stamps, s (NaN: none), as floats (a list: per message it moves by one).
         self._times = [0.0] * len(_EXTRAPOLATION)
         self._count = 0
@@ -765,8 +769,9 @@ class UFKNNEstimator(Estimator):
         n = len(y)
         # y_goal - y = (Y_c - y) - J^-1 (T - T_c); the output layer alone moves y there
         # exactly (y is linear in V), so no tangent kernel is needed for this step.
-        step = (past[:n] - y) - dgetrs(*self._factors, self.problem.measurement_change(
-            target, past[n:], past[:n], slack))[0]
+        goal = past[:n]
+        step = (goal - y) - dgetrs(*self._factors, self.problem.measurement_change(
+            target, past[n:], goal, slack))[0]
         self.net.shift_output(point.hidden, step)
         point.y = y + step
         point.iterations = 1
@@ -878,7 +883,7 @@ class UFKNNEstimator(Estimator):
         """Whether the target moved from the newest sample by more than JUMP_FACTOR times
         the largest step between the samples of the history (homogenized, so comparable
         across components; with stamps, per second, so that a gap is not a jump)."""
-        change = target - self._history[0, self.problem.n_unknowns:]
+        change = target - self._newest[1]
         change = point.change = math.sqrt(change.dot(change))
         if stamp is not None and stamp > self._times[0]:    # NaN: no stamp
             # A message stamped early (jitter) is allowed the last step's change.
@@ -900,7 +905,6 @@ class UFKNNEstimator(Estimator):
     def _converged(self, point, target, warm, refined, slack, stamp):
         """Report the y of ``point`` (an :class:`_Iterate`); remember ``refined`` (y less its
         last Newton step) for the predictor, at ``stamp`` (s, or None)."""
-        y = point.states.y
         if point.candidates is not None and self._factors is not None and \
                 self._solves % SCORE_EVERY == 0:
             self._score_candidates(point, target, refined, slack)
@@ -914,13 +918,14 @@ class UFKNNEstimator(Estimator):
             # _jumped has measured it when it ran in this solve.
             step = point.change
             if step is None:
-                step = target - self._history[1, len(y):]
+                step = target - self._previous_target
                 step = math.sqrt(step.dot(step))
             spacing = self._times[0] - self._times[1]
             self._rates.insert(0, step / spacing if spacing > 0.0 else step)
             del self._rates[len(self._history):]
-        self._history[0, :len(y)] = refined
-        self._history[0, len(y):] = target
+        newest_y, newest_target = self._newest
+        newest_y[:] = refined
+        newest_target[:] = target
         self._count = min(self._count + 1, len(self._history))
         return self._finish(point.states, point.iterations, 'converged', point.loss)
 
