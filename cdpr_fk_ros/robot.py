@@ -187,9 +187,9 @@ class Robot:
         """True when a cable leaves over a swivel pulley (:mod:`cdpr_fk_ros.pulley`)."""
         return bool(np.any(np.asarray(self.pulley_radius) > 0.0))
 
-    @property
+    @functools.cached_property
     def m(self) -> int:
-        """Number of cables."""
+        """Number of cables (kept once computed: read several times per message)."""
         return len(self.cable_names)
 
     def per_cable(self, value: ArrayLike) -> list[float]:
