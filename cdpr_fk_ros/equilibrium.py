@@ -259,7 +259,8 @@ def _hessian(rows: list[float], weights: list[float], pulls: list[tuple[float, .
     count = len(rows)
     values = np.frombuffer(struct.pack(f'{count + len(weights)}d', *rows, *weights))
     matrix = values[:count].reshape(-1, 6)
-    hess = (matrix.T * values[count:]) @ matrix
+    # ndarray.dot: the same BLAS product as @, with less of its dispatch.
+    hess = (matrix.T * values[count:]).dot(matrix)
     p00 = p01 = p02 = p10 = p11 = p12 = p20 = p21 = p22 = 0.0
     for cx, cy, cz, ax, ay, az in pulls if load is None else [load] + pulls:
         p00 += cx * ax
