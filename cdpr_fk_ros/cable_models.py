@@ -36,7 +36,7 @@ import numpy as np
 from .catenary import cable_span, inverse_kinematics, length_rate
 from .catenary_pulley import (pulley_catenary_span, pulley_constants,
                               pulley_inverse_kinematics)
-from .equilibrium import catenary_stiffness, elastic_stiffness, straight_stiffness
+from .equilibrium import catenary_stiffness, straight_stiffness
 from .kinematics import actuated_lengths, balanced_wrench, cable_vectors, weight_moment
 from .pulley import pulley_span
 from .rotation import rotate_points, rotation_matrix
@@ -159,7 +159,6 @@ class StraightCable:
         # Per cable, (swivel axis, pulley radius), or None for a fixed exit point.
         self._pulleys = list(zip(robot.pulley_axes.tolist(), robot.per_cable(
             robot.pulley_radius))) if robot.has_pulleys else [None] * robot.m
-        self._fixed_exits = not robot.has_pulleys
 
     def spans(self, arms: Sequence[Triple], vectors: Sequence[Triple], values: Sequence[float],
               goals: Sequence[float]) -> tuple[list[SpanState], list[float], list[Triple]]:
@@ -212,10 +211,7 @@ class StraightCable:
     def stiffness(self, states: Sequence[SpanState], lengths: FloatArray,
                   load: tuple[float, ...] | None) -> FloatArray:
         """:func:`cdpr_fk_ros.equilibrium.straight_stiffness`, tensions from the elastic law
-        at the measured lengths (:func:`~cdpr_fk_ros.equilibrium.elastic_stiffness` from
-        fixed exit points)."""
-        if self._fixed_exits:
-            return elastic_stiffness(states, lengths.tolist(), self._eas, load)
+        at the measured lengths."""
         cables = []
         for state, actuated, ea in zip(states, lengths.tolist(), self._eas):
             k = ea / actuated

@@ -195,52 +195,6 @@ def straight_stiffness(cables: Sequence[tuple[float, ...]],
     return _hessian(rows, weights, pulls, load)
 
 
-def elastic_stiffness(states: Sequence[tuple[float, ...]], lengths: Sequence[float],
-                      axial_stiffnesses: Sequence[float],
-                      load: tuple[float, ...] | None = None) -> FloatArray:
-    """:func:`straight_stiffness` of straight cables from fixed exit points, each with the
-    elastic law's tension at its measured length, t = max(k (l - l_hat), 0), k = E0 A0 /
-    l_hat: the same values, made in one loop from the residual's cable states (a
-    per-message path: no per-cable tuples in between).
-
-    Parameters
-    ----------
-    states : sequence of tuple
-        Per cable (R b_x, R b_y, R b_z, u_x, u_y, u_z, l), floats (m; the unit vector; m).
-    lengths : sequence of float
-        The measured lengths l_hat, m.
-    axial_stiffnesses : sequence of float
-        E0 A0 per cable, N.
-    load : tuple of 6 floats, optional
-        As :func:`straight_stiffness`'s.
-
-    Returns
-    -------
-    ndarray, shape (6, 6)
-        NaN where it has no value (a cable of no length).
-    """
-    rows: list[float] = []
-    weights: list[float] = []
-    pulls: list[tuple[float, ...]] = []
-    cables = zip(states, lengths, axial_stiffnesses)
-    for (ax, ay, az, ux, uy, uz, length), actuated, ea in cables:
-        k = ea / actuated
-        t = max(k * (length - actuated), 0.0)
-        try:
-            c = t / length
-        except ZeroDivisionError:
-            return np.full((6, 6), math.nan)
-        # The rows g = [u; R b x u] (weight a) and D = [I, -[R b]x] (weight c), as
-        # straight_stiffness and _d_rows make them.
-        rows += (ux, uy, uz, ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux,
-                 1.0, 0.0, 0.0, 0.0, az, -ay,
-                 0.0, 1.0, 0.0, -az, 0.0, ax,
-                 0.0, 0.0, 1.0, ay, -ax, 0.0)
-        weights += ((k if t > 0.0 else 0.0) - c, c, c, c)
-        pulls.append((t * ux, t * uy, t * uz, ax, ay, az))
-    return _hessian(rows, weights, pulls, load)
-
-
 def _d_rows(ax: float, ay: float, az: float) -> tuple[float, ...]:
     """The three rows of D = [I, -[R b]x] for the arm R b = (ax, ay, az), flat."""
     return (1.0, 0.0, 0.0, 0.0, az, -ay,
