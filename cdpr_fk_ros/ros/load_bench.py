@@ -196,10 +196,13 @@ def run_target(name: str, rate: float, duration: float, domain_id: int, params_f
         cpu = cpu_time(process.pid) - cpu_start
         achieved = count / (time.perf_counter() - start - 1.0)
     finally:
+        # The target first: Fast DDS 2.14 can deadlock destroying a participant while it
+        # processes a remote participant's departure (seen once, 2026-12-20: the driver
+        # spun for minutes in DomainParticipant::set_listener).
+        _stop(process)
         executor.shutdown(timeout_sec=5.0)
         node.destroy_node()
         context.try_shutdown()
-        _stop(process)
     latencies = np.array([received[s] - t for s, t in sent.items() if s in received])
     return {
         'target': name, 'sent': len(sent), 'answered': len(latencies),
