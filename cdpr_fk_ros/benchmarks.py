@@ -55,10 +55,11 @@ import re
 import shlex
 import subprocess
 import sys
+import tempfile
 
 import numpy as np
 
-from . import fusion_bench
+from . import calibrate_bench, fusion_bench
 from .methods import make_estimator
 from .path import default_tensions, ground_truth_path, spiral
 from .report import machine_description, run_methods, summarize, waypoint_errors
@@ -384,8 +385,6 @@ def fusion_section(args):
 
 def calibrate_section(args):
     """The calibration's speed: markdown lines of its section."""
-    import tempfile
-    from . import calibrate_bench
     counts = [int(count) for count in args.calibrate_rows.split(',')]
     print(f'calibrate, {counts} rows, {args.repeats} repetitions', flush=True)
     with tempfile.TemporaryDirectory(prefix='calibrate_speed_') as directory, \

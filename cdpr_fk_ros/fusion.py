@@ -83,7 +83,7 @@ if TYPE_CHECKING:
 
 #: Indices into an array.
 IndexArray: TypeAlias = npt.NDArray[np.intp]
-#: (soft, L^-1, their names) of an input covariance (:meth:`Fusion._weights`).
+#: (soft, L^-1, their names, free inputs) of an input covariance (:meth:`Fusion._weights`).
 Weights: TypeAlias = tuple[IndexArray, FloatArray, list[str], int]
 #: What :meth:`Fusion._descend` finds: (y, inputs, loss, dy/dx, A, rho, rows, steps, chi2,
 #: p).
