@@ -1145,6 +1145,13 @@ def _key_lines(indent, block, values):
             for i, row in enumerate(rows)]
 
 
+def _ending_note(result):
+    """The header's note on how the solve ended: '' when it converged."""
+    if result.stopped:
+        return '; stopped by --max-seconds'
+    return '' if result.ending == 'converged' else f'; not converged ({result.ending})'
+
+
 def write_robot_file(source, out, result, log):
     """Write the calibrated robot file: ``source``'s text with the estimated keys' values
     replaced (comments kept), a key it lacks added after its last ``robot.`` key, and a
@@ -1189,10 +1196,8 @@ def write_robot_file(source, out, result, log):
         lines[last + 1:last + 1] = [f'{indent}# Added by the calibration.'] + _key_lines(
             indent, block, values)
     stamp = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M:%S UTC')
-    ended = '; stopped by --max-seconds' if result.stopped else '' \
-        if result.ending == 'converged' else f'; not converged ({result.ending})'
     header = [f'# Calibrated by python -m cdpr_fk_ros.calibrate on {stamp} from {log} '
-              f'({result.rows} rows){ended}.',
+              f'({result.rows} rows){_ending_note(result)}.',
               f'# Whitened residual RMS {result.rms_before:.4g} before, '
               f'{result.rms_after:.4g} after. Standard deviations:']
     for block, sd in zip(result.blocks, result.sd):

@@ -349,12 +349,10 @@ class Fusion:
             This message's input covariance, when it is not the one given at construction
             (an inertial wrench adds its own to the wrench's).
         track : bool
-            Add this message's evidence to the fault tracker (False for a solve that is
-            done again).
+            Add this message's evidence to the fault tracker (False for a solve done again).
         free_inputs : int
-            How many soft inputs have a prior that holds no information (the wrench's
-            force when the accelerometer's rows fix it): the sensor rows fix them, and
-            chi^2 has that many degrees of freedom fewer than the sensor rows.
+            Soft inputs whose prior holds no information (the force the accelerometer's
+            rows fix): chi^2 has that many degrees of freedom fewer than the sensor rows.
 
         Returns
         -------
@@ -365,12 +363,11 @@ class Fusion:
         loss : float
             The cable equations' loss at (y, inputs).
         taut : ndarray of bool, shape (m,)
-            The active set of the estimate: the square solve's, or the last message's when
-            its estimate explains the readings better.
+            The estimate's active set: the square solve's, or the last message's (when its
+            estimate explains the readings better).
         """
         weights = self.weights if covariance is None and not free_inputs else self._weights(
-            np.asarray(self.covariance if covariance is None else covariance, dtype=float),
-            free_inputs)
+            self.covariance if covariance is None else np.asarray(covariance, float), free_inputs)
         found = self._descend(problem, slack_cables(taut), solution, x, x, readings,
                               loss_threshold, weights)
         carry, self._carry = self._carry, None
