@@ -97,10 +97,12 @@ def test_offsets_with_imu_and_loads(tmp_path, truth):
 
 
 def test_max_seconds_stops_with_the_best_so_far(tmp_path, truth, capsys):
+    # 0 s: the warm start has spent the budget, so the solve stops at its first evaluation
+    # whatever the machine's speed (the 36-row log converges in under 0.5 s).
     code, out, report = run(tmp_path, truth, {'robot.length_offsets': [0.0] * 4},
-                            'length_offsets', IMU_LOADS, ('--max-seconds', '0.5'))
+                            'length_offsets', IMU_LOADS, ('--max-seconds', '0'))
     assert code == 0
-    assert '--max-seconds 0.5 reached: the best estimate so far' in capsys.readouterr().err
+    assert '--max-seconds 0 reached: the best estimate so far' in capsys.readouterr().err
     data = json.loads(report.read_text())
     assert data['stopped_by_max_seconds']
     assert 'stopped by --max-seconds' in out.read_text()

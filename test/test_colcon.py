@@ -64,19 +64,23 @@ def test_colcon_build_installs_an_ament_python_package_whose_fk_node_answers(
             assert spin_until(executor, lambda: joints_pub.get_subscription_count() and
                               wrench_pub.get_subscription_count() and
                               node.count_publishers('pose'), timeout=30)
-            stamp = node.get_clock().now().to_msg()
             joints = JointState(name=list(robot.cable_names),
                                 position=[float(v) for v in path.lengths[0]])
-            joints.header.stamp = stamp
+            stamps = []
             for _ in range(3):
-                # Resend: the node may match its subscriptions a little after we do.
+                # Resend: the node may match its subscriptions a little after we do, and a
+                # JointState whose wrench was lost is rejected. A fresh stamp each time:
+                # the node rejects a repeated one.
+                stamp = node.get_clock().now().to_msg()
+                stamps.append(stamp)
+                joints.header.stamp = stamp
                 wrench_pub.publish(wrench_to_msg(path.wrenches[0], stamp, 'cdpr_base'))
                 joints_pub.publish(joints)
                 if spin_until(executor, lambda: poses, timeout=5):
                     break
             assert poses
         pose = msg_to_pose(poses[0])
-        assert poses[0].header.stamp == stamp
+        assert poses[0].header.stamp in stamps
         assert np.abs(pose - path.poses[0]).max() < 1e-6
     finally:
         process.terminate()
