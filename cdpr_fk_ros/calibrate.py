@@ -444,7 +444,8 @@ class Calibration:
         self.iterations = 0
         #: How the last solve ended: 'converged', or why not.
         self.ending = ''
-        self.best = (math.inf, None)
+        #: The lowest whitened cost evaluated with every row solved (its rows' y: self.y).
+        self.best = math.inf
         self.deadline = None
         self._last_progress = time.monotonic()
 
@@ -642,20 +643,20 @@ class Calibration:
         """Whitened residuals at z, ndarray (k,)."""
         state = self._state(z)
         values = np.concatenate([self._row_values(state, r) for r in range(self.n)])
-        self._track(z, values)
+        self._track(values)
         return values
 
-    def _track(self, z, values):
+    def _track(self, values):
         self.evaluations += 1
         cost = 0.5 * float(values @ values)
-        if cost < self.best[0] and self._cache[1]['failed'] == 0:
-            self.best = (cost, z.copy())
+        if cost < self.best and self._cache[1]['failed'] == 0:
+            self.best = cost
             self.y = self._cache[1]['y'].copy()
         now = time.monotonic()
         if self.progress is not None and now - self._last_progress > 5.0:
             self._last_progress = now
             self.progress(f'evaluation {self.evaluations}: cost {cost:.6g}, best '
-                          f'{self.best[0]:.6g}')
+                          f'{self.best:.6g}')
         if self.deadline is not None and now > self.deadline:
             raise _Timeout()
 

@@ -123,6 +123,11 @@ def _cross(a: Iterable[float], b: Iterable[float]) -> FloatArray:
     return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
+def _centripetal_jacobian(omega: FloatArray, r: FloatArray) -> FloatArray:
+    """d/d omega of omega x (omega x r): (omega . r) I + omega r^T - 2 r omega^T, (3, 3)."""
+    return (omega @ r) * np.eye(3) + np.outer(omega, r) - 2.0 * np.outer(r, omega)
+
+
 def _cross_matrix(v: Vector) -> FloatArray:
     """[v]x, shape (3, 3): [v]x u = v x u."""
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
@@ -204,9 +209,7 @@ def _inertial_covariance(robot: Robot, sensors: Sensors, rotation: FloatArray,
                'alpha': -mass * _cross_matrix(r) @ to_base}
     d_moment: dict[str, Any] = {}
     if with_omega:
-        # d/d omega of omega x (omega x r) = (omega . r) I + omega r^T - 2 r omega^T.
-        d_force['omega'] = mass * ((omega @ r) * np.eye(3) + np.outer(omega, r)
-                                   - 2.0 * np.outer(r, omega)) @ to_base
+        d_force['omega'] = mass * _centripetal_jacobian(omega, r) @ to_base
     if sensors.platform_inertia is not None:
         inertia_b = body_inertia(rotation, sensors.platform_inertia)
         d_moment['alpha'] = -inertia_b @ to_base
@@ -327,9 +330,7 @@ def specific_force_prediction(robot: Robot, sensors: Sensors, turns: FloatArray,
         omega = sensors.imu_rotation @ np.asarray(angular_velocity, dtype=float)
         r = sensors.imu_position - robot.center_of_mass
         force = force + m_t @ _cross(omega, _cross(omega, r))
-        # d/d omega of omega x (omega x r) = (omega . r) I + omega r^T - 2 r omega^T.
-        d_omega = m_t @ ((omega @ r) * np.eye(3) + np.outer(omega, r)
-                         - 2.0 * np.outer(r, omega)) @ sensors.imu_rotation
+        d_omega = m_t @ _centripetal_jacobian(omega, r) @ sensors.imu_rotation
         covariance = covariance + sensors.angular_velocity_stddev ** 2 * d_omega @ d_omega.T
     d_angles = np.column_stack([-m_t @ (turn.T @ v) for turn in turns[1:]])
     return ForcePrediction(force, d_angles, -m_t @ rotation.T / robot.platform_mass,
