@@ -97,7 +97,8 @@ BAD_STAMPS_SHARE = 0.2
 #: Columns of the load table: key -> (label, scale to the unit shown).
 LOAD_MEASURES = {'share': ('share %', 100.0), 'p50': ('p50 ms', 1e3),
                  'p99': ('p99 ms', 1e3), 'cpu_per_message': ('CPU ms/msg', 1e3),
-                 'rate': ('driver sent, Hz', 1.0)}
+                 'rate': ('driver sent, Hz', 1.0),
+                 'driver_cpu_per_message': ('driver CPU ms/msg', 1e3)}
 
 
 def spread(values, form='.3g'):
@@ -162,7 +163,10 @@ def load_section(args):
              'runs). Share: stamps answered with a pose; p50 and p99: latency publish -> '
              'pose received; CPU: the target process\'s user + system time per message '
              'sent; driver sent: the rate the driver achieved (below the nominal one, the '
-             'machine was too busy for the run to mean much). "Within" counts the '
+             'machine was too busy for the run to mean much); driver CPU: the driver\'s own, '
+             'per message (it serializes every message before the run and takes the poses '
+             'with a wait set, not an executor, to leave the target the machine). "Within" '
+             'counts the '
              'repetitions that meet the threshold, fk_node against the echo of the same '
              'repetition.' + (
                  f' With the sensors, `fk_node` runs a third time, fed '
@@ -250,7 +254,7 @@ def _load_rows(title, runs, thresholds, target='fk_node', cpu_factor=2.5):
         fk = [r[target][key] * scale for r in runs]
         if key == 'share':
             relative = spread(np.subtract(fk, echo), '+.2f') + ' points'
-        elif key == 'rate':
+        elif key in ('rate', 'driver_cpu_per_message'):
             relative = ''
         else:
             relative = spread(np.divide(fk, echo)) + ' x'

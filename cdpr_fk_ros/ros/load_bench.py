@@ -9,21 +9,23 @@ Each target runs in its own process (``python -m``, default parameters plus the 
 robot file) on a ROS domain id of its own; this process publishes ``wrench`` and
 ``joint_states`` (rclpy's sensor-data QoS) along a spiral at ``rate`` Hz, each stamped with
 its sample time (start + i / rate, as ``winch_sim`` stamps), and records when each stamp's
-pose comes back (``pose``, or ``lm/pose``). Reported: share of messages
-answered, latency publish -> pose received (p50, p99, max, of the answered ones), the
-target process's CPU time (user + system, from /proc) per message sent, and for the memory
-run the node's resident memory after warm-up and at the end. The overload run feeds fk_node
-at ``overload`` times ``rate``: it must answer fresh data, not a growing backlog.
+pose comes back (``pose``, or ``lm/pose``). Reported: share of messages answered, latency
+publish -> pose received (p50, p99, max, of the answered ones), the target process's CPU
+time (user + system, from /proc) per message sent, the driver's own CPU time per message
+(it shares the machine with the target: every message is serialized before the run starts,
+and the poses are taken with a wait set, not an executor), and for the memory run the
+node's resident memory after warm-up and at the end. The overload run feeds fk_node at
+``overload`` times ``rate``: it must answer fresh data, not a growing backlog.
 ``--bad-stamps`` adds the overload run again with stamps that advance by ``STEP`` s per
 message (default 1e-6: a driver that stamps with a counter, or a clock of coarse
-resolution), labelled ``fk_node/bad``: the node must tell the backlog by its wait. ``--sensors``
-publishes the optional sensors too, each message at its JointState's stamp: ``imu`` (the
-true orientation, its covariance unknown, no rate or acceleration) and ``loads`` (every
-cable's true exit tension on ``cable_loads``), for the estimators (labelled ``fk_node+imu``
-and so on); the echo node does not subscribe to them. Not a
-test: timings are noisy, so compare the rows of one run. The default robot file is the
-installed package's (``share/cdpr_fk_ros/config`` under a prefix of ``AMENT_PREFIX_PATH``),
-or the source tree's.
+resolution), labelled ``fk_node/bad``: the node must tell the backlog by its wait.
+``--sensors`` publishes the optional sensors too, each message at its JointState's stamp:
+``imu`` (the true orientation, its covariance unknown, no rate or acceleration) and
+``loads`` (every cable's true exit tension on ``cable_loads``), for the estimators
+(labelled ``fk_node+imu`` and so on); the echo node does not subscribe to them. Not a test:
+timings are noisy, so compare the rows of one run. The default robot file is the installed
+package's (``share/cdpr_fk_ros/config`` under a prefix of ``AMENT_PREFIX_PATH``), or the
+source tree's.
 """
 
 from __future__ import annotations
@@ -42,9 +44,10 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped, WrenchStamped
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
+from rclpy.serialization import serialize_message
 from rclpy.time import Time
 from sensor_msgs.msg import Imu, JointState
 
@@ -52,7 +55,7 @@ from ..rotation import rotation_matrix
 from ..trajectory import default_tensions, GroundTruthPath, ground_truth_path, spiral
 from ..robot import load_robot_file, Robot
 from ..rotation import matrix_quaternion
-from .conversions import stamp_ns, wrench_to_msg
+from .conversions import read_serialized_stamp, stamp_ns, wrench_to_msg
 from .runner import config_file
 
 TARGETS = {
@@ -86,9 +89,9 @@ SENSORS = ('imu', 'loads')
 
 
 def _publisher(node: Node, robot: Robot, path: GroundTruthPath, sensors: Collection[str]
-               ) -> Callable[[int, Any], None]:
-    """``publish(i, stamp)``: waypoint i's wrench, optional sensors and JointState (last),
-    all stamped ``stamp``, from ``node``."""
+               ) -> Callable[[int, Any], list[tuple[Any, bytes]]]:
+    """``messages(i, stamp)``: waypoint i's wrench, optional sensors and JointState (last),
+    all stamped ``stamp``, as (publisher, serialized message) pairs in publishing order."""
     joints_pub = node.create_publisher(JointState, 'joint_states', qos_profile_sensor_data)
     wrench_pub = node.create_publisher(WrenchStamped, 'wrench', qos_profile_sensor_data)
     names = list(robot.cable_names)
@@ -101,54 +104,98 @@ def _publisher(node: Node, robot: Robot, path: GroundTruthPath, sensors: Collect
     imu_msg.linear_acceleration_covariance[0] = -1.0
     loads_msg = JointState(name=names)
 
-    def publish(i: int, stamp: Any) -> None:
-        wrench_pub.publish(wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))
+    def messages(i: int, stamp: Any) -> list[tuple[Any, bytes]]:
+        out = [(wrench_pub, wrench_to_msg(path.wrenches[i], stamp, 'cdpr_base'))]
         if imu_pub is not None:
             o = imu_msg.orientation
             o.x, o.y, o.z, o.w = matrix_quaternion(rotation_matrix(*path.poses[i][3:])).tolist()
             imu_msg.header.stamp = stamp
-            imu_pub.publish(imu_msg)
+            out.append((imu_pub, imu_msg))
         if loads_pub is not None:
             loads_msg.effort = [float(v) for v in path.exit_tensions[i]]
             loads_msg.header.stamp = stamp
-            loads_pub.publish(loads_msg)
+            out.append((loads_pub, loads_msg))
         msg = JointState(name=names, position=[float(v) for v in path.lengths[i]])
         msg.header.stamp = stamp
-        joints_pub.publish(msg)
-    return publish
+        out.append((joints_pub, msg))
+        return [(pub, serialize_message(m)) for pub, m in out]
+    return messages
 
 
-def _feed(publish: Callable[[int, Any], None], origin: int, rate: float, count: int,
-          stamp_step: float | None) -> dict[int, float]:
-    """Publish waypoints 0..count-1 at ``rate`` Hz from now; return stamp ns -> the
+def _publish(messages: list[tuple[Any, bytes]]) -> None:
+    for pub, data in messages:
+        pub.publish(data)
+
+
+def _prepare(messages: Callable[[int, Any], list[tuple[Any, bytes]]], origin: int,
+             rate: float, count: int, stamp_step: float | None
+             ) -> list[tuple[int, list[tuple[Any, bytes]]]]:
+    """Waypoints 0..count-1, each stamped ``origin`` + i / ``rate`` (or ``stamp_step`` s
+    apart) and serialized: (stamp ns, [(publisher, bytes), ...]).
+
+    They are all built before the first is sent: the driver shares the machine with the
+    target, and what it spends while sending is taken from the target (building and
+    serializing each in the loop cost the driver about 0.1 ms a waypoint).
+    """
+    # Stamped with its sample time, as winch_sim does: the waypoints are evenly spaced,
+    # and a stamp that said when this process got round to publishing would tell the
+    # estimator's predictor of gaps the data do not have.
+    step = 1e9 / rate if stamp_step is None else stamp_step * 1e9
+    prepared = []
+    for i in range(count):
+        stamp = Time(nanoseconds=origin + round(i * step)).to_msg()
+        prepared.append((stamp_ns(stamp), messages(i, stamp)))
+    return prepared
+
+
+def _feed(prepared: list[tuple[int, list[tuple[Any, bytes]]]], rate: float
+          ) -> dict[int, float]:
+    """Publish the prepared waypoints at ``rate`` Hz from now; return stamp ns -> the
     perf_counter time each was sent."""
     sent: dict[int, float] = {}
     period = 1.0 / rate
     start = time.perf_counter()
-    for i in range(count):
+    for i, (stamp, batch) in enumerate(prepared):
         target_time = start + i * period
         while True:
             left = target_time - time.perf_counter()
             if left <= 0:
                 break
             time.sleep(left if left > 2e-4 else 0)
-        # Stamped with its sample time, as winch_sim does: the waypoints are evenly
-        # spaced, and a stamp that said when this process got round to publishing
-        # would tell the estimator's predictor of gaps the data do not have.
-        step = 1e9 / rate if stamp_step is None else stamp_step * 1e9
-        stamp = Time(nanoseconds=origin + round(i * step)).to_msg()
-        sent[stamp_ns(stamp)] = time.perf_counter()
-        publish(i, stamp)
+        sent[stamp] = time.perf_counter()
+        _publish(batch)
     return sent
 
 
-def _wait_for_answer(name: str, publish: Callable[[int, Any], None], node: Node,
+def _receive(subscription: Any, context: Context, received: dict[int, float],
+             stop: threading.Event) -> None:
+    """Until ``stop``: take every pose that comes on ``subscription`` (raw) as soon as it
+    is there, and record when (``received``: stamp ns -> perf_counter time).
+
+    A wait set of the one subscription, not an executor: rclpy's stock executor rebuilds
+    its wait set and runs its Python machinery for every message, which cost the driver
+    about 0.3 ms of CPU a pose on these machines, taken from the target it measures (the
+    events executor, spinning in a thread of its own, deadlocked with the publishing
+    thread: Jazzy's, 2026-12-20).
+    """
+    wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context.handle)
+    handle = subscription.handle
+    while not stop.is_set():
+        wait_set.clear_entities()
+        wait_set.add_subscription(handle)
+        wait_set.wait(100_000_000)           # ns: stop is looked at ten times a second
+        while (taken := handle.take_message(PoseStamped, True)) is not None:
+            received[read_serialized_stamp(taken[0], PoseStamped)] = time.perf_counter()
+
+
+def _wait_for_answer(name: str, messages: Callable[[int, Any], list[tuple[Any, bytes]]],
+                     node: Node,
                      received: Mapping[int, float]) -> None:
     """Publish waypoint 0 every 50 ms, stamped now, until the target answers (60 s at most);
     then half a second more."""
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not received:
-        publish(0, node.get_clock().now().to_msg())
+        _publish(messages(0, node.get_clock().now().to_msg()))
         time.sleep(0.05)
     if not received:
         raise RuntimeError(f'{name} never answered')
@@ -176,31 +223,33 @@ def run_target(name: str, rate: float, duration: float, domain_id: int, params_f
     node = Node('load_driver', context=context)
     received: dict[int, float] = {}
 
-    def on_pose(msg: PoseStamped) -> None:
-        received.__setitem__(stamp_ns(msg.header.stamp), time.perf_counter())
-    node.create_subscription(PoseStamped, topic, on_pose, 1000)
-    publish = _publisher(node, robot, path, sensors)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    spinner = threading.Thread(target=executor.spin, daemon=True)
-    spinner.start()
+    poses = node.create_subscription(PoseStamped, topic, lambda _: None, 1000, raw=True)
+    messages = _publisher(node, robot, path, sensors)
+    stop = threading.Event()
+    receiver = threading.Thread(target=_receive, args=(poses, context, received, stop),
+                                daemon=True)
+    receiver.start()
     try:
-        _wait_for_answer(name, publish, node, received)
+        _wait_for_answer(name, messages, node, received)
         memory_start = resident_memory(process.pid)
-        cpu_start = cpu_time(process.pid)
         received.clear()
+        origin = node.get_clock().now().nanoseconds
+        prepared = _prepare(messages, origin, rate, count, stamp_step)
+        cpu_start, driver_start = cpu_time(process.pid), time.process_time()
         start = time.perf_counter()
-        sent = _feed(publish, node.get_clock().now().nanoseconds, rate, count, stamp_step)
+        sent = _feed(prepared, rate)
         time.sleep(1.0)
         memory_end = resident_memory(process.pid)
         cpu = cpu_time(process.pid) - cpu_start
+        driver_cpu = time.process_time() - driver_start
         achieved = count / (time.perf_counter() - start - 1.0)
     finally:
         # The target first: Fast DDS 2.14 can deadlock destroying a participant while it
         # processes a remote participant's departure (seen once, 2026-12-20: the driver
         # spun for minutes in DomainParticipant::set_listener).
         _stop(process)
-        executor.shutdown(timeout_sec=5.0)
+        stop.set()
+        receiver.join(timeout=5.0)
         node.destroy_node()
         context.try_shutdown()
     latencies = np.array([received[s] - t for s, t in sent.items() if s in received])
@@ -212,6 +261,7 @@ def run_target(name: str, rate: float, duration: float, domain_id: int, params_f
         'max': latencies.max() if len(latencies) else np.nan,
         'memory_start': memory_start, 'memory_end': memory_end,
         'cpu_per_message': cpu / len(sent), 'latencies': latencies,
+        'driver_cpu_per_message': driver_cpu / len(sent),
     }
 
 
@@ -256,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
         runs.append(('fk_node', args.rate, args.memory_duration, None))
     header = (f'{"target":>18} {"Hz":>6} {"s":>5} {"sent":>7} {"answered":>9} {"share %":>8} '
               f'{"p50 ms":>7} {"p99 ms":>7} {"max ms":>7} {"CPU ms/msg":>10} '
-              f'{"RSS start MB":>12} {"RSS end MB":>10} {"growth %":>8}')
+              f'{"RSS start MB":>12} {"RSS end MB":>10} {"growth %":>8} {"driver CPU":>10}')
     lines = []
     for k, (target, rate, duration, stamp_step) in enumerate(runs):
         print(f'running {target} for {duration:g} s at {rate:g} Hz...', flush=True)
@@ -269,7 +319,8 @@ def main(argv: list[str] | None = None) -> int:
                      f'{row["answered"]:9d} {100 * row["share"]:8.3f} {row["p50"] * 1e3:7.3f} '
                      f'{row["p99"] * 1e3:7.3f} {row["max"] * 1e3:7.2f} '
                      f'{row["cpu_per_message"] * 1e3:10.3f} {row["memory_start"] / 1e6:12.1f} '
-                     f'{row["memory_end"] / 1e6:10.1f} {growth:8.2f}')
+                     f'{row["memory_end"] / 1e6:10.1f} {growth:8.2f} '
+                     f'{row["driver_cpu_per_message"] * 1e3:10.3f}')
         print(lines[-1], flush=True)          # each row as soon as it is measured
     print('\n' + header + '\n' + '\n'.join(lines), flush=True)
     return 0
