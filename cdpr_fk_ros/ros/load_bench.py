@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable, Collection, Mapping
+import math
 import os
 import signal
 import subprocess
@@ -222,7 +223,6 @@ def run_target(name: str, rate: float, duration: float, domain_id: int, params_f
     rclpy.init(context=context, domain_id=domain_id)
     node = Node('load_driver', context=context)
     received: dict[int, float] = {}
-
     poses = node.create_subscription(PoseStamped, topic, lambda _: None, 1000, raw=True)
     messages = _publisher(node, robot, path, sensors)
     stop = threading.Event()
@@ -253,16 +253,19 @@ def run_target(name: str, rate: float, duration: float, domain_id: int, params_f
         node.destroy_node()
         context.try_shutdown()
     latencies = np.array([received[s] - t for s, t in sent.items() if s in received])
-    return {
-        'target': name, 'sent': len(sent), 'answered': len(latencies),
-        'share': len(latencies) / len(sent), 'rate': achieved,
-        'p50': np.percentile(latencies, 50) if len(latencies) else np.nan,
-        'p99': np.percentile(latencies, 99) if len(latencies) else np.nan,
-        'max': latencies.max() if len(latencies) else np.nan,
-        'memory_start': memory_start, 'memory_end': memory_end,
-        'cpu_per_message': cpu / len(sent), 'latencies': latencies,
-        'driver_cpu_per_message': driver_cpu / len(sent),
-    }
+    return {'target': name, 'sent': len(sent), 'answered': len(latencies),
+            'share': len(latencies) / len(sent), 'rate': achieved,
+            **_percentiles(latencies), 'memory_start': memory_start,
+            'memory_end': memory_end, 'cpu_per_message': cpu / len(sent),
+            'latencies': latencies, 'driver_cpu_per_message': driver_cpu / len(sent)}
+
+
+def _percentiles(latencies: Any) -> dict[str, float]:
+    """p50, p99 and max of the latencies (s), NaN when none."""
+    if not len(latencies):
+        return {'p50': math.nan, 'p99': math.nan, 'max': math.nan}
+    return {'p50': float(np.percentile(latencies, 50)),
+            'p99': float(np.percentile(latencies, 99)), 'max': float(latencies.max())}
 
 
 def _stop(process: subprocess.Popen[bytes]) -> None:
