@@ -6,7 +6,8 @@
         config/large_frame_catenary.yaml config/paper_robot_pulleys.yaml
         config/paper_robot_catenary_pulleys.yaml] [--overload 3] [--overload-duration 10]
         [--bad-stamps 1e-6] [--load-sensors imu loads]
-        [--speed-waypoints 1000] [--sag-waypoints 1000] [--paper-waypoints 50]
+        [--speed-waypoints 1000] [--speed-robots config/paper_robot.yaml random:105]
+        [--sag-waypoints 1000] [--paper-waypoints 50]
         [--sag-params config/paper_robot_catenary.yaml] [--fusion-robots 3]
         [--calibrate-rows 500,1000,2000] [--note TEXT]
         [--out docs/benchmarks.md]
@@ -24,8 +25,9 @@ repetition, so that a ratio is never taken across runs:
   nominal repetition also feeds ``fk_node`` those optional sensors (an IMU's orientation,
   load cells) with every JointState, checked with CPU at most
   :data:`SENSOR_CPU_FACTOR` x the echo node's.
-- ``speed``: ``ufknn`` against ``lm`` (the baseline), interleaved waypoint by waypoint on
-  the paper's robot along a dense reference spiral, warm-started.
+- ``speed``: ``ufknn`` against ``lm`` (the baseline), interleaved waypoint by waypoint along
+  a dense reference spiral, warm-started, on each of ``--speed-robots`` (the paper's robot
+  and ``random:105``, a robot that no file and no test holds).
 - ``sag``: the catenary model against its straight twin (the baseline), interleaved, for
   ``ufknn`` and ``lm`` (:func:`cdpr_fk_ros.sag_bench.compare`).
 - ``paper``: the report's summary rows (accuracy, iterations, times) for ``lm``, ``ufknn``
@@ -63,7 +65,7 @@ from . import calibrate_bench, fusion_bench
 from .methods import make_estimator
 from .path import default_tensions, ground_truth_path, spiral
 from .report import machine_description, run_methods, summarize, waypoint_errors
-from .robot import load_robot_file
+from .robot import load_robot_file, robot_from_parameters
 from .sag_bench import compare
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -94,6 +96,10 @@ SENSOR_CPU_FACTOR = 3.0
 #: its p99 latency at most this (s), with at least this share answered.
 BAD_STAMPS_P99 = 0.05
 BAD_STAMPS_SHARE = 0.2
+#: The speed benchmark's methods, the baseline first, and its default robots: the paper's
+#: and a random one that no file and no test holds.
+SPEED_METHODS = ('lm', 'ufknn')
+SPEED_ROBOTS = ('config/paper_robot.yaml', 'random:105')
 #: Columns of the load table: key -> (label, scale to the unit shown).
 LOAD_MEASURES = {'share': ('share %', 100.0), 'p50': ('p50 ms', 1e3),
                  'p99': ('p99 ms', 1e3), 'cpu_per_message': ('CPU ms/msg', 1e3),
@@ -269,18 +275,27 @@ def _load_rows(title, runs, thresholds, target='fk_node', cpu_factor=2.5):
     return rows
 
 
-def speed_section(args):
-    """ufknn against lm, interleaved: markdown lines of its section."""
-    params_file = 'config/paper_robot.yaml'
-    robot, params = load_robot_file(params_file)
-    path = ground_truth_path(robot, spiral(waypoints=args.speed_waypoints),
-                             default_tensions(robot))
-    methods = ('lm', 'ufknn')
+def speed_robot(name):
+    """(label, Robot, parameters) of a ``--speed-robots`` entry: a robot file, or
+    ``random:SEED``, the fusion bench's random 4-cable robot of that seed (no file and no
+    test holds it)."""
+    if name.startswith(calibrate_bench.RANDOM_PREFIX):
+        params = fusion_bench.bench_robot_parameters(
+            4, int(name[len(calibrate_bench.RANDOM_PREFIX):]))
+        return name, robot_from_parameters(params), params
+    robot, params = load_robot_file(name)
+    return os.path.basename(name), robot, params
+
+
+def _speed_runs(robot, params, path, repeats):
+    """Per repetition, per method: median warm solve and iterations, converged count and
+    the largest errors against ``path``, both methods interleaved waypoint by waypoint."""
     runs = []
-    for repeat in range(args.repeats):
+    for repeat in range(repeats):
         print(f'speed, repetition {repeat + 1}', flush=True)
-        estimators = {method: make_estimator(method, robot, params) for method in methods}
-        results = {method: [] for method in methods}
+        estimators = {method: make_estimator(method, robot, params)
+                      for method in SPEED_METHODS}
+        results = {method: [] for method in SPEED_METHODS}
         for i in range(len(path)):
             for method, estimator in estimators.items():
                 results[method].append(estimator.solve(path.lengths[i], path.wrenches[i]))
@@ -297,23 +312,37 @@ def speed_section(args):
                                for i, r in enumerate(solved)),
             }
         runs.append(run)
-    lines = [f'`{os.path.basename(params_file)}`, the reference spiral with '
+    return runs
+
+
+def speed_section(args):
+    """ufknn against lm, interleaved, on each of ``--speed-robots``: markdown lines of its
+    section."""
+    lines = [f'Each robot of `--speed-robots` along the reference spiral with '
              f'{args.speed_waypoints} waypoints (the paper\'s tensions), both methods in one '
              'process, interleaved waypoint by waypoint and warm-started; the first '
              '(cold) solve is left out of the median. Errors are the largest against the '
-             'ground truth over the path and the repetitions.', '',
-             '| method | converged | median iterations | median solve ms | / lm '
-             '| max position error m | max tension error N |',
-             '|---|---|---|---|---|---|---|']
-    for method in methods:
-        rows = [run[method] for run in runs]
-        ratio = spread([run[method]['median'] / run['lm']['median'] for run in runs])
-        lines.append(
-            f'| {method}{" (baseline)" if method == "lm" else ""} | '
-            f'{min(r["converged"] for r in rows)}/{len(path)} | '
-            f'{spread([r["iterations"] for r in rows])} | '
-            f'{spread([r["median"] * 1e3 for r in rows])} | {ratio} | '
-            f'{max(r["position"] for r in rows):.3g} | {max(r["tension"] for r in rows):.3g} |')
+             'ground truth over the path and the repetitions. `random:SEED` is the fusion '
+             'bench\'s random 4-cable robot of that seed, which no file and no test holds.',
+             '', '| robot | method | converged | median iterations | median solve ms '
+             '| / lm | max position error m | max tension error N |',
+             '|---|---|---|---|---|---|---|---|']
+    for name in args.speed_robots:
+        label, robot, params = speed_robot(name)
+        path = ground_truth_path(robot, spiral(waypoints=args.speed_waypoints),
+                                 default_tensions(robot))
+        runs = _speed_runs(robot, params, path, args.repeats)
+        for method in SPEED_METHODS:
+            rows = [run[method] for run in runs]
+            ratio = spread([run[method]['median'] / run['lm']['median'] for run in runs])
+            lines.append(
+                f'| {label if method == SPEED_METHODS[0] else ""} | '
+                f'{method}{" (baseline)" if method == "lm" else ""} | '
+                f'{min(r["converged"] for r in rows)}/{len(path)} | '
+                f'{spread([r["iterations"] for r in rows])} | '
+                f'{spread([r["median"] * 1e3 for r in rows])} | {ratio} | '
+                f'{max(r["position"] for r in rows):.3g} | '
+                f'{max(r["tension"] for r in rows):.3g} |')
     return lines
 
 
@@ -496,6 +525,8 @@ def main(argv=None):
                             '(a driver stamping with a counter), on the first robot; 0: not')
     group = parser.add_argument_group('speed, sag and paper')
     group.add_argument('--speed-waypoints', type=int, default=1000)
+    group.add_argument('--speed-robots', nargs='+', default=list(SPEED_ROBOTS),
+                       help='robot files or random:SEED, one block of the speed table each')
     group.add_argument('--sag-waypoints', type=int, default=1000)
     group.add_argument('--paper-waypoints', type=int, default=50)
     group.add_argument('--sag-params', default='config/paper_robot_catenary.yaml',
