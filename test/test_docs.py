@@ -115,13 +115,20 @@ def test_the_benchmarks_script_writes_its_sections_and_keeps_the_others(tmp_path
                             '--out', str(out)]) == 0
     sections = benchmarks.existing_sections(out.read_text())
     assert sections['load'] == kept
-    speed = sections['speed'].splitlines()
-    rows = {line.split('|')[1].strip(): line.split('|') for line in speed
-            if line.startswith('| lm') or line.startswith('| ufknn')}
-    assert set(rows) == {'lm (baseline)', 'ufknn'}
-    assert rows['lm (baseline)'][5].strip() == '1'          # the baseline against itself
-    assert rows['ufknn'][2].strip() == '12/12'              # every waypoint converged
-    assert float(rows['ufknn'][6]) < 1e-6                   # position error, m
+    # One block per robot (the paper's and random:105 by default): robot, method, ...
+    robot = None
+    rows = {}
+    for line in sections['speed'].splitlines():
+        cells = [cell.strip() for cell in line.split('|')[1:-1]]
+        if len(cells) == 8 and cells[1] in ('lm (baseline)', 'ufknn'):
+            robot = cells[0] or robot
+            rows[robot, cells[1]] = cells
+    assert set(rows) == {(robot, method) for robot in ('paper_robot.yaml', 'random:105')
+                         for method in ('lm (baseline)', 'ufknn')}
+    for robot in ('paper_robot.yaml', 'random:105'):
+        assert rows[robot, 'lm (baseline)'][5] == '1'       # the baseline against itself
+        assert rows[robot, 'ufknn'][2] == '12/12'           # every waypoint converged
+        assert float(rows[robot, 'ufknn'][6]) < 1e-6        # position error, m
     sag = [line for line in sections['sag'].splitlines() if line.startswith(('| ufknn',
                                                                             '| lm'))]
     assert len(sag) == 2
