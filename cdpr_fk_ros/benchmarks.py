@@ -287,12 +287,12 @@ def speed_robot(name):
     return os.path.basename(name), robot, params
 
 
-def _speed_runs(robot, params, path, repeats):
+def _speed_runs(label, robot, params, path, repeats):
     """Per repetition, per method: median warm solve and iterations, converged count and
     the largest errors against ``path``, both methods interleaved waypoint by waypoint."""
     runs = []
     for repeat in range(repeats):
-        print(f'speed, repetition {repeat + 1}', flush=True)
+        print(f'speed, {label}, repetition {repeat + 1}', flush=True)
         estimators = {method: make_estimator(method, robot, params)
                       for method in SPEED_METHODS}
         results = {method: [] for method in SPEED_METHODS}
@@ -331,7 +331,7 @@ def speed_section(args):
         label, robot, params = speed_robot(name)
         path = ground_truth_path(robot, spiral(waypoints=args.speed_waypoints),
                                  default_tensions(robot))
-        runs = _speed_runs(robot, params, path, args.repeats)
+        runs = _speed_runs(label, robot, params, path, args.repeats)
         for method in SPEED_METHODS:
             rows = [run[method] for run in runs]
             ratio = spread([run[method]['median'] / run['lm']['median'] for run in runs])
