@@ -175,7 +175,7 @@ def _receive(subscription: Any, context: Context, received: dict[int, float],
 
     A wait set of the one subscription, not an executor: rclpy's stock executor rebuilds
     its wait set and runs its Python machinery for every message, which cost the driver
-    about 0.3 ms of CPU a pose on these machines, taken from the target it measures (the
+    about 0.4 ms of CPU a pose on these machines, taken from the target it measures (the
     events executor, spinning in a thread of its own, deadlocked with the publishing
     thread: Jazzy's, 2026-12-20).
     """
