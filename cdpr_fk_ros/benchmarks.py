@@ -116,8 +116,10 @@ def spread(values, form='.3g'):
     return f'{mid:{form}} ({low:{form}} to {high:{form}})'
 
 
-def provenance(argv, note=''):
-    """Markdown lines: date, commit, machine and load, command."""
+def provenance(argv, note='', out=None):
+    """Markdown lines: date, commit, machine and load, command. Changes to ``out`` (the
+    file being written, which an earlier section of the same run has just changed) do not
+    count as uncommitted changes."""
     def git(*args):
         try:
             done = subprocess.run(['git', *args], cwd=ROOT, capture_output=True, text=True,
@@ -127,7 +129,11 @@ def provenance(argv, note=''):
         return done.stdout.strip() if done.returncode == 0 else ''
 
     commit = git('rev-parse', '--short=12', 'HEAD') or 'unknown (not a git checkout)'
-    if git('status', '--porcelain', '--untracked-files=no'):
+    written = None if out is None else pathlib.Path(out).resolve()
+    # A path outside the checkout would make git refuse the whole pathspec.
+    exclude = [f':(exclude){written}'] if written is not None and \
+        written.is_relative_to(ROOT.resolve()) else []
+    if git('status', '--porcelain', '--untracked-files=no', '--', '.', *exclude):
         commit += ' with uncommitted changes'
     load = ', '.join(f'{v:.2f}' for v in os.getloadavg())
     date = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
@@ -544,7 +550,7 @@ def main(argv=None):
     sections = existing_sections(out.read_text(encoding='utf-8')) if out.exists() else {}
     for name in args.only:
         title, function = BENCHMARKS[name]
-        head = provenance(argv, args.note)
+        head = provenance(argv, args.note, out)
         body = function(args)
         sections[name] = '\n'.join([_marker(name), f'## {title}', '', *head, '', *body,
                                     _marker(name, True)])
