@@ -164,6 +164,18 @@ def test_serialized_joint_states_of_another_layout_are_read_by_name_with_the_sam
         assert str(serialized.value) == str(direct.value)
 
 
+def test_a_stamp_read_from_the_bytes_is_the_message_s_stamp():
+    rng = np.random.default_rng(3)
+    for frame_id in ('', 'cdpr_base'):
+        for _ in range(20):
+            stamp = Time(sec=int(rng.integers(-2 ** 31, 2 ** 31)),
+                         nanosec=int(rng.integers(0, 10 ** 9)))
+            msg = conversions.pose_to_msg(rng.uniform(-1, 1, 6), stamp, frame_id)
+            data = serialize_message(msg)
+            assert conversions.read_serialized_stamp(data, PoseStamped) == \
+                conversions.stamp_ns(stamp)
+
+
 @pytest.mark.parametrize('frame_id', ['', 'a', 'ab', 'abc', 'abcd', 'abcde', 'cdpr_base'])
 def test_the_pose_written_as_bytes_is_the_message_rclpy_would_send(frame_id):
     rng = np.random.default_rng(len(frame_id))
