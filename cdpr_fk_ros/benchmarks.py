@@ -286,8 +286,7 @@ def speed_robot(name):
     ``random:SEED``, the fusion bench's random 4-cable robot of that seed (no file and no
     test holds it)."""
     if name.startswith(calibrate_bench.RANDOM_PREFIX):
-        params = fusion_bench.bench_robot_parameters(
-            4, int(name[len(calibrate_bench.RANDOM_PREFIX):]))
+        params = calibrate_bench.robot_parameters(name)
         return name, robot_from_parameters(params), params
     robot, params = load_robot_file(name)
     return os.path.basename(name), robot, params
