@@ -168,6 +168,17 @@ class FusionResult:
                                    self.inputs, self.input_covariance)
 
 
+def _dof(rows: SensorRows, weights: Weights) -> int:
+    """chi^2's degrees of freedom: the sensor rows less the soft inputs that they fix alone
+    (``weights``' free inputs), at least 0."""
+    return max(len(rows.values) - weights[3], 0)
+
+
+def _p_value(chi2: float, dof: int) -> float:
+    """P(chi^2_dof >= chi2); NaN without degrees of freedom."""
+    return float(chdtrc(dof, chi2)) if dof > 0 else math.nan
+
+
 class FaultTracker:
     """The evidence for one common bias per measurement over the last ``window`` rows.
 
@@ -479,9 +490,8 @@ class Fusion:
                 rho = rho + a @ step
                 break
         chi2 = float(rho @ rho)
-        dof = len(rows.values) - weights[3]
         return (y, inputs, loss, dy_dx, a, rho, rows, steps, chi2,
-                float(chdtrc(dof, chi2)) if dof > 0 else math.nan)
+                _p_value(chi2, _dof(rows, weights)))
 
     def _resolve(self, problem: CableResidual, slack: tuple[int, ...], y: FloatArray,
                  inputs: FloatArray,
@@ -516,8 +526,7 @@ class Fusion:
     def _result(self, problem: CableResidual, y: FloatArray, taut: BoolArray, inputs: FloatArray,
                 a: FloatArray, rho: FloatArray, rows: SensorRows, steps: int, weights: Weights,
                 track: bool = True) -> FusionResult:
-        soft, _, names, free = weights
-        k = len(rows.values)
+        soft, _, names, _ = weights
         information = a.T @ a
         inverse = np.linalg.inv(information)
         # The inputs' posterior; [pose; tensions]' covariance follows from it through the
@@ -526,8 +535,8 @@ class Fusion:
         input_covariance = np.zeros((len(inputs), len(inputs)))
         input_covariance[np.ix_(soft, soft)] = 0.5 * (inverse + inverse.T)
         chi2 = float(rho @ rho)
-        dof = max(k - free, 0)
-        p = float(chdtrc(dof, chi2)) if dof > 0 else math.nan
+        dof = _dof(rows, weights)
+        p = _p_value(chi2, dof)
         if dof == 0:
             chi2 = math.nan
         # Every measurement's rows: the soft inputs first, then the sensors'.
