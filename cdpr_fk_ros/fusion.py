@@ -66,7 +66,7 @@ import functools
 from dataclasses import dataclass, field
 import math
 from types import SimpleNamespace
-from typing import TYPE_CHECKING, TypeAlias
+from typing import Any, cast, TYPE_CHECKING, TypeAlias
 
 import numpy as np
 import numpy.typing as npt
@@ -83,12 +83,15 @@ if TYPE_CHECKING:
 
 #: Indices into an array.
 IndexArray: TypeAlias = npt.NDArray[np.intp]
-#: (soft, L^-1, their names, free inputs) of an input covariance (:meth:`Fusion._weights`).
-Weights: TypeAlias = tuple[IndexArray, FloatArray, list[str], int]
+#: The index of a matrix's block (``np.ix_(rows, columns)``).
+Block: TypeAlias = tuple[npt.NDArray[Any], ...]
+#: (soft, L^-1, their names, free inputs, the soft block's index) of an input covariance
+#: (:meth:`Fusion._weights`).
+Weights: TypeAlias = tuple[IndexArray, FloatArray, list[str], int, 'Block']
 #: What :meth:`Fusion._descend` finds: (y, inputs, loss, dy/dx, A, rho, rows, steps, chi2,
-#: p).
+#: p, (A^T A)^-1).
 Descent: TypeAlias = tuple[FloatArray, FloatArray, float, FloatArray, FloatArray, FloatArray,
-                           'SensorRows', int, float, float]
+                           'SensorRows', int, float, float, FloatArray]
 #: (s, M, scores) of :meth:`FaultTracker._evidence`.
 Evidence: TypeAlias = tuple[FloatArray, FloatArray, list[tuple[str, float]]]
 
@@ -208,6 +211,8 @@ class FaultTracker:
                         if len(index) == 1]
         self._rows: deque[tuple[FloatArray, FloatArray]] = deque(maxlen=self.window)
         self._size = len(channels)
+        # Per list of channels (a row's), their indices and their block's (np.ix_).
+        self._index: dict[tuple[str, ...], tuple[npt.NDArray[Any], Block]] = {}
 
     def reset(self) -> None:
         """Forget the evidence (a new segment, another robot)."""
@@ -217,11 +222,16 @@ class FaultTracker:
             projection: FloatArray) -> None:
         """Keep one row's evidence: ``projected`` (P rho) and ``projection`` (P) on its
         ``channels`` (names, in the order of its rows)."""
-        index = np.array([self.channels[name] for name in channels], dtype=int)
+        key = tuple(channels)
+        index = self._index.get(key)
+        if index is None:
+            # Once per set of channels (a message's sensors rarely change).
+            rows = np.array([self.channels[name] for name in channels], dtype=int)
+            index = self._index[key] = (rows, np.ix_(rows, rows))
         s = np.zeros(self._size)
         m = np.zeros((self._size, self._size))
-        s[index] = projected
-        m[np.ix_(index, index)] = projection
+        s[index[0]] = projected
+        m[index[1]] = projection
         self._rows.append((s, m))
 
     @staticmethod
@@ -316,10 +326,11 @@ class Fusion:
         self._carry: tuple[FloatArray, FloatArray, BoolArray] | None = None
 
     def _weights(self, covariance: FloatArray, free_inputs: int = 0) -> Weights:
-        """(soft, L^-1, their names, free inputs) of an input covariance: the inputs with
-        noise, the whitener of their block, their bench column names, and how many of them
+        """(soft, L^-1, their names, free inputs, block) of an input covariance: the inputs
+        with noise, the whitener of their block, their bench column names, how many of them
         have a prior that holds no information (``free_inputs``: chi^2 has that many
-        degrees of freedom fewer than the sensor rows)."""
+        degrees of freedom fewer than the sensor rows), and their block's index
+        (``np.ix_(soft, soft)``)."""
         soft = np.flatnonzero(np.diag(covariance) > 0.0)
         block = covariance[np.ix_(soft, soft)]
         try:
@@ -327,7 +338,7 @@ class Fusion:
         except np.linalg.LinAlgError:
             raise ValueError('the measurement covariance must be positive definite on the '
                              'inputs with noise') from None
-        return soft, whitener, [self._inputs[i] for i in soft], free_inputs
+        return soft, whitener, [self._inputs[i] for i in soft], free_inputs, np.ix_(soft, soft)
 
     def last_estimate(self) -> tuple[FloatArray, BoolArray] | None:
         """(y, active set) of the last message's fused estimate, or None."""
@@ -391,12 +402,12 @@ class Fusion:
                                                            readings, loss_threshold, weights)
         if found is None:
             return None, np.array(x, dtype=float), None, math.nan, taut
-        y, inputs, loss, dy_dx, a, rho, rows, steps = found[:8]
+        y, inputs, loss = found[:3]
         self._carry = (y, inputs - x, np.array(taut))
         if track and evidence is not None:
-            self._track(evidence[4], evidence[5], evidence[6], weights[2])
+            self._track(evidence[4], evidence[5], evidence[6], weights[2], evidence[10])
             track = False
-        info = self._result(problem, y, taut, inputs, a, rho, rows, steps, weights, track)
+        info = self._result(problem, taut, found, weights, track)
         return y, inputs, info, loss, np.array(taut)
 
     def _from_carry(self, problem: CableResidual, found: Descent | None, taut: BoolArray,
@@ -457,8 +468,8 @@ class Fusion:
                  weights: Weights) -> Descent | None:
         """Gauss-Newton over the soft inputs from ``start`` (y ``solution`` near its
         root), the cables ``slack`` held slack: (y, inputs, loss, dy/dx, A, rho, rows,
-        steps, chi2, p), or None when the cable equations could not be solved along the
-        way."""
+        steps, chi2, p, (A^T A)^-1), or None when the cable equations could not be solved
+        along the way."""
         soft, whitener = weights[:2]
         y, inputs = np.array(solution, dtype=float), np.array(start, dtype=float)
         steps, last = 0, math.inf
@@ -466,14 +477,17 @@ class Fusion:
             solved = self._resolve(problem, slack, y, inputs, loss_threshold)
             if solved is None:
                 return None
-            y, loss, jacobian = solved
+            y, loss = solved[:2]
+            jacobian = cast(FloatArray, solved[2])
             target = problem.target(inputs)
             dy_dx = -dgesv(jacobian, measurement_jacobian(problem, inputs, y, target,
                                                           slack))[2]
             rows = self.model.rows(problem, y, inputs, readings)
-            a = np.vstack([whitener, (rows.jac_y @ dy_dx + rows.jac_x)[:, soft]])
+            a = np.concatenate((whitener, (rows.jac_y @ dy_dx + rows.jac_x)[:, soft]))
             rho = np.concatenate([whitener @ (inputs[soft] - x[soft]), rows.values])
-            step = -np.linalg.solve(a.T @ a, a.T @ rho)
+            # (A^T A)^-1: the step's, and the estimate's covariance (:meth:`_result`).
+            inverse = np.linalg.inv(a.T @ a)
+            step = -inverse.dot(a.T @ rho)
             last = np.abs(whitener @ step).max(initial=0.0)
             if steps >= MAX_STEPS or last <= STEP_TOLERANCE:
                 break
@@ -483,7 +497,7 @@ class Fusion:
             if np.abs(a @ step).max(initial=0.0) <= LINEAR_STEP:
                 # The last step: y solved at its end; the rows, A and dy/dx those of its
                 # start, rho moved along it to first order (LINEAR_STEP).
-                solved = self._resolve(problem, slack, y, inputs, loss_threshold)
+                solved = self._resolve(problem, slack, y, inputs, loss_threshold, False)
                 if solved is None:
                     return None
                 y, loss = solved[:2]
@@ -491,49 +505,54 @@ class Fusion:
                 break
         chi2 = float(rho @ rho)
         return (y, inputs, loss, dy_dx, a, rho, rows, steps, chi2,
-                _p_value(chi2, _dof(rows, weights)))
+                _p_value(chi2, _dof(rows, weights)), inverse)
 
     def _resolve(self, problem: CableResidual, slack: tuple[int, ...], y: FloatArray,
-                 inputs: FloatArray,
-                 loss_threshold: float) -> tuple[FloatArray, float, FloatArray] | None:
+                 inputs: FloatArray, loss_threshold: float, jacobian: bool = True
+                 ) -> tuple[FloatArray, float, FloatArray | None] | None:
         """(y, loss, dr/dy) solving the cable equations at ``inputs`` by Newton from y (the
-        cables ``slack`` held slack), or None."""
+        cables ``slack`` held slack), or None. Without ``jacobian`` dr/dy is None when y
+        already solves them: it is computed only for a Newton step (a per-message path)."""
         target = problem.target(inputs)
         for _ in range(MAX_NEWTON + 1):
-            residual, jacobian = problem.evaluate(y, target, slack)
+            states = problem.states(y, target, slack)
+            residual = states.residual
             if not np.isfinite(residual).all():
                 return None
             loss = float(residual @ residual)
+            if loss <= loss_threshold and not jacobian:
+                return y, loss, None
+            matrix = problem.jacobian(states)
             if loss <= loss_threshold:
-                return y, loss, jacobian
-            lu, _, step, info = dgesv(jacobian, residual)
+                return y, loss, matrix
+            lu, _, step, info = dgesv(matrix, residual)
             if info != 0:
                 return None
             y = y - step
         return None
 
     def _track(self, a: FloatArray, rho: FloatArray, rows: SensorRows, names: list[str],
-               projection: FloatArray | None = None) -> None:
-        """Add one estimate's evidence (P rho, P) to the fault tracker."""
-        if projection is None:
-            projection = np.eye(len(rho)) - a @ np.linalg.solve(a.T @ a, a.T)
+               inverse: FloatArray) -> None:
+        """Add one estimate's evidence (P rho, P) to the fault tracker; ``inverse`` is its
+        (A^T A)^-1."""
+        projection = np.eye(len(rho)) - a @ inverse @ a.T
         # The rows by channel: an IMU's are its axes (its tilt's two, the first two).
         channels = list(names)
         for name, index in rows.groups:
             channels += ['imu.x', 'imu.y', 'imu.z'][:len(index)] if name == 'imu' else [name]
         self.tracker.add(channels, projection @ rho, projection)
 
-    def _result(self, problem: CableResidual, y: FloatArray, taut: BoolArray, inputs: FloatArray,
-                a: FloatArray, rho: FloatArray, rows: SensorRows, steps: int, weights: Weights,
-                track: bool = True) -> FusionResult:
-        soft, _, names, _ = weights
-        information = a.T @ a
-        inverse = np.linalg.inv(information)
+    def _result(self, problem: CableResidual, taut: BoolArray, found: Descent,
+                weights: Weights, track: bool = True) -> FusionResult:
+        """The FusionResult of the estimate ``found`` (:meth:`_descend`'s)."""
+        soft, _, names, _, block = weights
+        y, inputs, _, _, a, rho, rows, steps = found[:8]
+        inverse = found[10]
         # The inputs' posterior; [pose; tensions]' covariance follows from it through the
         # model as the square solve's does from the measurement's, slack boundary and all
         # (:func:`cdpr_fk_ros.uncertainty.solution_covariance`).
         input_covariance = np.zeros((len(inputs), len(inputs)))
-        input_covariance[np.ix_(soft, soft)] = 0.5 * (inverse + inverse.T)
+        input_covariance[block] = 0.5 * (inverse + inverse.T)
         chi2 = float(rho @ rho)
         dof = _dof(rows, weights)
         p = _p_value(chi2, dof)
@@ -542,11 +561,11 @@ class Fusion:
         # Every measurement's rows: the soft inputs first, then the sensors'.
         groups = [(name, [i]) for i, name in enumerate(names)] + [
             (name, [len(soft) + j for j in index]) for name, index in rows.groups]
-        projection = np.eye(len(rho)) - a @ inverse @ a.T
         alarm = dof > 0 and p < ALARM_P
         if dof > 0 and track:
-            self._track(a, rho, rows, names, projection)
+            self._track(a, rho, rows, names, inverse)
         suspect = self.tracker.suspect() if alarm else ''
-        residuals = {name: tuple(rho[index].tolist()) for name, index in groups}
+        values = rho.tolist()
+        residuals = {name: tuple(values[i] for i in index) for name, index in groups}
         return FusionResult(chi2, dof, p, alarm, suspect, inputs.copy(), input_covariance,
                             residuals, steps, (problem, y.copy(), np.array(taut)))

@@ -7,6 +7,7 @@
   :func:`rotate_points` (arrays).
 * Quaternions are (x, y, z, w), as ROS writes them (:func:`quaternion_matrix`,
   :func:`matrix_quaternion`, :func:`euler_to_quaternion`, :func:`quaternion_to_euler`).
+* The platform-frame angular velocity of angle rates: :func:`body_rates`.
 * A small turn theta (rad, base frame) is the rotation vector of exp([theta]x) R
   (:func:`rotation_vector_matrix`; the log of a rotation is :func:`rotation_vector`): the
   chart of the stiffness and the energy descent.
@@ -76,6 +77,14 @@ def rotation_and_derivatives(roll: float, pitch: float, yaw: float) -> FloatArra
          [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
          [0.0, 0.0, 0.0]],
     ])
+
+
+def body_rates(roll: float, pitch: float) -> FloatArray:
+    """vee(R^T dR/dangle) for roll, pitch and yaw, as columns: the platform-frame angular
+    velocity per unit rate of each angle, ndarray shape (3, 3), rad / rad."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    return np.array([[1.0, 0.0, -sp], [0.0, cr, sr * cp], [0.0, -sr, cr * cp]])
 
 
 def rotate_each(rotation: Sequence[float],

@@ -47,8 +47,9 @@ from typing import Any, cast, Protocol, TypeGuard
 
 import numpy as np
 
-from .rotation import (matrix_quaternion, quaternion_matrix,  # noqa: F401 (exported)
-                       rotation_and_derivatives, rotation_elements, rotation_vector)
+from .rotation import (body_rates, matrix_quaternion,  # noqa: F401 (exported)
+                       quaternion_matrix, rotation_and_derivatives, rotation_elements,
+                       rotation_matrix, rotation_vector)
 from .dynamics import specific_force_prediction
 from .pulley import swivel_references
 from .robot import Robot, RobotDescriptionError
@@ -90,11 +91,6 @@ SENSOR_KEYS = {
     'noise.swivel_stddev': (1e-3, 'swivel-encoder noise, rad: one value or one per cable '
                             '(default 0.001)'),
 }
-
-
-def _vee(matrix: FloatArray) -> FloatArray:
-    return np.array([matrix[2, 1] - matrix[1, 2], matrix[0, 2] - matrix[2, 0],
-                     matrix[1, 0] - matrix[0, 1]]) / 2.0
 
 
 def _numbers(params: Parameters, key: str, count: tuple[int, ...], default: Any,
@@ -336,6 +332,9 @@ class SensorModel:
         self.sensors = sensors
         self.m = robot.m
         self._references = swivel_references(robot.pulley_axes)
+        # W^T and M^T (robot.imu_orientation, imu.world_orientation).
+        self._world_t = sensors.world_rotation.T.copy()
+        self._imu_t = sensors.imu_rotation.T.copy()
         self._orientation_whitener = np.diag(1.0 / np.where(
             sensors.orientation_stddev > 0, sensors.orientation_stddev, np.inf))
 
@@ -444,14 +443,13 @@ class SensorModel:
         n = len(y)
         # Not None: rows() asks only then.
         measured = quaternion_matrix(cast('Iterable[float]', readings.imu_quaternion))
-        turns = rotation_and_derivatives(*y[3:6])
-        rotation = turns[0]
-        predicted = self.sensors.world_rotation.T @ rotation @ self.sensors.imu_rotation
-        rho = rotation_vector(measured.T @ predicted)
+        roll, pitch, yaw = y[3:6].tolist()
+        predicted = self._world_t.dot(rotation_matrix(roll, pitch, yaw)).dot(
+            self.sensors.imu_rotation)
+        rho = rotation_vector(measured.T.dot(predicted))
         # d rho / d angle_j: the IMU-frame rotation that the angle's change makes,
         # M^T vee(R^T dR/dangle_j) (first order in rho).
-        dangle = np.array([self.sensors.imu_rotation.T @ _vee(rotation.T @ turn)
-                           for turn in turns[1:]]).T
+        dangle = self._imu_t.dot(body_rates(roll, pitch))
         whitener = self._orientation_whitener if readings.imu_covariance is None else \
             _whitener(readings.imu_covariance)
         if not self.sensors.use_yaw:
@@ -459,10 +457,10 @@ class SensorModel:
             basis = _tilt_basis(predicted[2])
             covariance = np.linalg.inv(whitener.T @ whitener)
             whitener = _whitener(basis @ covariance @ basis.T) @ basis
-        rows = whitener @ rho
-        dy = np.zeros((len(rows), n))
-        dy[:, 3:6] = whitener @ dangle
-        return rows.tolist(), dy, np.zeros((len(rows), self.m + 6))
+        k = len(whitener)
+        dy = np.zeros((k, n))
+        dy[:, 3:6] = whitener.dot(dangle)
+        return whitener.dot(rho).tolist(), dy, np.zeros((k, self.m + 6))
 
     def _force_rows(self, y: FloatArray, x: FloatArray, readings: Readings
                     ) -> list[tuple[str, float, FloatArray, FloatArray]]:
