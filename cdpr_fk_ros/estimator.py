@@ -570,10 +570,10 @@ class Estimator:
     def solve(self, lengths, wrench, stamp=None, readings=None):
         """Solve one measurement, warm-started from the previous good solution.
 
-        The phases, in order: validate (:meth:`_validate`), warm start (:meth:`_warm_start`,
-        which relaxes, :meth:`_relax`, when it fails), cold start (:meth:`_recover`), each
-        solve changing its active set (:meth:`_solve_active`), commit (:meth:`_commit`) and,
-        with optional sensors, the fusion step (:meth:`_fusion_step`).
+        The phases: validate (:meth:`_validate`), warm start (:meth:`_warm_start`, relaxing,
+        :meth:`_relax`, when it fails), cold start (:meth:`_recover`), each changing its
+        active set (:meth:`_solve_active`), commit (:meth:`_commit`), and with sensors the
+        fusion step (:meth:`_fusion_step`; before the cold start when a fault persists).
 
         Parameters
         ----------
@@ -606,9 +606,12 @@ class Estimator:
         except MeasurementError as error:
             return SolveResult.failed(self.robot.m, str(error))
         target = self.problem.target(x)
-        result = None
-        if self.last is not None:
-            result = self._warm_start(target, x, stamp)
+        result = self._warm_start(target, x, stamp) if self.last is not None else None
+        if result is not None and not result.converged and self._fault_persists(readings):
+            fused = self._fusion_step(result, x, wrench, readings, covariance)
+            if fused.fusion is not None:            # see _fusion_step's docstring
+                fused.solve_time = time.perf_counter() - start
+                return fused
         if result is None or not result.converged:
             result = self._recover(result, target, x, stamp)
         self._commit(result)
@@ -624,6 +627,11 @@ class Estimator:
             self.fused_pose = None
         result.solve_time = time.perf_counter() - start
         return result
+
+    def _fault_persists(self, readings):
+        """Whether this message has readings and the last fused estimate raised the alarm."""
+        return readings is not None and self.fusion is not None and \
+            self.fusion.fault_persists()
 
     def _validate(self, lengths, wrench, readings):
         """Phase 1, validate: the measurement (and the sensors' readings, with fusion) before
@@ -724,7 +732,14 @@ class Estimator:
     def _fusion_step(self, result, x, wrench, readings, covariance):
         """Phase 6, with optional sensors: the fused estimate from the square solve's
         ``result`` (:meth:`_fuse`); ``wrench`` is the message's, before any inertial wrench,
-        ``covariance`` the message's input covariance (None: the fusion's own)."""
+        ``covariance`` the message's input covariance (None: the fusion's own).
+
+        When a fault persists (the last message's fused estimate raised the alarm) and the
+        warm start failed, :meth:`solve` takes this step before the cold start: the faulty
+        inputs' square solve may have no stable, plausible solution where the readings still
+        fix the pose, and the cold start's seed search (up to a second a message) would find
+        none. The fused estimate from the last one then stands (refused or not, once found);
+        the cold start follows only when none was found."""
         if not result.converged and self.fusion.last_estimate() is not None:
             # The square solve of faulty inputs may be refused (a slipped encoder makes a
             # tension implausible) where the readings still fix the pose: fuse from the last

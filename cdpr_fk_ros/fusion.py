@@ -322,8 +322,10 @@ class Fusion:
         for name, rows in sensor_rows:
             candidates[name] = [channels.index(c) for c in rows]
         self.tracker = FaultTracker(channels, candidates, window)
-        # The last fused estimate: (y, its soft inputs' correction, active set), or None.
+        # The last fused estimate: (y, its soft inputs' correction, active set), or None;
+        # and whether it raised the alarm.
         self._carry: tuple[FloatArray, FloatArray, BoolArray] | None = None
+        self._alarm = False
 
     def _weights(self, covariance: FloatArray, free_inputs: int = 0) -> Weights:
         """(soft, L^-1, their names, free inputs, block) of an input covariance: the inputs
@@ -343,6 +345,10 @@ class Fusion:
     def last_estimate(self) -> tuple[FloatArray, BoolArray] | None:
         """(y, active set) of the last message's fused estimate, or None."""
         return None if self._carry is None else (self._carry[0], self._carry[2])
+
+    def fault_persists(self) -> bool:
+        """Whether the last message's fused estimate raised the alarm (p < ALARM_P)."""
+        return self._carry is not None and self._alarm
 
     def reset(self) -> None:
         """Forget the evidence of past rows and the last estimate."""
@@ -561,7 +567,7 @@ class Fusion:
         # Every measurement's rows: the soft inputs first, then the sensors'.
         groups = [(name, [i]) for i, name in enumerate(names)] + [
             (name, [len(soft) + j for j in index]) for name, index in rows.groups]
-        alarm = dof > 0 and p < ALARM_P
+        alarm = self._alarm = dof > 0 and p < ALARM_P
         if dof > 0 and track:
             self._track(a, rho, rows, names, inverse)
         suspect = self.tracker.suspect() if alarm else ''

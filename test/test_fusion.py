@@ -12,13 +12,13 @@ from scipy.spatial.transform import Rotation
 
 from conftest import random_robot_parameters, ROOT
 from cdpr_fk_ros.csvio import read_results_csv
-from cdpr_fk_ros.estimator import Status
+from cdpr_fk_ros.estimator import Start, Status
 from cdpr_fk_ros.fusion import ALARM_P
 from cdpr_fk_ros.fusion_bench import bench_robot_parameters, spiral_path
 from cdpr_fk_ros.kinematics import attachment_positions, rotation_matrix
 from cdpr_fk_ros.methods import make_estimator
-from cdpr_fk_ros.path import (ground_truth_path, gravity_path, GroundTruthPath,
-                              sample_gravity_path, spiral)
+from cdpr_fk_ros.path import (default_tensions, ground_truth_path,
+                              gravity_path, GroundTruthPath, sample_gravity_path, spiral)
 from cdpr_fk_ros.pulley import swivel_angles, swivel_references
 from cdpr_fk_ros.residual import make_residual
 from cdpr_fk_ros.robot import (load_robot_file, noise_from_parameters, RobotDescriptionError,
@@ -461,6 +461,43 @@ def test_slip_named_on_a_bench_robot():
     assert np.mean([s == 'l_4' for s in later]) >= 0.8, sorted(set(later))
     assert sum(s not in ('l_4', '') and ';' not in s for s in later) <= 2, sorted(set(later))
     assert slack <= 6, slack
+
+
+# Seen (this path and these draws, 2026-12-20): the warm start failed on rows 41, 91-93 and
+# 106-108 (no stable, plausible solution of the slipped lengths), and each time the cold
+# start's seed search ran for 0.7-1.0 s before the fused solve took the last fused
+# estimate; l_1 was named alone on 43 of 43 rows from row 81.
+def test_a_persisting_fault_takes_the_last_fused_estimate_before_a_cold_start():
+    """The paper robot with its file's 10 um length noise, l_1 reading 4 mm long from row
+    31 (IMU and load cells): once the alarm is raised, a warm start that fails goes to the
+    fused solve from the last fused estimate, not to the seed search."""
+    robot, params = _robot('paper_robot.yaml')
+    path = ground_truth_path(robot, spiral(waypoints=124), default_tensions(robot))
+    estimator = make_estimator('ufknn', robot, params)
+    estimator.set_fusion(sensor_model(params, robot),
+                         noise_from_parameters(params, robot).covariance(False))
+    searches = []
+    cold_start = estimator._cold_start
+    estimator._cold_start = lambda *args: searches.append(args) or cold_start(*args)
+    rng = np.random.default_rng(0)
+    alarmed, taken, suspects = False, 0, []
+    for k in range(len(path)):
+        quaternion = matrix_quaternion(rotation_matrix(*(path.poses[k][3:] + rng.normal(
+            0.0, IMU_SD, 3))))
+        loads = path.exit_tensions[k] + rng.normal(0.0, LOAD_SD, robot.m)
+        lengths = path.lengths[k] + rng.normal(0.0, 1e-5, robot.m) + 4e-3 * (k >= 31) * \
+            np.eye(robot.m)[0]
+        searches.clear()
+        result = estimator.solve(lengths, path.wrenches[k], stamp=k * 1e-3,
+                                 readings=Readings(imu_quaternion=quaternion, loads=loads))
+        assert result.converged, (k, result.message)
+        if alarmed:
+            assert not searches, k
+        taken += result.start == Start.LAST_FUSED
+        alarmed = result.fusion.alarm
+        suspects.append(result.fusion.suspect)
+    assert taken >= 3
+    assert np.mean([s == 'l_1' for s in suspects[81:]]) >= 0.8, sorted(set(suspects[81:]))
 
 
 def test_no_false_alarms():
