@@ -171,13 +171,13 @@ def spiral_path(robot, count):
 
 
 def slip(robot, params, path, rows, cable, start, method):
-    """(rows until the alarm, share of rows from start + SUSPECT_WINDOW named l_cable
-    alone, alarms before the slip)."""
+    """(rows until the alarm, shares of rows from start + SUSPECT_WINDOW named l_cable
+    alone and another measurement alone, alarms before the slip)."""
     noise = noise_from_parameters(params, robot)
     estimator = make_estimator(method, robot, params)
     estimator.set_fusion(sensor_model(params, robot), noise.covariance(wrench_known=True))
     wrench = robot.gravity_wrench()
-    first, named, counted, before = None, 0, 0, 0
+    first, named, wrong, counted, before = None, 0, 0, 0, 0
     for k, (lengths, readings) in enumerate(rows):
         lengths = lengths.copy()
         if k >= start:
@@ -191,8 +191,10 @@ def slip(robot, params, path, rows, cable, start, method):
             first = k - start
         if k >= start + SUSPECT_WINDOW:
             counted += 1
-            named += fusion is not None and fusion.suspect == f'l_{cable + 1}'
-    return first, named / max(counted, 1), before
+            suspect = '' if fusion is None else fusion.suspect
+            named += suspect == f'l_{cable + 1}'
+            wrong += suspect not in ('', f'l_{cable + 1}') and ';' not in suspect
+    return first, named / max(counted, 1), wrong / max(counted, 1), before
 
 
 def moving(robot, params, rng, yaw=0.0, acceleration=1.0, waypoints=200, method='ufknn'):
@@ -305,11 +307,12 @@ def bench_robot(args, number, rng):
         f'({times[method, True] / times[method, False]:.2f}x)' for method in ('lm', 'ufknn')))
     start = len(spiral) // 4
     for cable in range(0, m, max(1, m // 4)):
-        first, share, before = slip(robot, params, spiral, spiral_rows, cable, start,
-                                    args.method)
+        first, share, wrong, before = slip(robot, params, spiral, spiral_rows, cable, start,
+                                           args.method)
         print(f'  slip of l_{cable + 1} (+{SLIP * 1e3:g} mm from row {start} of '
               f'{len(spiral)}): alarm after {first} rows; named alone on '
-              f'{100 * share:.0f} % of rows from {SUSPECT_WINDOW} rows after; '
+              f'{100 * share:.0f} % of rows from {SUSPECT_WINDOW} rows after (another measurement '
+              f'alone on {100 * wrong:.0f} %); '
               f'alarms before the slip {before}/{start}')
     try:
         motion = moving(robot, params, rng, float(np.median(spiral.poses[:, 5])),
