@@ -479,16 +479,20 @@ class Fusion:
         plausible = other is not None and _plausible(problem, other)
         if plausible and (found is None or cast(Descent, other)[8] < found[8]):
             return other, np.ones(len(taut), dtype=bool), None
-        free = self._free_evidence(problem, y, start, x, readings, loss_threshold, weights, held)
+        free = None if found is None else self._free_evidence(
+            problem, y, start, x, readings, loss_threshold, weights, held, found[8])
         return found, taut, free if free is not None else other if plausible else None
 
     def _free_evidence(self, problem: CableResidual, y: FloatArray, start: FloatArray,
                        x: FloatArray, readings: Readings, loss_threshold: float,
-                       weights: Weights, held: list[int]) -> Descent | None:
-        """The fault tracker's evidence when the estimate kept holds the cables ``held``
-        slack: the every-cable-taut estimate with their lengths free (priors FREE_LENGTH
-        times wider), linearized there with the declared priors; None when there is no
-        such length or that estimate's tensions are not plausible.
+                       weights: Weights, held: list[int], kept: float) -> Descent | None:
+        """The fault tracker's evidence when the estimate kept (its chi^2 ``kept``) holds
+        the cables ``held`` slack: the every-cable-taut estimate with their lengths free
+        (priors FREE_LENGTH times wider), linearized there with the declared priors; None
+        when there is no such length, that estimate's tensions are not plausible, or
+        freeing the lengths does not lower chi^2 by NAMING_MARGIN (the likelihood ratio of
+        1000 that names a measurement): a cable truly slack, under a fault elsewhere, is
+        not made evidence against its own length.
 
         A length read long by hundreds of its standard deviations (an encoder slipped by 6
         mm, declared to 10 um) keeps its cable slack in every estimate the priors allow, or
@@ -504,7 +508,7 @@ class Fusion:
             covariance[i, i] *= FREE_LENGTH ** 2
         free = self._descend(problem, (), y, start, x, readings, loss_threshold,
                              self._weights(covariance, weights[3]))
-        if free is None or not _plausible(problem, free):
+        if free is None or not _plausible(problem, free) or free[8] > kept - NAMING_MARGIN:
             return None
         return self._descend(problem, (), free[0], free[1], x, readings, loss_threshold,
                              weights, max_steps=0)

@@ -506,6 +506,33 @@ def test_a_large_slip_on_a_precise_encoder(slip):
     assert not [s for s in later if s not in ('', 'l_1') and ';' not in s], sorted(set(later))
 
 
+def test_a_slack_cable_is_not_blamed_for_a_fault_elsewhere():
+    """Gravity equilibria of the paper robot with one cable slack each, the IMU's roll
+    biased by 0.05 rad: the slack cable's length, which explains nothing there, is never
+    named (the tracker's evidence with that length free, :meth:`Fusion._free_evidence`,
+    would make it explain the rows only if the length were read long)."""
+    robot, params = _robot('paper_robot.yaml', **NOISE)
+    path = sample_gravity_path(robot, 60, slack=1, rng=np.random.default_rng(4))
+    estimator = make_estimator('lm', robot, params)
+    estimator.set_fusion(sensor_model(params, robot),
+                         noise_from_parameters(params, robot).covariance(True))
+    rng = np.random.default_rng(1)
+    named = []
+    for k in range(len(path)):
+        slack = np.flatnonzero(path.tensions[k] == 0.0).tolist()
+        assert len(slack) == 1
+        quaternion = matrix_quaternion(rotation_matrix(*(path.poses[k][3:] + rng.normal(
+            0.0, IMU_SD, 3) + [0.05, 0.0, 0.0])))
+        loads = path.exit_tensions[k] + rng.normal(0.0, LOAD_SD, robot.m)
+        result = estimator.solve(path.lengths[k] + rng.normal(0.0, LENGTH_SD, robot.m),
+                                 robot.gravity_wrench(),
+                                 readings=Readings(imu_quaternion=quaternion, loads=loads))
+        assert result.converged, (k, result.message)
+        named.append(result.fusion.suspect)
+        assert f'l_{slack[0] + 1}' not in result.fusion.suspect.split(';'), (k, named[-1])
+    assert np.mean([s == 'imu' for s in named]) >= 0.8, sorted(set(named))
+
+
 def test_no_false_alarms():
     """400 clean rows: 100 gravity equilibria of the paper robot (a non-identity IMU
     mounting and world frame), four independent noise draws each."""
