@@ -417,7 +417,8 @@ def fusion_section(args):
             'median sd for each sensor set, the false alarms (p < 0.001) over its clean rows, '
             'and a 5 mm slip of one cable\'s encoder along a spiral: the rows until the alarm '
             'and the share of rows, from 50 rows after the slip on, whose `suspect` is that '
-            'cable alone. Noise: lengths 0.2 mm, IMU 0.5 degrees per axis, load cells 0.5 N.',
+            'cable alone (and another measurement alone). Noise: lengths 0.2 mm, IMU 0.5 '
+            'degrees per axis, load cells 0.5 N.',
             '', '```', *printed.getvalue().rstrip('\n').split('\n'), '```']
 
 

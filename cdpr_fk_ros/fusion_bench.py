@@ -15,8 +15,8 @@ ends. It prints, per robot:
   cold start), and the median sd of position and orientation;
 * **false alarms**: rows below p = 0.001 out of the clean rows (both sensors);
 * **slip**: along a spiral, one cable's encoder reads 5 mm long from row k on: the rows
-  until chi2_p < 0.001, and the share of rows from k + 50 on whose ``suspect`` names that
-  cable's length alone;
+  until chi2_p < 0.001, and the shares of rows from k + 50 on whose ``suspect`` names that
+  cable's length alone, and another measurement alone (wrongly);
 * **cost**: the median warm solve along that spiral, square and with IMU and loads, lm
   (the baseline) and ufknn in one run;
 * **moving**: the spiral traversed with 1 m/s^2 (quasi-dynamic equilibria,
