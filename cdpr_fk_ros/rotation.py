@@ -81,9 +81,13 @@ def rotation_and_derivatives(roll: float, pitch: float, yaw: float) -> FloatArra
 
 def body_rates(roll: float, pitch: float) -> FloatArray:
     """vee(R^T dR/dangle) for roll, pitch and yaw, as columns: the platform-frame angular
-    velocity per unit rate of each angle, ndarray shape (3, 3), rad / rad."""
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
+    velocity per unit rate of each angle, ndarray shape (3, 3), rad / rad (NaN if an angle
+    is not finite)."""
+    try:
+        cr, sr = math.cos(roll), math.sin(roll)
+        cp, sp = math.cos(pitch), math.sin(pitch)
+    except ValueError:
+        return np.full((3, 3), np.nan)
     return np.array([[1.0, 0.0, -sp], [0.0, cr, sr * cp], [0.0, -sr, cr * cp]])
 
 
