@@ -243,6 +243,13 @@ class FaultTracker:
 
     @staticmethod
     def _ratio(s: FloatArray, m: FloatArray, index: IndexArray) -> float:
+        """s_G^T M_GG^+ s_G over the channels ``index`` (the pseudo-inverse drops the
+        eigenvalues within 1e-9 of the largest; two channels, the most asked for, in
+        Python floats: :func:`_ratio_of_two`)."""
+        if len(index) == 2:
+            i, j = index.tolist()
+            return _ratio_of_two(float(s[i]), float(s[j]), float(m[i, i]), float(m[i, j]),
+                                 float(m[j, j]))
         s, m = s[index], m[np.ix_(index, index)]
         return float(s @ np.linalg.pinv(m, rcond=1e-9, hermitian=True) @ s)
 
@@ -294,6 +301,22 @@ class FaultTracker:
                     NAMING_MARGIN:
                 tied.append(name)
         return ';'.join([best] + tied)
+
+
+def _ratio_of_two(s0: float, s1: float, a: float, b: float, c: float) -> float:
+    """s^T M^+ s for s = (s0, s1) and the symmetric M = [[a, b], [b, c]], as
+    ``np.linalg.pinv(M, rcond=1e-9, hermitian=True)`` gives it: over M's eigenvectors, the
+    eigenvalues within 1e-9 of the largest (in magnitude) dropped."""
+    mean, disc = 0.5 * (a + c), math.hypot(0.5 * (a - c), b)
+    angle = 0.5 * math.atan2(2.0 * b, a - c)
+    cos, sin = math.cos(angle), math.sin(angle)
+    cutoff = 1e-9 * (abs(mean) + disc)
+    total = 0.0
+    for value, projection in ((mean + disc, cos * s0 + sin * s1),
+                              (mean - disc, cos * s1 - sin * s0)):
+        if abs(value) > cutoff:
+            total += projection * projection / value
+    return total
 
 
 def _plausible(problem: CableResidual, found: Descent) -> bool:

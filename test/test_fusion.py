@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 from conftest import random_robot_parameters, ROOT
 from cdpr_fk_ros.csvio import read_results_csv
 from cdpr_fk_ros.estimator import Start, Status
-from cdpr_fk_ros.fusion import ALARM_P
+from cdpr_fk_ros.fusion import _ratio_of_two, ALARM_P
 from cdpr_fk_ros.fusion_bench import bench_robot_parameters, spiral_path
 from cdpr_fk_ros.kinematics import attachment_positions, rotation_matrix
 from cdpr_fk_ros.methods import make_estimator
@@ -531,6 +531,21 @@ def test_a_slack_cable_is_not_blamed_for_a_fault_elsewhere():
         named.append(result.fusion.suspect)
         assert f'l_{slack[0] + 1}' not in result.fusion.suspect.split(';'), (k, named[-1])
     assert np.mean([s == 'imu' for s in named]) >= 0.8, sorted(set(named))
+
+
+def test_the_ratio_of_two_channels_is_the_pseudo_inverse_s():
+    """The fault tracker's two-channel likelihood ratio in floats against numpy's pinv
+    (rcond 1e-9, hermitian): full rank, rank one, a zero channel, scales from 1e-6 to 1e6."""
+    rng = np.random.default_rng(3)
+    for k in range(3000):
+        factor = rng.normal(size=(2, 3)) if k % 3 else rng.normal(size=(2, 1))
+        matrix = factor @ factor.T * 10.0 ** rng.uniform(-6, 6)
+        if k % 7 == 0:
+            matrix = np.diag([rng.uniform(0.0, 5.0), 0.0])
+        s = rng.normal(size=2) * 10.0 ** rng.uniform(-3, 3)
+        expected = float(s @ np.linalg.pinv(matrix, rcond=1e-9, hermitian=True) @ s)
+        got = _ratio_of_two(s[0], s[1], matrix[0, 0], matrix[0, 1], matrix[1, 1])
+        assert got == pytest.approx(expected, rel=1e-6, abs=1e-300), (k, matrix)
 
 
 def test_no_false_alarms():
