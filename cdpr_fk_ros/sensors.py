@@ -48,7 +48,7 @@ from typing import Any, cast, Protocol, TypeGuard
 import numpy as np
 
 from .rotation import (body_rates, matrix_quaternion,  # noqa: F401 (exported)
-                       quaternion_matrix, rotation_and_derivatives, rotation_elements,
+                       quaternion_matrix, rotation_and_derivatives,
                        rotation_matrix, rotation_vector)
 from .dynamics import specific_force_prediction
 from .pulley import swivel_references
@@ -381,8 +381,8 @@ class SensorModel:
 
     def imu_prediction(self, pose: ArrayLike) -> FloatArray:
         """R_imu = W^T R M: the IMU frame in its world frame at the pose, ndarray (3, 3)."""
-        rotation = np.array(rotation_elements(*np.asarray(pose, dtype=float)[3:6])).reshape(3, 3)
-        return self.sensors.world_rotation.T @ rotation @ self.sensors.imu_rotation
+        roll, pitch, yaw = np.asarray(pose, dtype=float)[3:6].tolist()
+        return self._world_t.dot(rotation_matrix(roll, pitch, yaw)).dot(self.sensors.imu_rotation)
 
     def rows(self, problem: TensionModel, y: FloatArray, x: FloatArray,
              readings: Readings) -> SensorRows:
@@ -443,9 +443,8 @@ class SensorModel:
         n = len(y)
         # Not None: rows() asks only then.
         measured = quaternion_matrix(cast('Iterable[float]', readings.imu_quaternion))
-        roll, pitch, yaw = y[3:6].tolist()
-        predicted = self._world_t.dot(rotation_matrix(roll, pitch, yaw)).dot(
-            self.sensors.imu_rotation)
+        predicted = self.imu_prediction(y)
+        roll, pitch = y[3:5].tolist()
         rho = rotation_vector(measured.T.dot(predicted))
         # d rho / d angle_j: the IMU-frame rotation that the angle's change makes,
         # M^T vee(R^T dR/dangle_j) (first order in rho).

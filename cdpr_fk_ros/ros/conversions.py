@@ -163,8 +163,8 @@ def _align(offset: int, alignment: int) -> int:
 def read_serialized_stamp(data: bytes, msg_type: Any) -> int:
     """header.stamp, int ns, of a serialized message of ``msg_type`` whose first field is a
     std_msgs/Header; read from the bytes when they are little-endian CDR."""
-    if data[:2] == _CDR_LE and len(data) >= 12:
-        sec, nanosec = _STAMP.unpack_from(data, 4)
+    if data[:2] == _CDR_LE and len(data) >= 16:
+        sec, nanosec, _ = _after_header(data)
         return sec * 1_000_000_000 + nanosec
     return stamp_ns(deserialize_message(data, msg_type).header.stamp)
 
