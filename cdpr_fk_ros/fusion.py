@@ -51,15 +51,11 @@ changes along a path only the right candidate explains every row. The candidates
 ranked by T_g less their number of rows (their expected T without a fault); the best is
 named alone when it leads the next by NAMING_MARGIN (a likelihood ratio of 1000), else
 every candidate within that margin is listed (joined by ``;``). A row names a suspect only
-when it raises the alarm, p < ALARM_P. When the estimate kept holds cables slack, the
-tracker is given the evidence of the every-cable-taut estimate with those cables' lengths
-free (their priors FREE_LENGTH times wider), linearized there with the declared priors;
-else, of the every-cable-taut one (above) when it was plausible but had the higher chi^2.
-The slack estimate makes the slack cable's length explain nothing, so it hides the one
-fault, that length read long, that made the cable slack (a lightly loaded cable), and its
-rows would be evidence of no common bias; and a length read long by hundreds of its
-standard deviations keeps the taut estimate the priors allow barely taut, far from where
-the other sensors put the platform, where first-order evidence names another measurement.
+when it raises the alarm, p < ALARM_P. When the estimate kept holds cables slack and the
+every-cable-taut one (above) was plausible but had the higher chi^2, the tracker is given
+the taut one's evidence: the slack estimate makes the slack cable's length explain
+nothing, so it hides the one fault, that length read long, that made the cable slack
+(a lightly loaded cable), and its rows would be evidence of no common bias.
 """
 
 from __future__ import annotations
@@ -89,9 +85,9 @@ if TYPE_CHECKING:
 IndexArray: TypeAlias = npt.NDArray[np.intp]
 #: The index of a matrix's block (``np.ix_(rows, columns)``).
 Block: TypeAlias = tuple[npt.NDArray[Any], ...]
-#: (soft, L^-1, their names, free inputs, the soft block's index, the covariance) of an
-#: input covariance (:meth:`Fusion._weights`).
-Weights: TypeAlias = tuple[IndexArray, FloatArray, list[str], int, 'Block', FloatArray]
+#: (soft, L^-1, their names, free inputs, the soft block's index) of an input covariance
+#: (:meth:`Fusion._weights`).
+Weights: TypeAlias = tuple[IndexArray, FloatArray, list[str], int, 'Block']
 #: What :meth:`Fusion._descend` finds: (y, inputs, loss, dy/dx, A, rho, rows, steps, chi2,
 #: p, (A^T A)^-1).
 Descent: TypeAlias = tuple[FloatArray, FloatArray, float, FloatArray, FloatArray, FloatArray,
@@ -111,9 +107,6 @@ NAMING_MARGIN = 2.0 * math.log(1000.0)
 #: of its standard deviation.
 MAX_STEPS = 6
 STEP_TOLERANCE = 1e-6
-#: How many times wider than declared a slack cable's length prior is when the fault
-#: tracker's evidence is taken with that length free (:meth:`Fusion._free_evidence`).
-FREE_LENGTH = 1e4
 #: Newton steps at most to re-solve the cable equations at new inputs.
 MAX_NEWTON = 6
 #: A step that moved no whitened row (an input's prior or a sensor's) by more than this
@@ -368,11 +361,11 @@ class Fusion:
         self._alarm = False
 
     def _weights(self, covariance: FloatArray, free_inputs: int = 0) -> Weights:
-        """(soft, L^-1, their names, free inputs, block, covariance) of an input covariance:
-        the inputs with noise, the whitener of their block, their bench column names, how
-        many of them have a prior that holds no information (``free_inputs``: chi^2 has that
-        many degrees of freedom fewer than the sensor rows), their block's index
-        (``np.ix_(soft, soft)``) and the covariance itself."""
+        """(soft, L^-1, their names, free inputs, block) of an input covariance: the inputs
+        with noise, the whitener of their block, their bench column names, how many of them
+        have a prior that holds no information (``free_inputs``: chi^2 has that many
+        degrees of freedom fewer than the sensor rows), and their block's index
+        (``np.ix_(soft, soft)``)."""
         soft = np.flatnonzero(np.diag(covariance) > 0.0)
         block = covariance[np.ix_(soft, soft)]
         try:
@@ -380,8 +373,7 @@ class Fusion:
         except np.linalg.LinAlgError:
             raise ValueError('the measurement covariance must be positive definite on the '
                              'inputs with noise') from None
-        return (soft, whitener, [self._inputs[i] for i in soft], free_inputs,
-                np.ix_(soft, soft), covariance)
+        return soft, whitener, [self._inputs[i] for i in soft], free_inputs, np.ix_(soft, soft)
 
     def last_estimate(self) -> tuple[FloatArray, BoolArray] | None:
         """(y, active set) of the last message's fused estimate, or None."""
@@ -482,9 +474,8 @@ class Fusion:
         """(estimate, active set, evidence): the estimate with every cable taut, from
         ``found`` (or the square ``solution`` at ``x``), when its chi^2 is lower than
         ``found``'s and its tensions are plausible, with no evidence; else ``found`` and
-        ``taut`` as they were, with the evidence for the fault tracker: the taut estimate
-        with the slack cables' lengths free (:meth:`_free_evidence`), else the taut estimate
-        when it was plausible, else None."""
+        ``taut`` as they were, with the taut estimate as the evidence for the fault tracker
+        when it was plausible (None when it was not)."""
         y, start = (solution, np.array(x, dtype=float)) if found is None else found[:2]
         # The inputs at which y solves every cable's equation taut: each slack cable's
         # length (when it has noise) moved to what its taut row asks at y, where it pulls
@@ -499,46 +490,15 @@ class Fusion:
             change = measurement_jacobian(problem, start, y, target, ())
             start[held] -= residual[held] / change[held, held]
         other = self._descend(problem, (), y, start, x, readings, loss_threshold, weights)
-        plausible = other is not None and _plausible(problem, other)
-        if plausible and (found is None or cast(Descent, other)[8] < found[8]):
-            return other, np.ones(len(taut), dtype=bool), None
-        free = None if found is None else self._free_evidence(
-            problem, y, start, x, readings, loss_threshold, weights, held, found[8])
-        return found, taut, free if free is not None else other if plausible else None
-
-    def _free_evidence(self, problem: CableResidual, y: FloatArray, start: FloatArray,
-                       x: FloatArray, readings: Readings, loss_threshold: float,
-                       weights: Weights, held: list[int], kept: float) -> Descent | None:
-        """The fault tracker's evidence when the estimate kept (its chi^2 ``kept``) holds
-        the cables ``held`` slack: the every-cable-taut estimate with their lengths free
-        (priors FREE_LENGTH times wider), linearized there with the declared priors; None
-        when there is no such length, that estimate's tensions are not plausible, or
-        freeing the lengths does not lower chi^2 by NAMING_MARGIN (the likelihood ratio of
-        1000 that names a measurement): a cable truly slack, under a fault elsewhere, is
-        not made evidence against its own length.
-
-        A length read long by hundreds of its standard deviations (an encoder slipped by 6
-        mm, declared to 10 um) keeps its cable slack in every estimate the priors allow, or
-        barely taut: at the first its length explains nothing, at the second the evidence,
-        first order, is taken far from where the other sensors put the platform. On either
-        the tracker named another measurement alone (l_2 or fz for l_1, paper robot). With
-        the length free the estimate is the one the other sensors see, and at it a bias in
-        the length is what explains its prior's row."""
-        if not held:
-            return None
-        covariance = weights[5].copy()
-        for i in held:
-            covariance[i, i] *= FREE_LENGTH ** 2
-        free = self._descend(problem, (), y, start, x, readings, loss_threshold,
-                             self._weights(covariance, weights[3]))
-        if free is None or not _plausible(problem, free) or free[8] > kept - NAMING_MARGIN:
-            return None
-        return self._descend(problem, (), free[0], free[1], x, readings, loss_threshold,
-                             weights, max_steps=0)
+        if other is None or not _plausible(problem, other):
+            return found, taut, None
+        if found is not None and other[8] >= found[8]:
+            return found, taut, other
+        return other, np.ones(len(taut), dtype=bool), None
 
     def _descend(self, problem: CableResidual, slack: tuple[int, ...], solution: FloatArray,
                  start: FloatArray, x: FloatArray, readings: Readings, loss_threshold: float,
-                 weights: Weights, max_steps: int = MAX_STEPS) -> Descent | None:
+                 weights: Weights) -> Descent | None:
         """Gauss-Newton over the soft inputs from ``start`` (y ``solution`` near its
         root), the cables ``slack`` held slack: (y, inputs, loss, dy/dx, A, rho, rows,
         steps, chi2, p, (A^T A)^-1), or None when the cable equations could not be solved
@@ -562,7 +522,7 @@ class Fusion:
             inverse = np.linalg.inv(a.T @ a)
             step = -inverse.dot(a.T @ rho)
             last = np.abs(whitener @ step).max(initial=0.0)
-            if steps >= max_steps or last <= STEP_TOLERANCE:
+            if steps >= MAX_STEPS or last <= STEP_TOLERANCE:
                 break
             inputs[soft] += step
             y = y + dy_dx[:, soft] @ step
@@ -618,7 +578,7 @@ class Fusion:
     def _result(self, problem: CableResidual, taut: BoolArray, found: Descent,
                 weights: Weights, track: bool = True) -> FusionResult:
         """The FusionResult of the estimate ``found`` (:meth:`_descend`'s)."""
-        soft, _, names, _, block, _ = weights
+        soft, _, names, _, block = weights
         y, inputs, _, _, a, rho, rows, steps = found[:8]
         inverse = found[10]
         # The inputs' posterior; [pose; tensions]' covariance follows from it through the
